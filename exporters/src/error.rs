@@ -1,0 +1,57 @@
+//! The error type of the file side.
+
+use relexport::scene::SceneError;
+use std::path::PathBuf;
+
+/// Everything that can go wrong reading inputs or writing outputs.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    /// The scene file is invalid (the error carries file, line and column).
+    #[error("{0}")]
+    Scene(#[from] SceneError),
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// A mesh file is missing, unreadable or invalid.
+    #[error("object \"{object}\": mesh {path}: {message}")]
+    Mesh {
+        /// Object name.
+        object: String,
+        /// The mesh file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// A computed value is not finite (never written to a file).
+    #[error("frame {frame}, object \"{object}\", vertex {vertex}: computed {what} is not finite ({value})")]
+    NonFinite {
+        /// Frame index.
+        frame: u32,
+        /// Object name.
+        object: String,
+        /// Vertex index.
+        vertex: usize,
+        /// Which quantity.
+        what: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// A command-line argument is invalid.
+    #[error("{0}")]
+    Usage(String),
+}
+
+impl ExportError {
+    /// An I/O error on `path`.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> ExportError {
+        ExportError::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}

@@ -1,0 +1,407 @@
+//! Per-object planning and per-frame apparent geometry.
+//!
+//! [`Plan::new`] does the once-per-object work: rest-frame offsets r (scale, then XYZ-Euler
+//! rotation), the Lorentz-contracted world-frame offsets r⊥ + r∥/γ, the clock offsets −β·r, and
+//! the decision of which stages run. [`Plan::frame`] then produces, for frame k observed at
+//! observer proper time τ_k, every vertex's apparent position in the observer frame together
+//! with
+//!
+//! * the Doppler factor D = ν_obs/ν_emit = (k·U_obs)/(k·U_emit)
+//!   = γ_o (1 + β_o·n̂) / (γ (1 + β·n̂)), n̂ the world-frame unit vector from the observer
+//!   towards the *emission* position, both brackets in the cancellation-free form of
+//!   [`Beta::one_plus_dot_unit`];
+//! * the object's clock reading at emission, the rest-frame time of the emission event,
+//!   t_e/γ − β·r (clocks synchronised in the rest frame, reading 0 at the origin at world time 0);
+//! * the light travel time from emission to observation in the observer frame, |x'|/c.
+//!
+//! The observation event is E_o = (γ_o c τ_k, x_o(γ_o c τ_k)). The emission event is found in the
+//! world frame ([`crate::lightcone`]); the displacement from E_o to it is boosted into the
+//! observer frame with the full Lorentz boost, which puts the observer at the origin with axes
+//! parallel to the world axes. An object whose velocity equals the observer's is static in the
+//! observer frame: its geometry and D are computed once and only its clock advances per frame.
+//!
+//! D is computed whenever geometry is (it is data attached to every vertex); the `doppler` and
+//! `searchlight` effects govern only what it does to colour.
+
+use crate::kinematics::{Beta, Boost, Event, Inertial};
+use crate::lightcone::{retarded_offset, simultaneous_offset};
+use crate::mesh::Mesh;
+use crate::scene::{Effects, ObjectSpec, SceneDescription};
+use glam::{DMat3, DQuat, DVec3};
+use rayon::prelude::*;
+
+/// Meshes larger than this are processed in parallel chunks of this many vertices.
+const PARALLEL_CHUNK: usize = 4096;
+
+/// Which per-frame stages run for one object.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ObjectStages {
+    /// The object is Lorentz-contracted (contraction on and the object moves in the world frame).
+    pub contraction: bool,
+    /// Emission events are found on the past light cone (else: simultaneous picture).
+    pub light_delay: bool,
+    /// The object is at rest relative to the observer: its geometry is computed once.
+    pub static_relative: bool,
+}
+
+/// One object, prepared once.
+#[derive(Debug, Clone)]
+pub struct ObjectPlan {
+    /// Object name.
+    pub name: String,
+    /// Velocity in the world frame.
+    pub beta: Beta,
+    /// Its Lorentz factor.
+    pub gamma: f64,
+    /// The stages that run per frame.
+    pub stages: ObjectStages,
+    origin: DVec3,
+    /// World-frame offsets from the origin at fixed world time (contracted if contraction runs).
+    offsets: Vec<DVec3>,
+    /// −β·r per vertex (rest-frame clock offset), internal units.
+    clock_offsets: Vec<f64>,
+    triangles: Vec<[u32; 3]>,
+    rgb_hdr: Vec<DVec3>,
+    color: Vec<DVec3>,
+    /// Frame computed once for objects static relative to the observer, with its observer time.
+    cached: Option<(f64, ObjectFrame)>,
+}
+
+impl ObjectPlan {
+    /// Vertex count.
+    pub fn vertex_count(&self) -> usize {
+        self.offsets.len()
+    }
+
+    /// Triangle count.
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// Triangles (vertex indices, counter-clockwise seen from outside in the rest frame).
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+}
+
+/// The observer's world line and frame.
+#[derive(Debug, Clone, Copy)]
+pub struct ObserverPlan {
+    /// World line (clock reads 0 at world time 0).
+    pub world_line: Inertial,
+    /// Boost from the world frame into the observer frame.
+    pub boost: Boost,
+}
+
+/// Apparent geometry and per-vertex data of one object in one frame (observer frame).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ObjectFrame {
+    /// Apparent positions, observer at the origin (scene length units).
+    pub positions: Vec<DVec3>,
+    /// Doppler factor D = ν_obs/ν_emit per vertex.
+    pub doppler: Vec<f64>,
+    /// The object's clock reading at emission (scene time units).
+    pub clock: Vec<f64>,
+    /// Light travel time from emission to observation in the observer frame (scene time units);
+    /// 0 with `light_delay = false`.
+    pub light_time: Vec<f64>,
+    /// Unclamped linear sRGB radiance.
+    pub rgb_hdr: Vec<DVec3>,
+    /// Display colour: linear, in [0, 1], hue kept (see [`display_color`]).
+    pub color: Vec<DVec3>,
+}
+
+/// All objects of one frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Index of the frame in the whole scene.
+    pub index: u32,
+    /// Observer proper time (scene time units).
+    pub observer_time: f64,
+    /// One entry per scene object, in scene order.
+    pub objects: Vec<ObjectFrame>,
+}
+
+impl Frame {
+    /// Total vertices.
+    pub fn vertex_count(&self) -> usize {
+        self.objects.iter().map(|o| o.positions.len()).sum()
+    }
+}
+
+/// The default albedo of an object whose scene entry and mesh give none.
+pub const DEFAULT_ALBEDO: DVec3 = DVec3::new(0.8, 0.8, 0.8);
+
+/// Maps a linear HDR colour to a display colour in [0, 1]: negative components become 0, then if
+/// any component exceeds 1 the colour is scaled down as a whole, which keeps its hue.
+pub fn display_color(rgb: DVec3) -> DVec3 {
+    let c = rgb.max(DVec3::ZERO);
+    let m = c.max_element();
+    if m > 1.0 {
+        c / m
+    } else {
+        c
+    }
+}
+
+/// Rest-frame orientation from XYZ Euler angles in degrees: rotate about X, then Y, then Z.
+pub fn euler_xyz_deg(angles: DVec3) -> DMat3 {
+    let r = angles * (std::f64::consts::PI / 180.0);
+    DMat3::from_rotation_z(r.z) * DMat3::from_rotation_y(r.y) * DMat3::from_rotation_x(r.x)
+}
+
+/// The camera orientation in the observer frame: the rotation taking the camera's local axes
+/// (looking along −Z, +Y up — the glTF convention) to `look` and `up`.
+pub fn camera_rotation(look: DVec3, up: DVec3) -> DQuat {
+    let back = -look.normalize();
+    let right = up.cross(back).normalize();
+    let up = back.cross(right);
+    DQuat::from_mat3(&DMat3::from_cols(right, up, back)).normalize()
+}
+
+/// Everything needed to produce any frame of a scene.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// The scene.
+    pub scene: SceneDescription,
+    /// The observer.
+    pub observer: ObserverPlan,
+    /// The objects, in scene order.
+    pub objects: Vec<ObjectPlan>,
+}
+
+impl Plan {
+    /// Prepares a scene whose meshes (one per object, in order, validated) are given.
+    ///
+    /// # Panics
+    /// If `meshes.len()` differs from the number of objects (a caller bug).
+    pub fn new(scene: SceneDescription, meshes: Vec<Mesh>) -> Plan {
+        assert_eq!(meshes.len(), scene.objects.len(), "one mesh per object");
+        let o = &scene.observer;
+        let observer = ObserverPlan {
+            world_line: Inertial {
+                origin: o.position,
+                beta: o.beta,
+            },
+            boost: Boost::new(o.beta),
+        };
+        let mut objects: Vec<ObjectPlan> = scene
+            .objects
+            .iter()
+            .zip(meshes)
+            .map(|(spec, mesh)| plan_object(spec, mesh, &scene.effects, &observer))
+            .collect();
+        let reference = scene.time.observer_time(0);
+        for obj in &mut objects {
+            if obj.stages.static_relative {
+                let f = compute_object(obj, &observer, &scene.effects, scene.c, reference);
+                obj.cached = Some((reference, f));
+            }
+        }
+        Plan {
+            scene,
+            observer,
+            objects,
+        }
+    }
+
+    /// The observation event of observer proper time `tau` (scene units), internal units.
+    pub fn observation_event(&self, tau: f64) -> Event {
+        let t = self
+            .observer
+            .world_line
+            .world_time_at_proper_time(tau * self.scene.c);
+        self.observer.world_line.event(t)
+    }
+
+    /// Computes frame `k` (0-based index in the whole scene).
+    pub fn frame(&self, k: u32) -> Frame {
+        let tau = self.scene.time.observer_time(k);
+        Frame {
+            index: k,
+            observer_time: tau,
+            objects: self
+                .objects
+                .iter()
+                .map(|obj| match &obj.cached {
+                    Some((reference, f)) => {
+                        let mut f = f.clone();
+                        let advance = tau - reference;
+                        f.clock.iter_mut().for_each(|c| *c += advance);
+                        f
+                    }
+                    None => {
+                        compute_object(obj, &self.observer, &self.scene.effects, self.scene.c, tau)
+                    }
+                })
+                .collect(),
+        }
+    }
+}
+
+fn plan_object(
+    spec: &ObjectSpec,
+    mesh: Mesh,
+    effects: &Effects,
+    observer: &ObserverPlan,
+) -> ObjectPlan {
+    let rotation = euler_xyz_deg(spec.rotation_deg);
+    let beta = spec.beta;
+    let gamma = beta.lorentz_factor();
+    let contraction = effects.contraction && !beta.is_zero();
+    let dir = beta.direction();
+    let rest: Vec<DVec3> = mesh
+        .positions
+        .iter()
+        .map(|p| rotation * (*p * spec.scale))
+        .collect();
+    let offsets = rest
+        .iter()
+        .map(|r| {
+            if contraction {
+                *r - dir * (r.dot(dir) * (1.0 - 1.0 / gamma))
+            } else {
+                *r
+            }
+        })
+        .collect();
+    let clock_offsets = rest.iter().map(|r| -beta.vector().dot(*r)).collect();
+    let mut triangles = mesh.triangles;
+    if spec.scale.x * spec.scale.y * spec.scale.z < 0.0 {
+        // A mirroring scale turns the winding inside out; restore counter-clockwise.
+        triangles.iter_mut().for_each(|t| t.swap(1, 2));
+    }
+    let rgb_hdr: Vec<DVec3> = match (spec.albedo, &mesh.colors) {
+        (Some(a), _) => vec![a; rest.len()],
+        (None, Some(c)) => c.clone(),
+        (None, None) => vec![DEFAULT_ALBEDO; rest.len()],
+    };
+    let color = rgb_hdr.iter().map(|c| display_color(*c)).collect();
+    ObjectPlan {
+        name: spec.name.clone(),
+        beta,
+        gamma,
+        stages: ObjectStages {
+            contraction,
+            light_delay: effects.light_delay,
+            static_relative: beta.vector() == observer.world_line.beta.vector(),
+        },
+        origin: spec.position,
+        offsets,
+        clock_offsets,
+        triangles,
+        rgb_hdr,
+        color,
+        cached: None,
+    }
+}
+
+/// One vertex's apparent data, internal units: (position in observer frame, D, clock, light time).
+#[inline]
+fn apparent_vertex(
+    p: DVec3,
+    clock_offset: f64,
+    t_o: f64,
+    beta: Beta,
+    gamma: f64,
+    observer: &ObserverPlan,
+    light_delay: bool,
+) -> (DVec3, f64, f64, f64) {
+    let beta_o = observer.world_line.beta;
+    let dt = if light_delay {
+        retarded_offset(p, beta)
+    } else {
+        simultaneous_offset(p, beta, beta_o)
+    };
+    let d = p + beta.vector() * dt;
+    let rel = observer.boost.apply(Event::new(dt, d));
+    let dist = d.length();
+    let doppler = if dist > 0.0 {
+        let n = d / dist;
+        observer.boost.lorentz_factor() * beta_o.one_plus_dot_unit(n)
+            / (gamma * beta.one_plus_dot_unit(n))
+    } else {
+        observer.boost.lorentz_factor() / gamma
+    };
+    let light = if light_delay { rel.x.length() } else { 0.0 };
+    (rel.x, doppler, (t_o + dt) / gamma + clock_offset, light)
+}
+
+fn compute_object(
+    obj: &ObjectPlan,
+    observer: &ObserverPlan,
+    effects: &Effects,
+    c: f64,
+    tau: f64,
+) -> ObjectFrame {
+    let t_o = observer.world_line.world_time_at_proper_time(tau * c);
+    let x_o = observer.world_line.position(t_o);
+    // Offset of the object origin from the observer at the observation time.
+    let base = obj.origin + obj.beta.vector() * t_o - x_o;
+    let n = obj.offsets.len();
+    let mut out = ObjectFrame {
+        positions: vec![DVec3::ZERO; n],
+        doppler: vec![0.0; n],
+        clock: vec![0.0; n],
+        light_time: vec![0.0; n],
+        rgb_hdr: obj.rgb_hdr.clone(),
+        color: obj.color.clone(),
+    };
+    let light_delay = effects.light_delay;
+    let fill =
+        |start: usize, pos: &mut [DVec3], dop: &mut [f64], clk: &mut [f64], lt: &mut [f64]| {
+            for j in 0..pos.len() {
+                let i = start + j;
+                let (x, d, tc, l) = apparent_vertex(
+                    base + obj.offsets[i],
+                    obj.clock_offsets[i],
+                    t_o,
+                    obj.beta,
+                    obj.gamma,
+                    observer,
+                    light_delay,
+                );
+                pos[j] = x;
+                dop[j] = d;
+                clk[j] = tc / c;
+                lt[j] = l / c;
+            }
+        };
+    if n <= PARALLEL_CHUNK {
+        fill(
+            0,
+            &mut out.positions,
+            &mut out.doppler,
+            &mut out.clock,
+            &mut out.light_time,
+        );
+    } else {
+        out.positions
+            .par_chunks_mut(PARALLEL_CHUNK)
+            .zip(out.doppler.par_chunks_mut(PARALLEL_CHUNK))
+            .zip(out.clock.par_chunks_mut(PARALLEL_CHUNK))
+            .zip(out.light_time.par_chunks_mut(PARALLEL_CHUNK))
+            .enumerate()
+            .for_each(|(k, (((pos, dop), clk), lt))| fill(k * PARALLEL_CHUNK, pos, dop, clk, lt));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn camera_rotation_maps_axes() {
+        let look = DVec3::new(1.0, 0.0, -1.0).normalize();
+        let q = camera_rotation(look, DVec3::Y);
+        assert!((q * DVec3::NEG_Z - look).length() < 1e-12);
+        assert!((q * DVec3::Y - DVec3::Y).length() < 1e-12);
+    }
+
+    #[test]
+    fn display_color_keeps_hue() {
+        let c = display_color(DVec3::new(4.0, 2.0, -1.0));
+        assert_eq!(c, DVec3::new(1.0, 0.5, 0.0));
+    }
+}

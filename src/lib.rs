@@ -1,0 +1,40 @@
+//! # relexport — what the eye really sees of objects moving near the speed of light
+//!
+//! The core library: it turns a validated scene (meshes, velocities, an observer that may move)
+//! into per-frame *apparent* geometry — Lorentz-contracted, displaced by light travel time — with
+//! the Doppler factor, the object's clock reading at emission and the light travel time attached
+//! to every vertex. It does no file I/O: the `relexport-exporters` crate reads scene and mesh
+//! files and writes glTF.
+//!
+//! ## Pipeline
+//!
+//! ```text
+//! scene text ─► scene::SceneDescription (validated, with file locations)
+//!            ─► frame::Plan (per object, once: rest-frame offsets, contraction, what runs)
+//!            ─► per frame: kinematics → lightcone solve → frame::Frame (observer-frame vertices)
+//! ```
+//!
+//! ## Method
+//!
+//! C. Betts, "Fast Rendering of Relativistic Objects", J. Visual. Comput. Animat. 9, 17–31
+//! (1998): contract each object once in its rest frame, then per frame find each vertex's visual
+//! position by intersecting its world line with the observer's past light cone (a closed-form
+//! quadratic for inertial motion, solved here in a cancellation-free form), and attach the
+//! relativistic Doppler factor computed from the photon 4-momentum and the *emission* direction.
+//! A moving observer is handled by solving on the light cone in the world frame and boosting the
+//! relative emission event into the observer's rest frame with a full Lorentz boost.
+//!
+//! ## Units
+//!
+//! Internally c = 1: times are measured in scene length units (a scene time `t` becomes `c·t`).
+//! Velocities are β vectors, fractions of c, validated by [`kinematics::Beta::new`].
+//! Output times (clock readings, light travel times) are converted back to scene time units.
+
+pub mod frame;
+pub mod kinematics;
+pub mod lightcone;
+pub mod mesh;
+pub mod scene;
+
+pub use frame::{Frame, ObjectFrame, Plan};
+pub use kinematics::{Beta, Boost, Event};

@@ -1,0 +1,289 @@
+//! Builtin primitives. Every builtin fits the cube [−1, 1]³ at scale 1: a sphere of radius 1, a
+//! cube of side 2, a cylinder of radius 1 and height 2 along +Y, and a 2 × 2 plane in XZ facing
+//! +Y. The closed ones (sphere, cube, cylinder) are watertight: vertices are welded, so every
+//! edge belongs to exactly two triangles.
+
+use super::Mesh;
+use glam::DVec3;
+use std::collections::HashMap;
+use std::f64::consts::PI;
+
+/// The builtin shapes, named in scene files as `builtin:<name>`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Builtin {
+    /// UV sphere, radius 1; `segments` around, `segments / 2` rings.
+    Sphere,
+    /// Cube of side 2; each face a `segments × segments` grid.
+    Cube,
+    /// Square of side 2 in the XZ plane facing +Y; a `segments × segments` grid.
+    Plane,
+    /// Closed cylinder, radius 1, height 2 along Y; `segments` around.
+    Cylinder,
+}
+
+/// A builtin resolution out of range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("builtin:{name} needs segments in {min}..={max}, got {got}")]
+pub struct BuiltinError {
+    /// The builtin's name.
+    pub name: &'static str,
+    /// Smallest allowed value.
+    pub min: u32,
+    /// Largest allowed value.
+    pub max: u32,
+    /// The value given.
+    pub got: u32,
+}
+
+impl Builtin {
+    /// All builtins with their scene-file names.
+    pub const ALL: [(&'static str, Builtin); 4] = [
+        ("sphere", Builtin::Sphere),
+        ("cube", Builtin::Cube),
+        ("plane", Builtin::Plane),
+        ("cylinder", Builtin::Cylinder),
+    ];
+
+    /// Parses the part after `builtin:`.
+    pub fn from_name(name: &str) -> Option<Builtin> {
+        Self::ALL.iter().find(|(n, _)| *n == name).map(|(_, b)| *b)
+    }
+
+    /// The scene-file name.
+    pub fn name(self) -> &'static str {
+        Self::ALL.iter().find(|(_, b)| *b == self).unwrap().0
+    }
+
+    /// The resolution used when a scene does not give `segments`.
+    pub fn default_segments(self) -> u32 {
+        match self {
+            Builtin::Sphere | Builtin::Cylinder => 32,
+            Builtin::Cube | Builtin::Plane => 1,
+        }
+    }
+
+    fn segment_range(self) -> (u32, u32) {
+        match self {
+            Builtin::Sphere | Builtin::Cylinder => (3, 4096),
+            Builtin::Cube | Builtin::Plane => (1, 2048),
+        }
+    }
+
+    /// Checks `segments` against the builtin's range without building anything.
+    ///
+    /// # Errors
+    /// `segments` outside the range.
+    pub fn mesh_check(self, segments: u32) -> Result<(), BuiltinError> {
+        let (min, max) = self.segment_range();
+        if (min..=max).contains(&segments) {
+            Ok(())
+        } else {
+            Err(BuiltinError {
+                name: self.name(),
+                min,
+                max,
+                got: segments,
+            })
+        }
+    }
+
+    /// Builds the mesh.
+    ///
+    /// # Errors
+    /// `segments` outside the builtin's range (3..=4096 around for sphere and cylinder,
+    /// 1..=2048 per side for cube and plane).
+    pub fn mesh(self, segments: u32) -> Result<Mesh, BuiltinError> {
+        self.mesh_check(segments)?;
+        let mut w = Welder::default();
+        let n = segments as usize;
+        match self {
+            Builtin::Sphere => sphere(&mut w, n),
+            Builtin::Cube => cube(&mut w, n),
+            Builtin::Plane => plane(&mut w, n),
+            Builtin::Cylinder => cylinder(&mut w, n),
+        }
+        Ok(w.mesh)
+    }
+}
+
+/// Collects triangles given by corner positions, welding bit-identical positions into one vertex
+/// and orienting each triangle so its normal points along `outward(centroid)`.
+#[derive(Default)]
+struct Welder {
+    mesh: Mesh,
+    index: HashMap<[u64; 3], u32>,
+}
+
+impl Welder {
+    fn vertex(&mut self, p: DVec3) -> u32 {
+        // +0.0 turns −0.0 into 0.0 so that both weld.
+        let p = p + DVec3::ZERO;
+        let key = p.to_array().map(f64::to_bits);
+        let next = self.mesh.positions.len() as u32;
+        *self.index.entry(key).or_insert_with(|| {
+            self.mesh.positions.push(p);
+            next
+        })
+    }
+
+    fn triangle(&mut self, a: DVec3, b: DVec3, c: DVec3, outward: DVec3) {
+        let ids = [self.vertex(a), self.vertex(b), self.vertex(c)];
+        if ids[0] == ids[1] || ids[1] == ids[2] || ids[0] == ids[2] {
+            return;
+        }
+        let n = (b - a).cross(c - a);
+        if n.dot(outward) >= 0.0 {
+            self.mesh.triangles.push(ids);
+        } else {
+            self.mesh.triangles.push([ids[0], ids[2], ids[1]]);
+        }
+    }
+
+    fn quad(&mut self, q: [DVec3; 4], outward: DVec3) {
+        self.triangle(q[0], q[1], q[2], outward);
+        self.triangle(q[0], q[2], q[3], outward);
+    }
+}
+
+fn sphere(w: &mut Welder, segments: usize) {
+    let rings = (segments / 2).max(2);
+    let point = |i: usize, j: usize| -> DVec3 {
+        if i == 0 {
+            return DVec3::Y;
+        }
+        if i == rings {
+            return -DVec3::Y;
+        }
+        let theta = PI * i as f64 / rings as f64;
+        let phi = 2.0 * PI * (j % segments) as f64 / segments as f64;
+        DVec3::new(
+            theta.sin() * phi.cos(),
+            theta.cos(),
+            -theta.sin() * phi.sin(),
+        )
+    };
+    for i in 0..rings {
+        for j in 0..segments {
+            let q = [
+                point(i, j),
+                point(i + 1, j),
+                point(i + 1, j + 1),
+                point(i, j + 1),
+            ];
+            let centre = (q[0] + q[1] + q[2] + q[3]) / 4.0;
+            w.quad(q, centre);
+        }
+    }
+}
+
+fn grid(n: usize, k: usize) -> f64 {
+    -1.0 + 2.0 * k as f64 / n as f64
+}
+
+fn cube(w: &mut Welder, n: usize) {
+    // Each face: fixed axis `a` at ±1, grid over the other two axes.
+    for axis in 0..3 {
+        for sign in [-1.0, 1.0] {
+            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+            let mut outward = DVec3::ZERO;
+            outward[axis] = sign;
+            for i in 0..n {
+                for j in 0..n {
+                    let corner = |di: usize, dj: usize| {
+                        let mut p = DVec3::ZERO;
+                        p[axis] = sign;
+                        p[u] = grid(n, i + di);
+                        p[v] = grid(n, j + dj);
+                        p
+                    };
+                    w.quad(
+                        [corner(0, 0), corner(1, 0), corner(1, 1), corner(0, 1)],
+                        outward,
+                    );
+                }
+            }
+        }
+    }
+}
+
+fn plane(w: &mut Welder, n: usize) {
+    for i in 0..n {
+        for j in 0..n {
+            let corner = |di: usize, dj: usize| DVec3::new(grid(n, i + di), 0.0, grid(n, j + dj));
+            w.quad(
+                [corner(0, 0), corner(1, 0), corner(1, 1), corner(0, 1)],
+                DVec3::Y,
+            );
+        }
+    }
+}
+
+fn cylinder(w: &mut Welder, segments: usize) {
+    let rim = |j: usize, y: f64| {
+        let phi = 2.0 * PI * (j % segments) as f64 / segments as f64;
+        DVec3::new(phi.cos(), y, -phi.sin())
+    };
+    for j in 0..segments {
+        let q = [rim(j, -1.0), rim(j + 1, -1.0), rim(j + 1, 1.0), rim(j, 1.0)];
+        let out = (q[0] + q[1]) * DVec3::new(1.0, 0.0, 1.0);
+        w.quad(q, out);
+        w.triangle(DVec3::Y, rim(j, 1.0), rim(j + 1, 1.0), DVec3::Y);
+        w.triangle(-DVec3::Y, rim(j, -1.0), rim(j + 1, -1.0), -DVec3::Y);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::HashMap;
+
+    fn edge_uses(m: &Mesh) -> HashMap<(u32, u32), (u32, u32)> {
+        // (forward uses, backward uses) per undirected edge.
+        let mut e: HashMap<(u32, u32), (u32, u32)> = HashMap::new();
+        for t in &m.triangles {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                let entry = e.entry((a.min(b), a.max(b))).or_default();
+                if a < b {
+                    entry.0 += 1
+                } else {
+                    entry.1 += 1
+                }
+            }
+        }
+        e
+    }
+
+    #[test]
+    fn closed_builtins_are_watertight_and_consistently_wound() {
+        for (b, s) in [
+            (Builtin::Sphere, 3),
+            (Builtin::Sphere, 32),
+            (Builtin::Cube, 1),
+            (Builtin::Cube, 5),
+            (Builtin::Cylinder, 7),
+        ] {
+            let m = b.mesh(s).unwrap();
+            for (edge, uses) in edge_uses(&m) {
+                assert_eq!(uses, (1, 1), "{b:?}/{s}: edge {edge:?}");
+            }
+            // Euler characteristic of a sphere.
+            let e = edge_uses(&m).len() as i64;
+            assert_eq!(
+                m.positions.len() as i64 - e + m.triangles.len() as i64,
+                2,
+                "{b:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn plane_faces_up() {
+        let m = Builtin::Plane.mesh(3).unwrap();
+        assert_eq!(m.triangles.len(), 18);
+        for t in &m.triangles {
+            let [a, b, c] = t.map(|i| m.positions[i as usize]);
+            assert!((b - a).cross(c - a).y > 0.0);
+        }
+    }
+}

@@ -1,0 +1,314 @@
+//! Indexed triangle meshes in an object's rest frame: validation, builtin primitives, and the
+//! triangulation of non-convex polygons.
+//!
+//! Meshes know nothing of motion. Vertex positions are f64 rest-frame coordinates; triangles are
+//! counter-clockwise seen from outside (glTF winding). Vertices are shared between faces, so an
+//! edge is identified by its two vertex indices and a closed surface has every edge in exactly two
+//! triangles.
+//!
+//! Polygons with more than three corners are triangulated with a constrained Delaunay
+//! triangulation (spade) in the polygon's own plane, found by Newell's method (M. E. Newell,
+//! via Sutherland, Sproull & Schumacker 1974), so non-convex faces come out right — a fan
+//! triangulation would not.
+
+mod builtin;
+
+pub use builtin::{Builtin, BuiltinError};
+
+use glam::DVec3;
+
+/// Index of a vertex in a [`Mesh`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct VertexId(pub u32);
+
+/// An indexed triangle mesh in rest-frame coordinates.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Mesh {
+    /// Vertex positions.
+    pub positions: Vec<DVec3>,
+    /// Optional per-vertex linear RGB colour (from the mesh file); same length as `positions`.
+    pub colors: Option<Vec<DVec3>>,
+    /// Triangles as vertex indices, counter-clockwise from outside.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// Why a mesh was rejected by [`Mesh::validate`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MeshError {
+    /// The mesh has no triangles (before or after dropping degenerate ones).
+    #[error("mesh is empty: it has no (non-degenerate) triangles")]
+    Empty,
+    /// A vertex coordinate is NaN or infinite.
+    #[error("vertex {index} has a non-finite coordinate {position:?}")]
+    NonFiniteVertex {
+        /// The vertex index.
+        index: usize,
+        /// Its position.
+        position: [f64; 3],
+    },
+    /// A triangle refers to a vertex that does not exist.
+    #[error("triangle {triangle} refers to vertex {vertex}, but the mesh has {count} vertices")]
+    IndexOutOfRange {
+        /// The triangle index.
+        triangle: usize,
+        /// The bad vertex index.
+        vertex: u32,
+        /// The number of vertices.
+        count: usize,
+    },
+    /// The colour array length differs from the vertex count.
+    #[error("mesh has {colors} vertex colours for {positions} vertices")]
+    ColorCount {
+        /// Number of colours.
+        colors: usize,
+        /// Number of positions.
+        positions: usize,
+    },
+}
+
+/// What [`Mesh::validate`] changed.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct MeshReport {
+    /// Triangles dropped because they have zero area or repeat a vertex.
+    pub dropped_degenerate: usize,
+}
+
+impl Mesh {
+    /// Number of vertices.
+    pub fn vertex_count(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// Checks the mesh and drops degenerate triangles (repeated vertex, or area so small that the
+    /// triangle's normal is not defined in f64: |cross| ≤ 1e-24 · (longest edge)²).
+    ///
+    /// # Errors
+    /// Non-finite vertices, out-of-range indices, a colour array of the wrong length, or no
+    /// triangle left.
+    pub fn validate(&mut self) -> Result<MeshReport, MeshError> {
+        if let Some((index, p)) = self
+            .positions
+            .iter()
+            .enumerate()
+            .find(|(_, p)| !p.is_finite())
+        {
+            return Err(MeshError::NonFiniteVertex {
+                index,
+                position: p.to_array(),
+            });
+        }
+        if let Some(c) = &self.colors {
+            if c.len() != self.positions.len() {
+                return Err(MeshError::ColorCount {
+                    colors: c.len(),
+                    positions: self.positions.len(),
+                });
+            }
+        }
+        let count = self.positions.len();
+        for (triangle, t) in self.triangles.iter().enumerate() {
+            if let Some(&vertex) = t.iter().find(|&&v| v as usize >= count) {
+                return Err(MeshError::IndexOutOfRange {
+                    triangle,
+                    vertex,
+                    count,
+                });
+            }
+        }
+        let before = self.triangles.len();
+        let positions = &self.positions;
+        self.triangles.retain(|t| !is_degenerate(positions, t));
+        let report = MeshReport {
+            dropped_degenerate: before - self.triangles.len(),
+        };
+        if self.triangles.is_empty() {
+            return Err(MeshError::Empty);
+        }
+        Ok(report)
+    }
+
+    /// Applies `f` to every position.
+    pub fn transform_positions(&mut self, f: impl Fn(DVec3) -> DVec3) {
+        for p in &mut self.positions {
+            *p = f(*p);
+        }
+    }
+
+    /// Appends another mesh (indices shifted). Colours are kept only when both have them, or
+    /// filled with `fill` for the side that lacks them.
+    pub fn append(&mut self, other: &Mesh, fill: DVec3) {
+        let offset = self.positions.len() as u32;
+        match (&mut self.colors, &other.colors) {
+            (None, None) => {}
+            (Some(c), Some(o)) => c.extend_from_slice(o),
+            (Some(c), None) => c.extend(std::iter::repeat_n(fill, other.positions.len())),
+            (None, Some(o)) => {
+                let mut c = vec![fill; self.positions.len()];
+                c.extend_from_slice(o);
+                self.colors = Some(c);
+            }
+        }
+        self.positions.extend_from_slice(&other.positions);
+        self.triangles.extend(
+            other
+                .triangles
+                .iter()
+                .map(|t| [t[0] + offset, t[1] + offset, t[2] + offset]),
+        );
+    }
+}
+
+fn is_degenerate(positions: &[DVec3], t: &[u32; 3]) -> bool {
+    if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+        return true;
+    }
+    let [a, b, c] = t.map(|i| positions[i as usize]);
+    let (e0, e1, e2) = (b - a, c - b, a - c);
+    let longest = e0
+        .length_squared()
+        .max(e1.length_squared())
+        .max(e2.length_squared());
+    let cross = e0.cross(-e2).length();
+    longest == 0.0 || cross.is_nan() || cross <= 1e-24 * longest
+}
+
+/// Newell's polygon normal (not normalised); robust for non-planar and non-convex polygons.
+pub fn newell_normal(points: &[DVec3]) -> DVec3 {
+    let mut n = DVec3::ZERO;
+    for (i, a) in points.iter().enumerate() {
+        let b = points[(i + 1) % points.len()];
+        n += DVec3::new(
+            (a.y - b.y) * (a.z + b.z),
+            (a.z - b.z) * (a.x + b.x),
+            (a.x - b.x) * (a.y + b.y),
+        );
+    }
+    n
+}
+
+/// Triangulates a simple polygon (corners in order, counter-clockwise around its normal) with a
+/// constrained Delaunay triangulation in its best-fit plane. Returns triangles as indices into
+/// `points`, wound like the polygon, or `None` when the polygon is degenerate or self-intersecting.
+pub fn triangulate_polygon(points: &[DVec3]) -> Option<Vec<[usize; 3]>> {
+    use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+    let n = points.len();
+    if n < 3 {
+        return None;
+    }
+    if n == 3 {
+        return Some(vec![[0, 1, 2]]);
+    }
+    let normal = newell_normal(points);
+    if !normal.is_finite() || normal.length_squared() == 0.0 {
+        return None;
+    }
+    let w = normal.normalize();
+    let u = w.any_orthonormal_vector();
+    let v = w.cross(u);
+    let flat: Vec<Point2<f64>> = points
+        .iter()
+        .map(|p| Point2::new(p.dot(u), p.dot(v)))
+        .collect();
+    let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
+    let mut handles = Vec::with_capacity(n);
+    // Map from spade's vertex index back to the polygon corner (first corner wins on duplicates).
+    let mut corner_of = vec![usize::MAX; n];
+    for (i, p) in flat.iter().enumerate() {
+        let h = cdt.insert(*p).ok()?;
+        if corner_of[h.index()] == usize::MAX {
+            corner_of[h.index()] = i;
+        }
+        handles.push(h);
+    }
+    for i in 0..n {
+        let (a, b) = (handles[i], handles[(i + 1) % n]);
+        if a == b {
+            continue;
+        }
+        if !cdt.can_add_constraint(a, b) {
+            return None;
+        }
+        cdt.add_constraint(a, b);
+    }
+    let mut out = Vec::new();
+    for face in cdt.inner_faces() {
+        let vs = face.vertices();
+        let c = vs.iter().fold((0.0, 0.0), |acc, h| {
+            (acc.0 + h.position().x, acc.1 + h.position().y)
+        });
+        let centroid = (c.0 / 3.0, c.1 / 3.0);
+        if point_in_polygon(centroid, &flat) {
+            // Spade's faces are counter-clockwise in (u, v); u × v = w keeps the polygon winding.
+            out.push(vs.map(|h| corner_of[h.fix().index()]));
+        }
+    }
+    if out.is_empty() {
+        None
+    } else {
+        Some(out)
+    }
+}
+
+fn point_in_polygon(p: (f64, f64), poly: &[spade::Point2<f64>]) -> bool {
+    let mut inside = false;
+    let n = poly.len();
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        if (a.y > p.1) != (b.y > p.1) {
+            let x = a.x + (p.1 - a.y) / (b.y - a.y) * (b.x - a.x);
+            if p.0 < x {
+                inside = !inside;
+            }
+        }
+    }
+    inside
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn non_convex_polygon_is_covered_exactly() {
+        // An L shape: area 3 (unit squares), non-convex at (1, 1).
+        let pts: Vec<DVec3> = [
+            (0.0, 0.0),
+            (2.0, 0.0),
+            (2.0, 1.0),
+            (1.0, 1.0),
+            (1.0, 2.0),
+            (0.0, 2.0),
+        ]
+        .iter()
+        .map(|&(x, y)| DVec3::new(x, y, 0.0))
+        .collect();
+        let tris = triangulate_polygon(&pts).unwrap();
+        assert_eq!(tris.len(), 4);
+        let area: f64 = tris
+            .iter()
+            .map(|t| {
+                let n = (pts[t[1]] - pts[t[0]]).cross(pts[t[2]] - pts[t[0]]);
+                assert!(n.z > 0.0, "winding kept");
+                n.z / 2.0
+            })
+            .sum();
+        assert!((area - 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn degenerate_triangles_are_dropped_and_counted() {
+        let mut m = Mesh {
+            positions: vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::X * 2.0],
+            colors: None,
+            triangles: vec![[0, 1, 2], [0, 1, 3], [0, 0, 2]],
+        };
+        let r = m.validate().unwrap();
+        assert_eq!(r.dropped_degenerate, 2);
+        assert_eq!(m.triangles, vec![[0, 1, 2]]);
+    }
+}

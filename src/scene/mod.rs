@@ -1,0 +1,660 @@
+//! The scene file: a TOML description of objects, their motion and the observer, parsed and
+//! validated at the boundary into a [`SceneDescription`].
+//!
+//! Every error carries the location it comes from ([`FileLoc`]: file, line, column), in the
+//! manner of pbrt-v4's `FileLoc`: malformed TOML, unknown keys, non-finite numbers, |β| ≥ 1,
+//! duplicate object names, empty time ranges, bad camera settings. This module reads no files: the
+//! caller hands it the text and the name to report.
+//!
+//! The format (keys and meanings) is documented in the README; units: lengths in any unit, `c`
+//! in scene length per scene time, velocities as fractions of c.
+
+use crate::kinematics::{Beta, BetaError};
+use crate::mesh::Builtin;
+use glam::DVec3;
+use serde::Deserialize;
+use std::fmt;
+use toml::Spanned;
+
+/// A position in a scene file (1-based line and column).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FileLoc {
+    /// The file name as given by the caller.
+    pub file: String,
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column (in characters).
+    pub column: usize,
+}
+
+impl fmt::Display for FileLoc {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}:{}", self.file, self.line, self.column)
+    }
+}
+
+/// What kind of problem a [`SceneError`] reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SceneErrorKind {
+    /// Malformed TOML, an unknown key, or a value of the wrong type.
+    Syntax,
+    /// NaN or infinity where a finite number is needed.
+    NonFinite,
+    /// A velocity at or above the speed of light.
+    NotSubluminal,
+    /// A value outside its allowed range (frames = 0, end < start, fov, resolution, …).
+    OutOfRange,
+    /// Two objects with the same name.
+    DuplicateName,
+    /// A `mesh` value that is not a builtin or a supported file type.
+    BadMesh,
+}
+
+/// A scene-file error with its location.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneError {
+    /// What went wrong, in general.
+    pub kind: SceneErrorKind,
+    /// Where, when known.
+    pub location: Option<FileLoc>,
+    /// The message, naming the key, object and value at fault.
+    pub message: String,
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match &self.location {
+            Some(loc) => write!(f, "{loc}: {}", self.message),
+            None => write!(f, "{}", self.message),
+        }
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+/// Which physical effects the scene calls for. Each defaults to `true`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Effects {
+    /// Lorentz contraction of moving objects. Off: objects keep their rest shape in the world
+    /// frame (a non-physical teaching mode).
+    pub contraction: bool,
+    /// Light travel time. Off: the observer sees the simultaneous (measured) picture in its own
+    /// frame.
+    pub light_delay: bool,
+    /// Doppler shift of colour.
+    pub doppler: bool,
+    /// Searchlight (D⁵ radiance) scaling.
+    pub searchlight: bool,
+    /// Aberration of the illumination in each object's rest frame.
+    pub illumination_aberration: bool,
+}
+
+impl Effects {
+    /// Everything on.
+    pub const ALL: Effects = Effects {
+        contraction: true,
+        light_delay: true,
+        doppler: true,
+        searchlight: true,
+        illumination_aberration: true,
+    };
+}
+
+impl Default for Effects {
+    fn default() -> Self {
+        Effects::ALL
+    }
+}
+
+/// The frame times.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimeSpec {
+    /// Observer proper time of frame 0 (scene time units).
+    pub start: f64,
+    /// Observer proper time of the last frame.
+    pub end: f64,
+    /// Number of frames, ≥ 1.
+    pub frames: u32,
+    /// Playback rate for renderers (frames per second of playback). Default value: 24.
+    pub fps: f64,
+}
+
+impl TimeSpec {
+    /// Observer proper time of frame `k`: start + k (end − start)/(frames − 1).
+    pub fn observer_time(&self, k: u32) -> f64 {
+        if self.frames <= 1 {
+            self.start
+        } else {
+            self.start + (self.end - self.start) * f64::from(k) / f64::from(self.frames - 1)
+        }
+    }
+}
+
+/// The observer and its camera.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObserverSpec {
+    /// World position at world time 0 (its clock reads 0 there).
+    pub position: DVec3,
+    /// World-frame velocity.
+    pub beta: Beta,
+    /// Viewing direction inside the observer frame (unit).
+    pub look: DVec3,
+    /// Up direction (unit, orthogonal to `look`).
+    pub up: DVec3,
+    /// Vertical field of view in degrees, in (0, 180).
+    pub fov_deg: f64,
+    /// Image size in pixels (width, height), both ≥ 1.
+    pub resolution: [u32; 2],
+}
+
+/// Where an object's mesh comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MeshSource {
+    /// `builtin:<name>`.
+    Builtin {
+        /// The shape.
+        shape: Builtin,
+        /// Its resolution.
+        segments: u32,
+    },
+    /// A path to an .obj, .gltf or .glb file, relative to the scene file.
+    File(String),
+}
+
+/// One object of the scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectSpec {
+    /// Unique name; becomes the glTF node name.
+    pub name: String,
+    /// Mesh source.
+    pub mesh: MeshSource,
+    /// Rest-frame scale per axis (non-zero).
+    pub scale: DVec3,
+    /// Rest-frame orientation, XYZ Euler angles in degrees (rotate about X, then Y, then Z).
+    pub rotation_deg: DVec3,
+    /// World position of the object origin at world time 0.
+    pub position: DVec3,
+    /// World-frame velocity.
+    pub beta: Beta,
+    /// Linear RGB albedo; `None` uses the mesh file's colours or a neutral grey.
+    pub albedo: Option<DVec3>,
+    /// Where the object's table starts in the scene file.
+    pub location: FileLoc,
+}
+
+/// A parsed, validated scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneDescription {
+    /// Scene name.
+    pub name: String,
+    /// Speed of light in scene length per scene time. Default value: 1.
+    pub c: f64,
+    /// Frame times.
+    pub time: TimeSpec,
+    /// The observer.
+    pub observer: ObserverSpec,
+    /// Effects called for.
+    pub effects: Effects,
+    /// Objects, in file order.
+    pub objects: Vec<ObjectSpec>,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Raw (as written) structures.
+
+type F = Spanned<f64>;
+type V3 = Spanned<[f64; 3]>;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScene {
+    name: Option<String>,
+    c: Option<F>,
+    time: Option<RawTime>,
+    observer: Option<RawObserver>,
+    effects: Option<Effects>,
+    #[serde(rename = "object", default)]
+    objects: Vec<Spanned<RawObject>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTime {
+    start: Option<F>,
+    end: Option<F>,
+    frames: Option<Spanned<i64>>,
+    fps: Option<F>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawObserver {
+    position: Option<V3>,
+    velocity: Option<V3>,
+    look: Option<V3>,
+    up: Option<V3>,
+    fov_deg: Option<F>,
+    resolution: Option<Spanned<[i64; 2]>>,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum RawScale {
+    Uniform(f64),
+    PerAxis([f64; 3]),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawObject {
+    name: Spanned<String>,
+    mesh: Spanned<String>,
+    segments: Option<Spanned<i64>>,
+    scale: Option<Spanned<RawScale>>,
+    rotation_deg: Option<V3>,
+    position: Option<V3>,
+    velocity: Option<V3>,
+    albedo: Option<V3>,
+}
+
+struct Ctx<'a> {
+    text: &'a str,
+    file: &'a str,
+}
+
+impl Ctx<'_> {
+    fn loc(&self, offset: usize) -> FileLoc {
+        let offset = offset.min(self.text.len());
+        let before = &self.text[..offset];
+        let line = before.matches('\n').count() + 1;
+        let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+        FileLoc {
+            file: self.file.to_string(),
+            line,
+            column: before[line_start..].chars().count() + 1,
+        }
+    }
+
+    fn err<T>(
+        &self,
+        kind: SceneErrorKind,
+        offset: usize,
+        message: String,
+    ) -> Result<T, SceneError> {
+        Err(SceneError {
+            kind,
+            location: Some(self.loc(offset)),
+            message,
+        })
+    }
+
+    fn finite(&self, v: &F, what: &str) -> Result<f64, SceneError> {
+        let x = *v.get_ref();
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            self.err(
+                SceneErrorKind::NonFinite,
+                v.span().start,
+                format!("{what} must be a finite number, got {x}"),
+            )
+        }
+    }
+
+    fn vec3(&self, v: &V3, what: &str) -> Result<DVec3, SceneError> {
+        let a = *v.get_ref();
+        if a.iter().all(|x| x.is_finite()) {
+            Ok(DVec3::from_array(a))
+        } else {
+            self.err(
+                SceneErrorKind::NonFinite,
+                v.span().start,
+                format!("{what} must be finite, got {a:?}"),
+            )
+        }
+    }
+
+    fn opt_vec3(&self, v: &Option<V3>, what: &str, default: DVec3) -> Result<DVec3, SceneError> {
+        v.as_ref().map_or(Ok(default), |v| self.vec3(v, what))
+    }
+
+    fn beta(&self, v: &Option<V3>, owner: &str) -> Result<Beta, SceneError> {
+        let Some(v) = v else { return Ok(Beta::ZERO) };
+        let b = self.vec3(v, &format!("{owner}: velocity"))?;
+        Beta::new(b).or_else(|e| match e {
+            BetaError::NotSubluminal { speed } => self.err(
+                SceneErrorKind::NotSubluminal,
+                v.span().start,
+                format!(
+                    "{owner}: velocity {:?} has speed |β| = {speed}, which is not below the speed \
+                     of light (velocities are fractions of c and need |β| < 1)",
+                    b.to_array()
+                ),
+            ),
+            BetaError::NotFinite(a) => self.err(
+                SceneErrorKind::NonFinite,
+                v.span().start,
+                format!("{owner}: velocity must be finite, got {a:?}"),
+            ),
+        })
+    }
+}
+
+/// Parses and validates scene text. `file` is the name used in error locations.
+///
+/// # Errors
+/// The first problem found, with its location.
+pub fn parse(text: &str, file: &str) -> Result<SceneDescription, SceneError> {
+    let ctx = Ctx { text, file };
+    let raw: RawScene = toml::from_str(text).map_err(|e| SceneError {
+        kind: SceneErrorKind::Syntax,
+        location: e.span().map(|s| ctx.loc(s.start)),
+        message: e.message().trim_end().to_string(),
+    })?;
+
+    let c = match &raw.c {
+        Some(c) => {
+            let v = ctx.finite(c, "c")?;
+            if v <= 0.0 {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    c.span().start,
+                    format!("c (the speed of light) must be positive, got {v}"),
+                );
+            }
+            v
+        }
+        None => 1.0,
+    };
+
+    let time = parse_time(&ctx, raw.time.as_ref())?;
+    let observer = parse_observer(&ctx, raw.observer.as_ref())?;
+
+    let mut objects: Vec<ObjectSpec> = Vec::with_capacity(raw.objects.len());
+    for o in &raw.objects {
+        let spec = parse_object(&ctx, o)?;
+        if objects.iter().any(|p| p.name == spec.name) {
+            return ctx.err(
+                SceneErrorKind::DuplicateName,
+                o.get_ref().name.span().start,
+                format!(
+                    "duplicate object name \"{}\" (object names must be unique: they become glTF node names)",
+                    spec.name
+                ),
+            );
+        }
+        objects.push(spec);
+    }
+    if objects.is_empty() {
+        return Err(SceneError {
+            kind: SceneErrorKind::OutOfRange,
+            location: None,
+            message: format!("{file}: the scene has no [[object]]"),
+        });
+    }
+
+    Ok(SceneDescription {
+        name: raw.name.unwrap_or_else(|| "untitled".to_string()),
+        c,
+        time,
+        observer,
+        effects: raw.effects.unwrap_or_default(),
+        objects,
+    })
+}
+
+fn parse_time(ctx: &Ctx<'_>, t: Option<&RawTime>) -> Result<TimeSpec, SceneError> {
+    let Some(t) = t else {
+        return Ok(TimeSpec {
+            start: 0.0,
+            end: 0.0,
+            frames: 1,
+            fps: 24.0,
+        });
+    };
+    let start = t
+        .start
+        .as_ref()
+        .map_or(Ok(0.0), |v| ctx.finite(v, "time.start"))?;
+    let end = t
+        .end
+        .as_ref()
+        .map_or(Ok(start), |v| ctx.finite(v, "time.end"))?;
+    if end < start {
+        let at = t.end.as_ref().map_or(0, |v| v.span().start);
+        return ctx.err(
+            SceneErrorKind::OutOfRange,
+            at,
+            format!("time.end = {end} is before time.start = {start}"),
+        );
+    }
+    let frames = match &t.frames {
+        Some(f) => {
+            let n = *f.get_ref();
+            if !(1..=10_000_000).contains(&n) {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    f.span().start,
+                    format!("time.frames must be between 1 and 10000000, got {n}"),
+                );
+            }
+            n as u32
+        }
+        None => 1,
+    };
+    let fps = match &t.fps {
+        Some(f) => {
+            let v = ctx.finite(f, "time.fps")?;
+            if v <= 0.0 {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    f.span().start,
+                    format!("time.fps must be positive, got {v}"),
+                );
+            }
+            v
+        }
+        None => 24.0,
+    };
+    Ok(TimeSpec {
+        start,
+        end,
+        frames,
+        fps,
+    })
+}
+
+fn parse_observer(ctx: &Ctx<'_>, o: Option<&RawObserver>) -> Result<ObserverSpec, SceneError> {
+    let default = ObserverSpec {
+        position: DVec3::ZERO,
+        beta: Beta::ZERO,
+        look: DVec3::NEG_Z,
+        up: DVec3::Y,
+        fov_deg: 60.0,
+        resolution: [1280, 720],
+    };
+    let Some(o) = o else { return Ok(default) };
+    let position = ctx.opt_vec3(&o.position, "observer.position", DVec3::ZERO)?;
+    let beta = ctx.beta(&o.velocity, "observer")?;
+    let look = ctx.opt_vec3(&o.look, "observer.look", DVec3::NEG_Z)?;
+    let up = ctx.opt_vec3(&o.up, "observer.up", DVec3::Y)?;
+    let look_at = o.look.as_ref().map_or(0, |v| v.span().start);
+    if look.length() == 0.0 {
+        return ctx.err(
+            SceneErrorKind::OutOfRange,
+            look_at,
+            "observer.look must be a non-zero vector".to_string(),
+        );
+    }
+    let look = look.normalize();
+    let up_ortho = up - look * up.dot(look);
+    if up.length() == 0.0 || up_ortho.length() <= 1e-9 * up.length() {
+        let at = o.up.as_ref().map_or(look_at, |v| v.span().start);
+        return ctx.err(
+            SceneErrorKind::OutOfRange,
+            at,
+            format!(
+                "observer.up {:?} must be non-zero and not parallel to observer.look {:?}",
+                up.to_array(),
+                look.to_array()
+            ),
+        );
+    }
+    let fov_deg = match &o.fov_deg {
+        Some(f) => {
+            let v = ctx.finite(f, "observer.fov_deg")?;
+            if !(v > 0.0 && v < 180.0) {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    f.span().start,
+                    format!("observer.fov_deg must be in (0, 180) degrees, got {v}"),
+                );
+            }
+            v
+        }
+        None => default.fov_deg,
+    };
+    let resolution = match &o.resolution {
+        Some(r) => {
+            let [w, h] = *r.get_ref();
+            if !(1..=65_536).contains(&w) || !(1..=65_536).contains(&h) {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    r.span().start,
+                    format!(
+                        "observer.resolution must be two sizes in 1..=65536 pixels, got [{w}, {h}]"
+                    ),
+                );
+            }
+            [w as u32, h as u32]
+        }
+        None => default.resolution,
+    };
+    Ok(ObserverSpec {
+        position,
+        beta,
+        look,
+        up: up_ortho.normalize(),
+        fov_deg,
+        resolution,
+    })
+}
+
+fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>) -> Result<ObjectSpec, SceneError> {
+    let location = ctx.loc(o.span().start);
+    let o = o.get_ref();
+    let name = o.name.get_ref().trim().to_string();
+    if name.is_empty() {
+        return ctx.err(
+            SceneErrorKind::OutOfRange,
+            o.name.span().start,
+            "object name must not be empty".to_string(),
+        );
+    }
+    let owner = format!("object \"{name}\"");
+    let mesh_text = o.mesh.get_ref().trim();
+    let mesh = if let Some(b) = mesh_text.strip_prefix("builtin:") {
+        let Some(shape) = Builtin::from_name(b) else {
+            let names: Vec<&str> = Builtin::ALL.iter().map(|(n, _)| *n).collect();
+            return ctx.err(
+                SceneErrorKind::BadMesh,
+                o.mesh.span().start,
+                format!(
+                    "{owner}: unknown builtin mesh \"{mesh_text}\" (builtins: {})",
+                    names.join(", ")
+                ),
+            );
+        };
+        let segments = match &o.segments {
+            Some(s) => {
+                let n = *s.get_ref();
+                let n = u32::try_from(n).unwrap_or(0);
+                if let Err(e) = shape.mesh_check(n) {
+                    return ctx.err(
+                        SceneErrorKind::OutOfRange,
+                        s.span().start,
+                        format!("{owner}: {e}"),
+                    );
+                }
+                n
+            }
+            None => shape.default_segments(),
+        };
+        MeshSource::Builtin { shape, segments }
+    } else {
+        let lower = mesh_text.to_ascii_lowercase();
+        if !(lower.ends_with(".obj") || lower.ends_with(".gltf") || lower.ends_with(".glb")) {
+            return ctx.err(
+                SceneErrorKind::BadMesh,
+                o.mesh.span().start,
+                format!(
+                    "{owner}: mesh \"{mesh_text}\" is neither builtin:<shape> nor an .obj, .gltf \
+                     or .glb file"
+                ),
+            );
+        }
+        if let Some(s) = &o.segments {
+            return ctx.err(
+                SceneErrorKind::BadMesh,
+                s.span().start,
+                format!("{owner}: segments applies only to builtin meshes"),
+            );
+        }
+        MeshSource::File(mesh_text.to_string())
+    };
+    let scale = match &o.scale {
+        Some(s) => {
+            let v = match s.get_ref() {
+                RawScale::Uniform(x) => DVec3::splat(*x),
+                RawScale::PerAxis(a) => DVec3::from_array(*a),
+            };
+            if !v.is_finite() || v.x == 0.0 || v.y == 0.0 || v.z == 0.0 {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    s.span().start,
+                    format!(
+                        "{owner}: scale must be finite and non-zero, got {:?}",
+                        v.to_array()
+                    ),
+                );
+            }
+            v
+        }
+        None => DVec3::ONE,
+    };
+    let rotation_deg = ctx.opt_vec3(
+        &o.rotation_deg,
+        &format!("{owner}: rotation_deg"),
+        DVec3::ZERO,
+    )?;
+    let position = ctx.opt_vec3(&o.position, &format!("{owner}: position"), DVec3::ZERO)?;
+    let beta = ctx.beta(&o.velocity, &owner)?;
+    let albedo = match &o.albedo {
+        Some(a) => {
+            let v = ctx.vec3(a, &format!("{owner}: albedo"))?;
+            if v.min_element() < 0.0 {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    a.span().start,
+                    format!(
+                        "{owner}: albedo must not be negative, got {:?}",
+                        v.to_array()
+                    ),
+                );
+            }
+            Some(v)
+        }
+        None => None,
+    };
+    Ok(ObjectSpec {
+        name,
+        mesh,
+        scale,
+        rotation_deg,
+        position,
+        beta,
+        albedo,
+        location,
+    })
+}

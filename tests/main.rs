@@ -1,0 +1,1 @@
+//! The integration tests: physics against closed forms and published values, and the CLI end to end.
