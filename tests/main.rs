@@ -1,1 +1,7 @@
-//! The integration tests: physics against closed forms and published values, and the CLI end to end.
+//! The integration tests (one binary): physics against closed forms and published values, the
+//! scene format's errors, and the `relexport` command end to end.
+
+mod cli;
+mod common;
+mod physics;
+mod scene_errors;
