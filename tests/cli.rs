@@ -1,1 +1,340 @@
+//! The `relexport` command end to end: export, read back, validate, determinism, shards.
 
+use crate::common::*;
+use relexport_exporters::export::load_scene;
+use relexport_exporters::manifest::Manifest;
+use std::path::{Path, PathBuf};
+
+fn export(scene: &Path, out: &Path, extra: &[&str]) {
+    let o = relexport()
+        .arg("export")
+        .arg(scene)
+        .arg("-o")
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "export {} failed:\n{}",
+        scene.display(),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+fn manifest(dir: &Path) -> Manifest {
+    serde_json::from_slice(&std::fs::read(dir.join("sequence.json")).unwrap()).unwrap()
+}
+
+fn example(name: &str) -> PathBuf {
+    repo().join("examples").join(name)
+}
+
+/// Reads a float VEC3 accessor back into f32 triples.
+fn read_vec3(doc: &gltf::Gltf, accessor: &gltf::Accessor) -> Vec<[f32; 3]> {
+    assert_eq!(accessor.data_type(), gltf::accessor::DataType::F32);
+    assert_eq!(accessor.dimensions(), gltf::accessor::Dimensions::Vec3);
+    let view = accessor.view().unwrap();
+    let blob = doc.blob.as_ref().unwrap();
+    let start = view.offset() + accessor.offset();
+    (0..accessor.count())
+        .map(|i| {
+            let b = &blob[start + 12 * i..start + 12 * i + 12];
+            [0, 1, 2].map(|k| f32::from_le_bytes(b[4 * k..4 * k + 4].try_into().unwrap()))
+        })
+        .collect()
+}
+
+#[test]
+fn export_reads_back_with_the_right_names_counts_and_values() {
+    let scene = example("plate2_two_ships.toml");
+    let out = scratch("readback");
+    export(&scene, &out, &["--frames", "0..12", "--quiet"]);
+    let m = manifest(&out);
+    assert_eq!(m.format, "relexport-sequence");
+    assert_eq!(m.version, 1);
+    assert_eq!(m.scene, "two ships");
+    assert_eq!(m.frame_count, 241);
+    assert_eq!(m.frames.len(), 13);
+    assert_eq!(m.camera.fov_deg, 60.0);
+    assert_eq!(m.camera.resolution, [1280, 720]);
+    let loaded = load_scene(&scene).unwrap();
+    let plan = &loaded.plan;
+    for entry in &m.frames {
+        assert_eq!(entry.file, format!("frame_{:05}.glb", entry.index));
+        assert!((entry.observer_time - plan.scene.time.observer_time(entry.index)).abs() < 1e-12);
+        let bytes = std::fs::read(out.join(&entry.file)).unwrap();
+        let doc = gltf::Gltf::from_slice(&bytes).unwrap();
+        assert!(doc.extensions_used().any(|e| e == "KHR_materials_unlit"));
+        assert_eq!(doc.extensions_required().count(), 0);
+        let names: Vec<String> = doc.nodes().map(|n| n.name().unwrap().to_string()).collect();
+        assert_eq!(names, ["front ship", "rear ship", "observer"]);
+        let frame = plan.frame(entry.index);
+        let mut vertices = 0;
+        let mut triangles = 0;
+        for (node, (obj, data)) in doc.nodes().zip(plan.objects.iter().zip(&frame.objects)) {
+            let extras: serde_json::Value =
+                serde_json::from_str(node.extras().as_ref().unwrap().get()).unwrap();
+            assert!((extras["gamma"].as_f64().unwrap() - obj.gamma).abs() < 1e-12);
+            assert_eq!(extras["beta"][2].as_f64().unwrap(), obj.beta.vector().z);
+            assert_eq!(
+                node.transform().matrix(),
+                gltf::scene::Transform::Decomposed {
+                    translation: [0.0; 3],
+                    rotation: [0.0, 0.0, 0.0, 1.0],
+                    scale: [1.0; 3],
+                }
+                .matrix()
+            );
+            let prim = node.mesh().unwrap().primitives().next().unwrap();
+            assert!(prim.material().unlit());
+            let attr = |name: &str| {
+                prim.attributes()
+                    .find(|(s, _)| s.to_string() == name)
+                    .unwrap_or_else(|| panic!("no {name}"))
+                    .1
+            };
+            let pos_acc = attr("POSITION");
+            let pos = read_vec3(&doc, &pos_acc);
+            let col = read_vec3(&doc, &attr("COLOR_0"));
+            let hdr = read_vec3(&doc, &attr("_RGB_HDR"));
+            let rel = read_vec3(&doc, &attr("_RELATIVITY"));
+            assert_eq!(pos.len(), obj.vertex_count());
+            for i in 0..pos.len() {
+                assert_eq!(pos[i], data.positions[i].to_array().map(|x| x as f32));
+                assert_eq!(hdr[i], data.rgb_hdr[i].to_array().map(|x| x as f32));
+                assert!(col[i].iter().all(|c| (0.0..=1.0).contains(c)));
+                assert_eq!(
+                    rel[i],
+                    [
+                        data.doppler[i] as f32,
+                        data.clock[i] as f32,
+                        data.light_time[i] as f32
+                    ]
+                );
+                assert!(rel[i][0] > 0.0 && rel[i][2] > 0.0);
+            }
+            // POSITION bounds are the exact f32 extremes.
+            let lo: Vec<f32> = (0..3)
+                .map(|k| pos.iter().map(|p| p[k]).fold(f32::INFINITY, f32::min))
+                .collect();
+            let hi: Vec<f32> = (0..3)
+                .map(|k| pos.iter().map(|p| p[k]).fold(f32::NEG_INFINITY, f32::max))
+                .collect();
+            let bounds = pos_acc.min().unwrap();
+            assert_eq!(
+                bounds
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|v| v.as_f64().unwrap() as f32)
+                    .collect::<Vec<_>>(),
+                lo
+            );
+            let bounds = pos_acc.max().unwrap();
+            assert_eq!(
+                bounds
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|v| v.as_f64().unwrap() as f32)
+                    .collect::<Vec<_>>(),
+                hi
+            );
+            vertices += pos.len();
+            triangles += prim.indices().unwrap().count() / 3;
+        }
+        assert_eq!(entry.vertices, vertices);
+        assert_eq!(entry.triangles, triangles);
+        let camera_node = doc.nodes().last().unwrap();
+        let cam = camera_node.camera().unwrap();
+        match cam.projection() {
+            gltf::camera::Projection::Perspective(p) => {
+                assert!((p.yfov() - 60f32.to_radians()).abs() < 1e-6);
+                assert!((p.aspect_ratio().unwrap() - 1280.0 / 720.0).abs() < 1e-6);
+            }
+            _ => panic!("perspective camera expected"),
+        }
+    }
+    // Nothing half-written is left behind.
+    for e in std::fs::read_dir(&out).unwrap() {
+        let name = e.unwrap().file_name().into_string().unwrap();
+        assert!(!name.ends_with(".tmp"), "{name}");
+    }
+}
+
+fn validator_modules() -> PathBuf {
+    let p = std::env::var_os("RELEXPORT_NODE_MODULES")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            PathBuf::from(std::env::var_os("HOME").unwrap())
+                .join(".cache/relexport/node/node_modules")
+        });
+    assert!(
+        p.join("gltf-validator").exists(),
+        "the Khronos glTF-Validator is not installed at {}: run scripts/setup.sh",
+        p.display()
+    );
+    p
+}
+
+#[test]
+fn every_bundled_example_passes_gltf_validator() {
+    let modules = validator_modules();
+    let mut files = Vec::new();
+    for scene in std::fs::read_dir(repo().join("examples")).unwrap() {
+        let scene = scene.unwrap().path();
+        if scene.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        let loaded = load_scene(&scene).unwrap();
+        let last = loaded.plan.scene.time.frames - 1;
+        let out = scratch("validate");
+        for k in [0, last / 2, last] {
+            export(&scene, &out, &["--frames", &k.to_string(), "--quiet"]);
+            files.push(out.join(format!("frame_{k:05}.glb")));
+        }
+    }
+    assert!(files.len() >= 15, "all five examples exported");
+    let o = std::process::Command::new("node")
+        .arg(repo().join("scripts/validate_gltf.mjs"))
+        .args(&files)
+        .env("RELEXPORT_NODE_MODULES", &modules)
+        .output()
+        .expect("node runs (scripts/setup.sh installs it)");
+    let report = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "glTF-Validator found errors:\n{report}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(
+        report.matches(": 0 errors").count(),
+        files.len(),
+        "{report}"
+    );
+}
+
+#[test]
+fn validator_really_rejects_a_broken_file() {
+    // The validation test means something only if the validator fails bad files.
+    let modules = validator_modules();
+    let out = scratch("broken");
+    export(
+        &example("terrell_cube.toml"),
+        &out,
+        &["--frames", "0", "--quiet"],
+    );
+    let path = out.join("frame_00000.glb");
+    let mut bytes = std::fs::read(&path).unwrap();
+    // Corrupt the JSON chunk: the first accessor's count becomes all nines (same length, so the
+    // chunk stays well-formed), larger than its buffer view holds.
+    let text = String::from_utf8_lossy(&bytes[20..]).into_owned();
+    let mut at = text.find("\"count\":").unwrap() + 20 + 8;
+    let before = bytes.clone();
+    while bytes[at].is_ascii_digit() {
+        bytes[at] = b'9';
+        at += 1;
+    }
+    assert_ne!(before, bytes, "the count changed");
+    std::fs::write(&path, &bytes).unwrap();
+    let o = std::process::Command::new("node")
+        .arg(repo().join("scripts/validate_gltf.mjs"))
+        .arg(&path)
+        .env("RELEXPORT_NODE_MODULES", &modules)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+}
+
+#[test]
+fn re_export_is_byte_identical_whatever_the_thread_count() {
+    let scene = example("plate6_board.toml");
+    let (a, b) = (scratch("det-a"), scratch("det-b"));
+    export(&scene, &a, &["--frames", "0..7", "--jobs", "1", "--quiet"]);
+    export(&scene, &b, &["--frames", "0..7", "--jobs", "2", "--quiet"]);
+    let mut names: Vec<_> = std::fs::read_dir(&a)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    names.sort();
+    assert_eq!(names.len(), 9);
+    for n in names {
+        assert_eq!(
+            std::fs::read(a.join(&n)).unwrap(),
+            std::fs::read(b.join(&n)).unwrap(),
+            "{n:?}"
+        );
+    }
+}
+
+#[test]
+fn shards_merge_into_one_sequence() {
+    let dir = scratch("shards");
+    let scene = dir.join("s.toml");
+    std::fs::write(
+        &scene,
+        "name = \"shards\"\n[time]\nend = 9.0\nframes = 10\n[[object]]\nname = \"a\"\nmesh = \"builtin:sphere\"\nposition = [0.0, 0.0, -5.0]\nvelocity = [0.5, 0.0, 0.0]\n",
+    )
+    .unwrap();
+    let (whole, sharded) = (dir.join("whole"), dir.join("sharded"));
+    export(&scene, &whole, &["--quiet"]);
+    export(&scene, &sharded, &["--frames", "5..9", "--quiet"]);
+    assert_eq!(manifest(&sharded).frames.len(), 5);
+    export(&scene, &sharded, &["--frames", "0..=4", "--quiet"]);
+    assert_eq!(
+        std::fs::read(whole.join("sequence.json")).unwrap(),
+        std::fs::read(sharded.join("sequence.json")).unwrap()
+    );
+    for k in 0..10 {
+        let f = format!("frame_{k:05}.glb");
+        assert_eq!(
+            std::fs::read(whole.join(&f)).unwrap(),
+            std::fs::read(sharded.join(&f)).unwrap()
+        );
+    }
+}
+
+#[test]
+fn check_prints_the_plan() {
+    let o = relexport()
+        .arg("check")
+        .arg(example("plate4_city.toml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("scene \"city at 0.9c\""), "{text}");
+    assert!(text.contains("γ = 2.294157"), "observer γ at 0.9c: {text}");
+    assert!(text.contains("\"block 0L\""));
+    assert!(text.contains("light-cone solve"));
+    let dir = scratch("check");
+    let scene = dir.join("s.toml");
+    std::fs::write(
+        &scene,
+        "[observer]\nvelocity = [0.5, 0.0, 0.0]\n[[object]]\nname = \"rider\"\nmesh = \"builtin:cube\"\nvelocity = [0.5, 0.0, 0.0]\n",
+    )
+    .unwrap();
+    let o = relexport().arg("check").arg(&scene).output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("static relative to observer: geometry computed once"),
+        "{text}"
+    );
+}
+
+#[test]
+fn help_lists_the_commands() {
+    let o = relexport().arg("--help").output().unwrap();
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("export") && text.contains("check"), "{text}");
+    let o = relexport().args(["export", "--help"]).output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("--frames") && text.contains("--jobs") && text.contains("--quiet"));
+}

@@ -1,1 +1,335 @@
+//! Bad input: every case gets a clear error naming what is wrong, exit status 1 (never a panic),
+//! and no output folder.
 
+use crate::common::*;
+use std::path::Path;
+
+const GOOD_OBJECT: &str = "[[object]]\nname = \"ship\"\nmesh = \"builtin:cube\"\n";
+
+struct Outcome {
+    code: Option<i32>,
+    stderr: String,
+    output_exists: bool,
+}
+
+fn run_scene(name: &str, text: &str, files: &[(&str, &[u8])]) -> Outcome {
+    let dir = scratch(name);
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, text).unwrap();
+    for (f, bytes) in files {
+        std::fs::write(dir.join(f), bytes).unwrap();
+    }
+    let out = dir.join("out");
+    let o = relexport()
+        .arg("export")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&out)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    Outcome {
+        code: o.status.code(),
+        stderr: String::from_utf8_lossy(&o.stderr).into_owned(),
+        output_exists: Path::new(&out).exists(),
+    }
+}
+
+fn expect_error(name: &str, text: &str, files: &[(&str, &[u8])], needles: &[&str]) {
+    let o = run_scene(name, text, files);
+    assert_eq!(
+        o.code,
+        Some(1),
+        "{name}: exit status, stderr:\n{}",
+        o.stderr
+    );
+    assert!(
+        !o.stderr.contains("panicked"),
+        "{name}: panicked:\n{}",
+        o.stderr
+    );
+    for n in needles {
+        assert!(
+            o.stderr.contains(n),
+            "{name}: stderr lacks {n:?}:\n{}",
+            o.stderr
+        );
+    }
+    assert!(!o.output_exists, "{name}: output folder was created");
+}
+
+#[test]
+fn faster_than_light_object_is_named_with_its_speed() {
+    let text =
+        "[[object]]\nname = \"rocket\"\nmesh = \"builtin:sphere\"\nvelocity = [0.6, 0.8, 0.0]\n";
+    expect_error(
+        "ftl",
+        text,
+        &[],
+        &[
+            "scene.toml:4:",
+            "object \"rocket\"",
+            "|β| = 1",
+            "below the speed of light",
+        ],
+    );
+    let text =
+        "[[object]]\nname = \"rocket\"\nmesh = \"builtin:sphere\"\nvelocity = [1.5, 0.0, 0.0]\n";
+    expect_error("ftl2", text, &[], &["object \"rocket\"", "|β| = 1.5"]);
+}
+
+#[test]
+fn faster_than_light_observer() {
+    let text = format!("[observer]\nvelocity = [0.0, 0.0, -1.0]\n{GOOD_OBJECT}");
+    expect_error(
+        "ftl-observer",
+        &text,
+        &[],
+        &["scene.toml:2:", "observer", "|β| = 1"],
+    );
+}
+
+#[test]
+fn non_finite_numbers_anywhere() {
+    let cases: &[(&str, &str, &str)] = &[
+        ("c = inf\n", "scene.toml:1:", "c must be a finite number"),
+        ("[time]\nstart = nan\n", "scene.toml:2:", "time.start"),
+        ("[time]\nend = inf\n", "scene.toml:2:", "time.end"),
+        (
+            "[observer]\nposition = [0.0, nan, 0.0]\n",
+            "scene.toml:2:",
+            "observer.position",
+        ),
+        (
+            "[observer]\nfov_deg = nan\n",
+            "scene.toml:2:",
+            "observer.fov_deg",
+        ),
+        (
+            "[observer]\nlook = [0.0, 0.0, -inf]\n",
+            "scene.toml:2:",
+            "observer.look",
+        ),
+    ];
+    for (i, (head, loc, what)) in cases.iter().enumerate() {
+        let text = format!("{head}{GOOD_OBJECT}");
+        expect_error(&format!("nonfinite{i}"), &text, &[], &[loc, what, "finite"]);
+    }
+    let text = "[[object]]\nname = \"ship\"\nmesh = \"builtin:cube\"\nposition = [1.0, nan, 0.0]\n";
+    expect_error(
+        "nonfinite-obj",
+        text,
+        &[],
+        &["scene.toml:4:", "object \"ship\": position", "finite"],
+    );
+    let text = "[[object]]\nname = \"ship\"\nmesh = \"builtin:cube\"\nvelocity = [nan, 0.0, 0.0]\n";
+    expect_error(
+        "nonfinite-vel",
+        text,
+        &[],
+        &["scene.toml:4:", "object \"ship\": velocity", "finite"],
+    );
+    let text = "[[object]]\nname = \"ship\"\nmesh = \"builtin:cube\"\nscale = inf\n";
+    expect_error("nonfinite-scale", text, &[], &["scene.toml:4:", "scale"]);
+}
+
+#[test]
+fn unknown_keys_name_the_key_line_and_column() {
+    let text = "[[object]]\nname = \"ship\"\nmesh = \"builtin:cube\"\n  colour = [1.0, 0.0, 0.0]\n";
+    expect_error(
+        "unknown",
+        text,
+        &[],
+        &["scene.toml:4:3", "unknown field `colour`"],
+    );
+    let text = format!("[observer]\nfov = 60.0\n{GOOD_OBJECT}");
+    expect_error(
+        "unknown2",
+        &text,
+        &[],
+        &["scene.toml:2:1", "unknown field `fov`"],
+    );
+    let text = format!("[effect]\ndoppler = false\n{GOOD_OBJECT}");
+    expect_error(
+        "unknown3",
+        &text,
+        &[],
+        &["scene.toml:1:", "unknown field `effect`"],
+    );
+}
+
+#[test]
+fn malformed_toml_gives_line_and_column() {
+    let text = format!("name = \"x\"\n[time]\nframes = \n{GOOD_OBJECT}");
+    expect_error("malformed", &text, &[], &["scene.toml:3:"]);
+    let text = format!("[observer]\nposition = [0.0, 0.0\n{GOOD_OBJECT}");
+    expect_error(
+        "malformed2",
+        &text,
+        &[],
+        &["scene.toml:3:1", "missing comma"],
+    );
+    let text = format!("[time]\nframes = \"many\"\n{GOOD_OBJECT}");
+    expect_error(
+        "wrongtype",
+        &text,
+        &[],
+        &["scene.toml:2:10", "invalid type: string \"many\""],
+    );
+}
+
+#[test]
+fn missing_and_unreadable_mesh_files_name_the_path() {
+    let text = "[[object]]\nname = \"ship\"\nmesh = \"nowhere/ship.obj\"\n";
+    expect_error(
+        "missing",
+        text,
+        &[],
+        &["object \"ship\"", "nowhere/ship.obj", "cannot read"],
+    );
+    let text = "[[object]]\nname = \"ship\"\nmesh = \"broken.glb\"\n";
+    expect_error(
+        "broken-glb",
+        text,
+        &[("broken.glb", b"glTF\x02\x00\x00\x00garbage")],
+        &["broken.glb", "not a valid glTF"],
+    );
+    let text = "[[object]]\nname = \"ship\"\nmesh = \"ship.stl\"\n";
+    expect_error("stl", text, &[], &["scene.toml:3:", "ship.stl", ".obj"]);
+    let text = "[[object]]\nname = \"ship\"\nmesh = \"builtin:teapot\"\n";
+    expect_error(
+        "teapot",
+        text,
+        &[],
+        &["scene.toml:3:", "builtin:teapot", "sphere"],
+    );
+}
+
+#[test]
+fn empty_and_non_finite_meshes() {
+    let text = "[[object]]\nname = \"ghost\"\nmesh = \"empty.obj\"\n";
+    expect_error(
+        "empty",
+        text,
+        &[("empty.obj", b"v 0 0 0\nv 1 0 0\n")],
+        &["object \"ghost\"", "empty.obj", "empty"],
+    );
+    let text = "[[object]]\nname = \"nan\"\nmesh = \"nan.obj\"\n";
+    expect_error(
+        "nan-obj",
+        text,
+        &[("nan.obj", b"v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n")],
+        &["object \"nan\"", "nan.obj", "vertex 1", "non-finite"],
+    );
+    let text = "[[object]]\nname = \"flat\"\nmesh = \"flat.obj\"\n";
+    expect_error(
+        "all-degenerate",
+        text,
+        &[("flat.obj", b"v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n")],
+        &["object \"flat\"", "empty"],
+    );
+}
+
+#[test]
+fn degenerate_triangles_are_dropped_with_a_warning_count() {
+    let text = "[[object]]\nname = \"tri\"\nmesh = \"tri.obj\"\n";
+    let obj = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nf 1 2 3\nf 1 2 4\nf 1 1 3\n";
+    let o = run_scene("degenerate", text, &[("tri.obj", obj)]);
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    assert!(
+        o.stderr.contains("dropped 2 degenerate triangle(s)"),
+        "{}",
+        o.stderr
+    );
+    assert!(o.output_exists);
+}
+
+#[test]
+fn duplicate_names_and_bad_ranges() {
+    let text = format!("{GOOD_OBJECT}{GOOD_OBJECT}");
+    expect_error(
+        "duplicate",
+        &text,
+        &[],
+        &["scene.toml:5:", "duplicate object name \"ship\""],
+    );
+    let cases: &[(&str, &str)] = &[
+        ("[time]\nframes = 0\n", "time.frames"),
+        ("[time]\nframes = -3\n", "time.frames"),
+        (
+            "[time]\nstart = 5.0\nend = 1.0\n",
+            "time.end = 1 is before time.start = 5",
+        ),
+        ("[observer]\nfov_deg = 0.0\n", "(0, 180)"),
+        ("[observer]\nfov_deg = 180.0\n", "(0, 180)"),
+        ("[observer]\nresolution = [0, 720]\n", "observer.resolution"),
+        (
+            "[observer]\nresolution = [1280, 0]\n",
+            "observer.resolution",
+        ),
+        ("c = 0.0\n", "c (the speed of light) must be positive"),
+        ("[observer]\nlook = [0.0, 0.0, 0.0]\n", "observer.look"),
+        ("[observer]\nup = [0.0, 0.0, -2.0]\n", "not parallel"),
+        ("[time]\nfps = 0.0\n", "time.fps"),
+    ];
+    for (i, (head, needle)) in cases.iter().enumerate() {
+        let text = format!("{head}{GOOD_OBJECT}");
+        expect_error(&format!("range{i}"), &text, &[], &["scene.toml:", needle]);
+    }
+    expect_error(
+        "no-objects",
+        "name = \"nothing\"\n",
+        &[],
+        &["no [[object]]"],
+    );
+    let text = "[[object]]\nname = \"s\"\nmesh = \"builtin:sphere\"\nsegments = 2\n";
+    expect_error(
+        "segments",
+        text,
+        &[],
+        &["scene.toml:4:", "segments in 3..=4096"],
+    );
+    let text = "[[object]]\nname = \"s\"\nmesh = \"builtin:cube\"\nalbedo = [0.5, -0.1, 0.2]\n";
+    expect_error(
+        "albedo",
+        text,
+        &[],
+        &["scene.toml:4:", "albedo must not be negative"],
+    );
+}
+
+#[test]
+fn bad_command_line_arguments() {
+    let dir = scratch("args");
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, format!("[time]\nframes = 5\n{GOOD_OBJECT}")).unwrap();
+    let out = dir.join("out");
+    for args in [
+        vec!["--frames", "3..9"],
+        vec!["--frames", "4..2"],
+        vec!["--frames", "x"],
+        vec!["--jobs", "0"],
+    ] {
+        let o = relexport()
+            .arg("export")
+            .arg(&scene)
+            .arg("-o")
+            .arg(&out)
+            .args(&args)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(args[0]), "{args:?}: {err}");
+        assert!(!out.exists(), "{args:?}");
+    }
+    let o = relexport()
+        .arg("export")
+        .arg(dir.join("absent.toml"))
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("absent.toml"));
+}

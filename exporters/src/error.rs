@@ -7,15 +7,15 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum ExportError {
     /// The scene file is invalid (the error carries file, line and column).
-    #[error("{0}")]
+    #[error(transparent)]
     Scene(#[from] SceneError),
     /// A file could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// The file.
         path: PathBuf,
         /// The underlying error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// A mesh file is missing, unreadable or invalid.
     #[error("object \"{object}\": mesh {path}: {message}")]
@@ -51,7 +51,7 @@ impl ExportError {
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> ExportError {
         ExportError::Io {
             path: path.into(),
-            source,
+            error: source,
         }
     }
 }
