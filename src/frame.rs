@@ -168,6 +168,8 @@ pub struct Plan {
     pub observer: ObserverPlan,
     /// The objects, in scene order.
     pub objects: Vec<ObjectPlan>,
+    /// The rest-frame meshes the plan was made from.
+    meshes: Vec<Mesh>,
 }
 
 impl Plan {
@@ -188,8 +190,8 @@ impl Plan {
         let mut objects: Vec<ObjectPlan> = scene
             .objects
             .iter()
-            .zip(meshes)
-            .map(|(spec, mesh)| plan_object(spec, mesh, &scene.effects, &observer))
+            .zip(&meshes)
+            .map(|(spec, mesh)| plan_object(spec, mesh.clone(), &scene.effects, &observer))
             .collect();
         let reference = scene.time.observer_time(0);
         for obj in &mut objects {
@@ -202,7 +204,13 @@ impl Plan {
             scene,
             observer,
             objects,
+            meshes,
         }
+    }
+
+    /// The rest-frame meshes the plan was made from, one per object.
+    pub fn meshes(&self) -> Vec<Mesh> {
+        self.meshes.clone()
     }
 
     /// The observation event of observer proper time `tau` (scene units), internal units.

@@ -34,6 +34,7 @@ pub mod frame;
 pub mod kinematics;
 pub mod lightcone;
 pub mod mesh;
+pub mod raster;
 pub mod scene;
 
 pub use frame::{Frame, ObjectFrame, Plan};

@@ -10,5 +10,6 @@ pub mod export;
 pub mod gltf_writer;
 pub mod manifest;
 pub mod mesh_import;
+pub mod preview;
 
 pub use error::ExportError;

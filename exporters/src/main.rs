@@ -4,6 +4,7 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use relexport_exporters::export::{export, load_scene, parse_frame_range, LoadedScene};
+use relexport_exporters::preview::{rest_plan, save, PreviewOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -41,6 +42,44 @@ enum Command {
         #[arg(short, long)]
         quiet: bool,
     },
+    /// Render preview images of what `export` writes, with the built-in rasterizer.
+    ///
+    /// One frame to a file (`--frame K -o out.png`), a range to a folder (`--frames A..B -o DIR`),
+    /// or an animated GIF (`--gif out.gif`, all frames unless `--frames` says otherwise).
+    Preview {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Output: an image file (.png or .exr) with --frame, a folder with --frames.
+        #[arg(short, long, value_name = "PATH", required_unless_present = "gif")]
+        output: Option<PathBuf>,
+        /// The frame to render. Default: 0.
+        #[arg(long, value_name = "K", conflicts_with = "frames")]
+        frame: Option<u32>,
+        /// Frames to render: A..B (inclusive) or a single K.
+        #[arg(long, value_name = "A..B")]
+        frames: Option<String>,
+        /// Write an animated GIF of the frames (played at the scene's fps).
+        #[arg(long, value_name = "FILE")]
+        gif: Option<PathBuf>,
+        /// Linear EXR instead of PNG for a folder of frames.
+        #[arg(long)]
+        exr: bool,
+        /// Put the rest view (contraction and light delay off) left of the relativistic view.
+        #[arg(long)]
+        side_by_side: bool,
+        /// Image size WxH instead of the scene's resolution (same field of view).
+        #[arg(long, value_name = "WxH")]
+        size: Option<String>,
+        /// Multiplies radiance before display encoding.
+        #[arg(long, default_value_t = 1.0)]
+        exposure: f64,
+        /// Worker threads. Default: one per core.
+        #[arg(long, value_name = "N")]
+        jobs: Option<usize>,
+        /// No progress bar and no summary.
+        #[arg(short, long)]
+        quiet: bool,
+    },
     /// Validate a scene and print the plan: objects, γ, and the stages that run per object.
     Check {
         /// The scene file (TOML).
@@ -65,8 +104,174 @@ fn warn_all(scene: &LoadedScene) {
     }
 }
 
+fn parse_size(text: &str) -> anyhow::Result<[u32; 2]> {
+    let bad = || {
+        anyhow::anyhow!("--size {text}: expected WxH with both sizes in 1..=16384, e.g. 640x360")
+    };
+    let (w, h) = text.split_once(['x', 'X']).ok_or_else(bad)?;
+    let (w, h): (u32, u32) = (
+        w.trim().parse().map_err(|_| bad())?,
+        h.trim().parse().map_err(|_| bad())?,
+    );
+    if !(1..=16384).contains(&w) || !(1..=16384).contains(&h) {
+        return Err(bad());
+    }
+    Ok([w, h])
+}
+
+fn progress(quiet: bool, count: u64, what: &str) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::with_draw_target(Some(count), ProgressDrawTarget::stderr());
+    b.set_style(
+        ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{pos}}/{{len}} {what}  {{elapsed}} (eta {{eta}})"
+        ))
+        .expect("valid template"),
+    );
+    b
+}
+
+fn pool(jobs: Option<usize>) -> anyhow::Result<rayon::ThreadPool> {
+    if jobs == Some(0) {
+        anyhow::bail!("--jobs must be at least 1");
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.unwrap_or(0))
+        .build()
+        .context("cannot start worker threads")
+}
+
+#[allow(clippy::too_many_arguments)]
+fn preview(
+    scene: PathBuf,
+    output: Option<PathBuf>,
+    frame: Option<u32>,
+    frames: Option<String>,
+    gif: Option<PathBuf>,
+    exr: bool,
+    options: PreviewOptions,
+    quiet: bool,
+) -> anyhow::Result<()> {
+    use rayon::prelude::*;
+    let loaded = load_scene(&scene)?;
+    warn_all(&loaded);
+    let plan = &loaded.plan;
+    let total = plan.scene.time.frames;
+    if !(options.exposure.is_finite() && options.exposure > 0.0) {
+        anyhow::bail!(
+            "--exposure must be a positive number, got {}",
+            options.exposure
+        );
+    }
+    if let Some(k) = frame {
+        if k >= total {
+            anyhow::bail!("--frame {k}: the scene has frames 0..{}", total - 1);
+        }
+    }
+    let rest = options.side_by_side.then(|| rest_plan(plan));
+    let range = match &frames {
+        Some(f) => Some(parse_frame_range(f, total)?),
+        None => None,
+    };
+    if let Some(path) = &gif {
+        let (a, b) = range.unwrap_or((0, total - 1));
+        let bar = progress(quiet, u64::from(b - a + 1), "frames");
+        let images: Vec<_> = (a..=b)
+            .into_par_iter()
+            .map(|k| {
+                let img = relexport_exporters::preview::render(plan, rest.as_ref(), k, &options);
+                bar.inc(1);
+                img
+            })
+            .collect();
+        bar.set_message("encoding GIF");
+        let bytes = relexport_exporters::preview::encode_gif(
+            &images,
+            options.exposure,
+            plan.scene.time.fps,
+        );
+        bar.finish_and_clear();
+        relexport_exporters::export::write_atomic(path, &bytes)?;
+        if !quiet {
+            eprintln!("wrote {} ({} frames)", path.display(), images.len());
+        }
+    }
+    let Some(output) = output else { return Ok(()) };
+    match range {
+        Some((a, b)) if gif.is_none() || frame.is_none() => {
+            if output.extension().is_some_and(|e| e == "png" || e == "exr") {
+                anyhow::bail!(
+                    "-o {}: with --frames the output is a folder (frames are written as frame_NNNNN.png)",
+                    output.display()
+                );
+            }
+            std::fs::create_dir_all(&output)
+                .with_context(|| format!("cannot create {}", output.display()))?;
+            let ext = if exr { "exr" } else { "png" };
+            let bar = progress(quiet, u64::from(b - a + 1), "frames");
+            (a..=b).into_par_iter().try_for_each(|k| {
+                let img = relexport_exporters::preview::render(plan, rest.as_ref(), k, &options);
+                save(
+                    &output.join(format!("frame_{k:05}.{ext}")),
+                    &img,
+                    options.exposure,
+                )?;
+                bar.inc(1);
+                Ok::<(), relexport_exporters::ExportError>(())
+            })?;
+            bar.finish_and_clear();
+            if !quiet {
+                eprintln!("wrote {} frame(s) to {}", b - a + 1, output.display());
+            }
+        }
+        _ => {
+            let k = frame.unwrap_or(0);
+            let img = relexport_exporters::preview::render(plan, rest.as_ref(), k, &options);
+            let path = if exr && output.extension().is_none_or(|e| e != "exr") {
+                output.with_extension("exr")
+            } else {
+                output
+            };
+            save(&path, &img, options.exposure)?;
+            if !quiet {
+                eprintln!(
+                    "wrote {} (frame {k}, {}×{}, {} pixels covered)",
+                    path.display(),
+                    img.width,
+                    img.height,
+                    img.covered()
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Preview {
+            scene,
+            output,
+            frame,
+            frames,
+            gif,
+            exr,
+            side_by_side,
+            size,
+            exposure,
+            jobs,
+            quiet,
+        } => {
+            let size = size.as_deref().map(parse_size).transpose()?;
+            let options = PreviewOptions {
+                size,
+                exposure,
+                side_by_side,
+            };
+            pool(jobs)?.install(|| preview(scene, output, frame, frames, gif, exr, options, quiet))
+        }
         Command::Check { scene } => {
             let loaded = load_scene(&scene)?;
             warn_all(&loaded);
@@ -83,9 +288,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             jobs,
             quiet,
         } => {
-            if jobs == Some(0) {
-                anyhow::bail!("--jobs must be at least 1");
-            }
+            let pool = pool(jobs)?;
             let loaded = load_scene(&scene)?;
             warn_all(&loaded);
             let total = loaded.plan.scene.time.frames;
@@ -94,22 +297,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 None => (0, total - 1),
             };
             let count = u64::from(range.1 - range.0 + 1);
-            let bar = if quiet {
-                ProgressBar::hidden()
-            } else {
-                let b = ProgressBar::with_draw_target(Some(count), ProgressDrawTarget::stderr());
-                b.set_style(
-                    ProgressStyle::with_template(
-                        "{bar:40} {pos}/{len} frames  {elapsed} (eta {eta})",
-                    )
-                    .expect("valid template"),
-                );
-                b
-            };
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(jobs.unwrap_or(0))
-                .build()
-                .context("cannot start worker threads")?;
+            let bar = progress(quiet, count, "frames");
             let summary = pool.install(|| export(&loaded, &output, range, &|| bar.inc(1)))?;
             bar.finish_and_clear();
             if !quiet {

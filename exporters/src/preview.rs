@@ -1,0 +1,149 @@
+//! Preview images: the frames `export` would write, drawn by the core rasterizer
+//! ([`relexport::raster`]) and saved as PNG (8-bit sRGB), EXR (linear float) or an animated GIF.
+
+use crate::export::write_atomic;
+use crate::ExportError;
+use image::codecs::gif::{GifEncoder, Repeat};
+use image::{Delay, Frame as GifFrame, ImageFormat, Rgb32FImage, RgbImage, RgbaImage};
+use relexport::raster::{self, Camera, DrawMesh, Image};
+use relexport::{Frame, Plan};
+use std::io::Cursor;
+use std::path::Path;
+
+/// Background of previews (linear RGB).
+pub const BACKGROUND: [f32; 3] = [0.0, 0.0, 0.0];
+
+/// What to draw and how.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreviewOptions {
+    /// Image size; `None` uses the scene's resolution. Default value: `None`.
+    pub size: Option<[u32; 2]>,
+    /// Multiplies linear radiance before display encoding. Default value: 1.
+    pub exposure: f64,
+    /// Draw the rest view (contraction and light delay off) to the left of the relativistic
+    /// view, with the same camera. Default value: false.
+    pub side_by_side: bool,
+}
+
+impl PreviewOptions {
+    /// The defaults.
+    pub const DEFAULT: PreviewOptions = PreviewOptions {
+        size: None,
+        exposure: 1.0,
+        side_by_side: false,
+    };
+}
+
+impl Default for PreviewOptions {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// Rasterizes a computed frame with the scene's camera.
+pub fn render_frame(plan: &Plan, frame: &Frame, size: Option<[u32; 2]>) -> Image {
+    let mut camera = Camera::from_observer(&plan.scene.observer);
+    if let Some([w, h]) = size {
+        camera = camera.with_size(w, h);
+    }
+    let meshes: Vec<DrawMesh<'_>> = plan
+        .objects
+        .iter()
+        .zip(&frame.objects)
+        .map(|(o, f)| DrawMesh {
+            positions: &f.positions,
+            colors: &f.rgb_hdr,
+            triangles: o.triangles(),
+        })
+        .collect();
+    raster::render(&camera, &meshes, BACKGROUND)
+}
+
+/// The plan of the same scene with contraction and light delay off: the rest view.
+pub fn rest_plan(plan: &Plan) -> Plan {
+    let mut scene = plan.scene.clone();
+    scene.effects.contraction = false;
+    scene.effects.light_delay = false;
+    Plan::new(scene, plan.meshes())
+}
+
+/// Renders frame `k`, with the rest view on the left when asked.
+pub fn render(plan: &Plan, rest: Option<&Plan>, k: u32, options: &PreviewOptions) -> Image {
+    let img = render_frame(plan, &plan.frame(k), options.size);
+    match rest {
+        Some(r) => beside(&render_frame(r, &r.frame(k), options.size), &img),
+        None => img,
+    }
+}
+
+fn beside(left: &Image, right: &Image) -> Image {
+    let (w, h) = (left.width + right.width, left.height);
+    let mut color = Vec::with_capacity((w * h) as usize);
+    let mut coverage = Vec::with_capacity((w * h) as usize);
+    for row in 0..h as usize {
+        for img in [left, right] {
+            let r = row * img.width as usize..(row + 1) * img.width as usize;
+            color.extend_from_slice(&img.color[r.clone()]);
+            coverage.extend_from_slice(&img.coverage[r]);
+        }
+    }
+    Image {
+        width: w,
+        height: h,
+        color,
+        coverage,
+    }
+}
+
+/// Encodes an image as PNG (8-bit sRGB) or, for `.exr`, as linear float EXR.
+pub fn encode(img: &Image, exposure: f64, exr: bool) -> Vec<u8> {
+    let mut out = Cursor::new(Vec::new());
+    if exr {
+        let data: Vec<f32> = img
+            .color
+            .iter()
+            .flatten()
+            .map(|x| x * exposure as f32)
+            .collect();
+        Rgb32FImage::from_raw(img.width, img.height, data)
+            .expect("buffer size matches")
+            .write_to(&mut out, ImageFormat::OpenExr)
+            .expect("EXR encodes in memory");
+    } else {
+        RgbImage::from_raw(img.width, img.height, img.to_srgb8(exposure))
+            .expect("buffer size matches")
+            .write_to(&mut out, ImageFormat::Png)
+            .expect("PNG encodes in memory");
+    }
+    out.into_inner()
+}
+
+/// Writes an image file atomically; `.exr` paths get EXR, others PNG.
+pub fn save(path: &Path, img: &Image, exposure: f64) -> Result<(), ExportError> {
+    let exr = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+    write_atomic(path, &encode(img, exposure, exr))
+}
+
+/// Encodes frames as an animated, looping GIF at `fps`.
+pub fn encode_gif(frames: &[Image], exposure: f64, fps: f64) -> Vec<u8> {
+    let mut out = Vec::new();
+    {
+        let mut enc = GifEncoder::new_with_speed(&mut out, 10);
+        enc.set_repeat(Repeat::Infinite).expect("in-memory GIF");
+        let delay = Delay::from_numer_denom_ms((1000.0 / fps).round().max(10.0) as u32, 1);
+        for img in frames {
+            let rgba: Vec<u8> = img
+                .to_srgb8(exposure)
+                .chunks_exact(3)
+                .flat_map(|c| [c[0], c[1], c[2], 255])
+                .collect();
+            let buf =
+                RgbaImage::from_raw(img.width, img.height, rgba).expect("buffer size matches");
+            enc.encode_frame(GifFrame::from_parts(buf, 0, 0, delay))
+                .expect("in-memory GIF");
+        }
+    }
+    out
+}

@@ -1,0 +1,460 @@
+//! The preview rasterizer: a deterministic, parallel, fixed-point z-buffer rasterizer of apparent
+//! geometry. It never re-solves physics: it draws the observer-frame triangles a [`crate::Frame`]
+//! already holds, coloured by their per-vertex linear HDR colour.
+//!
+//! ## Projection
+//!
+//! A pinhole camera at the observer (the origin of the observer frame), oriented by `look`/`up`
+//! ([`crate::frame::camera_rotation`]), with vertical field of view φ. A point with camera
+//! coordinates (x, y, z) (camera looking along −z) lands at
+//!
+//! ```text
+//! u = W/2 · (1 + f x / (a w)),   v = H/2 · (1 − f y / w),   w = −z,   f = 1/tan(φ/2),   a = W/H
+//! ```
+//!
+//! (pixels, v downwards). This is a rectilinear (gnomonic) projection: straight lines stay
+//! straight, and the angular size of a pixel shrinks as cos²θ away from the axis, so wide views
+//! (Betts' city plates use 90°) stretch the edges of the image.
+//!
+//! ## Method
+//!
+//! Triangles are clipped in homogeneous coordinates against the near plane w = `near` and a
+//! guard band four image-widths wide (so fixed-point coordinates stay small), then scanned with
+//! half-space edge functions on a 1/256-pixel fixed-point grid and the top-left fill rule
+//! (J. Pineda, "A Parallel Algorithm for Polygon Rasterization", SIGGRAPH 1988; the top-left rule
+//! as in Direct3D and meshoptimizer's rasterizer): every pixel centre on a shared edge belongs to
+//! exactly one of the two triangles. Colour is interpolated perspective-correctly (attributes/w
+//! and 1/w interpolated in screen space); depth is 1/w, nearer wins, ties go to the earlier
+//! triangle. Bands of rows are rendered in parallel, each band drawing every triangle in the same
+//! order, so the image is identical for any thread count.
+
+use glam::{DQuat, DVec3, DVec4};
+use rayon::prelude::*;
+
+/// Rows per parallel band.
+const BAND_ROWS: usize = 16;
+/// Fixed-point subpixel bits.
+const SUBPIXEL_BITS: u32 = 8;
+const SUBPIXEL: f64 = (1u32 << SUBPIXEL_BITS) as f64;
+/// Guard band, in units of the half image size (NDC): clipped to |x|, |y| ≤ GUARD · w.
+const GUARD: f64 = 4.0;
+
+/// A pinhole camera at the observer frame's origin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    /// Rotation from camera axes (−Z forward, +Y up) to observer-frame axes.
+    pub rotation: DQuat,
+    /// Vertical field of view in radians, in (0, π).
+    pub fov_y: f64,
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Near clipping distance along the view axis (scene length units). Default value: 1e-3.
+    pub near: f64,
+}
+
+impl Camera {
+    /// The camera of a scene's observer, at its resolution.
+    pub fn from_observer(o: &crate::scene::ObserverSpec) -> Camera {
+        Camera {
+            rotation: crate::frame::camera_rotation(o.look, o.up),
+            fov_y: o.fov_deg.to_radians(),
+            width: o.resolution[0],
+            height: o.resolution[1],
+            near: 1e-3,
+        }
+    }
+
+    /// The same camera at another image size (same field of view).
+    pub fn with_size(self, width: u32, height: u32) -> Camera {
+        Camera {
+            width,
+            height,
+            ..self
+        }
+    }
+
+    /// Homogeneous clip coordinates (x, y, unused, w) of an observer-frame point.
+    pub fn clip(&self, p: DVec3) -> DVec4 {
+        let v = self.rotation.inverse() * p;
+        let f = 1.0 / (self.fov_y / 2.0).tan();
+        let aspect = f64::from(self.width) / f64::from(self.height);
+        DVec4::new(f * v.x / aspect, f * v.y, 0.0, -v.z)
+    }
+}
+
+/// A rendered image: linear HDR colour and, per pixel, which mesh covers it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Image {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Linear HDR RGB per pixel, row-major from the top-left.
+    pub color: Vec<[f32; 3]>,
+    /// 0 for background, else 1 + index of the mesh that covers the pixel.
+    pub coverage: Vec<u32>,
+}
+
+/// One mesh to draw: observer-frame positions, per-vertex linear colour, triangles.
+#[derive(Debug, Clone, Copy)]
+pub struct DrawMesh<'a> {
+    /// Observer-frame positions.
+    pub positions: &'a [DVec3],
+    /// Per-vertex linear HDR colour.
+    pub colors: &'a [DVec3],
+    /// Triangles as vertex indices.
+    pub triangles: &'a [[u32; 3]],
+}
+
+/// A triangle ready for scanning: fixed-point screen vertices and per-vertex 1/w and colour/w.
+#[derive(Debug, Clone, Copy)]
+struct Setup {
+    x: [i64; 3],
+    y: [i64; 3],
+    inv_w: [f32; 3],
+    color_w: [[f32; 3]; 3],
+    rows: (usize, usize),
+    cols: (usize, usize),
+    mesh: u32,
+}
+
+#[derive(Clone, Copy)]
+struct ClipVertex {
+    p: DVec4,
+    c: DVec3,
+}
+
+fn lerp(a: ClipVertex, b: ClipVertex, t: f64) -> ClipVertex {
+    ClipVertex {
+        p: a.p + (b.p - a.p) * t,
+        c: a.c + (b.c - a.c) * t,
+    }
+}
+
+/// Sutherland–Hodgman against the half-space d(v) ≥ 0.
+fn clip_polygon(poly: &[ClipVertex], d: impl Fn(DVec4) -> f64) -> Vec<ClipVertex> {
+    let mut out = Vec::with_capacity(poly.len() + 2);
+    for i in 0..poly.len() {
+        let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+        let (da, db) = (d(a.p), d(b.p));
+        if da >= 0.0 {
+            out.push(a);
+        }
+        if (da >= 0.0) != (db >= 0.0) {
+            out.push(lerp(a, b, da / (da - db)));
+        }
+    }
+    out
+}
+
+fn setup_triangles(camera: &Camera, meshes: &[DrawMesh<'_>]) -> Vec<Setup> {
+    let (w, h) = (f64::from(camera.width), f64::from(camera.height));
+    let mut out = Vec::new();
+    for (mi, m) in meshes.iter().enumerate() {
+        let clip: Vec<DVec4> = m.positions.iter().map(|p| camera.clip(*p)).collect();
+        for t in m.triangles {
+            let tri = t.map(|i| ClipVertex {
+                p: clip[i as usize],
+                c: m.colors[i as usize],
+            });
+            if tri.iter().any(|v| !v.p.is_finite() || !v.c.is_finite()) {
+                continue;
+            }
+            let inside = |v: &ClipVertex| {
+                v.p.w >= camera.near && v.p.x.abs() <= GUARD * v.p.w && v.p.y.abs() <= GUARD * v.p.w
+            };
+            let poly: Vec<ClipVertex> = if tri.iter().all(inside) {
+                tri.to_vec()
+            } else {
+                let mut p = clip_polygon(&tri, |v| v.w - camera.near);
+                for (sx, sy) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
+                    if p.len() < 3 {
+                        break;
+                    }
+                    p = clip_polygon(&p, |v| GUARD * v.w - sx * v.x - sy * v.y);
+                }
+                p
+            };
+            if poly.len() < 3 {
+                continue;
+            }
+            let screen: Vec<(i64, i64, f32, [f32; 3])> = poly
+                .iter()
+                .map(|v| {
+                    let iw = 1.0 / v.p.w;
+                    let sx = (0.5 + 0.5 * v.p.x * iw) * w;
+                    let sy = (0.5 - 0.5 * v.p.y * iw) * h;
+                    (
+                        (sx * SUBPIXEL).round() as i64,
+                        (sy * SUBPIXEL).round() as i64,
+                        iw as f32,
+                        (v.c * iw).to_array().map(|x| x as f32),
+                    )
+                })
+                .collect();
+            for k in 1..screen.len() - 1 {
+                let mut v = [screen[0], screen[k], screen[k + 1]];
+                let area =
+                    (v[1].0 - v[0].0) * (v[2].1 - v[0].1) - (v[1].1 - v[0].1) * (v[2].0 - v[0].0);
+                if area == 0 {
+                    continue;
+                }
+                if area < 0 {
+                    v.swap(1, 2);
+                }
+                let px = |a: i64| a as f64 / SUBPIXEL;
+                let ys = v.map(|q| px(q.1));
+                let xs = v.map(|q| px(q.0));
+                let row_lo = (ys.iter().cloned().fold(f64::INFINITY, f64::min) - 0.5)
+                    .ceil()
+                    .max(0.0);
+                let row_hi = (ys.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - 0.5)
+                    .floor()
+                    .min(h - 1.0);
+                let col_lo = (xs.iter().cloned().fold(f64::INFINITY, f64::min) - 0.5)
+                    .ceil()
+                    .max(0.0);
+                let col_hi = (xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - 0.5)
+                    .floor()
+                    .min(w - 1.0);
+                if row_lo > row_hi || col_lo > col_hi {
+                    continue;
+                }
+                out.push(Setup {
+                    x: v.map(|q| q.0),
+                    y: v.map(|q| q.1),
+                    inv_w: v.map(|q| q.2),
+                    color_w: v.map(|q| q.3),
+                    rows: (row_lo as usize, row_hi as usize),
+                    cols: (col_lo as usize, col_hi as usize),
+                    mesh: mi as u32,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Renders meshes into a new image over `background` (linear RGB).
+pub fn render(camera: &Camera, meshes: &[DrawMesh<'_>], background: [f32; 3]) -> Image {
+    let (w, h) = (camera.width as usize, camera.height as usize);
+    let tris = setup_triangles(camera, meshes);
+    // Bin triangles by band, in triangle order.
+    let bands = h.div_ceil(BAND_ROWS);
+    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); bands];
+    for (i, t) in tris.iter().enumerate() {
+        for bin in &mut bins[t.rows.0 / BAND_ROWS..=t.rows.1 / BAND_ROWS] {
+            bin.push(i as u32);
+        }
+    }
+    let mut color = vec![background; w * h];
+    let mut coverage = vec![0u32; w * h];
+    let mut depth = vec![0f32; w * h];
+    color
+        .par_chunks_mut(BAND_ROWS * w)
+        .zip(coverage.par_chunks_mut(BAND_ROWS * w))
+        .zip(depth.par_chunks_mut(BAND_ROWS * w))
+        .enumerate()
+        .for_each(|(band, ((col, cov), dep))| {
+            let row0 = band * BAND_ROWS;
+            let row1 = (row0 + BAND_ROWS).min(h) - 1;
+            for &ti in &bins[band] {
+                draw(&tris[ti as usize], row0, row1, w, col, cov, dep);
+            }
+        });
+    Image {
+        width: camera.width,
+        height: camera.height,
+        color,
+        coverage,
+    }
+}
+
+fn draw(
+    t: &Setup,
+    row0: usize,
+    row1: usize,
+    w: usize,
+    col: &mut [[f32; 3]],
+    cov: &mut [u32],
+    dep: &mut [f32],
+) {
+    // Edge k runs from vertex k+1 to vertex k+2 and is zero on it; positive inside.
+    let mut a = [0i64; 3];
+    let mut b = [0i64; 3];
+    let mut c = [0i64; 3];
+    let mut bias = [0i64; 3];
+    for k in 0..3 {
+        let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+        let (dx, dy) = (t.x[j] - t.x[i], t.y[j] - t.y[i]);
+        // E(p) = dx (py − yi) − dy (px − xi) = a px + b py + c
+        a[k] = -dy;
+        b[k] = dx;
+        c[k] = dy * t.x[i] - dx * t.y[i];
+        let top_left = dy < 0 || (dy == 0 && dx > 0);
+        bias[k] = if top_left { 0 } else { -1 };
+    }
+    let area = (a[0] * t.x[0] + b[0] * t.y[0] + c[0]) as f64;
+    let half = 1i64 << (SUBPIXEL_BITS - 1);
+    let r0 = t.rows.0.max(row0);
+    let r1 = t.rows.1.min(row1);
+    for row in r0..=r1 {
+        let py = ((row as i64) << SUBPIXEL_BITS) + half;
+        let px0 = ((t.cols.0 as i64) << SUBPIXEL_BITS) + half;
+        let mut e = [0i64; 3];
+        for k in 0..3 {
+            e[k] = a[k] * px0 + b[k] * py + c[k];
+        }
+        let step = a.map(|ak| ak << SUBPIXEL_BITS);
+        let base = (row - row0) * w;
+        for colx in t.cols.0..=t.cols.1 {
+            if e[0] + bias[0] >= 0 && e[1] + bias[1] >= 0 && e[2] + bias[2] >= 0 {
+                let l = [e[0] as f64 / area, e[1] as f64 / area, e[2] as f64 / area];
+                let inv_w = (l[0] * f64::from(t.inv_w[0])
+                    + l[1] * f64::from(t.inv_w[1])
+                    + l[2] * f64::from(t.inv_w[2])) as f32;
+                let idx = base + colx;
+                if inv_w > dep[idx] {
+                    dep[idx] = inv_w;
+                    cov[idx] = t.mesh + 1;
+                    let mut rgb = [0f32; 3];
+                    for (ch, out) in rgb.iter_mut().enumerate() {
+                        let v = l[0] * f64::from(t.color_w[0][ch])
+                            + l[1] * f64::from(t.color_w[1][ch])
+                            + l[2] * f64::from(t.color_w[2][ch]);
+                        *out = (v / f64::from(inv_w)) as f32;
+                    }
+                    col[idx] = rgb;
+                }
+            }
+            for k in 0..3 {
+                e[k] += step[k];
+            }
+        }
+    }
+}
+
+/// The sRGB transfer function (IEC 61966-2-1) of a linear value in [0, 1].
+pub fn srgb_encode(x: f64) -> f64 {
+    if x <= 0.003_130_8 {
+        12.92 * x
+    } else {
+        1.055 * x.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// Display encoding of a linear HDR colour: × `exposure`, hue-preserving clamp
+/// ([`crate::frame::display_color`]), sRGB transfer, 8 bits.
+pub fn display_srgb8(rgb: [f32; 3], exposure: f64) -> [u8; 3] {
+    let c = crate::frame::display_color(DVec3::from_array(rgb.map(f64::from)) * exposure);
+    c.to_array()
+        .map(|x| (srgb_encode(x) * 255.0).round().clamp(0.0, 255.0) as u8)
+}
+
+impl Image {
+    /// 8-bit sRGB pixels, row-major RGB.
+    pub fn to_srgb8(&self, exposure: f64) -> Vec<u8> {
+        self.color
+            .iter()
+            .flat_map(|c| display_srgb8(*c, exposure))
+            .collect()
+    }
+
+    /// Pixels covered by any mesh.
+    pub fn covered(&self) -> usize {
+        self.coverage.iter().filter(|&&c| c != 0).count()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn camera(w: u32, h: u32) -> Camera {
+        Camera {
+            rotation: DQuat::IDENTITY,
+            fov_y: 90f64.to_radians(),
+            width: w,
+            height: h,
+            near: 1e-3,
+        }
+    }
+
+    #[test]
+    fn shared_edges_cover_every_pixel_once() {
+        // A square split along its diagonal, covering the whole image exactly.
+        let p = [
+            DVec3::new(-1.0, -1.0, -1.0),
+            DVec3::new(1.0, -1.0, -1.0),
+            DVec3::new(1.0, 1.0, -1.0),
+            DVec3::new(-1.0, 1.0, -1.0),
+        ];
+        let c = [DVec3::ONE; 4];
+        let t = [[0, 1, 2], [0, 2, 3]];
+        let cam = camera(37, 37);
+        let img = render(
+            &cam,
+            &[DrawMesh {
+                positions: &p,
+                colors: &c,
+                triangles: &t,
+            }],
+            [0.0; 3],
+        );
+        assert_eq!(img.covered(), 37 * 37);
+        // Each triangle alone: the two counts add up to the total (no double coverage, no gaps).
+        let a = render(
+            &cam,
+            &[DrawMesh {
+                positions: &p,
+                colors: &c,
+                triangles: &t[..1],
+            }],
+            [0.0; 3],
+        )
+        .covered();
+        let b = render(
+            &cam,
+            &[DrawMesh {
+                positions: &p,
+                colors: &c,
+                triangles: &t[1..],
+            }],
+            [0.0; 3],
+        )
+        .covered();
+        assert_eq!(a + b, 37 * 37);
+    }
+
+    #[test]
+    fn triangle_behind_the_camera_is_clipped_not_garbage() {
+        // Two corners in front (on the line v = 0.25 H), one behind: the visible part is everything
+        // of the image above that line, between the two edges fanning out to infinity.
+        let p = [
+            DVec3::new(-1.0, 0.5, -1.0),
+            DVec3::new(1.0, 0.5, -1.0),
+            DVec3::new(0.0, -0.5, 5.0),
+        ];
+        let c = [DVec3::ONE; 3];
+        let img = render(
+            &camera(64, 64),
+            &[DrawMesh {
+                positions: &p,
+                colors: &c,
+                triangles: &[[0, 1, 2]],
+            }],
+            [0.0; 3],
+        );
+        assert!(img.covered() > 16 * 64 / 2, "covered {}", img.covered());
+        // Nothing below the front edge (rows ≥ 16 in a 64-row image).
+        assert!(img.coverage[17 * 64..].iter().all(|&c| c == 0));
+        assert!(img.color.iter().flatten().all(|x| x.is_finite()));
+    }
+
+    #[test]
+    fn srgb_transfer_known_values() {
+        assert_eq!(display_srgb8([0.0, 1.0, 0.214_041_14], 1.0), [0, 255, 128]);
+    }
+}
