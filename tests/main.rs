@@ -4,4 +4,5 @@
 mod cli;
 mod common;
 mod physics;
+mod preview;
 mod scene_errors;

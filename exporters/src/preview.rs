@@ -40,23 +40,44 @@ impl Default for PreviewOptions {
     }
 }
 
-/// Rasterizes a computed frame with the scene's camera.
+/// Rounds to f32 and back: what a .glb stores.
+fn as_written(v: &[glam::DVec3]) -> Vec<glam::DVec3> {
+    v.iter().map(|p| p.as_vec3().as_dvec3()).collect()
+}
+
+/// Rasterizes a computed frame with the scene's camera. Positions and colours are first rounded
+/// to f32 exactly as the .glb stores them, so a preview is the image of the exported frame.
 pub fn render_frame(plan: &Plan, frame: &Frame, size: Option<[u32; 2]>) -> Image {
+    let written: Vec<(Vec<glam::DVec3>, Vec<glam::DVec3>)> = frame
+        .objects
+        .iter()
+        .map(|f| (as_written(&f.positions), as_written(&f.rgb_hdr)))
+        .collect();
+    let triangles: Vec<&[[u32; 3]]> = plan.objects.iter().map(|o| o.triangles()).collect();
+    render_meshes(plan, &written, &triangles, size)
+}
+
+/// Rasterizes meshes given as (positions, colours) with the scene's camera.
+pub fn render_meshes(
+    plan: &Plan,
+    meshes: &[(Vec<glam::DVec3>, Vec<glam::DVec3>)],
+    triangles: &[&[[u32; 3]]],
+    size: Option<[u32; 2]>,
+) -> Image {
     let mut camera = Camera::from_observer(&plan.scene.observer);
     if let Some([w, h]) = size {
         camera = camera.with_size(w, h);
     }
-    let meshes: Vec<DrawMesh<'_>> = plan
-        .objects
+    let draw: Vec<DrawMesh<'_>> = meshes
         .iter()
-        .zip(&frame.objects)
-        .map(|(o, f)| DrawMesh {
-            positions: &f.positions,
-            colors: &f.rgb_hdr,
-            triangles: o.triangles(),
+        .zip(triangles)
+        .map(|((p, c), t)| DrawMesh {
+            positions: p,
+            colors: c,
+            triangles: t,
         })
         .collect();
-    raster::render(&camera, &meshes, BACKGROUND)
+    raster::render(&camera, &draw, BACKGROUND)
 }
 
 /// The plan of the same scene with contraction and light delay off: the rest view.
