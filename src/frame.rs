@@ -27,6 +27,7 @@ use crate::kinematics::{Beta, Boost, Event, Inertial};
 use crate::lightcone::{retarded_offset, simultaneous_offset};
 use crate::mesh::Mesh;
 use crate::scene::{Effects, ObjectSpec, SceneDescription};
+use crate::shading::{ColourPlan, SurfaceInput, TableCache};
 use glam::{DMat3, DQuat, DVec3};
 use rayon::prelude::*;
 
@@ -61,8 +62,10 @@ pub struct ObjectPlan {
     /// −β·r per vertex (rest-frame clock offset), internal units.
     clock_offsets: Vec<f64>,
     triangles: Vec<[u32; 3]>,
-    rgb_hdr: Vec<DVec3>,
-    color: Vec<DVec3>,
+    /// Per-vertex colour from the Doppler factor.
+    colour: ColourPlan,
+    /// Colours when they cannot change between frames.
+    constant: Option<(Vec<DVec3>, Vec<DVec3>)>,
     /// Frame computed once for objects static relative to the observer, with its observer time.
     cached: Option<(f64, ObjectFrame)>,
 }
@@ -81,6 +84,11 @@ impl ObjectPlan {
     /// Triangles (vertex indices, counter-clockwise seen from outside in the rest frame).
     pub fn triangles(&self) -> &[[u32; 3]] {
         &self.triangles
+    }
+
+    /// The colour plan.
+    pub fn colour(&self) -> &ColourPlan {
+        &self.colour
     }
 }
 
@@ -187,11 +195,12 @@ impl Plan {
             },
             boost: Boost::new(o.beta),
         };
+        let mut cache = TableCache::default();
         let mut objects: Vec<ObjectPlan> = scene
             .objects
             .iter()
             .zip(&meshes)
-            .map(|(spec, mesh)| plan_object(spec, mesh.clone(), &scene.effects, &observer))
+            .map(|(spec, mesh)| plan_object(spec, mesh.clone(), &scene, &observer, &mut cache))
             .collect();
         let reference = scene.time.observer_time(0);
         for obj in &mut objects {
@@ -250,9 +259,11 @@ impl Plan {
 fn plan_object(
     spec: &ObjectSpec,
     mesh: Mesh,
-    effects: &Effects,
+    scene: &SceneDescription,
     observer: &ObserverPlan,
+    cache: &mut TableCache,
 ) -> ObjectPlan {
+    let effects = &scene.effects;
     let rotation = euler_xyz_deg(spec.rotation_deg);
     let beta = spec.beta;
     let gamma = beta.lorentz_factor();
@@ -274,17 +285,38 @@ fn plan_object(
         })
         .collect();
     let clock_offsets = rest.iter().map(|r| -beta.vector().dot(*r)).collect();
-    let mut triangles = mesh.triangles;
+    let mut triangles = mesh.triangles.clone();
     if spec.scale.x * spec.scale.y * spec.scale.z < 0.0 {
         // A mirroring scale turns the winding inside out; restore counter-clockwise.
         triangles.iter_mut().for_each(|t| t.swap(1, 2));
     }
-    let rgb_hdr: Vec<DVec3> = match (spec.albedo, &mesh.colors) {
-        (Some(a), _) => vec![a; rest.len()],
-        (None, Some(c)) => c.clone(),
-        (None, None) => vec![DEFAULT_ALBEDO; rest.len()],
+    // Normals transform with the inverse transpose of scale-then-rotate.
+    let normals: Vec<DVec3> = mesh
+        .normals
+        .clone()
+        .unwrap_or_else(|| mesh.smooth_normals())
+        .iter()
+        .map(|n| (rotation * (*n / spec.scale)).try_normalize().unwrap_or(DVec3::Y))
+        .collect();
+    let uniform = spec.albedo.is_some() || spec.bands.is_some() || mesh.colors.is_none();
+    let surface = SurfaceInput {
+        normals: &normals,
+        albedo: if uniform && spec.bands.is_none() {
+            Some(spec.albedo.unwrap_or(DEFAULT_ALBEDO))
+        } else {
+            None
+        },
+        bands: spec.bands,
+        vertex_albedo: if uniform { None } else { mesh.colors.as_deref() },
+        emission: spec.emission,
+        beta,
     };
-    let color = rgb_hdr.iter().map(|c| display_color(*c)).collect();
+    let colour = ColourPlan::new(&surface, &scene.lighting, &scene.colour, effects, cache);
+    let constant = colour.is_constant().then(|| {
+        let rgb = colour.rest_colors().to_vec();
+        let display = rgb.iter().map(|c| display_color(*c)).collect();
+        (rgb, display)
+    });
     ObjectPlan {
         name: spec.name.clone(),
         beta,
@@ -298,8 +330,8 @@ fn plan_object(
         offsets,
         clock_offsets,
         triangles,
-        rgb_hdr,
-        color,
+        colour,
+        constant,
         cached: None,
     }
 }
@@ -352,8 +384,8 @@ fn compute_object(
         doppler: vec![0.0; n],
         clock: vec![0.0; n],
         light_time: vec![0.0; n],
-        rgb_hdr: obj.rgb_hdr.clone(),
-        color: obj.color.clone(),
+        rgb_hdr: Vec::new(),
+        color: Vec::new(),
     };
     let light_delay = effects.light_delay;
     let fill =
@@ -391,6 +423,34 @@ fn compute_object(
             .zip(out.light_time.par_chunks_mut(PARALLEL_CHUNK))
             .enumerate()
             .for_each(|(k, (((pos, dop), clk), lt))| fill(k * PARALLEL_CHUNK, pos, dop, clk, lt));
+    }
+    match &obj.constant {
+        Some((rgb, display)) => {
+            out.rgb_hdr = rgb.clone();
+            out.color = display.clone();
+        }
+        None => {
+            let mut rgb = vec![DVec3::ZERO; n];
+            let mut display = vec![DVec3::ZERO; n];
+            let doppler = &out.doppler;
+            let shade = |start: usize, rgb: &mut [DVec3], display: &mut [DVec3]| {
+                for j in 0..rgb.len() {
+                    let c = obj.colour.observed(start + j, doppler[start + j]);
+                    rgb[j] = c;
+                    display[j] = display_color(c);
+                }
+            };
+            if n <= PARALLEL_CHUNK {
+                shade(0, &mut rgb, &mut display);
+            } else {
+                rgb.par_chunks_mut(PARALLEL_CHUNK)
+                    .zip(display.par_chunks_mut(PARALLEL_CHUNK))
+                    .enumerate()
+                    .for_each(|(k, (r, d))| shade(k * PARALLEL_CHUNK, r, d));
+            }
+            out.rgb_hdr = rgb;
+            out.color = display;
+        }
     }
     out
 }

@@ -36,6 +36,8 @@ pub mod lightcone;
 pub mod mesh;
 pub mod raster;
 pub mod scene;
+pub mod shading;
+pub mod spectrum;
 
 pub use frame::{Frame, ObjectFrame, Plan};
 pub use kinematics::{Beta, Boost, Event};

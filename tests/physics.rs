@@ -255,6 +255,7 @@ fn penrose_sphere_outline_is_a_circle() {
         let mesh = Mesh {
             positions,
             colors: None,
+            normals: None,
             triangles,
         };
         let text = format!(

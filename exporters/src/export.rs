@@ -8,6 +8,10 @@ use relexport::Plan;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
+/// Faces meeting at more than this angle (degrees) are shaded flat; see
+/// [`relexport::mesh::Mesh::with_crease_normals`].
+pub const CREASE_DEG: f64 = 45.0;
+
 /// A scene read from disk, meshes loaded and validated, ready to export.
 #[derive(Debug)]
 pub struct LoadedScene {
@@ -85,7 +89,8 @@ pub fn load_scene(path: &Path) -> Result<LoadedScene, ExportError> {
                 source.display()
             ));
         }
-        meshes.push(mesh);
+        // Flat faces where surfaces meet at more than 45°, smooth elsewhere (for shading).
+        meshes.push(mesh.with_crease_normals(CREASE_DEG));
     }
     Ok(LoadedScene {
         path: path.to_path_buf(),

@@ -17,6 +17,7 @@ pub use builtin::{Builtin, BuiltinError};
 
 use glam::DVec3;
 
+
 /// Index of a vertex in a [`Mesh`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct VertexId(pub u32);
@@ -28,6 +29,9 @@ pub struct Mesh {
     pub positions: Vec<DVec3>,
     /// Optional per-vertex linear RGB colour (from the mesh file); same length as `positions`.
     pub colors: Option<Vec<DVec3>>,
+    /// Optional per-vertex unit normals, rest frame; same length as `positions`. Without them,
+    /// shading uses [`Mesh::smooth_normals`].
+    pub normals: Option<Vec<DVec3>>,
     /// Triangles as vertex indices, counter-clockwise from outside.
     pub triangles: Vec<[u32; 3]>,
 }
@@ -55,6 +59,14 @@ pub enum MeshError {
         vertex: u32,
         /// The number of vertices.
         count: usize,
+    },
+    /// The normal array has the wrong length or a non-finite entry.
+    #[error("mesh has {normals} vertex normals for {positions} vertices, or a non-finite normal")]
+    Normals {
+        /// Number of normals.
+        normals: usize,
+        /// Number of positions.
+        positions: usize,
     },
     /// The colour array length differs from the vertex count.
     #[error("mesh has {colors} vertex colours for {positions} vertices")]
@@ -110,6 +122,14 @@ impl Mesh {
                 });
             }
         }
+        if let Some(n) = &self.normals {
+            if n.len() != self.positions.len() || n.iter().any(|v| !v.is_finite()) {
+                return Err(MeshError::Normals {
+                    normals: n.len(),
+                    positions: self.positions.len(),
+                });
+            }
+        }
         let count = self.positions.len();
         for (triangle, t) in self.triangles.iter().enumerate() {
             if let Some(&vertex) = t.iter().find(|&&v| v as usize >= count) {
@@ -132,34 +152,82 @@ impl Mesh {
         Ok(report)
     }
 
+    /// Per-vertex normals: the area-weighted mean of the incident faces' normals (unit; +Y for a
+    /// vertex no face uses).
+    pub fn smooth_normals(&self) -> Vec<DVec3> {
+        let mut n = vec![DVec3::ZERO; self.positions.len()];
+        for t in &self.triangles {
+            let [a, b, c] = t.map(|i| self.positions[i as usize]);
+            let f = (b - a).cross(c - a);
+            for &i in t {
+                n[i as usize] += f;
+            }
+        }
+        n.into_iter().map(|v| v.try_normalize().unwrap_or(DVec3::Y)).collect()
+    }
+
+    /// Splits vertices along creases, where adjacent faces meet at more than `crease_deg`, and
+    /// gives every vertex a normal: each corner's normal is the area-weighted mean of the faces
+    /// round its vertex that are within the crease angle of its own face, and corners with equal
+    /// (vertex, normal) share one vertex. Smooth surfaces stay welded; a cube gets flat faces.
+    /// Colours follow their vertices. Existing normals are kept as they are.
+    pub fn with_crease_normals(self, crease_deg: f64) -> Mesh {
+        if self.normals.is_some() {
+            return self;
+        }
+        let cos_crease = crease_deg.to_radians().cos();
+        let face_normal: Vec<DVec3> = self
+            .triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| self.positions[i as usize]);
+                (b - a).cross(c - a)
+            })
+            .collect();
+        let mut faces_of = vec![Vec::new(); self.positions.len()];
+        for (f, t) in self.triangles.iter().enumerate() {
+            for &v in t {
+                faces_of[v as usize].push(f);
+            }
+        }
+        let mut out = Mesh {
+            positions: Vec::new(),
+            colors: self.colors.as_ref().map(|_| Vec::new()),
+            normals: Some(Vec::new()),
+            triangles: Vec::with_capacity(self.triangles.len()),
+        };
+        let mut index: std::collections::HashMap<(u32, [u64; 3]), u32> = Default::default();
+        for (f, t) in self.triangles.iter().enumerate() {
+            let own = face_normal[f].normalize_or_zero();
+            let corner = t.map(|v| {
+                let n = faces_of[v as usize]
+                    .iter()
+                    .filter(|&&g| face_normal[g].normalize_or_zero().dot(own) >= cos_crease)
+                    .map(|&g| face_normal[g])
+                    .sum::<DVec3>()
+                    .try_normalize()
+                    .unwrap_or(own);
+                let key = (v, n.to_array().map(f64::to_bits));
+                let next = out.positions.len() as u32;
+                *index.entry(key).or_insert_with(|| {
+                    out.positions.push(self.positions[v as usize]);
+                    if let (Some(c), Some(src)) = (&mut out.colors, &self.colors) {
+                        c.push(src[v as usize]);
+                    }
+                    out.normals.as_mut().unwrap().push(n);
+                    next
+                })
+            });
+            out.triangles.push(corner);
+        }
+        out
+    }
+
     /// Applies `f` to every position.
     pub fn transform_positions(&mut self, f: impl Fn(DVec3) -> DVec3) {
         for p in &mut self.positions {
             *p = f(*p);
         }
-    }
-
-    /// Appends another mesh (indices shifted). Colours are kept only when both have them, or
-    /// filled with `fill` for the side that lacks them.
-    pub fn append(&mut self, other: &Mesh, fill: DVec3) {
-        let offset = self.positions.len() as u32;
-        match (&mut self.colors, &other.colors) {
-            (None, None) => {}
-            (Some(c), Some(o)) => c.extend_from_slice(o),
-            (Some(c), None) => c.extend(std::iter::repeat_n(fill, other.positions.len())),
-            (None, Some(o)) => {
-                let mut c = vec![fill; self.positions.len()];
-                c.extend_from_slice(o);
-                self.colors = Some(c);
-            }
-        }
-        self.positions.extend_from_slice(&other.positions);
-        self.triangles.extend(
-            other
-                .triangles
-                .iter()
-                .map(|t| [t[0] + offset, t[1] + offset, t[2] + offset]),
-        );
     }
 }
 
@@ -274,6 +342,24 @@ mod tests {
     use super::*;
 
     #[test]
+    fn crease_split_gives_a_cube_flat_faces_and_keeps_a_sphere_welded() {
+        use super::Builtin;
+        let cube = Builtin::Cube.mesh(1).unwrap().with_crease_normals(45.0);
+        assert_eq!(cube.positions.len(), 24);
+        let n = cube.normals.as_ref().unwrap();
+        for t in &cube.triangles {
+            let [a, b, c] = t.map(|i| cube.positions[i as usize]);
+            let f = (b - a).cross(c - a).normalize();
+            for &i in t {
+                assert!((n[i as usize] - f).length() < 1e-12);
+            }
+        }
+        let sphere = Builtin::Sphere.mesh(32).unwrap();
+        let count = sphere.positions.len();
+        assert_eq!(sphere.with_crease_normals(45.0).positions.len(), count);
+    }
+
+    #[test]
     fn non_convex_polygon_is_covered_exactly() {
         // An L shape: area 3 (unit squares), non-convex at (1, 1).
         let pts: Vec<DVec3> = [
@@ -305,6 +391,7 @@ mod tests {
         let mut m = Mesh {
             positions: vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::X * 2.0],
             colors: None,
+            normals: None,
             triangles: vec![[0, 1, 2], [0, 1, 3], [0, 0, 2]],
         };
         let r = m.validate().unwrap();

@@ -177,10 +177,92 @@ pub struct ObjectSpec {
     pub position: DVec3,
     /// World-frame velocity.
     pub beta: Beta,
-    /// Linear RGB albedo; `None` uses the mesh file's colours or a neutral grey.
+    /// Linear RGB albedo; `None` uses `bands`, the mesh file's colours or a neutral grey.
     pub albedo: Option<DVec3>,
+    /// Betts' five-band reflectance (infrared, red, green, blue, ultraviolet).
+    pub bands: Option<[f64; 5]>,
+    /// Self-luminous blackbody emission, added to reflected light.
+    pub emission: Option<EmissionSpec>,
     /// Where the object's table starts in the scene file.
     pub location: FileLoc,
+}
+
+/// The spectrum of a light, as given in the world frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LightSpectrum {
+    /// Power ∝ λ⁻⁴: its colour survives every Doppler shift (Betts' choice).
+    RayleighJeans,
+    /// Equal power per wavelength.
+    Flat,
+    /// Planck's law at this temperature.
+    Blackbody {
+        /// Temperature in kelvin.
+        temperature_k: f64,
+    },
+}
+
+/// An infinitely distant light.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LightSpec {
+    /// Unit vector towards the light, world frame.
+    pub direction: DVec3,
+    /// Spectrum in the world frame.
+    pub spectrum: LightSpectrum,
+    /// Irradiance scale: a white Lambertian surface facing a light of intensity 1 at rest has
+    /// luminance Y = 1. Default value: 1.
+    pub intensity: f64,
+}
+
+/// How colours are computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ColourModel {
+    /// Full spectra on the 100 nm – 5 µm grid, CIE 1931 colorimetry.
+    Spectral,
+    /// Betts' five bands (infrared, red, green, blue, ultraviolet) with linear interpolation.
+    Bands,
+}
+
+/// The `[colour]` table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ColourSpec {
+    /// Spectral or five-band model. Default value: spectral.
+    pub model: ColourModel,
+    /// Multiplies every radiance. Default value: 1.
+    pub exposure: f64,
+    /// Betts' false colour: the Doppler factor used for colour is D^(1/shift_compress), so
+    /// frequency shifts are compressed by this factor in log frequency. Default value: 1 (none).
+    pub shift_compress: f64,
+}
+
+impl ColourSpec {
+    /// The defaults.
+    pub const DEFAULT: ColourSpec = ColourSpec {
+        model: ColourModel::Spectral,
+        exposure: 1.0,
+        shift_compress: 1.0,
+    };
+}
+
+/// A self-luminous surface.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EmissionSpec {
+    /// Blackbody temperature in kelvin.
+    pub temperature_k: f64,
+    /// Scale on Planck's law, normalised so that radiance 1 at 6504 K has luminance Y = 1: every
+    /// temperature shares one absolute scale, so a 3000 K emitter seen with D = 2 equals a
+    /// 6000 K emitter of the same radiance at rest. Default value: 1.
+    pub radiance: f64,
+}
+
+/// The scene's lights and ambient term.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Lighting {
+    /// Distant lights.
+    pub lights: Vec<LightSpec>,
+    /// Ambient (D65 daylight, isotropic in each object's rest frame) intensity. Default value: 1
+    /// when the scene has no `[[light]]` and no `[ambient]`, so that objects show their albedo;
+    /// otherwise 0 unless `[ambient] intensity` says.
+    pub ambient: f64,
 }
 
 /// A parsed, validated scene.
@@ -196,6 +278,10 @@ pub struct SceneDescription {
     pub observer: ObserverSpec,
     /// Effects called for.
     pub effects: Effects,
+    /// Lights and ambient.
+    pub lighting: Lighting,
+    /// Colour model and exposure.
+    pub colour: ColourSpec,
     /// Objects, in file order.
     pub objects: Vec<ObjectSpec>,
 }
@@ -214,8 +300,54 @@ struct RawScene {
     time: Option<RawTime>,
     observer: Option<RawObserver>,
     effects: Option<Effects>,
+    #[serde(rename = "light", default)]
+    lights: Vec<Spanned<RawLight>>,
+    ambient: Option<RawAmbient>,
+    colour: Option<RawColour>,
     #[serde(rename = "object", default)]
     objects: Vec<Spanned<RawObject>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBlackbody {
+    blackbody_k: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum RawSpectrum {
+    Named(String),
+    Blackbody(RawBlackbody),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLight {
+    direction: V3,
+    spectrum: Option<Spanned<RawSpectrum>>,
+    intensity: Option<F>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAmbient {
+    intensity: F,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawColour {
+    model: Option<Spanned<String>>,
+    exposure: Option<F>,
+    shift_compress: Option<F>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawEmission {
+    blackbody_k: f64,
+    radiance: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -256,6 +388,8 @@ struct RawObject {
     position: Option<V3>,
     velocity: Option<V3>,
     albedo: Option<V3>,
+    bands: Option<Spanned<[f64; 5]>>,
+    emission: Option<Spanned<RawEmission>>,
 }
 
 struct Ctx<'a> {
@@ -311,6 +445,30 @@ impl Ctx<'_> {
                 SceneErrorKind::NonFinite,
                 v.span().start,
                 format!("{what} must be finite, got {a:?}"),
+            )
+        }
+    }
+
+    fn non_negative(&self, v: &F, what: &str) -> Result<f64, SceneError> {
+        let x = self.finite(v, what)?;
+        if x < 0.0 {
+            return self.err(
+                SceneErrorKind::OutOfRange,
+                v.span().start,
+                format!("{what} must not be negative, got {x}"),
+            );
+        }
+        Ok(x)
+    }
+
+    fn temperature(&self, t: f64, at: usize, what: &str) -> Result<f64, SceneError> {
+        if t.is_finite() && (1.0..=1e6).contains(&t) {
+            Ok(t)
+        } else {
+            self.err(
+                SceneErrorKind::OutOfRange,
+                at,
+                format!("{what} must be a temperature between 1 and 1e6 K, got {t}"),
             )
         }
     }
@@ -394,13 +552,113 @@ pub fn parse(text: &str, file: &str) -> Result<SceneDescription, SceneError> {
         });
     }
 
+    let lighting = parse_lighting(&ctx, &raw.lights, raw.ambient.as_ref())?;
+    let colour = parse_colour(&ctx, raw.colour.as_ref())?;
+
     Ok(SceneDescription {
         name: raw.name.unwrap_or_else(|| "untitled".to_string()),
         c,
         time,
         observer,
         effects: raw.effects.unwrap_or_default(),
+        lighting,
+        colour,
         objects,
+    })
+}
+
+fn parse_lighting(
+    ctx: &Ctx<'_>,
+    raw: &[Spanned<RawLight>],
+    ambient: Option<&RawAmbient>,
+) -> Result<Lighting, SceneError> {
+    let mut lights = Vec::with_capacity(raw.len());
+    for (i, l) in raw.iter().enumerate() {
+        let l = l.get_ref();
+        let what = format!("light {}", i + 1);
+        let d = ctx.vec3(&l.direction, &format!("{what}: direction"))?;
+        if d.length() == 0.0 {
+            return ctx.err(
+                SceneErrorKind::OutOfRange,
+                l.direction.span().start,
+                format!("{what}: direction must be a non-zero vector (towards the light)"),
+            );
+        }
+        let spectrum = match &l.spectrum {
+            None => LightSpectrum::RayleighJeans,
+            Some(sp) => match sp.get_ref() {
+                RawSpectrum::Named(n) if n == "rayleigh-jeans" => LightSpectrum::RayleighJeans,
+                RawSpectrum::Named(n) if n == "flat" => LightSpectrum::Flat,
+                RawSpectrum::Named(n) => {
+                    return ctx.err(
+                        SceneErrorKind::OutOfRange,
+                        sp.span().start,
+                        format!(
+                            "{what}: unknown spectrum \"{n}\" (use \"rayleigh-jeans\", \"flat\" or \
+                             {{ blackbody_k = 5800 }})"
+                        ),
+                    )
+                }
+                RawSpectrum::Blackbody(b) => LightSpectrum::Blackbody {
+                    temperature_k: ctx.temperature(b.blackbody_k, sp.span().start, &format!("{what}: blackbody_k"))?,
+                },
+            },
+        };
+        let intensity = match &l.intensity {
+            Some(v) => ctx.non_negative(v, &format!("{what}: intensity"))?,
+            None => 1.0,
+        };
+        lights.push(LightSpec {
+            direction: d.normalize(),
+            spectrum,
+            intensity,
+        });
+    }
+    let ambient = match ambient {
+        Some(a) => ctx.non_negative(&a.intensity, "ambient.intensity")?,
+        None if lights.is_empty() => 1.0,
+        None => 0.0,
+    };
+    Ok(Lighting { lights, ambient })
+}
+
+fn parse_colour(ctx: &Ctx<'_>, raw: Option<&RawColour>) -> Result<ColourSpec, SceneError> {
+    let Some(r) = raw else {
+        return Ok(ColourSpec::DEFAULT);
+    };
+    let model = match &r.model {
+        None => ColourModel::Spectral,
+        Some(m) => match m.get_ref().as_str() {
+            "spectral" => ColourModel::Spectral,
+            "bands" => ColourModel::Bands,
+            other => {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    m.span().start,
+                    format!("colour.model must be \"spectral\" or \"bands\", got \"{other}\""),
+                )
+            }
+        },
+    };
+    let positive = |v: &F, what: &str| -> Result<f64, SceneError> {
+        let x = ctx.finite(v, what)?;
+        if x > 0.0 {
+            Ok(x)
+        } else {
+            ctx.err(
+                SceneErrorKind::OutOfRange,
+                v.span().start,
+                format!("{what} must be positive, got {x}"),
+            )
+        }
+    };
+    Ok(ColourSpec {
+        model,
+        exposure: r.exposure.as_ref().map_or(Ok(1.0), |v| positive(v, "colour.exposure"))?,
+        shift_compress: r
+            .shift_compress
+            .as_ref()
+            .map_or(Ok(1.0), |v| positive(v, "colour.shift_compress"))?,
     })
 }
 
@@ -647,6 +905,47 @@ fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>) -> Result<ObjectSpec, Sce
         }
         None => None,
     };
+    let bands = match &o.bands {
+        Some(b) => {
+            let v = *b.get_ref();
+            if v.iter().any(|x| !x.is_finite() || *x < 0.0) {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    b.span().start,
+                    format!("{owner}: bands must be five finite, non-negative values, got {v:?}"),
+                );
+            }
+            if albedo.is_some() {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    b.span().start,
+                    format!("{owner}: give either albedo or bands, not both"),
+                );
+            }
+            Some(v)
+        }
+        None => None,
+    };
+    let emission = match &o.emission {
+        Some(e) => {
+            let r = e.get_ref();
+            let at = e.span().start;
+            let temperature_k = ctx.temperature(r.blackbody_k, at, &format!("{owner}: emission.blackbody_k"))?;
+            let radiance = r.radiance.unwrap_or(1.0);
+            if !radiance.is_finite() || radiance < 0.0 {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    at,
+                    format!("{owner}: emission.radiance must be finite and non-negative, got {radiance}"),
+                );
+            }
+            Some(EmissionSpec {
+                temperature_k,
+                radiance,
+            })
+        }
+        None => None,
+    };
     Ok(ObjectSpec {
         name,
         mesh,
@@ -655,6 +954,8 @@ fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>) -> Result<ObjectSpec, Sce
         position,
         beta,
         albedo,
+        bands,
+        emission,
         location,
     })
 }

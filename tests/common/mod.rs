@@ -38,6 +38,7 @@ pub fn speck(s: f64) -> Mesh {
             DVec3::new(0.0, s, 0.0),
         ],
         colors: None,
+        normals: None,
         triangles: vec![[0, 1, 2]],
     }
 }

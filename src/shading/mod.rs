@@ -1,0 +1,455 @@
+//! Rest-frame illumination and the colour the observer sees, per vertex.
+//!
+//! ## Illumination (once per object while its velocity is constant)
+//!
+//! Lights are infinitely distant and given in the world frame. In the rest frame of an object
+//! moving with β, a light in direction l̂ (towards the light) is seen in the aberrated direction
+//! l̂' — the photon 4-momentum (1, −l̂) boosted into the rest frame — so that
+//! cos α' = (cos α + β)/(1 + β cos α) (Betts 1998, eq. 13, here in 3-D), and its frequencies are
+//! multiplied by D_l = γ(1 + β·l̂). Its spectral irradiance becomes E'_λ(λ) = D_l³ E_λ(λ D_l)
+//! ([`Spectrum::beam_shifted`]): a Rayleigh–Jeans light keeps its colour, blackbody and flat
+//! lights change it. Lambert shading uses the rest-frame normal: weight max(0, n̂·l̂').
+//! With `illumination_aberration = false` the world-frame direction and spectrum are used.
+//!
+//! ## What is seen (per frame)
+//!
+//! The emitted spectral radiance of a vertex is
+//! L(λ) = ρ(λ) [Σ_k I_k max(0, n̂·l̂'_k) S'_k(λ) + A · D65(λ)] + E(λ), with ρ the reflectance
+//! (RGB albedo uplifted by Smits 1999, or Betts' bands interpolated), S_k each light normalised
+//! so that a white surface facing it at rest has Y = 1, A the ambient intensity and E the
+//! blackbody emission. It is a fixed linear mix of a few basis spectra per object, so each basis
+//! gets one [`DopplerTable`] and per vertex only a weighted sum of table look-ups remains.
+//!
+//! The observed radiance with colour Doppler factor D_c = D^(1/shift_compress) is
+//! D_c⁵ L(λ D_c) with `searchlight`, L(λ D_c) without; with `doppler = false` the spectrum is
+//! not shifted and `searchlight` scales it by the bolometric D⁴; with both off the colour is
+//! computed once. Betts' five-band model does the same on five samples of L_ν at the band
+//! frequencies (infrared, red, green, blue, ultraviolet), interpolating linearly in frequency
+//! between bands and reading red, green and blue at their own frequencies; there the
+//! per-frequency law L_ν,obs(ν) = D³ L_ν(ν/D) applies.
+
+use crate::kinematics::{Beta, Boost, Event};
+use crate::scene::{
+    ColourModel, ColourSpec, Effects, EmissionSpec, LightSpec, LightSpectrum, Lighting,
+};
+use crate::spectrum::{
+    d65, planck, smits_basis, smits_weights, xyz_to_linear_srgb, DopplerTable, Spectrum,
+    LIGHT_SPEED,
+};
+use glam::DVec3;
+use std::sync::{Arc, OnceLock};
+
+/// Frequencies of Betts' five bands (infrared, red, green, blue, ultraviolet), THz: equally
+/// spaced ≈ 130 THz apart around the eye's red, green and blue (697, 545, 434 nm), with one band
+/// each side so that shifted light can move in from outside the visible range.
+pub const BAND_FREQUENCIES_THZ: [f64; 5] = [300.0, 430.0, 550.0, 690.0, 830.0];
+
+/// Wavelength (nm) of a frequency (THz).
+fn wavelength_nm(frequency_thz: f64) -> f64 {
+    LIGHT_SPEED / (frequency_thz * 1e12) * 1e9
+}
+
+/// Betts' interpolation: the value of a five-band spectrum at `frequency_thz`, linear between
+/// neighbouring bands, zero outside the infrared–ultraviolet range.
+pub fn band_value(bands: &[f64; 5], frequency_thz: f64) -> f64 {
+    let f = BAND_FREQUENCIES_THZ;
+    if !(frequency_thz >= f[0] && frequency_thz <= f[4]) {
+        return 0.0;
+    }
+    let i = (0..4).find(|&i| frequency_thz <= f[i + 1]).unwrap_or(3);
+    let t = (frequency_thz - f[i]) / (f[i + 1] - f[i]);
+    bands[i] * (1.0 - t) + bands[i + 1] * t
+}
+
+/// A five-band reflectance as a spectrum: Betts' interpolation in frequency, held constant
+/// beyond the outer bands.
+pub fn bands_reflectance(bands: &[f64; 5]) -> Spectrum {
+    let f = BAND_FREQUENCIES_THZ;
+    Spectrum::from_fn(|l| {
+        let nu = LIGHT_SPEED / (l * 1e-9) / 1e12;
+        band_value(bands, nu.clamp(f[0], f[4]))
+    })
+}
+
+/// An RGB albedo as Betts' bands: infrared as red, ultraviolet as blue.
+pub fn albedo_bands(rgb: DVec3) -> [f64; 5] {
+    [rgb.x, rgb.x, rgb.y, rgb.z, rgb.z]
+}
+
+/// A light's world-frame spectrum normalised so that a white surface facing it has Y = 1.
+pub fn light_spectrum(s: LightSpectrum) -> Spectrum {
+    let raw = match s {
+        LightSpectrum::RayleighJeans => Spectrum::rayleigh_jeans(),
+        LightSpectrum::Flat => Spectrum::flat(1.0),
+        LightSpectrum::Blackbody { temperature_k } => Spectrum::blackbody(temperature_k),
+    };
+    let y = raw.xyz().y;
+    raw.scaled(1.0 / y)
+}
+
+/// D65 normalised to Y = 1: the ambient illuminant.
+pub fn ambient_spectrum() -> &'static Spectrum {
+    static S: OnceLock<Spectrum> = OnceLock::new();
+    S.get_or_init(|| {
+        let d = d65();
+        d.scaled(1.0 / d.xyz().y)
+    })
+}
+
+/// Luminance of Planck's law at 6504 K: the unit of emission `radiance`.
+fn emission_unit() -> f64 {
+    static Y: OnceLock<f64> = OnceLock::new();
+    *Y.get_or_init(|| Spectrum::blackbody(6504.0).xyz().y)
+}
+
+/// The emission spectrum of a self-luminous surface.
+pub fn emission_spectrum(e: EmissionSpec) -> Spectrum {
+    Spectrum::blackbody(e.temperature_k).scaled(e.radiance / emission_unit())
+}
+
+/// A light as seen in the rest frame of an object moving with `beta`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RestFrameLight {
+    /// Unit vector towards the light, rest frame.
+    pub direction: DVec3,
+    /// Frequency ratio ν_rest/ν_world = γ(1 + β·l̂).
+    pub doppler: f64,
+}
+
+/// Aberration and Doppler shift of a distant light for an object moving with `beta`.
+pub fn rest_frame_light(direction: DVec3, beta: Beta) -> RestFrameLight {
+    // Photon 4-momentum (1, −l̂) boosted into the rest frame.
+    let k = Boost::new(beta).apply(Event::new(1.0, -direction));
+    RestFrameLight {
+        direction: -k.x / k.t,
+        doppler: k.t,
+    }
+}
+
+/// Per-vertex inputs of the colour plan.
+#[derive(Debug, Clone, Copy)]
+pub struct SurfaceInput<'a> {
+    /// Rest-frame unit normals, one per vertex.
+    pub normals: &'a [DVec3],
+    /// Uniform reflectance: RGB albedo or bands (bands win). `None` with `vertex_albedo`.
+    pub albedo: Option<DVec3>,
+    /// Betts' bands of the object, if it gives them.
+    pub bands: Option<[f64; 5]>,
+    /// Per-vertex RGB albedo (mesh colours), used when `albedo` and `bands` are `None`.
+    pub vertex_albedo: Option<&'a [DVec3]>,
+    /// Self-luminous emission.
+    pub emission: Option<EmissionSpec>,
+    /// Object velocity.
+    pub beta: Beta,
+}
+
+/// How a vertex's colour follows from its Doppler factor.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Law {
+    /// Shifted spectrum × D_c^power.
+    Shift { power: i32 },
+    /// Rest colour × D⁴ (searchlight without Doppler colour).
+    Brightness,
+}
+
+#[derive(Debug, Clone)]
+enum Model {
+    /// Colour independent of the frame.
+    Constant,
+    /// Σ_b weights[v·n + b] · table_b(D_c).
+    Spectral {
+        tables: Vec<Arc<DopplerTable>>,
+        weights: Vec<f64>,
+    },
+    /// Five emitted bands per vertex.
+    Bands { emitted: Vec<[f64; 5]> },
+}
+
+/// The per-object colour plan: built once, evaluated per frame from each vertex's D.
+#[derive(Debug, Clone)]
+pub struct ColourPlan {
+    model: Model,
+    law: Law,
+    compress: f64,
+    exposure: f64,
+    /// Colour at D = 1 (linear sRGB × exposure), per vertex.
+    rest: Vec<DVec3>,
+}
+
+/// Shared Doppler tables, keyed by the exact bits of their spectrum.
+#[derive(Debug, Default)]
+pub struct TableCache {
+    tables: std::collections::HashMap<u64, Vec<(Spectrum, Arc<DopplerTable>)>>,
+}
+
+impl TableCache {
+    fn get(&mut self, s: Spectrum) -> Arc<DopplerTable> {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        for i in (0..crate::spectrum::GRID_LEN).step_by(7) {
+            s.sample(crate::spectrum::grid_wavelength_nm(i)).to_bits().hash(&mut h);
+        }
+        let bucket = self.tables.entry(h.finish()).or_default();
+        if let Some((_, t)) = bucket.iter().find(|(k, _)| *k == s) {
+            return t.clone();
+        }
+        let t = Arc::new(DopplerTable::new(&s));
+        bucket.push((s, t.clone()));
+        t
+    }
+}
+
+struct Lit {
+    /// Per light: rest-frame direction and normalised rest-frame irradiance spectrum.
+    lights: Vec<(DVec3, Spectrum, LightSpec, f64)>,
+}
+
+fn lit(lighting: &Lighting, beta: Beta, effects: &Effects) -> Lit {
+    Lit {
+        lights: lighting
+            .lights
+            .iter()
+            .map(|l| {
+                let s = light_spectrum(l.spectrum);
+                if effects.illumination_aberration && !beta.is_zero() {
+                    let r = rest_frame_light(l.direction, beta);
+                    (r.direction, s.beam_shifted(r.doppler), *l, r.doppler)
+                } else {
+                    (l.direction, s, *l, 1.0)
+                }
+            })
+            .collect(),
+    }
+}
+
+fn lambert(n: DVec3, l: DVec3) -> f64 {
+    n.dot(l).max(0.0)
+}
+
+impl ColourPlan {
+    /// Builds the plan of one object.
+    pub fn new(
+        surface: &SurfaceInput<'_>,
+        lighting: &Lighting,
+        colour: &ColourSpec,
+        effects: &Effects,
+        cache: &mut TableCache,
+    ) -> ColourPlan {
+        let law = match (effects.doppler, effects.searchlight) {
+            (true, true) => Law::Shift {
+                power: if colour.model == ColourModel::Bands { 3 } else { 5 },
+            },
+            (true, false) => Law::Shift { power: 0 },
+            (false, true) => Law::Brightness,
+            (false, false) => Law::Brightness,
+        };
+        let varies = effects.doppler || effects.searchlight;
+        let lit = lit(lighting, surface.beta, effects);
+        let n = surface.normals.len();
+        let mut plan = match colour.model {
+            ColourModel::Spectral => spectral(surface, lighting, &lit, cache, n),
+            ColourModel::Bands => bands(surface, lighting, &lit, n),
+        };
+        plan.law = law;
+        plan.exposure = colour.exposure;
+        plan.compress = colour.shift_compress;
+        plan.rest = (0..n).map(|v| plan.shifted(v, 1.0)).collect();
+        if !varies {
+            plan.model = Model::Constant;
+        }
+        plan
+    }
+
+    /// True when colours cannot change between frames (no Doppler colour, no searchlight).
+    pub fn is_constant(&self) -> bool {
+        matches!(self.model, Model::Constant)
+    }
+
+    /// The colour of every vertex at D = 1.
+    pub fn rest_colors(&self) -> &[DVec3] {
+        &self.rest
+    }
+
+    /// Linear sRGB × exposure of vertex `v` for the spectrum shifted by `dc` (no power of D).
+    fn shifted(&self, v: usize, dc: f64) -> DVec3 {
+        match &self.model {
+            Model::Constant => self.rest[v],
+            Model::Spectral { tables, weights } => {
+                let k = tables.len();
+                let xyz: DVec3 = (0..k).map(|b| weights[v * k + b] * tables[b].eval(dc)).sum();
+                xyz_to_linear_srgb(xyz) * self.exposure
+            }
+            Model::Bands { emitted } => {
+                let e = &emitted[v];
+                let rgb = [1, 2, 3].map(|c| band_value(e, BAND_FREQUENCIES_THZ[c] / dc));
+                DVec3::from_array(rgb) * self.exposure
+            }
+        }
+    }
+
+    /// The observed colour of vertex `v` seen with Doppler factor `d`: unclamped linear sRGB.
+    pub fn observed(&self, v: usize, d: f64) -> DVec3 {
+        if self.is_constant() {
+            return self.rest[v];
+        }
+        let dc = d.powf(1.0 / self.compress);
+        let c = match self.law {
+            Law::Brightness => self.rest[v] * (dc * dc) * (dc * dc),
+            Law::Shift { power } => {
+                if dc == 1.0 {
+                    self.rest[v] * dc.powi(power)
+                } else {
+                    self.shifted(v, dc) * dc.powi(power)
+                }
+            }
+        };
+        if c.is_finite() {
+            c
+        } else {
+            DVec3::ZERO
+        }
+    }
+}
+
+fn spectral(surface: &SurfaceInput<'_>, lighting: &Lighting, lit: &Lit, cache: &mut TableCache, n: usize) -> ColourPlan {
+    // Reflectance bases and per-vertex weights of each.
+    let (reflectances, reflect_weights): (Vec<Spectrum>, Vec<Vec<f64>>) = match (surface.bands, surface.albedo, surface.vertex_albedo) {
+        (Some(b), _, _) => (vec![bands_reflectance(&b)], vec![vec![1.0]; n]),
+        (None, Some(a), _) => (vec![crate::spectrum::uplift_reflectance(a)], vec![vec![1.0]; n]),
+        (None, None, Some(colors)) => (
+            (0..7).map(|j| smits_basis(j).clone()).collect(),
+            colors.iter().map(|c| smits_weights(*c).to_vec()).collect(),
+        ),
+        (None, None, None) => (vec![crate::spectrum::uplift_reflectance(crate::frame::DEFAULT_ALBEDO)], vec![vec![1.0]; n]),
+    };
+    let mut bases: Vec<Spectrum> = Vec::new();
+    let mut columns: Vec<Vec<f64>> = Vec::new();
+    for (j, rho) in reflectances.iter().enumerate() {
+        for (dir, s, spec, _) in &lit.lights {
+            let w: Vec<f64> = (0..n)
+                .map(|v| spec.intensity * lambert(surface.normals[v], *dir) * reflect_weights[v][j])
+                .collect();
+            if w.iter().any(|x| *x != 0.0) {
+                bases.push(rho.times(s));
+                columns.push(w);
+            }
+        }
+        if lighting.ambient > 0.0 {
+            let w: Vec<f64> = (0..n).map(|v| lighting.ambient * reflect_weights[v][j]).collect();
+            if w.iter().any(|x| *x != 0.0) {
+                bases.push(rho.times(ambient_spectrum()));
+                columns.push(w);
+            }
+        }
+    }
+    if let Some(e) = surface.emission {
+        if e.radiance > 0.0 {
+            bases.push(emission_spectrum(e));
+            columns.push(vec![1.0; n]);
+        }
+    }
+    let k = bases.len();
+    let mut weights = vec![0.0; n * k];
+    for (b, col) in columns.iter().enumerate() {
+        for v in 0..n {
+            weights[v * k + b] = col[v];
+        }
+    }
+    ColourPlan {
+        model: Model::Spectral {
+            tables: bases.into_iter().map(|s| cache.get(s)).collect(),
+            weights,
+        },
+        law: Law::Shift { power: 5 },
+        compress: 1.0,
+        exposure: 1.0,
+        rest: Vec::new(),
+    }
+}
+
+/// A light's per-frequency irradiance at the five bands in the rest frame, normalised so the
+/// green band is 1 at rest: E'_ν(ν) = D_l E_ν(ν/D_l), E_ν ∝ E_λ λ².
+fn light_bands(spec: &LightSpec, doppler: f64) -> [f64; 5] {
+    let per_frequency = |l_nm: f64| -> f64 {
+        let s = match spec.spectrum {
+            LightSpectrum::RayleighJeans => (l_nm / 1000.0).powi(-4),
+            LightSpectrum::Flat => 1.0,
+            LightSpectrum::Blackbody { temperature_k } => planck(l_nm, temperature_k),
+        };
+        s * l_nm * l_nm
+    };
+    let green = per_frequency(wavelength_nm(BAND_FREQUENCIES_THZ[2]));
+    BAND_FREQUENCIES_THZ.map(|f| doppler * per_frequency(wavelength_nm(f) * doppler) / green)
+}
+
+fn bands(surface: &SurfaceInput<'_>, lighting: &Lighting, lit: &Lit, n: usize) -> ColourPlan {
+    let emission: [f64; 5] = match surface.emission {
+        Some(e) => {
+            let unit = planck(wavelength_nm(BAND_FREQUENCIES_THZ[2]), 6504.0) * wavelength_nm(BAND_FREQUENCIES_THZ[2]).powi(2);
+            BAND_FREQUENCIES_THZ.map(|f| {
+                let l = wavelength_nm(f);
+                e.radiance * planck(l, e.temperature_k) * l * l / unit
+            })
+        }
+        None => [0.0; 5],
+    };
+    let light_bands: Vec<[f64; 5]> = lit.lights.iter().map(|(_, _, spec, d)| light_bands(spec, *d)).collect();
+    let emitted = (0..n)
+        .map(|v| {
+            let reflect = match (surface.bands, surface.albedo, surface.vertex_albedo) {
+                (Some(b), _, _) => b,
+                (None, Some(a), _) => albedo_bands(a),
+                (None, None, Some(c)) => albedo_bands(c[v]),
+                (None, None, None) => albedo_bands(crate::frame::DEFAULT_ALBEDO),
+            };
+            let mut e = emission;
+            for (i, value) in e.iter_mut().enumerate() {
+                let mut irradiance = lighting.ambient;
+                for ((dir, _, spec, _), lb) in lit.lights.iter().zip(&light_bands) {
+                    irradiance += spec.intensity * lambert(surface.normals[v], *dir) * lb[i];
+                }
+                *value += reflect[i] * irradiance;
+            }
+            e
+        })
+        .collect();
+    ColourPlan {
+        model: Model::Bands { emitted },
+        law: Law::Shift { power: 3 },
+        compress: 1.0,
+        exposure: 1.0,
+        rest: Vec::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn aberration_matches_betts_equation_13() {
+        // Light at 90° to the motion: cos α = 0, so cos α' = β.
+        let beta = Beta::new(DVec3::new(0.8, 0.0, 0.0)).unwrap();
+        let r = rest_frame_light(DVec3::Y, beta);
+        assert!((r.direction.x - 0.8).abs() < 1e-12);
+        assert!((r.direction.length() - 1.0).abs() < 1e-12);
+        // Head-on light (towards +x, the direction of motion): blue-shifted by √((1+β)/(1−β)).
+        let r = rest_frame_light(DVec3::X, beta);
+        assert!((r.doppler - 3.0).abs() < 1e-12);
+        for cos_a in [-0.9, -0.3, 0.0, 0.4, 0.95] {
+            let l = DVec3::new(cos_a, (1.0f64 - cos_a * cos_a).sqrt(), 0.0);
+            let r = rest_frame_light(l, beta);
+            let expected = (cos_a + 0.8) / (1.0 + 0.8 * cos_a);
+            assert!((r.direction.x - expected).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn band_interpolation_is_linear_in_frequency() {
+        let b = [0.0, 1.0, 2.0, 4.0, 8.0];
+        assert_eq!(band_value(&b, 430.0), 1.0);
+        assert!((band_value(&b, 490.0) - 1.5).abs() < 1e-12);
+        assert_eq!(band_value(&b, 299.0), 0.0);
+        assert_eq!(band_value(&b, 831.0), 0.0);
+    }
+}
