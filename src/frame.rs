@@ -99,6 +99,9 @@ pub struct ObserverPlan {
     pub world_line: Inertial,
     /// Boost from the world frame into the observer frame.
     pub boost: Boost,
+    /// The non-relativistic rest view ([`Plan::rest_view`]): world positions at the world time of
+    /// the observation, no boost, no light delay, D = 1.
+    pub galilean: bool,
 }
 
 /// Apparent geometry and per-vertex data of one object in one frame (observer frame).
@@ -186,6 +189,26 @@ impl Plan {
     /// # Panics
     /// If `meshes.len()` differs from the number of objects (a caller bug).
     pub fn new(scene: SceneDescription, meshes: Vec<Mesh>) -> Plan {
+        Plan::build(scene, meshes, false)
+    }
+
+    /// The rest view of the same scene: what a non-relativistic observer would see — every
+    /// object at its world position at the world time of each observation, relative to the
+    /// observer's world position, with no boost, no contraction, no light delay and no Doppler
+    /// or searchlight colour (D = 1). Previews show it beside the relativistic view.
+    pub fn rest_view(&self) -> Plan {
+        let mut scene = self.scene.clone();
+        scene.effects = Effects {
+            contraction: false,
+            light_delay: false,
+            doppler: false,
+            searchlight: false,
+            illumination_aberration: false,
+        };
+        Plan::build(scene, self.meshes(), true)
+    }
+
+    fn build(scene: SceneDescription, meshes: Vec<Mesh>, galilean: bool) -> Plan {
         assert_eq!(meshes.len(), scene.objects.len(), "one mesh per object");
         let o = &scene.observer;
         let observer = ObserverPlan {
@@ -193,7 +216,12 @@ impl Plan {
                 origin: o.position,
                 beta: o.beta,
             },
-            boost: Boost::new(o.beta),
+            boost: if galilean {
+                Boost::IDENTITY
+            } else {
+                Boost::new(o.beta)
+            },
+            galilean,
         };
         let mut cache = TableCache::default();
         let mut objects: Vec<ObjectPlan> = scene
@@ -296,7 +324,11 @@ fn plan_object(
         .clone()
         .unwrap_or_else(|| mesh.smooth_normals())
         .iter()
-        .map(|n| (rotation * (*n / spec.scale)).try_normalize().unwrap_or(DVec3::Y))
+        .map(|n| {
+            (rotation * (*n / spec.scale))
+                .try_normalize()
+                .unwrap_or(DVec3::Y)
+        })
         .collect();
     let uniform = spec.albedo.is_some() || spec.bands.is_some() || mesh.colors.is_none();
     let surface = SurfaceInput {
@@ -307,7 +339,11 @@ fn plan_object(
             None
         },
         bands: spec.bands,
-        vertex_albedo: if uniform { None } else { mesh.colors.as_deref() },
+        vertex_albedo: if uniform {
+            None
+        } else {
+            mesh.colors.as_deref()
+        },
         emission: spec.emission,
         beta,
     };
@@ -324,7 +360,8 @@ fn plan_object(
         stages: ObjectStages {
             contraction,
             light_delay: effects.light_delay,
-            static_relative: beta.vector() == observer.world_line.beta.vector(),
+            static_relative: beta.vector() == observer.world_line.beta.vector()
+                && !observer.galilean,
         },
         origin: spec.position,
         offsets,
@@ -347,6 +384,9 @@ fn apparent_vertex(
     observer: &ObserverPlan,
     light_delay: bool,
 ) -> (DVec3, f64, f64, f64) {
+    if observer.galilean {
+        return (p, 1.0, t_o / gamma + clock_offset, 0.0);
+    }
     let beta_o = observer.world_line.beta;
     let dt = if light_delay {
         retarded_offset(p, beta)

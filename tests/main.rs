@@ -2,6 +2,7 @@
 //! scene format's errors, and the `relexport` command end to end.
 
 mod cli;
+mod colour;
 mod common;
 mod physics;
 mod preview;

@@ -4,7 +4,7 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use relexport_exporters::export::{export, load_scene, parse_frame_range, LoadedScene};
-use relexport_exporters::preview::{rest_plan, save, PreviewOptions};
+use relexport_exporters::preview::{save, PreviewOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -64,7 +64,8 @@ enum Command {
         /// Linear EXR instead of PNG for a folder of frames.
         #[arg(long)]
         exr: bool,
-        /// Put the rest view (contraction and light delay off) left of the relativistic view.
+        /// Put the rest view (no relativistic effects: world positions, rest colours) left of the
+        /// relativistic view.
         #[arg(long)]
         side_by_side: bool,
         /// Image size WxH instead of the scene's resolution (same field of view).
@@ -170,7 +171,7 @@ fn preview(
             anyhow::bail!("--frame {k}: the scene has frames 0..{}", total - 1);
         }
     }
-    let rest = options.side_by_side.then(|| rest_plan(plan));
+    let rest = options.side_by_side.then(|| plan.rest_view());
     let range = match &frames {
         Some(f) => Some(parse_frame_range(f, total)?),
         None => None,

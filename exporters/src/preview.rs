@@ -20,8 +20,8 @@ pub struct PreviewOptions {
     pub size: Option<[u32; 2]>,
     /// Multiplies linear radiance before display encoding. Default value: 1.
     pub exposure: f64,
-    /// Draw the rest view (contraction and light delay off) to the left of the relativistic
-    /// view, with the same camera. Default value: false.
+    /// Draw the rest view ([`Plan::rest_view`]: no relativistic effect at all) to the left of
+    /// the relativistic view, with the same camera. Default value: false.
     pub side_by_side: bool,
 }
 
@@ -78,14 +78,6 @@ pub fn render_meshes(
         })
         .collect();
     raster::render(&camera, &draw, BACKGROUND)
-}
-
-/// The plan of the same scene with contraction and light delay off: the rest view.
-pub fn rest_plan(plan: &Plan) -> Plan {
-    let mut scene = plan.scene.clone();
-    scene.effects.contraction = false;
-    scene.effects.light_delay = false;
-    Plan::new(scene, plan.meshes())
 }
 
 /// Renders frame `k`, with the rest view on the left when asked.

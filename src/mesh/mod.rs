@@ -17,7 +17,6 @@ pub use builtin::{Builtin, BuiltinError};
 
 use glam::DVec3;
 
-
 /// Index of a vertex in a [`Mesh`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct VertexId(pub u32);
@@ -163,7 +162,9 @@ impl Mesh {
                 n[i as usize] += f;
             }
         }
-        n.into_iter().map(|v| v.try_normalize().unwrap_or(DVec3::Y)).collect()
+        n.into_iter()
+            .map(|v| v.try_normalize().unwrap_or(DVec3::Y))
+            .collect()
     }
 
     /// Splits vertices along creases, where adjacent faces meet at more than `crease_deg`, and

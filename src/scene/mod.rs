@@ -192,7 +192,7 @@ pub struct ObjectSpec {
 pub enum LightSpectrum {
     /// Power ∝ λ⁻⁴: its colour survives every Doppler shift (Betts' choice).
     RayleighJeans,
-    /// Equal power per wavelength.
+    /// Equal power per wavelength over the visible range 360–830 nm (CIE illuminant E).
     Flat,
     /// Planck's law at this temperature.
     Blackbody {
@@ -232,6 +232,10 @@ pub struct ColourSpec {
     /// Betts' false colour: the Doppler factor used for colour is D^(1/shift_compress), so
     /// frequency shifts are compressed by this factor in log frequency. Default value: 1 (none).
     pub shift_compress: f64,
+    /// White balance like a camera's: with `true`, linear sRGB is scaled per channel so that a
+    /// white surface at rest lit by the scene's lights and ambient looks neutral grey (spectral
+    /// model only). Default value: false.
+    pub white_balance: bool,
 }
 
 impl ColourSpec {
@@ -240,6 +244,7 @@ impl ColourSpec {
         model: ColourModel::Spectral,
         exposure: 1.0,
         shift_compress: 1.0,
+        white_balance: false,
     };
 }
 
@@ -341,6 +346,7 @@ struct RawColour {
     model: Option<Spanned<String>>,
     exposure: Option<F>,
     shift_compress: Option<F>,
+    white_balance: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -600,7 +606,11 @@ fn parse_lighting(
                     )
                 }
                 RawSpectrum::Blackbody(b) => LightSpectrum::Blackbody {
-                    temperature_k: ctx.temperature(b.blackbody_k, sp.span().start, &format!("{what}: blackbody_k"))?,
+                    temperature_k: ctx.temperature(
+                        b.blackbody_k,
+                        sp.span().start,
+                        &format!("{what}: blackbody_k"),
+                    )?,
                 },
             },
         };
@@ -654,11 +664,30 @@ fn parse_colour(ctx: &Ctx<'_>, raw: Option<&RawColour>) -> Result<ColourSpec, Sc
     };
     Ok(ColourSpec {
         model,
-        exposure: r.exposure.as_ref().map_or(Ok(1.0), |v| positive(v, "colour.exposure"))?,
+        exposure: r
+            .exposure
+            .as_ref()
+            .map_or(Ok(1.0), |v| positive(v, "colour.exposure"))?,
         shift_compress: r
             .shift_compress
             .as_ref()
             .map_or(Ok(1.0), |v| positive(v, "colour.shift_compress"))?,
+        white_balance: match &r.white_balance {
+            None => false,
+            Some(w) => {
+                match w.get_ref().as_str() {
+                    "none" => false,
+                    "lights" => true,
+                    other => return ctx.err(
+                        SceneErrorKind::OutOfRange,
+                        w.span().start,
+                        format!(
+                            "colour.white_balance must be \"none\" or \"lights\", got \"{other}\""
+                        ),
+                    ),
+                }
+            }
+        },
     })
 }
 
@@ -930,7 +959,8 @@ fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>) -> Result<ObjectSpec, Sce
         Some(e) => {
             let r = e.get_ref();
             let at = e.span().start;
-            let temperature_k = ctx.temperature(r.blackbody_k, at, &format!("{owner}: emission.blackbody_k"))?;
+            let temperature_k =
+                ctx.temperature(r.blackbody_k, at, &format!("{owner}: emission.blackbody_k"))?;
             let radiance = r.radiance.unwrap_or(1.0);
             if !radiance.is_finite() || radiance < 0.0 {
                 return ctx.err(

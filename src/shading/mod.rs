@@ -7,8 +7,9 @@
 //! l̂' — the photon 4-momentum (1, −l̂) boosted into the rest frame — so that
 //! cos α' = (cos α + β)/(1 + β cos α) (Betts 1998, eq. 13, here in 3-D), and its frequencies are
 //! multiplied by D_l = γ(1 + β·l̂). Its spectral irradiance becomes E'_λ(λ) = D_l³ E_λ(λ D_l)
-//! ([`Spectrum::beam_shifted`]): a Rayleigh–Jeans light keeps its colour, blackbody and flat
-//! lights change it. Lambert shading uses the rest-frame normal: weight max(0, n̂·l̂').
+//! ([`Spectrum::beam_shifted`], bolometric D_l² as for any plane wave): a Rayleigh–Jeans light
+//! (λ⁻⁴ over the whole grid) keeps its colour and only dims by 1/D_l; blackbody and flat
+//! (CIE illuminant E, 360–830 nm) lights change colour. Lambert shading uses the rest-frame normal: weight max(0, n̂·l̂').
 //! With `illumination_aberration = false` the world-frame direction and spectrum are used.
 //!
 //! ## What is seen (per frame)
@@ -76,11 +77,24 @@ pub fn albedo_bands(rgb: DVec3) -> [f64; 5] {
     [rgb.x, rgb.x, rgb.y, rgb.z, rgb.z]
 }
 
+/// CIE illuminant E: equal energy per wavelength over the visible range 360–830 nm, none outside.
+/// Unlike a power law spanning the whole grid, a shift moves part of it out of view, so its colour
+/// changes with D.
+pub fn equal_energy() -> Spectrum {
+    Spectrum::from_fn(|l| {
+        if (360.0..=830.0).contains(&l) {
+            1.0
+        } else {
+            0.0
+        }
+    })
+}
+
 /// A light's world-frame spectrum normalised so that a white surface facing it has Y = 1.
 pub fn light_spectrum(s: LightSpectrum) -> Spectrum {
     let raw = match s {
         LightSpectrum::RayleighJeans => Spectrum::rayleigh_jeans(),
-        LightSpectrum::Flat => Spectrum::flat(1.0),
+        LightSpectrum::Flat => equal_energy(),
         LightSpectrum::Blackbody { temperature_k } => Spectrum::blackbody(temperature_k),
     };
     let y = raw.xyz().y;
@@ -105,6 +119,22 @@ fn emission_unit() -> f64 {
 /// The emission spectrum of a self-luminous surface.
 pub fn emission_spectrum(e: EmissionSpec) -> Spectrum {
     Spectrum::blackbody(e.temperature_k).scaled(e.radiance / emission_unit())
+}
+
+/// Per-channel factors that make a white surface at rest, facing every light, neutral: the
+/// luminance of its linear sRGB divided by each channel.
+pub fn white_balance(lighting: &Lighting) -> DVec3 {
+    let mut white = ambient_spectrum().scaled(lighting.ambient);
+    for l in &lighting.lights {
+        white = Spectrum::mix(&[white, light_spectrum(l.spectrum)], &[1.0, l.intensity]);
+    }
+    let xyz = white.xyz();
+    let rgb = xyz_to_linear_srgb(xyz);
+    if rgb.min_element() > 0.0 {
+        DVec3::splat(xyz.y) / rgb
+    } else {
+        DVec3::ONE
+    }
 }
 
 /// A light as seen in the rest frame of an object moving with `beta`.
@@ -171,7 +201,8 @@ pub struct ColourPlan {
     model: Model,
     law: Law,
     compress: f64,
-    exposure: f64,
+    /// Per-channel factor on linear sRGB: exposure × white balance.
+    exposure: DVec3,
     /// Colour at D = 1 (linear sRGB × exposure), per vertex.
     rest: Vec<DVec3>,
 }
@@ -187,7 +218,9 @@ impl TableCache {
         use std::hash::{Hash, Hasher};
         let mut h = std::collections::hash_map::DefaultHasher::new();
         for i in (0..crate::spectrum::GRID_LEN).step_by(7) {
-            s.sample(crate::spectrum::grid_wavelength_nm(i)).to_bits().hash(&mut h);
+            s.sample(crate::spectrum::grid_wavelength_nm(i))
+                .to_bits()
+                .hash(&mut h);
         }
         let bucket = self.tables.entry(h.finish()).or_default();
         if let Some((_, t)) = bucket.iter().find(|(k, _)| *k == s) {
@@ -237,7 +270,11 @@ impl ColourPlan {
     ) -> ColourPlan {
         let law = match (effects.doppler, effects.searchlight) {
             (true, true) => Law::Shift {
-                power: if colour.model == ColourModel::Bands { 3 } else { 5 },
+                power: if colour.model == ColourModel::Bands {
+                    3
+                } else {
+                    5
+                },
             },
             (true, false) => Law::Shift { power: 0 },
             (false, true) => Law::Brightness,
@@ -251,7 +288,10 @@ impl ColourPlan {
             ColourModel::Bands => bands(surface, lighting, &lit, n),
         };
         plan.law = law;
-        plan.exposure = colour.exposure;
+        plan.exposure = DVec3::splat(colour.exposure);
+        if colour.white_balance && colour.model == ColourModel::Spectral {
+            plan.exposure *= white_balance(lighting);
+        }
         plan.compress = colour.shift_compress;
         plan.rest = (0..n).map(|v| plan.shifted(v, 1.0)).collect();
         if !varies {
@@ -276,7 +316,9 @@ impl ColourPlan {
             Model::Constant => self.rest[v],
             Model::Spectral { tables, weights } => {
                 let k = tables.len();
-                let xyz: DVec3 = (0..k).map(|b| weights[v * k + b] * tables[b].eval(dc)).sum();
+                let xyz: DVec3 = (0..k)
+                    .map(|b| weights[v * k + b] * tables[b].eval(dc))
+                    .sum();
                 xyz_to_linear_srgb(xyz) * self.exposure
             }
             Model::Bands { emitted } => {
@@ -311,17 +353,32 @@ impl ColourPlan {
     }
 }
 
-fn spectral(surface: &SurfaceInput<'_>, lighting: &Lighting, lit: &Lit, cache: &mut TableCache, n: usize) -> ColourPlan {
+fn spectral(
+    surface: &SurfaceInput<'_>,
+    lighting: &Lighting,
+    lit: &Lit,
+    cache: &mut TableCache,
+    n: usize,
+) -> ColourPlan {
     // Reflectance bases and per-vertex weights of each.
-    let (reflectances, reflect_weights): (Vec<Spectrum>, Vec<Vec<f64>>) = match (surface.bands, surface.albedo, surface.vertex_albedo) {
-        (Some(b), _, _) => (vec![bands_reflectance(&b)], vec![vec![1.0]; n]),
-        (None, Some(a), _) => (vec![crate::spectrum::uplift_reflectance(a)], vec![vec![1.0]; n]),
-        (None, None, Some(colors)) => (
-            (0..7).map(|j| smits_basis(j).clone()).collect(),
-            colors.iter().map(|c| smits_weights(*c).to_vec()).collect(),
-        ),
-        (None, None, None) => (vec![crate::spectrum::uplift_reflectance(crate::frame::DEFAULT_ALBEDO)], vec![vec![1.0]; n]),
-    };
+    let (reflectances, reflect_weights): (Vec<Spectrum>, Vec<Vec<f64>>) =
+        match (surface.bands, surface.albedo, surface.vertex_albedo) {
+            (Some(b), _, _) => (vec![bands_reflectance(&b)], vec![vec![1.0]; n]),
+            (None, Some(a), _) => (
+                vec![crate::spectrum::uplift_reflectance(a)],
+                vec![vec![1.0]; n],
+            ),
+            (None, None, Some(colors)) => (
+                (0..7).map(|j| smits_basis(j).clone()).collect(),
+                colors.iter().map(|c| smits_weights(*c).to_vec()).collect(),
+            ),
+            (None, None, None) => (
+                vec![crate::spectrum::uplift_reflectance(
+                    crate::frame::DEFAULT_ALBEDO,
+                )],
+                vec![vec![1.0]; n],
+            ),
+        };
     let mut bases: Vec<Spectrum> = Vec::new();
     let mut columns: Vec<Vec<f64>> = Vec::new();
     for (j, rho) in reflectances.iter().enumerate() {
@@ -335,7 +392,9 @@ fn spectral(surface: &SurfaceInput<'_>, lighting: &Lighting, lit: &Lit, cache: &
             }
         }
         if lighting.ambient > 0.0 {
-            let w: Vec<f64> = (0..n).map(|v| lighting.ambient * reflect_weights[v][j]).collect();
+            let w: Vec<f64> = (0..n)
+                .map(|v| lighting.ambient * reflect_weights[v][j])
+                .collect();
             if w.iter().any(|x| *x != 0.0) {
                 bases.push(rho.times(ambient_spectrum()));
                 columns.push(w);
@@ -362,7 +421,7 @@ fn spectral(surface: &SurfaceInput<'_>, lighting: &Lighting, lit: &Lit, cache: &
         },
         law: Law::Shift { power: 5 },
         compress: 1.0,
-        exposure: 1.0,
+        exposure: DVec3::ONE,
         rest: Vec::new(),
     }
 }
@@ -373,7 +432,13 @@ fn light_bands(spec: &LightSpec, doppler: f64) -> [f64; 5] {
     let per_frequency = |l_nm: f64| -> f64 {
         let s = match spec.spectrum {
             LightSpectrum::RayleighJeans => (l_nm / 1000.0).powi(-4),
-            LightSpectrum::Flat => 1.0,
+            LightSpectrum::Flat => {
+                if (360.0..=830.0).contains(&l_nm) {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
             LightSpectrum::Blackbody { temperature_k } => planck(l_nm, temperature_k),
         };
         s * l_nm * l_nm
@@ -385,7 +450,8 @@ fn light_bands(spec: &LightSpec, doppler: f64) -> [f64; 5] {
 fn bands(surface: &SurfaceInput<'_>, lighting: &Lighting, lit: &Lit, n: usize) -> ColourPlan {
     let emission: [f64; 5] = match surface.emission {
         Some(e) => {
-            let unit = planck(wavelength_nm(BAND_FREQUENCIES_THZ[2]), 6504.0) * wavelength_nm(BAND_FREQUENCIES_THZ[2]).powi(2);
+            let unit = planck(wavelength_nm(BAND_FREQUENCIES_THZ[2]), 6504.0)
+                * wavelength_nm(BAND_FREQUENCIES_THZ[2]).powi(2);
             BAND_FREQUENCIES_THZ.map(|f| {
                 let l = wavelength_nm(f);
                 e.radiance * planck(l, e.temperature_k) * l * l / unit
@@ -393,7 +459,11 @@ fn bands(surface: &SurfaceInput<'_>, lighting: &Lighting, lit: &Lit, n: usize) -
         }
         None => [0.0; 5],
     };
-    let light_bands: Vec<[f64; 5]> = lit.lights.iter().map(|(_, _, spec, d)| light_bands(spec, *d)).collect();
+    let light_bands: Vec<[f64; 5]> = lit
+        .lights
+        .iter()
+        .map(|(_, _, spec, d)| light_bands(spec, *d))
+        .collect();
     let emitted = (0..n)
         .map(|v| {
             let reflect = match (surface.bands, surface.albedo, surface.vertex_albedo) {
@@ -417,7 +487,7 @@ fn bands(surface: &SurfaceInput<'_>, lighting: &Lighting, lit: &Lit, n: usize) -
         model: Model::Bands { emitted },
         law: Law::Shift { power: 3 },
         compress: 1.0,
-        exposure: 1.0,
+        exposure: DVec3::ONE,
         rest: Vec::new(),
     }
 }

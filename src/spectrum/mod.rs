@@ -61,7 +61,12 @@ pub struct Spectrum {
 
 impl std::fmt::Debug for Spectrum {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "Spectrum({} samples, Y = {:.6})", self.values.len(), self.xyz().y)
+        write!(
+            f,
+            "Spectrum({} samples, Y = {:.6})",
+            self.values.len(),
+            self.xyz().y
+        )
     }
 }
 
@@ -105,7 +110,12 @@ impl Spectrum {
     /// Sample-wise product.
     pub fn times(&self, other: &Spectrum) -> Spectrum {
         Spectrum {
-            values: self.values.iter().zip(&other.values).map(|(a, b)| a * b).collect(),
+            values: self
+                .values
+                .iter()
+                .zip(&other.values)
+                .map(|(a, b)| a * b)
+                .collect(),
         }
     }
 
@@ -162,7 +172,10 @@ fn parse_table(text: &str, columns: usize) -> Vec<Vec<f64>> {
     text.lines()
         .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
         .map(|l| {
-            let v: Vec<f64> = l.split(',').map(|x| x.trim().parse().expect("valid data file")).collect();
+            let v: Vec<f64> = l
+                .split(',')
+                .map(|x| x.trim().parse().expect("valid data file"))
+                .collect();
             assert_eq!(v.len(), columns, "data file row: {l}");
             v
         })
@@ -174,7 +187,11 @@ fn cmf() -> &'static Cmf {
     CMF.get_or_init(|| {
         let rows = parse_table(include_str!("data/cie1931_2deg_1nm.csv"), 4);
         for (i, r) in rows.iter().enumerate() {
-            assert_eq!(r[0], CMF_FIRST_NM + i as f64, "CIE table is 1 nm from 360 nm");
+            assert_eq!(
+                r[0],
+                CMF_FIRST_NM + i as f64,
+                "CIE table is 1 nm from 360 nm"
+            );
         }
         Cmf {
             rows: rows.iter().map(|r| DVec3::new(r[1], r[2], r[3])).collect(),
@@ -250,12 +267,24 @@ pub fn d65() -> &'static Spectrum {
 /// differs from 1 by less than 10⁻³), so that RGB (1, 1, 1) uplifts to a flat spectrum.
 const SMITS: [[f64; 10]; 7] = [
     [1.0; 10],
-    [0.9710, 0.9426, 1.0007, 1.0007, 1.0007, 1.0007, 0.1564, 0.0000, 0.0000, 0.0000],
-    [1.0000, 1.0000, 0.9685, 0.2229, 0.0000, 0.0458, 0.8369, 1.0000, 1.0000, 0.9959],
-    [0.0001, 0.0000, 0.1088, 0.6651, 1.0000, 1.0000, 0.9996, 0.9586, 0.9685, 0.9840],
-    [0.1012, 0.0515, 0.0000, 0.0000, 0.0000, 0.0000, 0.8325, 1.0149, 1.0149, 1.0149],
-    [0.0000, 0.0000, 0.0273, 0.7937, 1.0000, 0.9418, 0.1719, 0.0000, 0.0000, 0.0025],
-    [1.0000, 1.0000, 0.8916, 0.3323, 0.0000, 0.0000, 0.0003, 0.0369, 0.0483, 0.0496],
+    [
+        0.9710, 0.9426, 1.0007, 1.0007, 1.0007, 1.0007, 0.1564, 0.0000, 0.0000, 0.0000,
+    ],
+    [
+        1.0000, 1.0000, 0.9685, 0.2229, 0.0000, 0.0458, 0.8369, 1.0000, 1.0000, 0.9959,
+    ],
+    [
+        0.0001, 0.0000, 0.1088, 0.6651, 1.0000, 1.0000, 0.9996, 0.9586, 0.9685, 0.9840,
+    ],
+    [
+        0.1012, 0.0515, 0.0000, 0.0000, 0.0000, 0.0000, 0.8325, 1.0149, 1.0149, 1.0149,
+    ],
+    [
+        0.0000, 0.0000, 0.0273, 0.7937, 1.0000, 0.9418, 0.1719, 0.0000, 0.0000, 0.0025,
+    ],
+    [
+        1.0000, 1.0000, 0.8916, 0.3323, 0.0000, 0.0000, 0.0003, 0.0369, 0.0483, 0.0496,
+    ],
 ];
 
 /// Smits basis spectrum `j` (0 white … 6 blue): the ten bin values at the bin centres
@@ -401,7 +430,10 @@ mod tests {
         for d in [0.3, 0.95, 1.0, 1.7, 6.0] {
             let a = t.eval(d);
             let b = shifted_xyz(&s, d);
-            assert!((a - b).length() <= 2e-4 * b.length(), "d = {d}: {a:?} vs {b:?}");
+            assert!(
+                (a - b).length() <= 2e-4 * b.length(),
+                "d = {d}: {a:?} vs {b:?}"
+            );
         }
         assert_eq!(t.eval(0.05), DVec3::ZERO);
         assert_eq!(t.eval(20.0), DVec3::ZERO);
