@@ -1,18 +1,28 @@
 #!/usr/bin/env bash
 # Installs what the tests need on a fresh machine, idempotently; quick on a warm one.
 #
-#   scripts/setup.sh            # install (or reuse) everything
-#   eval "$(scripts/setup.sh --env)"   # also print the environment the tests read
+#   scripts/setup.sh                  # install (or reuse) what the tests need
+#   eval "$(scripts/setup.sh --env)"  # ... and print the environment the tests read
+#   scripts/setup.sh --bench          # ... plus the benchmark peers (numpy venv)
 #
 # Everything big is kept in a cache folder reused when present:
 #   ${RELEXPORT_CACHE:-$HOME/.cache/relexport}
 #     node/node_modules/gltf-validator   Khronos glTF-Validator (npm, pinned)
+#     venv-bench/                        Python venv with numpy for the bench peers (--bench)
 set -euo pipefail
 
 GLTF_VALIDATOR_VERSION="2.0.0-dev.3.10"
 CACHE="${RELEXPORT_CACHE:-$HOME/.cache/relexport}"
+NUMPY_VERSION="2.2.6"
 print_env=0
-[ "${1:-}" = "--env" ] && print_env=1
+bench=0
+for arg in "$@"; do
+  case "$arg" in
+    --env) print_env=1 ;;
+    --bench) bench=1 ;;
+    *) echo "setup: unknown option $arg (use --env, --bench)" >&2; exit 2 ;;
+  esac
+done
 
 log() { echo "setup: $*" >&2; }
 
@@ -45,7 +55,17 @@ if [ ! -f "$CACHE/node/node_modules/gltf-validator/package.json" ] ||
   (cd "$CACHE/node" && npm install --silent --no-audit --no-fund --no-save "gltf-validator@$GLTF_VALIDATOR_VERSION" >/dev/null)
 fi
 
+if [ "$bench" -eq 1 ]; then
+  venv="$CACHE/venv-bench"
+  if ! "$venv/bin/python" -c "import numpy; assert numpy.__version__ == '$NUMPY_VERSION'" 2>/dev/null; then
+    log "creating $venv with numpy $NUMPY_VERSION"
+    python3 -m venv "$venv"
+    "$venv/bin/pip" install --quiet --disable-pip-version-check "numpy==$NUMPY_VERSION"
+  fi
+fi
+
 if [ "$print_env" -eq 1 ]; then
   echo "export RELEXPORT_NODE_MODULES='$CACHE/node/node_modules'"
+  [ "$bench" -eq 1 ] && echo "export RELEXPORT_BENCH_PYTHON='$CACHE/venv-bench/bin/python'"
 fi
 log "ready (cache: $CACHE)"

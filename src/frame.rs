@@ -30,9 +30,13 @@ use crate::scene::{Effects, ObjectSpec, SceneDescription};
 use crate::shading::{ColourPlan, SurfaceInput, TableCache};
 use glam::{DMat3, DQuat, DVec3};
 use rayon::prelude::*;
+use std::sync::Arc;
 
 /// Meshes larger than this are processed in parallel chunks of this many vertices.
 const PARALLEL_CHUNK: usize = 4096;
+
+/// Per-vertex colours shared between frames.
+type SharedColors = Arc<Vec<DVec3>>;
 
 /// Which per-frame stages run for one object.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -64,8 +68,8 @@ pub struct ObjectPlan {
     triangles: Vec<[u32; 3]>,
     /// Per-vertex colour from the Doppler factor.
     colour: ColourPlan,
-    /// Colours when they cannot change between frames.
-    constant: Option<(Vec<DVec3>, Vec<DVec3>)>,
+    /// Colours (HDR, display) when they cannot change between frames.
+    constant: Option<(SharedColors, SharedColors)>,
     /// Frame computed once for objects static relative to the observer, with its observer time.
     cached: Option<(f64, ObjectFrame)>,
 }
@@ -105,25 +109,28 @@ pub struct ObserverPlan {
 }
 
 /// Apparent geometry and per-vertex data of one object in one frame (observer frame).
+///
+/// What cannot change between frames (the geometry of an object static relative to the observer,
+/// colours without Doppler or searchlight) is shared between frames, not copied.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ObjectFrame {
     /// Apparent positions, observer at the origin (scene length units).
-    pub positions: Vec<DVec3>,
+    pub positions: Arc<Vec<DVec3>>,
     /// Doppler factor D = ν_obs/ν_emit per vertex.
-    pub doppler: Vec<f64>,
+    pub doppler: Arc<Vec<f64>>,
     /// The object's clock reading at emission (scene time units).
     pub clock: Vec<f64>,
     /// Light travel time from emission to observation in the observer frame (scene time units);
     /// 0 with `light_delay = false`.
-    pub light_time: Vec<f64>,
+    pub light_time: Arc<Vec<f64>>,
     /// Unclamped linear sRGB radiance.
-    pub rgb_hdr: Vec<DVec3>,
+    pub rgb_hdr: Arc<Vec<DVec3>>,
     /// Display colour: linear, in [0, 1], hue kept (see [`display_color`]).
-    pub color: Vec<DVec3>,
+    pub color: Arc<Vec<DVec3>>,
 }
 
 /// All objects of one frame.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Frame {
     /// Index of the frame in the whole scene.
     pub index: u32,
@@ -233,7 +240,8 @@ impl Plan {
         let reference = scene.time.observer_time(0);
         for obj in &mut objects {
             if obj.stages.static_relative {
-                let f = compute_object(obj, &observer, &scene.effects, scene.c, reference);
+                let mut f = ObjectFrame::default();
+                compute_object(obj, &observer, &scene.effects, scene.c, reference, &mut f);
                 obj.cached = Some((reference, f));
             }
         }
@@ -261,27 +269,58 @@ impl Plan {
 
     /// Computes frame `k` (0-based index in the whole scene).
     pub fn frame(&self, k: u32) -> Frame {
-        let tau = self.scene.time.observer_time(k);
-        Frame {
+        let mut f = Frame {
             index: k,
-            observer_time: tau,
-            objects: self
-                .objects
-                .iter()
-                .map(|obj| match &obj.cached {
-                    Some((reference, f)) => {
-                        let mut f = f.clone();
-                        let advance = tau - reference;
-                        f.clock.iter_mut().for_each(|c| *c += advance);
-                        f
-                    }
-                    None => {
-                        compute_object(obj, &self.observer, &self.scene.effects, self.scene.c, tau)
-                    }
-                })
-                .collect(),
+            observer_time: 0.0,
+            objects: Vec::new(),
+        };
+        self.frame_into(k, &mut f);
+        f
+    }
+
+    /// Computes frame `k` into `frame`, reusing its buffers where no earlier frame still shares
+    /// them: the streaming form, one `Frame` per worker, so that steady-state frames allocate
+    /// nothing.
+    pub fn frame_into(&self, k: u32, frame: &mut Frame) {
+        let tau = self.scene.time.observer_time(k);
+        frame.index = k;
+        frame.observer_time = tau;
+        frame
+            .objects
+            .resize_with(self.objects.len(), ObjectFrame::default);
+        for (obj, out) in self.objects.iter().zip(&mut frame.objects) {
+            match &obj.cached {
+                Some((reference, f)) => {
+                    let advance = tau - reference;
+                    out.positions = f.positions.clone();
+                    out.doppler = f.doppler.clone();
+                    out.light_time = f.light_time.clone();
+                    out.rgb_hdr = f.rgb_hdr.clone();
+                    out.color = f.color.clone();
+                    out.clock.clear();
+                    out.clock.extend(f.clock.iter().map(|c| c + advance));
+                }
+                None => compute_object(
+                    obj,
+                    &self.observer,
+                    &self.scene.effects,
+                    self.scene.c,
+                    tau,
+                    out,
+                ),
+            }
         }
     }
+}
+
+/// A buffer of `n` values to overwrite: the shared one if nothing else holds it, else a new one.
+fn reuse<T: Clone + Default>(buffer: &mut Arc<Vec<T>>, n: usize) -> &mut Vec<T> {
+    if Arc::get_mut(buffer).is_none() {
+        *buffer = Arc::new(Vec::new());
+    }
+    let v = Arc::get_mut(buffer).expect("unique after replacement");
+    v.resize(n, T::default());
+    v
 }
 
 fn plan_object(
@@ -351,7 +390,7 @@ fn plan_object(
     let constant = colour.is_constant().then(|| {
         let rgb = colour.rest_colors().to_vec();
         let display = rgb.iter().map(|c| display_color(*c)).collect();
-        (rgb, display)
+        (Arc::new(rgb), Arc::new(display))
     });
     ObjectPlan {
         name: spec.name.clone(),
@@ -413,21 +452,21 @@ fn compute_object(
     effects: &Effects,
     c: f64,
     tau: f64,
-) -> ObjectFrame {
+    out: &mut ObjectFrame,
+) {
     let t_o = observer.world_line.world_time_at_proper_time(tau * c);
     let x_o = observer.world_line.position(t_o);
     // Offset of the object origin from the observer at the observation time.
     let base = obj.origin + obj.beta.vector() * t_o - x_o;
     let n = obj.offsets.len();
-    let mut out = ObjectFrame {
-        positions: vec![DVec3::ZERO; n],
-        doppler: vec![0.0; n],
-        clock: vec![0.0; n],
-        light_time: vec![0.0; n],
-        rgb_hdr: Vec::new(),
-        color: Vec::new(),
-    };
     let light_delay = effects.light_delay;
+    out.clock.resize(n, 0.0);
+    let (positions, doppler, light_time, clock) = (
+        reuse(&mut out.positions, n),
+        reuse(&mut out.doppler, n),
+        reuse(&mut out.light_time, n),
+        &mut out.clock,
+    );
     let fill =
         |start: usize, pos: &mut [DVec3], dop: &mut [f64], clk: &mut [f64], lt: &mut [f64]| {
             for j in 0..pos.len() {
@@ -448,19 +487,13 @@ fn compute_object(
             }
         };
     if n <= PARALLEL_CHUNK {
-        fill(
-            0,
-            &mut out.positions,
-            &mut out.doppler,
-            &mut out.clock,
-            &mut out.light_time,
-        );
+        fill(0, positions, doppler, clock, light_time);
     } else {
-        out.positions
+        positions
             .par_chunks_mut(PARALLEL_CHUNK)
-            .zip(out.doppler.par_chunks_mut(PARALLEL_CHUNK))
-            .zip(out.clock.par_chunks_mut(PARALLEL_CHUNK))
-            .zip(out.light_time.par_chunks_mut(PARALLEL_CHUNK))
+            .zip(doppler.par_chunks_mut(PARALLEL_CHUNK))
+            .zip(clock.par_chunks_mut(PARALLEL_CHUNK))
+            .zip(light_time.par_chunks_mut(PARALLEL_CHUNK))
             .enumerate()
             .for_each(|(k, (((pos, dop), clk), lt))| fill(k * PARALLEL_CHUNK, pos, dop, clk, lt));
     }
@@ -470,9 +503,8 @@ fn compute_object(
             out.color = display.clone();
         }
         None => {
-            let mut rgb = vec![DVec3::ZERO; n];
-            let mut display = vec![DVec3::ZERO; n];
-            let doppler = &out.doppler;
+            let doppler: &[f64] = &out.doppler;
+            let (rgb, display) = (reuse(&mut out.rgb_hdr, n), reuse(&mut out.color, n));
             let shade = |start: usize, rgb: &mut [DVec3], display: &mut [DVec3]| {
                 for j in 0..rgb.len() {
                     let c = obj.colour.observed(start + j, doppler[start + j]);
@@ -481,18 +513,15 @@ fn compute_object(
                 }
             };
             if n <= PARALLEL_CHUNK {
-                shade(0, &mut rgb, &mut display);
+                shade(0, rgb, display);
             } else {
                 rgb.par_chunks_mut(PARALLEL_CHUNK)
                     .zip(display.par_chunks_mut(PARALLEL_CHUNK))
                     .enumerate()
                     .for_each(|(k, (r, d))| shade(k * PARALLEL_CHUNK, r, d));
             }
-            out.rgb_hdr = rgb;
-            out.color = display;
         }
     }
-    out
 }
 
 #[cfg(test)]

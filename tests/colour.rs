@@ -198,7 +198,7 @@ fn illumination_terminator_follows_the_aberration() {
         let rest = relexport::mesh::Builtin::Sphere.mesh(128).unwrap();
         let l = DVec3::new(beta, (1.0f64 - beta * beta).sqrt(), 0.0);
         let mut checked = 0;
-        for (n, c) in rest.positions.iter().zip(&f.objects[0].rgb_hdr) {
+        for (n, c) in rest.positions.iter().zip(f.objects[0].rgb_hdr.iter()) {
             let cos = n.dot(l);
             if cos > 0.03 {
                 assert!(c.max_element() > 0.0, "β = {beta}: lit side dark at {n:?}");
@@ -325,7 +325,7 @@ fn no_spectral_work_per_frame_without_doppler_and_searchlight() {
         .rgb_hdr
         .iter()
         .zip(rest)
-        .zip(&f.objects[0].doppler)
+        .zip(f.objects[0].doppler.iter())
     {
         assert!((*c - *r * d.powi(4)).length() < 1e-9 * c.length().max(1.0));
     }

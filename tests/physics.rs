@@ -164,7 +164,7 @@ fn terrell_cube_front_face_and_trailing_face_widths() {
         let xs: Vec<f64> = mesh
             .positions
             .iter()
-            .zip(pos)
+            .zip(pos.iter())
             .filter(|(rest, _)| pred(**rest))
             .map(|(_, p)| p.x)
             .collect();
@@ -444,7 +444,11 @@ fn hard_cases_stay_finite_and_accurate() {
         );
         let f = plan(&text).frame(0);
         assert!(all_finite(&f));
-        for (x, t) in f.objects[0].positions.iter().zip(&f.objects[0].light_time) {
+        for (x, t) in f.objects[0]
+            .positions
+            .iter()
+            .zip(f.objects[0].light_time.iter())
+        {
             assert!(rel(x.length(), *t) < 1e-12);
             assert!(*t > 0.9e9);
         }
@@ -477,12 +481,16 @@ fn zero_velocity_reproduces_the_static_positions() {
     let p = plan(text);
     let f = p.frame(0);
     let rot = relexport::frame::euler_xyz_deg(DVec3::new(10.0, 20.0, 30.0));
-    for (rest, seen) in cube().positions.iter().zip(&f.objects[0].positions) {
+    for (rest, seen) in cube().positions.iter().zip(f.objects[0].positions.iter()) {
         let world = DVec3::new(1.0, 2.0, -3.0) + rot * (*rest * DVec3::new(1.0, 2.0, 3.0));
         assert_eq!(*seen, world - DVec3::new(0.5, 0.0, 0.25));
     }
     assert!(f.objects[0].doppler.iter().all(|&d| d == 1.0));
-    for (x, t) in f.objects[0].positions.iter().zip(&f.objects[0].light_time) {
+    for (x, t) in f.objects[0]
+        .positions
+        .iter()
+        .zip(f.objects[0].light_time.iter())
+    {
         assert!(rel(*t, x.length()) < 1e-15);
     }
     for c in &f.objects[0].clock {

@@ -159,9 +159,9 @@ pub fn export(
     let plan = &scene.plan;
     let entries: Vec<FrameEntry> = (range.0..=range.1)
         .into_par_iter()
-        .map(|k| {
-            let frame = plan.frame(k);
-            let bytes = gltf_writer::frame_glb(plan, &frame)?;
+        .map_init(relexport::Frame::default, |frame, k| {
+            plan.frame_into(k, frame);
+            let bytes = gltf_writer::frame_glb(plan, frame)?;
             let file = manifest::frame_file_name(k);
             write_atomic(&out.join(&file), &bytes)?;
             on_frame();

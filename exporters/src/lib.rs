@@ -5,6 +5,7 @@
 //! validates first and writes atomically (temporary name, then rename), so bad input never leaves
 //! half-written output.
 
+pub mod bench;
 pub mod error;
 pub mod export;
 pub mod gltf_writer;

@@ -674,19 +674,19 @@ fn parse_colour(ctx: &Ctx<'_>, raw: Option<&RawColour>) -> Result<ColourSpec, Sc
             .map_or(Ok(1.0), |v| positive(v, "colour.shift_compress"))?,
         white_balance: match &r.white_balance {
             None => false,
-            Some(w) => {
-                match w.get_ref().as_str() {
-                    "none" => false,
-                    "lights" => true,
-                    other => return ctx.err(
+            Some(w) => match w.get_ref().as_str() {
+                "none" => false,
+                "lights" => true,
+                other => {
+                    return ctx.err(
                         SceneErrorKind::OutOfRange,
                         w.span().start,
                         format!(
                             "colour.white_balance must be \"none\" or \"lights\", got \"{other}\""
                         ),
-                    ),
+                    )
                 }
-            }
+            },
         },
     })
 }

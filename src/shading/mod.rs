@@ -186,9 +186,12 @@ enum Law {
 enum Model {
     /// Colour independent of the frame.
     Constant,
-    /// Σ_b weights[v·n + b] · table_b(D_c).
+    /// Σ_b weights[v·k + b] · table_b(D_c), the k basis tables interleaved sample by sample
+    /// and already turned into exposed linear sRGB (the colour transform is linear), so a vertex
+    /// reads one contiguous run of the table.
     Spectral {
-        tables: Vec<Arc<DopplerTable>>,
+        k: usize,
+        table: Vec<DVec3>,
         weights: Vec<f64>,
     },
     /// Five emitted bands per vertex.
@@ -283,15 +286,16 @@ impl ColourPlan {
         let varies = effects.doppler || effects.searchlight;
         let lit = lit(lighting, surface.beta, effects);
         let n = surface.normals.len();
+        let mut exposure = DVec3::splat(colour.exposure);
+        if colour.white_balance && colour.model == ColourModel::Spectral {
+            exposure *= white_balance(lighting);
+        }
         let mut plan = match colour.model {
-            ColourModel::Spectral => spectral(surface, lighting, &lit, cache, n),
+            ColourModel::Spectral => spectral(surface, lighting, &lit, cache, n, exposure),
             ColourModel::Bands => bands(surface, lighting, &lit, n),
         };
         plan.law = law;
-        plan.exposure = DVec3::splat(colour.exposure);
-        if colour.white_balance && colour.model == ColourModel::Spectral {
-            plan.exposure *= white_balance(lighting);
-        }
+        plan.exposure = exposure;
         plan.compress = colour.shift_compress;
         plan.rest = (0..n).map(|v| plan.shifted(v, 1.0)).collect();
         if !varies {
@@ -311,15 +315,22 @@ impl ColourPlan {
     }
 
     /// Linear sRGB × exposure of vertex `v` for the spectrum shifted by `dc` (no power of D).
+    #[inline]
     fn shifted(&self, v: usize, dc: f64) -> DVec3 {
         match &self.model {
             Model::Constant => self.rest[v],
-            Model::Spectral { tables, weights } => {
-                let k = tables.len();
-                let xyz: DVec3 = (0..k)
-                    .map(|b| weights[v * k + b] * tables[b].eval(dc))
-                    .sum();
-                xyz_to_linear_srgb(xyz) * self.exposure
+            Model::Spectral { k, table, weights } => {
+                let Some((i, t)) = DopplerTable::locate(dc) else {
+                    return DVec3::ZERO;
+                };
+                let k = *k;
+                let w = &weights[v * k..(v + 1) * k];
+                let (lo, hi) = (&table[i * k..(i + 1) * k], &table[(i + 1) * k..(i + 2) * k]);
+                let mut rgb = DVec3::ZERO;
+                for b in 0..k {
+                    rgb += w[b] * (lo[b] + (hi[b] - lo[b]) * t);
+                }
+                rgb
             }
             Model::Bands { emitted } => {
                 let e = &emitted[v];
@@ -330,11 +341,16 @@ impl ColourPlan {
     }
 
     /// The observed colour of vertex `v` seen with Doppler factor `d`: unclamped linear sRGB.
+    #[inline]
     pub fn observed(&self, v: usize, d: f64) -> DVec3 {
         if self.is_constant() {
             return self.rest[v];
         }
-        let dc = d.powf(1.0 / self.compress);
+        let dc = if self.compress == 1.0 {
+            d
+        } else {
+            d.powf(1.0 / self.compress)
+        };
         let c = match self.law {
             Law::Brightness => self.rest[v] * (dc * dc) * (dc * dc),
             Law::Shift { power } => {
@@ -359,6 +375,7 @@ fn spectral(
     lit: &Lit,
     cache: &mut TableCache,
     n: usize,
+    exposure: DVec3,
 ) -> ColourPlan {
     // Reflectance bases and per-vertex weights of each.
     let (reflectances, reflect_weights): (Vec<Spectrum>, Vec<Vec<f64>>) =
@@ -414,11 +431,16 @@ fn spectral(
             weights[v * k + b] = col[v];
         }
     }
+    let tables: Vec<Arc<DopplerTable>> = bases.into_iter().map(|s| cache.get(s)).collect();
+    let samples = DopplerTable::SAMPLES;
+    let mut table = Vec::with_capacity(samples * k);
+    for i in 0..samples {
+        for t in &tables {
+            table.push(xyz_to_linear_srgb(t.sample(i)) * exposure);
+        }
+    }
     ColourPlan {
-        model: Model::Spectral {
-            tables: bases.into_iter().map(|s| cache.get(s)).collect(),
-            weights,
-        },
+        model: Model::Spectral { k, table, weights },
         law: Law::Shift { power: 5 },
         compress: 1.0,
         exposure: DVec3::ONE,

@@ -364,46 +364,74 @@ pub fn reflectance_to_rgb(reflectance: &Spectrum) -> DVec3 {
     xyz_to_linear_srgb(reflectance.times(d65()).xyz() / white)
 }
 
-/// Tabulated shifted XYZ, T(D) = Σ x̄ȳz̄(λ) S(λD) Δλ, over log D, for one spectrum.
+/// Tabulated shifted XYZ, T(D) = Σ x̄ȳz̄(λ) S(λD) Δλ, for one spectrum.
 ///
-/// The table spans D from [`DopplerTable::D_MIN`] to [`DopplerTable::D_MAX`], beyond which any
-/// spectrum on the grid is shifted off the observer's range and T = 0 exactly; inside, linear
-/// interpolation in log D on 4096 samples (relative error below 2·10⁻⁴ for smooth spectra,
-/// blackbody tails included).
+/// The table covers D from 2⁻⁴ to 2⁴ in octaves of 512 samples each, evenly spaced in D within an
+/// octave (relative spacing 1/512 to 1/1024), so a look-up needs no logarithm: the octave and the
+/// position in it come straight from the bits of D. Outside [`DopplerTable::D_MIN`],
+/// [`DopplerTable::D_MAX`] any spectrum on the grid is shifted off the observer's range and
+/// T = 0 exactly. Linear interpolation: relative error below 2·10⁻⁴ for smooth spectra,
+/// blackbody tails included.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DopplerTable {
     values: Vec<DVec3>,
 }
 
 impl DopplerTable {
-    /// Smallest tabulated D (below it everything is off the grid: 830 nm · D < 100 nm).
+    /// Below this D everything is off the grid (830 nm · D < 100 nm).
     pub const D_MIN: f64 = 0.1;
-    /// Largest tabulated D (above it: 360 nm · D > 5000 nm).
+    /// Above this D everything is off the grid (360 nm · D > 5000 nm).
     pub const D_MAX: f64 = 15.0;
-    const SAMPLES: usize = 4096;
+    const FIRST_OCTAVE: i32 = -4;
+    const OCTAVES: usize = 8;
+    const PER_OCTAVE: usize = 512;
+    /// Number of samples; [`Self::locate`] returns indices below `SAMPLES - 1`.
+    pub const SAMPLES: usize = Self::OCTAVES * Self::PER_OCTAVE + 1;
 
-    fn log_step() -> f64 {
-        (Self::D_MAX / Self::D_MIN).ln() / (Self::SAMPLES - 1) as f64
+    fn sample_d(i: usize) -> f64 {
+        let (octave, j) = (i / Self::PER_OCTAVE, i % Self::PER_OCTAVE);
+        2f64.powi(Self::FIRST_OCTAVE + octave as i32) * (1.0 + j as f64 / Self::PER_OCTAVE as f64)
     }
 
     /// Builds the table of `s`.
     pub fn new(s: &Spectrum) -> DopplerTable {
-        let step = Self::log_step();
         DopplerTable {
             values: (0..Self::SAMPLES)
-                .map(|i| shifted_xyz(s, Self::D_MIN * (step * i as f64).exp()))
+                .map(|i| shifted_xyz(s, Self::sample_d(i)))
                 .collect(),
         }
     }
 
     /// T(d); zero outside the tabulated range and for non-finite or non-positive d.
     pub fn eval(&self, d: f64) -> DVec3 {
+        Self::locate(d).map_or(DVec3::ZERO, |at| self.at(at))
+    }
+
+    /// Where `d` falls in every table: the sample index and the fraction to the next sample, or
+    /// `None` outside [`Self::D_MIN`, `Self::D_MAX`] (where every table is zero). The same for all
+    /// tables, so one look-up serves every basis of a vertex.
+    #[inline]
+    pub fn locate(d: f64) -> Option<(usize, f64)> {
         if !(d > Self::D_MIN && d < Self::D_MAX) {
-            return DVec3::ZERO;
+            return None;
         }
-        let x = (d / Self::D_MIN).ln() / Self::log_step();
-        let i = (x as usize).min(Self::SAMPLES - 2);
-        let t = x - i as f64;
+        let bits = d.to_bits();
+        let exponent = ((bits >> 52) & 0x7ff) as i32 - 1023;
+        let mantissa = f64::from_bits((bits & ((1u64 << 52) - 1)) | (1023u64 << 52));
+        let x = (mantissa - 1.0) * Self::PER_OCTAVE as f64;
+        let j = x as usize;
+        let octave = (exponent - Self::FIRST_OCTAVE) as usize;
+        Some((octave * Self::PER_OCTAVE + j, x - j as f64))
+    }
+
+    /// Sample `i` of the table.
+    pub fn sample(&self, i: usize) -> DVec3 {
+        self.values[i]
+    }
+
+    /// T at a location found by [`Self::locate`].
+    #[inline]
+    pub fn at(&self, (i, t): (usize, f64)) -> DVec3 {
         self.values[i] * (1.0 - t) + self.values[i + 1] * t
     }
 }

@@ -1,0 +1,428 @@
+//! `relexport bench`: what every stage and knob costs, measured on this machine.
+//!
+//! Each section prints a table and writes a CSV into the output folder. Times are medians over
+//! repeated runs; ratios are between numbers measured side by side in the same run.
+
+use anyhow::Context;
+use relexport::scene::{self, MeshSource};
+use relexport::Plan;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// How much to measure.
+#[derive(Debug, Clone)]
+pub struct BenchOptions {
+    /// Repeats per measurement (the median is reported). Default value: 7.
+    pub repeats: usize,
+    /// Vertices of the kernel and colour meshes (a UV sphere of about this many). Default
+    /// value: 500 000.
+    pub vertices: usize,
+    /// Output folder for the CSV files.
+    pub out: PathBuf,
+    /// Python with numpy for the numpy peer, if any.
+    pub python: Option<PathBuf>,
+    /// Sections to run: "kernel", "colour", "effects".
+    pub sections: Vec<String>,
+}
+
+/// Median wall time of `f` over `repeats` runs, seconds.
+pub fn median_secs(repeats: usize, mut f: impl FnMut()) -> f64 {
+    f(); // warm-up
+    let mut t: Vec<f64> = (0..repeats.max(1))
+        .map(|_| {
+            let s = Instant::now();
+            f();
+            s.elapsed().as_secs_f64()
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}
+
+fn plan_from(text: &str) -> anyhow::Result<Plan> {
+    let desc = scene::parse(text, "bench scene")?;
+    let meshes = desc
+        .objects
+        .iter()
+        .map(|o| match &o.mesh {
+            MeshSource::Builtin { shape, segments } => {
+                Ok(shape.mesh(*segments)?.with_crease_normals(45.0))
+            }
+            MeshSource::File(f) => anyhow::bail!("bench scenes use builtins, not {f}"),
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    Ok(Plan::new(desc, meshes))
+}
+
+fn pool(threads: usize) -> anyhow::Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start worker threads")
+}
+
+/// Segments of a UV sphere with about `vertices` vertices (segments × segments/2).
+fn sphere_segments(vertices: usize) -> u32 {
+    ((2.0 * vertices as f64).sqrt().round() as u32).clamp(8, 4096)
+}
+
+fn sphere_scene(vertices: usize, effects: &str, colour: &str) -> String {
+    format!(
+        "[time]\nend = 10.0\nframes = 11\n[effects]\n{effects}\n{colour}\n[[light]]\ndirection = [0.3, 1.0, 0.5]\n\
+         spectrum = {{ blackbody_k = 5800 }}\n[ambient]\nintensity = 0.2\n\
+         [[object]]\nname = \"ball\"\nmesh = \"builtin:sphere\"\nsegments = {}\nscale = 2.0\n\
+         position = [-8.0, 0.0, -20.0]\nvelocity = [0.8, 0.0, 0.0]\nalbedo = [0.7, 0.4, 0.2]\n",
+        sphere_segments(vertices)
+    )
+}
+
+const NO_COLOUR: &str = "doppler = false\nsearchlight = false";
+
+fn write_csv(out: &Path, name: &str, header: &str, rows: &[String]) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let mut text = String::from(header);
+    text.push('\n');
+    for r in rows {
+        text.push_str(r);
+        text.push('\n');
+    }
+    let path = out.join(name);
+    std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Copy bandwidth of this machine (GB/s, one thread, 256 MiB buffers), the memory limit the
+/// kernel is compared with.
+fn copy_bandwidth(repeats: usize) -> f64 {
+    let n = 32 << 20; // f64 → 256 MiB
+    let src = vec![1.0f64; n];
+    let mut dst = vec![0.0f64; n];
+    let t = median_secs(repeats.min(5), || {
+        dst.copy_from_slice(&src);
+        std::hint::black_box(&mut dst);
+    });
+    // read + write
+    2.0 * (n * 8) as f64 / t / 1e9
+}
+
+fn kernel(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
+    let plan = plan_from(&sphere_scene(o.vertices, NO_COLOUR, ""))?;
+    let n = plan.objects[0].vertex_count();
+    let mut rows = Vec::new();
+    let mut rate = [0.0; 2];
+    for (i, threads) in [1usize, 2].into_iter().enumerate() {
+        let mut f = plan.frame(3);
+        let t = pool(threads)?.install(|| {
+            median_secs(o.repeats, || {
+                plan.frame_into(3, &mut f);
+                std::hint::black_box(&f);
+            })
+        });
+        rate[i] = n as f64 / t;
+        rows.push(format!("relexport,{threads},{n},{t:.6},{:.0}", rate[i]));
+    }
+    // Bytes per vertex moved by the kernel: read offset (24) + clock offset (8); write position
+    // (24) + D, clock, light time (24).
+    let bytes = 80.0;
+    let bandwidth = copy_bandwidth(o.repeats);
+    let _ = writeln!(
+        report,
+        "\n## Light-cone kernel (inertial solve + boost + Doppler + clock), {n} vertices\n"
+    );
+    let _ = writeln!(
+        report,
+        "| implementation | threads | median frame | vertices/s | ratio |"
+    );
+    let _ = writeln!(report, "|---|---|---|---|---|");
+    let _ = writeln!(
+        report,
+        "| relexport | 1 | {:.2} ms | {:.3e} | 1.00 |",
+        n as f64 / rate[0] * 1e3,
+        rate[0]
+    );
+    let _ = writeln!(
+        report,
+        "| relexport | 2 | {:.2} ms | {:.3e} | {:.2} (2 cores / 1) |",
+        n as f64 / rate[1] * 1e3,
+        rate[1],
+        rate[1] / rate[0]
+    );
+    match &o.python {
+        Some(py) => {
+            let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/peer_numpy.py");
+            let out = std::process::Command::new(py)
+                .arg(&script)
+                .arg(n.to_string())
+                .arg(o.repeats.to_string())
+                .env_remove("OPENBLAS_CORETYPE")
+                .env_remove("OPENBLAS_L2_SIZE")
+                .output()
+                .with_context(|| format!("cannot run {}", py.display()))?;
+            let text = String::from_utf8_lossy(&out.stdout);
+            let v: serde_json::Value = serde_json::from_str(text.trim()).with_context(|| {
+                format!(
+                    "numpy peer said: {text}{}",
+                    String::from_utf8_lossy(&out.stderr)
+                )
+            })?;
+            let peer = v["vertices_per_s"].as_f64().unwrap_or(f64::NAN);
+            rows.push(format!(
+                "numpy {},1,{n},{:.6},{peer:.0}",
+                v["numpy"].as_str().unwrap_or("?"),
+                v["median_s"]
+            ));
+            let _ = writeln!(
+                report,
+                "| numpy {} (vectorised) | 1 | {:.2} ms | {:.3e} | relexport is {:.2}× numpy per core |",
+                v["numpy"].as_str().unwrap_or("?"),
+                n as f64 / peer * 1e3,
+                peer,
+                rate[0] / peer
+            );
+        }
+        None => {
+            let _ = writeln!(
+                report,
+                "| numpy | – | not measured (run scripts/setup.sh --bench) | | |"
+            );
+        }
+    }
+    let _ = writeln!(
+        report,
+        "\nMemory: {bytes} bytes moved per vertex; 1 thread moves {:.2} GB/s, 2 threads {:.2} GB/s, against \
+         a single-thread copy bandwidth of {bandwidth:.2} GB/s measured in the same run ({:.0}% and {:.0}%).",
+        rate[0] * bytes / 1e9,
+        rate[1] * bytes / 1e9,
+        100.0 * rate[0] * bytes / 1e9 / bandwidth,
+        100.0 * rate[1] * bytes / 1e9 / bandwidth
+    );
+    write_csv(
+        &o.out,
+        "kernel.csv",
+        "implementation,threads,vertices,median_s,vertices_per_s",
+        &rows,
+    )
+}
+
+/// Runs every closure once per round, `repeats` rounds (after one warm-up round), and returns
+/// each one's median time and the median over rounds of its time divided by the first one's:
+/// ratios from runs measured side by side, robust to a machine whose speed drifts.
+pub fn interleaved(repeats: usize, fs: &mut [&mut dyn FnMut()]) -> Vec<(f64, f64)> {
+    let mut times = vec![Vec::new(); fs.len()];
+    for round in 0..=repeats.max(1) {
+        for (i, f) in fs.iter_mut().enumerate() {
+            let s = Instant::now();
+            f();
+            if round > 0 {
+                times[i].push(s.elapsed().as_secs_f64());
+            }
+        }
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    (0..fs.len())
+        .map(|i| {
+            let ratios: Vec<f64> = times[i].iter().zip(&times[0]).map(|(a, b)| a / b).collect();
+            (median(times[i].clone()), median(ratios))
+        })
+        .collect()
+}
+
+fn colour(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
+    let cases = [
+        ("geometry only (no colour stage)", NO_COLOUR, ""),
+        ("spectral colour (Doppler + searchlight)", "", ""),
+        (
+            "Betts five bands (Doppler + searchlight)",
+            "",
+            "[colour]\nmodel = \"bands\"",
+        ),
+    ];
+    let plans = cases
+        .iter()
+        .map(|(_, e, c)| plan_from(&sphere_scene(o.vertices, e, c)))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let n = plans[0].objects[0].vertex_count();
+    let mut frames: Vec<_> = plans.iter().map(|p| p.frame(3)).collect();
+    let results = pool(1)?.install(|| {
+        let mut closures: Vec<Box<dyn FnMut()>> = plans
+            .iter()
+            .zip(frames.iter_mut())
+            .map(|(p, f)| {
+                Box::new(move || {
+                    p.frame_into(3, f);
+                    std::hint::black_box(&*f);
+                }) as Box<dyn FnMut()>
+            })
+            .collect();
+        let mut refs: Vec<&mut dyn FnMut()> = closures
+            .iter_mut()
+            .map(|c| &mut **c as &mut dyn FnMut())
+            .collect();
+        interleaved(o.repeats, &mut refs)
+    });
+    let mut rows = Vec::new();
+    let _ = writeln!(
+        report,
+        "\n## Per-vertex colour cost, one core, {n} vertices\n"
+    );
+    let _ = writeln!(
+        report,
+        "| colour | median frame | vertices/s | cost vs geometry only (median of paired runs) |"
+    );
+    let _ = writeln!(report, "|---|---|---|---|");
+    for ((name, _, _), (t, ratio)) in cases.iter().zip(results) {
+        rows.push(format!("{name},{n},{t:.6},{:.0},{ratio:.3}", n as f64 / t));
+        let _ = writeln!(
+            report,
+            "| {name} | {:.2} ms | {:.3e} | {ratio:.2}× |",
+            t * 1e3,
+            n as f64 / t
+        );
+    }
+    write_csv(
+        &o.out,
+        "colour.csv",
+        "colour,vertices,median_s,vertices_per_s,cost_ratio",
+        &rows,
+    )
+}
+
+fn board_scene(effects: &str, moving: bool) -> String {
+    let mut s = format!(
+        "[time]\nend = 4.0\nframes = 5\n[observer]\nposition = [0.0, 4.0, 12.0]\nlook = [0.0, -0.3, -1.0]\n\
+         [effects]\n{effects}\n[[light]]\ndirection = [0.3, 1.0, 0.5]\n[ambient]\nintensity = 0.2\n"
+    );
+    for i in 0..20 {
+        let v = if moving {
+            let a = i as f64 * 0.7;
+            [0.85 * a.cos(), 0.0, 0.85 * a.sin() * 0.5]
+        } else {
+            [0.0; 3]
+        };
+        let _ = write!(
+            s,
+            "[[object]]\nname = \"o{i}\"\nmesh = \"builtin:{}\"\nsegments = {}\nposition = [{}, 1.0, {}]\nvelocity = {:?}\nalbedo = [0.6, 0.5, 0.4]\n",
+            if i % 2 == 0 { "sphere" } else { "cube" },
+            if i % 2 == 0 { 96 } else { 24 },
+            (i % 5) as f64 * 3.0 - 6.0,
+            -((i / 5) as f64) * 3.0 - 4.0,
+            v
+        );
+    }
+    s
+}
+
+fn effects(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
+    let sets = [
+        ("none", "contraction = false\nlight_delay = false\ndoppler = false\nsearchlight = false\nillumination_aberration = false"),
+        ("contraction only", "light_delay = false\ndoppler = false\nsearchlight = false\nillumination_aberration = false"),
+        ("+ light delay", "doppler = false\nsearchlight = false\nillumination_aberration = false"),
+        ("+ Doppler colour", "searchlight = false\nillumination_aberration = false"),
+        ("+ searchlight", "illumination_aberration = false"),
+        ("all", ""),
+    ];
+    let threads = rayon::current_num_threads();
+    let mut rows = Vec::new();
+    let _ = writeln!(
+        report,
+        "\n## Effect cost: 20 moving spheres and blocks, {threads} threads\n"
+    );
+    let _ = writeln!(
+        report,
+        "| effects | median frame | shaded triangles/s | vs Betts 1998 (31,500/s) |"
+    );
+    let _ = writeln!(report, "|---|---|---|---|");
+    for (name, e) in sets {
+        let plan = plan_from(&board_scene(e, true))?;
+        let tris: usize = plan.objects.iter().map(|o| o.triangle_count()).sum();
+        // Five frames per run, so that a run lasts long enough to time.
+        let mut f = plan.frame(0);
+        let t = median_secs(o.repeats, || {
+            for k in 0..5 {
+                plan.frame_into(k, &mut f);
+                std::hint::black_box(&f);
+            }
+        }) / 5.0;
+        let rate = tris as f64 / t;
+        rows.push(format!("{name},{tris},{t:.6},{rate:.0}"));
+        let _ = writeln!(
+            report,
+            "| {name} | {:.2} ms | {rate:.3e} | {:.0}× |",
+            t * 1e3,
+            rate / 31_500.0
+        );
+    }
+    // An all-static scene costs the same as the same scene with every effect off.
+    let off = plan_from(&board_scene(sets[0].1, false))?;
+    let on = plan_from(&board_scene("", false))?;
+    let frames = |p: &Plan| {
+        let mut f = p.frame(0);
+        for _ in 0..20 {
+            for k in 0..5 {
+                p.frame_into(k, &mut f);
+                std::hint::black_box(&f);
+            }
+        }
+    };
+    let t_off = median_secs(o.repeats, || frames(&off)) / 100.0;
+    let t_on = median_secs(o.repeats, || frames(&on)) / 100.0;
+    rows.push(format!("static scene effects off,,{t_off:.6},"));
+    rows.push(format!("static scene all effects,,{t_on:.6},"));
+    let _ = writeln!(
+        report,
+        "\nAll-static scene (every object at rest relative to the observer): all effects on {:.3} ms, \
+         all off {:.3} ms — ratio {:.3}.",
+        t_on * 1e3,
+        t_off * 1e3,
+        t_on / t_off
+    );
+    write_csv(
+        &o.out,
+        "effects.csv",
+        "effects,triangles,median_s,triangles_per_s",
+        &rows,
+    )
+}
+
+/// Runs the chosen sections; returns the Markdown report.
+pub fn run(o: &BenchOptions) -> anyhow::Result<String> {
+    let mut report = String::new();
+    let commit = std::process::Command::new("git")
+        .args(["rev-parse", "--short", "HEAD"])
+        .output()
+        .ok()
+        .and_then(|out| String::from_utf8(out.stdout).ok())
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .unwrap_or_else(|| "unknown".into());
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let _ = writeln!(
+        report,
+        "# relexport bench\n\nMachine: {cpu}, {} logical cores; commit {commit}; {} repeats per number (medians); \
+         release build.",
+        std::thread::available_parallelism().map_or(1, |n| n.get()),
+        o.repeats
+    );
+    for s in &o.sections {
+        match s.as_str() {
+            "kernel" => kernel(o, &mut report)?,
+            "colour" => colour(o, &mut report)?,
+            "effects" => effects(o, &mut report)?,
+            other => anyhow::bail!("unknown bench section \"{other}\" (kernel, colour, effects)"),
+        }
+    }
+    let path = o.out.join("report.md");
+    std::fs::create_dir_all(&o.out)?;
+    std::fs::write(&path, &report).with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(report)
+}
