@@ -109,17 +109,22 @@ fn kernel(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     let plan = plan_from(&sphere_scene(o.vertices, NO_COLOUR, ""))?;
     let n = plan.objects[0].vertex_count();
     let mut rows = Vec::new();
-    let mut rate = [0.0; 2];
-    for (i, threads) in [1usize, 2].into_iter().enumerate() {
-        let mut f = plan.frame(3);
-        let t = pool(threads)?.install(|| {
-            median_secs(o.repeats, || {
-                plan.frame_into(3, &mut f);
-                std::hint::black_box(&f);
-            })
-        });
-        rate[i] = n as f64 / t;
-        rows.push(format!("relexport,{threads},{n},{t:.6},{:.0}", rate[i]));
+    let (one, two) = (pool(1)?, pool(2)?);
+    let (mut f1, mut f2) = (plan.frame(3), plan.frame(3));
+    let results = interleaved(
+        o.repeats,
+        &mut [
+            &mut || one.install(|| plan.frame_into(3, &mut f1)),
+            &mut || two.install(|| plan.frame_into(3, &mut f2)),
+        ],
+    );
+    let rate = [n as f64 / results[0].0, n as f64 / results[1].0];
+    let speedup = 1.0 / results[1].1;
+    for (threads, (t, _)) in [1, 2].into_iter().zip(&results) {
+        rows.push(format!(
+            "relexport,{threads},{n},{t:.6},{:.0}",
+            n as f64 / t
+        ));
     }
     // Bytes per vertex moved by the kernel: read offset (24) + clock offset (8); write position
     // (24) + D, clock, light time (24).
@@ -142,10 +147,9 @@ fn kernel(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     );
     let _ = writeln!(
         report,
-        "| relexport | 2 | {:.2} ms | {:.3e} | {:.2} (2 cores / 1) |",
+        "| relexport | 2 | {:.2} ms | {:.3e} | {speedup:.2} (2 cores / 1, median of paired runs) |",
         n as f64 / rate[1] * 1e3,
         rate[1],
-        rate[1] / rate[0]
     );
     match &o.python {
         Some(py) => {
