@@ -23,11 +23,14 @@
 //! D is computed whenever geometry is (it is data attached to every vertex); the `doppler` and
 //! `searchlight` effects govern only what it does to colour.
 
+use crate::camera::Camera;
 use crate::kinematics::{Beta, Boost, Event, Inertial};
 use crate::lightcone::{retarded_offset, simultaneous_offset};
 use crate::mesh::Mesh;
 use crate::scene::{Effects, ObjectSpec, SceneDescription};
+use crate::scene::{ToleranceSpec, Topology};
 use crate::shading::{ColourPlan, SurfaceInput, TableCache};
+use crate::subdivision::{build, decide, Decisions, InteriorCheck, SubdivisionOptions, Tolerance};
 use glam::{DMat3, DQuat, DVec3};
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -61,6 +64,10 @@ pub struct ObjectPlan {
     /// The stages that run per frame.
     pub stages: ObjectStages,
     origin: DVec3,
+    /// Rest-frame offsets from the origin (after scale and rotation).
+    rest: Vec<DVec3>,
+    /// Direction of motion and the contraction 1 − 1/γ applied along it (0 without contraction).
+    contraction_axis: (DVec3, f64),
     /// World-frame offsets from the origin at fixed world time (contracted if contraction runs).
     offsets: Vec<DVec3>,
     /// −β·r per vertex (rest-frame clock offset), internal units.
@@ -72,6 +79,8 @@ pub struct ObjectPlan {
     constant: Option<(SharedColors, SharedColors)>,
     /// Frame computed once for objects static relative to the observer, with its observer time.
     cached: Option<(f64, ObjectFrame)>,
+    /// With fixed topology: the union of every frame's refinement.
+    fixed: Option<Decisions>,
 }
 
 impl ObjectPlan {
@@ -88,6 +97,11 @@ impl ObjectPlan {
     /// Triangles (vertex indices, counter-clockwise seen from outside in the rest frame).
     pub fn triangles(&self) -> &[[u32; 3]] {
         &self.triangles
+    }
+
+    /// Rest-frame vertex positions relative to the object origin, after scale and rotation.
+    pub fn rest_positions(&self) -> &[DVec3] {
+        &self.rest
     }
 
     /// The colour plan.
@@ -127,6 +141,28 @@ pub struct ObjectFrame {
     pub rgb_hdr: Arc<Vec<DVec3>>,
     /// Display colour: linear, in [0, 1], hue kept (see [`display_color`]).
     pub color: Arc<Vec<DVec3>>,
+    /// Triangles when subdivision changed them; `None`: the plan's ([`ObjectPlan::triangles`]).
+    /// Vertices the subdivision added follow the original ones.
+    pub triangles: Option<Arc<Vec<[u32; 3]>>>,
+}
+
+impl ObjectFrame {
+    /// This frame's triangles: refined ones if subdivision added any, else the plan's.
+    pub fn triangles<'a>(&'a self, plan: &'a ObjectPlan) -> &'a [[u32; 3]] {
+        self.triangles
+            .as_deref()
+            .map_or(plan.triangles(), |t| t.as_slice())
+    }
+}
+
+/// How subdivision ended for one frame.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SubdivisionReport {
+    /// Vertices added in the frame.
+    pub added_vertices: usize,
+    /// Factor by which the tolerance had to be loosened to stay within `max_triangles`
+    /// (1 when it was not).
+    pub coarsened: f64,
 }
 
 /// All objects of one frame.
@@ -138,12 +174,23 @@ pub struct Frame {
     pub observer_time: f64,
     /// One entry per scene object, in scene order.
     pub objects: Vec<ObjectFrame>,
+    /// How subdivision ended.
+    pub subdivision: SubdivisionReport,
 }
 
 impl Frame {
     /// Total vertices.
     pub fn vertex_count(&self) -> usize {
         self.objects.iter().map(|o| o.positions.len()).sum()
+    }
+
+    /// Total triangles.
+    pub fn triangle_count(&self, plan: &Plan) -> usize {
+        self.objects
+            .iter()
+            .zip(&plan.objects)
+            .map(|(f, o)| f.triangles(o).len())
+            .sum()
     }
 }
 
@@ -188,6 +235,8 @@ pub struct Plan {
     pub objects: Vec<ObjectPlan>,
     /// The rest-frame meshes the plan was made from.
     meshes: Vec<Mesh>,
+    /// With fixed topology: how much the tolerance was loosened to fit the budget.
+    fixed_coarsening: f64,
 }
 
 impl Plan {
@@ -245,11 +294,64 @@ impl Plan {
                 obj.cached = Some((reference, f));
             }
         }
-        Plan {
+        let mut plan = Plan {
             scene,
             observer,
             objects,
             meshes,
+            fixed_coarsening: 1.0,
+        };
+        if plan.scene.accuracy.topology == Topology::Fixed {
+            plan.fix_topology();
+        }
+        plan
+    }
+
+    /// Fixed topology: per object, the union of every frame's refinement, loosened uniformly
+    /// until it fits the triangle budget.
+    fn fix_topology(&mut self) {
+        let Some(options) = self.subdivision_options() else {
+            return;
+        };
+        let mut factor = 1.0;
+        let mut frame = Frame::default();
+        loop {
+            let mut union: Vec<Option<Decisions>> = vec![None; self.objects.len()];
+            let mut complete = true;
+            for k in 0..self.scene.time.frames {
+                self.originals_into(k, &mut frame);
+                let Some(d) = self.decisions(frame.observer_time, factor, &frame, &options) else {
+                    complete = false;
+                    break;
+                };
+                for (u, d) in union.iter_mut().zip(d) {
+                    if let Some(d) = d {
+                        u.get_or_insert_with(Decisions::default).merge(&d);
+                    }
+                }
+            }
+            let triangles: usize = self
+                .objects
+                .iter()
+                .zip(&union)
+                .map(|(o, d)| {
+                    d.as_ref().map_or(o.triangles.len(), |d| {
+                        d.triangle_count(&o.rest, &o.triangles)
+                    })
+                })
+                .sum();
+            if (complete && triangles <= options.max_triangles) || factor > 1e15 {
+                for (o, d) in self.objects.iter_mut().zip(union) {
+                    o.fixed = if complete {
+                        d
+                    } else {
+                        Some(Decisions::default())
+                    };
+                }
+                self.fixed_coarsening = factor;
+                return;
+            }
+            factor *= 4.0;
         }
     }
 
@@ -269,11 +371,7 @@ impl Plan {
 
     /// Computes frame `k` (0-based index in the whole scene).
     pub fn frame(&self, k: u32) -> Frame {
-        let mut f = Frame {
-            index: k,
-            observer_time: 0.0,
-            objects: Vec::new(),
-        };
+        let mut f = Frame::default();
         self.frame_into(k, &mut f);
         f
     }
@@ -282,6 +380,12 @@ impl Plan {
     /// them: the streaming form, one `Frame` per worker, so that steady-state frames allocate
     /// nothing.
     pub fn frame_into(&self, k: u32, frame: &mut Frame) {
+        self.originals_into(k, frame);
+        frame.subdivision = self.refine(frame.observer_time, frame);
+    }
+
+    /// Frame `k` before subdivision: every original vertex.
+    fn originals_into(&self, k: u32, frame: &mut Frame) {
         let tau = self.scene.time.observer_time(k);
         frame.index = k;
         frame.observer_time = tau;
@@ -299,6 +403,7 @@ impl Plan {
                     out.color = f.color.clone();
                     out.clock.clear();
                     out.clock.extend(f.clock.iter().map(|c| c + advance));
+                    out.triangles = None;
                 }
                 None => compute_object(
                     obj,
@@ -310,6 +415,215 @@ impl Plan {
                 ),
             }
         }
+    }
+}
+
+impl Plan {
+    /// The subdivision options of the scene, or `None` when it does not subdivide.
+    pub fn subdivision_options(&self) -> Option<SubdivisionOptions> {
+        let a = &self.scene.accuracy;
+        if !a.subdivide || self.observer.galilean {
+            return None;
+        }
+        let tolerance = match a.tolerance {
+            ToleranceSpec::Pixels(px) => Tolerance::Pixels {
+                px,
+                camera: Camera::from_observer(&self.scene.observer),
+            },
+            ToleranceSpec::Arcmin(am) => Tolerance::Angle {
+                radians: (am / 60.0).to_radians(),
+            },
+        };
+        Some(SubdivisionOptions {
+            tolerance,
+            max_depth: a.max_depth,
+            max_triangles: a.max_triangles,
+        })
+    }
+
+    /// The apparent mapping of object `obj` at observer time `tau` (scene units): a rest-frame
+    /// point (object frame after scale and rotation, see [`ObjectPlan::rest_positions`]) to its
+    /// apparent position in the observer frame. Subdivision refines with it.
+    pub fn mapper<'a>(&'a self, obj: &'a ObjectPlan, tau: f64) -> impl Fn(DVec3) -> DVec3 + 'a {
+        let ctx = FrameContext::new(obj, &self.observer, tau * self.scene.c);
+        let light_delay = self.scene.effects.light_delay;
+        move |r| ctx.apparent(obj, &self.observer, r, light_delay).0
+    }
+
+    /// Where every moving object needs points in the frame at `tau`, with the tolerance scaled
+    /// by `factor`, or `None` when the frame's budget of new points (half the triangle budget
+    /// less the original triangles) runs out.
+    fn decisions(
+        &self,
+        tau: f64,
+        factor: f64,
+        frame: &Frame,
+        options: &SubdivisionOptions,
+    ) -> Option<Vec<Option<Decisions>>> {
+        let options = SubdivisionOptions {
+            tolerance: options.tolerance.scaled(factor),
+            ..*options
+        };
+        let original: usize = self.objects.iter().map(|o| o.triangles.len()).sum();
+        let mut budget = options.max_triangles.saturating_sub(original) / 2;
+        self.objects
+            .iter()
+            .zip(&frame.objects)
+            .map(|(obj, f)| {
+                if obj.stages.static_relative {
+                    return Some(None);
+                }
+                if let Some(fixed) = &obj.fixed {
+                    return Some(Some(fixed.clone()));
+                }
+                let map = self.mapper(obj, tau);
+                decide(
+                    &obj.rest,
+                    &f.positions[..obj.rest.len()],
+                    &obj.triangles,
+                    &map,
+                    &options,
+                    &mut budget,
+                )
+                .ok()
+                .map(Some)
+            })
+            .collect()
+    }
+
+    /// Refines every moving object of a computed frame (see [`crate::subdivision`]).
+    fn refine(&self, tau: f64, frame: &mut Frame) -> SubdivisionReport {
+        let Some(options) = self.subdivision_options() else {
+            return SubdivisionReport {
+                added_vertices: 0,
+                coarsened: 1.0,
+            };
+        };
+        let mut factor = 1.0;
+        let decisions = loop {
+            if let Some(d) = self.decisions(tau, factor, frame, &options) {
+                let triangles: usize = self
+                    .objects
+                    .iter()
+                    .zip(&d)
+                    .map(|(o, d)| {
+                        d.as_ref().map_or(o.triangles.len(), |d| {
+                            d.triangle_count(&o.rest, &o.triangles)
+                        })
+                    })
+                    .sum();
+                let fixed = self.objects.iter().any(|o| o.fixed.is_some());
+                if fixed || triangles <= options.max_triangles {
+                    break d;
+                }
+            }
+            if factor > 1e15 {
+                // Nothing fits: leave the mesh as it is.
+                break vec![None; self.objects.len()];
+            }
+            factor *= 4.0;
+        };
+        if self.objects.iter().any(|o| o.fixed.is_some()) {
+            factor = self.fixed_coarsening;
+        }
+        let mut added = 0;
+        let light_delay = self.scene.effects.light_delay;
+        for ((obj, out), d) in self.objects.iter().zip(&mut frame.objects).zip(decisions) {
+            let Some(d) = d else { continue };
+            if d.new_points() == 0 {
+                out.triangles = None;
+                continue;
+            }
+            let map = self.mapper(obj, tau);
+            let check = InteriorCheck {
+                map: &map,
+                tolerance: options.tolerance.scaled(factor),
+                rounds: 6,
+            };
+            // Fixed topology keeps every frame's connectivity: no per-frame interior check.
+            let check = obj.fixed.is_none().then_some(&check);
+            let refined = build(&obj.rest, &obj.triangles, &d, check);
+            added += refined.vertices.len();
+            let ctx = FrameContext::new(obj, &self.observer, tau * self.scene.c);
+            let c = self.scene.c;
+            let n = obj.rest.len();
+            let (positions, doppler, light_time) = (
+                Arc::make_mut(&mut out.positions),
+                Arc::make_mut(&mut out.doppler),
+                Arc::make_mut(&mut out.light_time),
+            );
+            let (rgb, display) = (
+                Arc::make_mut(&mut out.rgb_hdr),
+                Arc::make_mut(&mut out.color),
+            );
+            positions.truncate(n);
+            doppler.truncate(n);
+            light_time.truncate(n);
+            out.clock.truncate(n);
+            rgb.truncate(n);
+            display.truncate(n);
+            for v in &refined.vertices {
+                let r: DVec3 = (0..3)
+                    .map(|k| obj.rest[v.corners[k] as usize] * v.weights[k])
+                    .sum();
+                let (x, dop, clock, light) = ctx.apparent(obj, &self.observer, r, light_delay);
+                positions.push(x);
+                doppler.push(dop);
+                out.clock.push(clock / c);
+                light_time.push(light / c);
+                // Colour is linear in each vertex's rest-frame data at a given D: interpolate the
+                // corners' colours seen with this vertex's own D.
+                let colour: DVec3 = (0..3)
+                    .map(|k| obj.colour.observed(v.corners[k] as usize, dop) * v.weights[k])
+                    .sum();
+                rgb.push(colour);
+                display.push(display_color(colour));
+            }
+            out.triangles = Some(Arc::new(refined.triangles));
+        }
+        SubdivisionReport {
+            added_vertices: added,
+            coarsened: factor,
+        }
+    }
+}
+
+/// What a frame fixes for one object: the observation time and the object's origin relative to
+/// the observer then.
+struct FrameContext {
+    t_o: f64,
+    base: DVec3,
+}
+
+impl FrameContext {
+    fn new(obj: &ObjectPlan, observer: &ObserverPlan, tau_internal: f64) -> FrameContext {
+        let t_o = observer.world_line.world_time_at_proper_time(tau_internal);
+        let x_o = observer.world_line.position(t_o);
+        FrameContext {
+            t_o,
+            base: obj.origin + obj.beta.vector() * t_o - x_o,
+        }
+    }
+
+    /// The apparent data of a rest-frame point r of the object (internal units).
+    fn apparent(
+        &self,
+        obj: &ObjectPlan,
+        observer: &ObserverPlan,
+        r: DVec3,
+        light_delay: bool,
+    ) -> (DVec3, f64, f64, f64) {
+        let (dir, k) = obj.contraction_axis;
+        let q = r - dir * (r.dot(dir) * k);
+        apparent_vertex(
+            self.base + q,
+            -obj.beta.vector().dot(r),
+            self.t_o,
+            obj.beta,
+            obj.gamma,
+            observer,
+            light_delay,
+        )
     }
 }
 
@@ -341,16 +655,8 @@ fn plan_object(
         .iter()
         .map(|p| rotation * (*p * spec.scale))
         .collect();
-    let offsets = rest
-        .iter()
-        .map(|r| {
-            if contraction {
-                *r - dir * (r.dot(dir) * (1.0 - 1.0 / gamma))
-            } else {
-                *r
-            }
-        })
-        .collect();
+    let k = if contraction { 1.0 - 1.0 / gamma } else { 0.0 };
+    let offsets = rest.iter().map(|r| *r - dir * (r.dot(dir) * k)).collect();
     let clock_offsets = rest.iter().map(|r| -beta.vector().dot(*r)).collect();
     let mut triangles = mesh.triangles.clone();
     if spec.scale.x * spec.scale.y * spec.scale.z < 0.0 {
@@ -403,12 +709,15 @@ fn plan_object(
                 && !observer.galilean,
         },
         origin: spec.position,
+        rest,
+        contraction_axis: (dir, if contraction { 1.0 - 1.0 / gamma } else { 0.0 }),
         offsets,
         clock_offsets,
         triangles,
         colour,
         constant,
         cached: None,
+        fixed: None,
     }
 }
 
@@ -460,6 +769,7 @@ fn compute_object(
     let base = obj.origin + obj.beta.vector() * t_o - x_o;
     let n = obj.offsets.len();
     let light_delay = effects.light_delay;
+    out.triangles = None;
     out.clock.resize(n, 0.0);
     let (positions, doppler, light_time, clock) = (
         reuse(&mut out.positions, n),

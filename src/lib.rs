@@ -30,6 +30,7 @@
 //! Velocities are β vectors, fractions of c, validated by [`kinematics::Beta::new`].
 //! Output times (clock readings, light travel times) are converted back to scene time units.
 
+pub mod camera;
 pub mod frame;
 pub mod kinematics;
 pub mod lightcone;
@@ -38,6 +39,7 @@ pub mod raster;
 pub mod scene;
 pub mod shading;
 pub mod spectrum;
+pub mod subdivision;
 
 pub use frame::{Frame, ObjectFrame, Plan};
 pub use kinematics::{Beta, Boost, Event};

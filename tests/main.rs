@@ -7,3 +7,4 @@ mod common;
 mod physics;
 mod preview;
 mod scene_errors;
+mod subdivision;

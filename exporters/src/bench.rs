@@ -341,7 +341,7 @@ fn effects(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     let _ = writeln!(report, "|---|---|---|---|");
     for (name, e) in sets {
         let plan = plan_from(&board_scene(e, true))?;
-        let tris: usize = plan.objects.iter().map(|o| o.triangle_count()).sum();
+        let tris = plan.frame(2).triangle_count(&plan);
         // Five frames per run, so that a run lasts long enough to time.
         let mut f = plan.frame(0);
         let t = median_secs(o.repeats, || {

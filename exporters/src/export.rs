@@ -140,6 +140,9 @@ pub struct ExportSummary {
     pub written: usize,
     /// Whether an existing manifest's frames were kept.
     pub merged: bool,
+    /// Frames whose subdivision tolerance had to be loosened to fit `max_triangles`, with the
+    /// largest factor.
+    pub coarsened: (usize, f64),
 }
 
 /// Exports frames `range` (inclusive) of `scene` into `out`, calling `on_frame` after each.
@@ -170,11 +173,21 @@ pub fn export(
                 observer_time: frame.observer_time,
                 file,
                 vertices: frame.vertex_count(),
-                triangles: plan.objects.iter().map(|o| o.triangle_count()).sum(),
+                triangles: frame.triangle_count(plan),
+                subdivision: manifest::Subdivision {
+                    added_vertices: frame.subdivision.added_vertices,
+                    coarsened: frame.subdivision.coarsened,
+                },
             })
         })
         .collect::<Result<_, ExportError>>()?;
     let written = entries.len();
+    let coarsened = entries
+        .iter()
+        .filter(|e| e.subdivision.coarsened > 1.0)
+        .fold((0, 1.0f64), |(n, m), e| {
+            (n + 1, m.max(e.subdivision.coarsened))
+        });
     let mut m = Manifest::new(plan, entries);
     let mpath = out.join(manifest::FILE_NAME);
     let merged = match std::fs::read(&mpath) {
@@ -191,5 +204,6 @@ pub fn export(
         manifest: m,
         written,
         merged,
+        coarsened,
     })
 }

@@ -214,15 +214,15 @@ pub fn frame_glb(plan: &Plan, frame: &Frame) -> Result<Vec<u8>, ExportError> {
             Valid(json::mesh::Semantic::Extras("RELATIVITY".to_string())),
             b.vec3(&rel, false),
         );
-        let idx: Vec<u8> = obj
-            .triangles()
+        let triangles = data.triangles(obj);
+        let idx: Vec<u8> = triangles
             .iter()
             .flatten()
             .flat_map(|i| i.to_le_bytes())
             .collect();
         let indices = b.accessor(
             &idx,
-            obj.triangle_count() * 3,
+            triangles.len() * 3,
             json::accessor::ComponentType::U32,
             json::accessor::Type::Scalar,
             json::buffer::Target::ElementArrayBuffer,

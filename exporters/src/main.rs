@@ -341,6 +341,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let bar = progress(quiet, count, "frames");
             let summary = pool.install(|| export(&loaded, &output, range, &|| bar.inc(1)))?;
             bar.finish_and_clear();
+            if summary.coarsened.0 > 0 {
+                eprintln!(
+                    "warning: {} frame(s) exceeded accuracy.max_triangles = {}; their subdivision tolerance \
+                     was loosened uniformly, by up to {}× (see \"subdivision\" in sequence.json)",
+                    summary.coarsened.0, loaded.plan.scene.accuracy.max_triangles, summary.coarsened.1
+                );
+            }
             if !quiet {
                 let tris: usize = summary.manifest.frames.iter().map(|f| f.triangles).sum();
                 eprintln!(

@@ -40,6 +40,15 @@ pub struct Object {
     pub gamma: f64,
 }
 
+/// How subdivision ended for a frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Subdivision {
+    /// Vertices added by subdivision.
+    pub added_vertices: usize,
+    /// Factor by which the tolerance was loosened to fit `max_triangles` (1: not at all).
+    pub coarsened: f64,
+}
+
 /// One written frame.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FrameEntry {
@@ -53,6 +62,8 @@ pub struct FrameEntry {
     pub vertices: usize,
     /// Triangles in the frame.
     pub triangles: usize,
+    /// How subdivision ended.
+    pub subdivision: Subdivision,
 }
 
 /// The manifest.
@@ -76,6 +87,8 @@ pub struct Manifest {
     pub time: [f64; 2],
     /// Effects the scene called for.
     pub effects: Effects,
+    /// Subdivision tolerance: `{"px": 0.5}` or `{"arcmin": 1.0}`, or null when off.
+    pub tolerance: Option<serde_json::Value>,
     /// The observer camera.
     pub camera: Camera,
     /// Observer velocity (world frame).
@@ -101,6 +114,10 @@ impl Manifest {
             frame_count: s.time.frames,
             time: [s.time.start, s.time.end],
             effects: s.effects,
+            tolerance: s.accuracy.subdivide.then(|| match s.accuracy.tolerance {
+                relexport::scene::ToleranceSpec::Pixels(px) => serde_json::json!({ "px": px }),
+                relexport::scene::ToleranceSpec::Arcmin(a) => serde_json::json!({ "arcmin": a }),
+            }),
             camera: Camera {
                 fov_deg: s.observer.fov_deg,
                 resolution: s.observer.resolution,

@@ -53,7 +53,12 @@ pub fn render_frame(plan: &Plan, frame: &Frame, size: Option<[u32; 2]>) -> Image
         .iter()
         .map(|f| (as_written(&f.positions), as_written(&f.rgb_hdr)))
         .collect();
-    let triangles: Vec<&[[u32; 3]]> = plan.objects.iter().map(|o| o.triangles()).collect();
+    let triangles: Vec<&[[u32; 3]]> = plan
+        .objects
+        .iter()
+        .zip(&frame.objects)
+        .map(|(o, f)| f.triangles(o))
+        .collect();
     render_meshes(plan, &written, &triangles, size)
 }
 

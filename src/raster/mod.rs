@@ -28,7 +28,8 @@
 //! triangle. Bands of rows are rendered in parallel, each band drawing every triangle in the same
 //! order, so the image is identical for any thread count.
 
-use glam::{DQuat, DVec3, DVec4};
+pub use crate::camera::Camera;
+use glam::{DVec3, DVec4};
 use rayon::prelude::*;
 
 /// Rows per parallel band.
@@ -38,51 +39,6 @@ const SUBPIXEL_BITS: u32 = 8;
 const SUBPIXEL: f64 = (1u32 << SUBPIXEL_BITS) as f64;
 /// Guard band, in units of the half image size (NDC): clipped to |x|, |y| ≤ GUARD · w.
 const GUARD: f64 = 4.0;
-
-/// A pinhole camera at the observer frame's origin.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Camera {
-    /// Rotation from camera axes (−Z forward, +Y up) to observer-frame axes.
-    pub rotation: DQuat,
-    /// Vertical field of view in radians, in (0, π).
-    pub fov_y: f64,
-    /// Image width in pixels.
-    pub width: u32,
-    /// Image height in pixels.
-    pub height: u32,
-    /// Near clipping distance along the view axis (scene length units). Default value: 1e-3.
-    pub near: f64,
-}
-
-impl Camera {
-    /// The camera of a scene's observer, at its resolution.
-    pub fn from_observer(o: &crate::scene::ObserverSpec) -> Camera {
-        Camera {
-            rotation: crate::frame::camera_rotation(o.look, o.up),
-            fov_y: o.fov_deg.to_radians(),
-            width: o.resolution[0],
-            height: o.resolution[1],
-            near: 1e-3,
-        }
-    }
-
-    /// The same camera at another image size (same field of view).
-    pub fn with_size(self, width: u32, height: u32) -> Camera {
-        Camera {
-            width,
-            height,
-            ..self
-        }
-    }
-
-    /// Homogeneous clip coordinates (x, y, unused, w) of an observer-frame point.
-    pub fn clip(&self, p: DVec3) -> DVec4 {
-        let v = self.rotation.inverse() * p;
-        let f = 1.0 / (self.fov_y / 2.0).tan();
-        let aspect = f64::from(self.width) / f64::from(self.height);
-        DVec4::new(f * v.x / aspect, f * v.y, 0.0, -v.z)
-    }
-}
 
 /// A rendered image: linear HDR colour and, per pixel, which mesh covers it.
 #[derive(Debug, Clone, PartialEq)]
@@ -371,6 +327,8 @@ impl Image {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    use glam::DQuat;
 
     fn camera(w: u32, h: u32) -> Camera {
         Camera {

@@ -270,6 +270,51 @@ pub struct Lighting {
     pub ambient: f64,
 }
 
+/// How the subdivision tolerance is measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ToleranceSpec {
+    /// Pixels of the observer camera.
+    Pixels(f64),
+    /// Arc minutes on the observer's sky (camera-free).
+    Arcmin(f64),
+}
+
+/// Whether frames may differ in connectivity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Topology {
+    /// Each frame is refined where it needs it.
+    Adaptive,
+    /// Every frame gets, per edge and face, the deepest refinement any frame needs: same vertex
+    /// count and connectivity in every frame.
+    Fixed,
+}
+
+/// The `[accuracy]` table: adaptive subdivision of long edges and large faces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AccuracySpec {
+    /// Subdivide at all. Default value: true.
+    pub subdivide: bool,
+    /// The tolerance. Default value: 0.5 pixels.
+    pub tolerance: ToleranceSpec,
+    /// Deepest recursion. Default value: 12.
+    pub max_depth: u32,
+    /// Triangles allowed per frame. Default value: 5 000 000.
+    pub max_triangles: usize,
+    /// Adaptive or fixed. Default value: adaptive.
+    pub topology: Topology,
+}
+
+impl AccuracySpec {
+    /// The defaults.
+    pub const DEFAULT: AccuracySpec = AccuracySpec {
+        subdivide: true,
+        tolerance: ToleranceSpec::Pixels(0.5),
+        max_depth: 12,
+        max_triangles: 5_000_000,
+        topology: Topology::Adaptive,
+    };
+}
+
 /// A parsed, validated scene.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneDescription {
@@ -287,6 +332,8 @@ pub struct SceneDescription {
     pub lighting: Lighting,
     /// Colour model and exposure.
     pub colour: ColourSpec,
+    /// Subdivision.
+    pub accuracy: AccuracySpec,
     /// Objects, in file order.
     pub objects: Vec<ObjectSpec>,
 }
@@ -309,6 +356,7 @@ struct RawScene {
     lights: Vec<Spanned<RawLight>>,
     ambient: Option<RawAmbient>,
     colour: Option<RawColour>,
+    accuracy: Option<RawAccuracy>,
     #[serde(rename = "object", default)]
     objects: Vec<Spanned<RawObject>>,
 }
@@ -347,6 +395,17 @@ struct RawColour {
     exposure: Option<F>,
     shift_compress: Option<F>,
     white_balance: Option<Spanned<String>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAccuracy {
+    subdivide: Option<bool>,
+    tolerance_px: Option<F>,
+    tolerance_arcmin: Option<F>,
+    max_depth: Option<Spanned<i64>>,
+    max_triangles: Option<Spanned<i64>>,
+    topology: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -560,6 +619,7 @@ pub fn parse(text: &str, file: &str) -> Result<SceneDescription, SceneError> {
 
     let lighting = parse_lighting(&ctx, &raw.lights, raw.ambient.as_ref())?;
     let colour = parse_colour(&ctx, raw.colour.as_ref())?;
+    let accuracy = parse_accuracy(&ctx, raw.accuracy.as_ref())?;
 
     Ok(SceneDescription {
         name: raw.name.unwrap_or_else(|| "untitled".to_string()),
@@ -569,8 +629,83 @@ pub fn parse(text: &str, file: &str) -> Result<SceneDescription, SceneError> {
         effects: raw.effects.unwrap_or_default(),
         lighting,
         colour,
+        accuracy,
         objects,
     })
+}
+
+fn parse_accuracy(ctx: &Ctx<'_>, raw: Option<&RawAccuracy>) -> Result<AccuracySpec, SceneError> {
+    let Some(r) = raw else {
+        return Ok(AccuracySpec::DEFAULT);
+    };
+    let mut a = AccuracySpec::DEFAULT;
+    if let Some(s) = r.subdivide {
+        a.subdivide = s;
+    }
+    let positive = |v: &F, what: &str| -> Result<f64, SceneError> {
+        let x = ctx.finite(v, what)?;
+        if x > 0.0 {
+            Ok(x)
+        } else {
+            ctx.err(
+                SceneErrorKind::OutOfRange,
+                v.span().start,
+                format!("{what} must be positive, got {x}"),
+            )
+        }
+    };
+    match (&r.tolerance_px, &r.tolerance_arcmin) {
+        (Some(_), Some(am)) => {
+            return ctx.err(
+                SceneErrorKind::OutOfRange,
+                am.span().start,
+                "accuracy: give tolerance_px or tolerance_arcmin, not both".to_string(),
+            )
+        }
+        (Some(px), None) => {
+            a.tolerance = ToleranceSpec::Pixels(positive(px, "accuracy.tolerance_px")?)
+        }
+        (None, Some(am)) => {
+            a.tolerance = ToleranceSpec::Arcmin(positive(am, "accuracy.tolerance_arcmin")?)
+        }
+        (None, None) => {}
+    }
+    if let Some(d) = &r.max_depth {
+        let v = *d.get_ref();
+        if !(0..=24).contains(&v) {
+            return ctx.err(
+                SceneErrorKind::OutOfRange,
+                d.span().start,
+                format!("accuracy.max_depth must be in 0..=24, got {v}"),
+            );
+        }
+        a.max_depth = v as u32;
+    }
+    if let Some(m) = &r.max_triangles {
+        let v = *m.get_ref();
+        if !(1..=1_000_000_000).contains(&v) {
+            return ctx.err(
+                SceneErrorKind::OutOfRange,
+                m.span().start,
+                format!("accuracy.max_triangles must be in 1..=1000000000, got {v}"),
+            );
+        }
+        a.max_triangles = v as usize;
+    }
+    if let Some(t) = &r.topology {
+        a.topology = match t.get_ref().as_str() {
+            "adaptive" => Topology::Adaptive,
+            "fixed" => Topology::Fixed,
+            other => {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    t.span().start,
+                    format!("accuracy.topology must be \"adaptive\" or \"fixed\", got \"{other}\""),
+                )
+            }
+        };
+    }
+    Ok(a)
 }
 
 fn parse_lighting(

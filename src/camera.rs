@@ -1,0 +1,80 @@
+//! The observer's pinhole camera: a rectilinear projection from the observer frame to pixels,
+//! shared by the preview rasterizer and by the subdivision tolerance (which is measured in
+//! pixels of this camera).
+//!
+//! A point with camera coordinates (x, y, z) (camera looking along −z, +y up) lands at
+//! u = W/2 · (1 + f x/(a w)), v = H/2 · (1 − f y/w), w = −z, f = 1/tan(φ/2), a = W/H, φ the
+//! vertical field of view.
+
+use glam::{DQuat, DVec2, DVec3, DVec4};
+
+/// A pinhole camera at the observer frame's origin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    /// Rotation from camera axes (−Z forward, +Y up) to observer-frame axes.
+    pub rotation: DQuat,
+    /// Vertical field of view in radians, in (0, π).
+    pub fov_y: f64,
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Near clipping distance along the view axis (scene length units). Default value: 1e-3.
+    pub near: f64,
+}
+
+impl Camera {
+    /// The camera of a scene's observer, at its resolution.
+    pub fn from_observer(o: &crate::scene::ObserverSpec) -> Camera {
+        Camera {
+            rotation: crate::frame::camera_rotation(o.look, o.up),
+            fov_y: o.fov_deg.to_radians(),
+            width: o.resolution[0],
+            height: o.resolution[1],
+            near: 1e-3,
+        }
+    }
+
+    /// The same camera at another image size (same field of view).
+    pub fn with_size(self, width: u32, height: u32) -> Camera {
+        Camera {
+            width,
+            height,
+            ..self
+        }
+    }
+
+    /// Focal length in pixels: f · H/2, the pixel density per radian at the image centre.
+    pub fn focal_px(&self) -> f64 {
+        f64::from(self.height) / 2.0 / (self.fov_y / 2.0).tan()
+    }
+
+    /// Pixel coordinates of an observer-frame point, or `None` when it is not in front of the
+    /// near plane.
+    pub fn project(&self, p: DVec3) -> Option<DVec2> {
+        let c = self.clip(p);
+        (c.w > self.near).then(|| {
+            DVec2::new(
+                f64::from(self.width) * 0.5 * (1.0 + c.x / c.w),
+                f64::from(self.height) * 0.5 * (1.0 - c.y / c.w),
+            )
+        })
+    }
+
+    /// Pixel coordinates of a point that projects within one image size of the image (a guard
+    /// band around it), else `None`: beyond that, pixel distances on the image plane grow
+    /// without bound towards the camera plane and mean nothing for the picture.
+    pub fn project_near_view(&self, p: DVec3) -> Option<DVec2> {
+        let (w, h) = (f64::from(self.width), f64::from(self.height));
+        self.project(p)
+            .filter(|q| q.x >= -w && q.x <= 2.0 * w && q.y >= -h && q.y <= 2.0 * h)
+    }
+
+    /// Homogeneous clip coordinates (x, y, unused, w) of an observer-frame point.
+    pub fn clip(&self, p: DVec3) -> DVec4 {
+        let v = self.rotation.inverse() * p;
+        let f = 1.0 / (self.fov_y / 2.0).tan();
+        let aspect = f64::from(self.width) / f64::from(self.height);
+        DVec4::new(f * v.x / aspect, f * v.y, 0.0, -v.z)
+    }
+}
