@@ -391,6 +391,81 @@ fn effects(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     )
 }
 
+fn accuracy(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
+    use relexport::subdivision::{build, decide, max_edge_error, InteriorCheck, Tolerance};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples");
+    let _ = writeln!(
+        report,
+        "\n## Accuracy and its cost: tolerance sweep, one frame, {} threads\n",
+        rayon::current_num_threads()
+    );
+    let _ = writeln!(
+        report,
+        "| scene | tolerance | triangles | median frame | measured max error |"
+    );
+    let _ = writeln!(report, "|---|---|---|---|---|");
+    let mut rows = Vec::new();
+    for (file, k) in [
+        ("terrell_cube.toml", 40u32),
+        ("plate2_two_ships.toml", 220),
+        ("plate4_city.toml", 80),
+    ] {
+        let base = crate::export::load_scene(&root.join(file))?;
+        for tol in [f64::INFINITY, 4.0, 2.0, 1.0, 0.5, 0.25] {
+            let mut scene = base.plan.scene.clone();
+            if tol.is_finite() {
+                scene.accuracy.tolerance = relexport::scene::ToleranceSpec::Pixels(tol);
+            } else {
+                scene.accuracy.subdivide = false;
+            }
+            let plan = Plan::new(scene, base.plan.meshes());
+            let mut f = plan.frame(k);
+            let t = median_secs(o.repeats.min(5), || plan.frame_into(k, &mut f));
+            let tris = f.triangle_count(&plan);
+            // Measured on the output, in pixels of the observer camera.
+            let camera = relexport::camera::Camera::from_observer(&plan.scene.observer);
+            let px = Tolerance::Pixels { px: 1.0, camera };
+            let tau = plan.scene.time.observer_time(k);
+            let mut err: f64 = 0.0;
+            for obj in plan.objects.iter().filter(|o| !o.stages.static_relative) {
+                let map = plan.mapper(obj, tau);
+                let (rest, tri) = (obj.rest_positions(), obj.triangles());
+                if let Some(options) = plan.subdivision_options() {
+                    let seen: Vec<_> = rest.iter().map(|r| map(*r)).collect();
+                    if let Ok(d) = decide(rest, &seen, tri, &map, &options, &mut 10_000_000) {
+                        let check = InteriorCheck {
+                            map: &map,
+                            tolerance: options.tolerance,
+                            rounds: 6,
+                        };
+                        let r = build(rest, tri, &d, Some(&check));
+                        err = err.max(max_edge_error(rest, &r.triangles, &r.vertices, &map, &px));
+                    }
+                } else {
+                    err = err.max(max_edge_error(rest, tri, &[], &map, &px));
+                }
+            }
+            let label = if tol.is_finite() {
+                format!("{tol} px")
+            } else {
+                "off".to_string()
+            };
+            rows.push(format!("{file},{label},{tris},{t:.6},{err:.4}"));
+            let _ = writeln!(
+                report,
+                "| {file} | {label} | {tris} | {:.2} ms | {err:.3} px |",
+                t * 1e3
+            );
+        }
+    }
+    write_csv(
+        &o.out,
+        "accuracy.csv",
+        "scene,tolerance,triangles,median_s,max_error_px",
+        &rows,
+    )
+}
+
 /// Runs the chosen sections; returns the Markdown report.
 pub fn run(o: &BenchOptions) -> anyhow::Result<String> {
     let mut report = String::new();
@@ -422,7 +497,10 @@ pub fn run(o: &BenchOptions) -> anyhow::Result<String> {
             "kernel" => kernel(o, &mut report)?,
             "colour" => colour(o, &mut report)?,
             "effects" => effects(o, &mut report)?,
-            other => anyhow::bail!("unknown bench section \"{other}\" (kernel, colour, effects)"),
+            "accuracy" => accuracy(o, &mut report)?,
+            other => anyhow::bail!(
+                "unknown bench section \"{other}\" (kernel, colour, effects, accuracy)"
+            ),
         }
     }
     let path = o.out.join("report.md");

@@ -83,8 +83,12 @@ enum Command {
     },
     /// Measure what stages and effects cost (medians, side-by-side ratios, CSV into --out).
     Bench {
-        /// Sections to run, comma-separated: kernel, colour, effects.
-        #[arg(long, default_value = "kernel,colour,effects", value_delimiter = ',')]
+        /// Sections to run, comma-separated: kernel, colour, effects, accuracy.
+        #[arg(
+            long,
+            default_value = "kernel,colour,effects,accuracy",
+            value_delimiter = ','
+        )]
         sections: Vec<String>,
         /// Repeats per measurement (medians are reported).
         #[arg(long, default_value_t = 15)]

@@ -593,6 +593,36 @@ fn triangulate_face(
     (!tris.is_empty()).then_some(tris)
 }
 
+/// The largest deviation, in units of `tolerance`, of any edge of a refined mesh: the image of
+/// the rest-frame midpoint against the chord of its mapped ends. The measure the benchmarks
+/// report; `new` are the refinement's added vertices.
+pub fn max_edge_error(
+    rest: &[DVec3],
+    triangles: &[[u32; 3]],
+    new: &[NewVertex],
+    map: &impl Mapping,
+    tolerance: &Tolerance,
+) -> f64 {
+    let mut all: Vec<DVec3> = rest.to_vec();
+    all.extend(new.iter().map(|v| {
+        (0..3)
+            .map(|k| rest[v.corners[k] as usize] * v.weights[k])
+            .sum::<DVec3>()
+    }));
+    let seen: Vec<DVec3> = all.iter().map(|r| map.map(*r)).collect();
+    let mut worst: f64 = 0.0;
+    for t in triangles {
+        for k in 0..3 {
+            let (i, j) = (t[k] as usize, t[(k + 1) % 3] as usize);
+            let m = map.map(0.5 * (all[i] + all[j]));
+            if m.is_finite() {
+                worst = worst.max(tolerance.edge_error(seen[i], seen[j], m));
+            }
+        }
+    }
+    worst
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
