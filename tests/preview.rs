@@ -219,3 +219,57 @@ fn preview_rejects_bad_arguments() {
         assert!(!dir.join("x.png").exists());
     }
 }
+
+#[test]
+fn golden_images_match() {
+    // Regenerate with scripts/golden.sh (only for an intended change of the pictures).
+    let g = repo().join("tests/golden");
+    for (scene, k, name) in [
+        (g.join("static_cube.toml"), 0, "static_cube"),
+        (
+            repo().join("examples/penrose_sphere.toml"),
+            30,
+            "penrose_sphere",
+        ),
+        (
+            repo().join("examples/plate6_board.toml"),
+            60,
+            "plate6_board",
+        ),
+    ] {
+        let loaded = load_scene(&scene).unwrap();
+        let img = render(
+            &loaded.plan,
+            None,
+            k,
+            &PreviewOptions {
+                size: Some([160, 90]),
+                ..Default::default()
+            },
+        );
+        let golden = image::open(g.join(format!("{name}.png")))
+            .unwrap()
+            .to_rgb8();
+        let mask = image::open(g.join(format!("{name}.coverage.png")))
+            .unwrap()
+            .to_luma8();
+        assert_eq!((golden.width(), golden.height()), (160, 90));
+        let srgb = img.to_srgb8(1.0);
+        let mut worst = 0;
+        for i in 0..160 * 90 {
+            let covered = img.coverage[i] != 0;
+            assert_eq!(
+                covered,
+                mask.as_raw()[i] == 255,
+                "{name}: coverage differs at pixel {i}"
+            );
+            for c in 0..3 {
+                worst = worst.max(
+                    (i32::from(srgb[3 * i + c]) - i32::from(golden.as_raw()[3 * i + c])).abs(),
+                );
+            }
+        }
+        assert!(worst <= 1, "{name}: colour differs by {worst} LSB");
+        assert!(img.covered() > 100, "{name}: the golden shows something");
+    }
+}

@@ -534,3 +534,21 @@ fn budget_coarsens_uniformly_and_says_so() {
     assert!(f.triangle_count(&p) <= 600);
     assert!(f.subdivision.added_vertices > 0);
 }
+
+#[test]
+fn fixed_topology_gives_every_frame_the_same_connectivity() {
+    let text = passing_scene("builtin:sphere", "[accuracy]\ntopology = \"fixed\"");
+    let p = plan(&text);
+    let frames: Vec<_> = (0..4).map(|k| p.frame(k)).collect();
+    let counts: Vec<usize> = frames.iter().map(|f| f.vertex_count()).collect();
+    assert!(counts.iter().all(|&c| c == counts[0]), "{counts:?}");
+    assert!(counts[0] > p.objects[0].vertex_count(), "refined");
+    let t0 = frames[0].objects[0].triangles(&p.objects[0]).to_vec();
+    for f in &frames[1..] {
+        assert_eq!(f.objects[0].triangles(&p.objects[0]), &t0[..]);
+    }
+    // Adaptive refines each frame on its own: the counts differ.
+    let adaptive = plan(&passing_scene("builtin:sphere", ""));
+    let counts: Vec<usize> = (0..4).map(|k| adaptive.frame(k).vertex_count()).collect();
+    assert!(counts.iter().any(|&c| c != counts[0]), "{counts:?}");
+}

@@ -74,6 +74,10 @@ enum Command {
         /// Multiplies radiance before display encoding.
         #[arg(long, default_value_t = 1.0)]
         exposure: f64,
+        /// Also write the coverage mask of the frame (8-bit grey PNG: 255 where a mesh covers
+        /// the pixel), for compositing and for the golden-image tests.
+        #[arg(long, value_name = "FILE", conflicts_with = "frames")]
+        coverage: Option<PathBuf>,
         /// Worker threads. Default: one per core.
         #[arg(long, value_name = "N")]
         jobs: Option<usize>,
@@ -175,6 +179,7 @@ fn preview(
     gif: Option<PathBuf>,
     exr: bool,
     options: PreviewOptions,
+    coverage: Option<PathBuf>,
     quiet: bool,
 ) -> anyhow::Result<()> {
     use rayon::prelude::*;
@@ -258,6 +263,12 @@ fn preview(
                 output
             };
             save(&path, &img, options.exposure)?;
+            if let Some(mask) = &coverage {
+                relexport_exporters::export::write_atomic(
+                    mask,
+                    &relexport_exporters::preview::encode_coverage(&img),
+                )?;
+            }
             if !quiet {
                 eprintln!(
                     "wrote {} (frame {k}, {}×{}, {} pixels covered)",
@@ -306,6 +317,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             side_by_side,
             size,
             exposure,
+            coverage,
             jobs,
             quiet,
         } => {
@@ -315,7 +327,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 exposure,
                 side_by_side,
             };
-            pool(jobs)?.install(|| preview(scene, output, frame, frames, gif, exr, options, quiet))
+            pool(jobs)?.install(|| {
+                preview(
+                    scene, output, frame, frames, gif, exr, options, coverage, quiet,
+                )
+            })
         }
         Command::Check { scene } => {
             let loaded = load_scene(&scene)?;

@@ -136,6 +136,21 @@ pub fn encode(img: &Image, exposure: f64, exr: bool) -> Vec<u8> {
     out.into_inner()
 }
 
+/// Encodes the coverage mask as an 8-bit grey PNG: 255 where a mesh covers the pixel, else 0.
+pub fn encode_coverage(img: &Image) -> Vec<u8> {
+    let data: Vec<u8> = img
+        .coverage
+        .iter()
+        .map(|&c| if c == 0 { 0 } else { 255 })
+        .collect();
+    let mut out = Cursor::new(Vec::new());
+    image::GrayImage::from_raw(img.width, img.height, data)
+        .expect("buffer size matches")
+        .write_to(&mut out, ImageFormat::Png)
+        .expect("PNG encodes in memory");
+    out.into_inner()
+}
+
 /// Writes an image file atomically; `.exr` paths get EXR, others PNG.
 pub fn save(path: &Path, img: &Image, exposure: f64) -> Result<(), ExportError> {
     let exr = path
