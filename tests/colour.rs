@@ -106,18 +106,7 @@ fn emitter_scene(temperature: f64, velocity_z: f64, searchlight: bool) -> String
 
 /// Exports a one-frame scene and reads (_RGB_HDR, D) back from the .glb.
 fn exported_colours(name: &str, text: &str) -> Vec<([f32; 3], f32)> {
-    let dir = scratch(name);
-    let scene = dir.join("s.toml");
-    std::fs::write(&scene, text).unwrap();
-    let out = dir.join("out");
-    let o = relexport()
-        .arg("export")
-        .arg(&scene)
-        .arg("-o")
-        .arg(&out)
-        .arg("--quiet")
-        .output()
-        .unwrap();
+    let (o, out) = export_text(name, text, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let bytes = std::fs::read(out.join("frame_00000.glb")).unwrap();
     let doc = gltf::Gltf::from_slice(&bytes).unwrap();

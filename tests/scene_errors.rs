@@ -13,21 +13,7 @@ struct Outcome {
 }
 
 fn run_scene(name: &str, text: &str, files: &[(&str, &[u8])]) -> Outcome {
-    let dir = scratch(name);
-    let scene = dir.join("scene.toml");
-    std::fs::write(&scene, text).unwrap();
-    for (f, bytes) in files {
-        std::fs::write(dir.join(f), bytes).unwrap();
-    }
-    let out = dir.join("out");
-    let o = relexport()
-        .arg("export")
-        .arg(&scene)
-        .arg("-o")
-        .arg(&out)
-        .arg("--quiet")
-        .output()
-        .unwrap();
+    let (o, out) = export_text(name, text, files);
     Outcome {
         code: o.status.code(),
         stderr: String::from_utf8_lossy(&o.stderr).into_owned(),
@@ -92,7 +78,7 @@ fn faster_than_light_observer() {
 #[test]
 fn non_finite_numbers_anywhere() {
     let cases: &[(&str, &str, &str)] = &[
-        ("c = inf\n", "scene.toml:1:", "c must be a finite number"),
+        ("c = inf\n", "scene.toml:1:", "c (the speed of light) must be a finite number"),
         ("[time]\nstart = nan\n", "scene.toml:2:", "time.start"),
         ("[time]\nend = inf\n", "scene.toml:2:", "time.end"),
         (

@@ -514,6 +514,19 @@ impl Ctx<'_> {
         }
     }
 
+    fn positive(&self, v: &F, what: &str) -> Result<f64, SceneError> {
+        let x = self.finite(v, what)?;
+        if x > 0.0 {
+            Ok(x)
+        } else {
+            self.err(
+                SceneErrorKind::OutOfRange,
+                v.span().start,
+                format!("{what} must be positive, got {x}"),
+            )
+        }
+    }
+
     fn non_negative(&self, v: &F, what: &str) -> Result<f64, SceneError> {
         let x = self.finite(v, what)?;
         if x < 0.0 {
@@ -577,17 +590,7 @@ pub fn parse(text: &str, file: &str) -> Result<SceneDescription, SceneError> {
     })?;
 
     let c = match &raw.c {
-        Some(c) => {
-            let v = ctx.finite(c, "c")?;
-            if v <= 0.0 {
-                return ctx.err(
-                    SceneErrorKind::OutOfRange,
-                    c.span().start,
-                    format!("c (the speed of light) must be positive, got {v}"),
-                );
-            }
-            v
-        }
+        Some(c) => ctx.positive(c, "c (the speed of light)")?,
         None => 1.0,
     };
 
@@ -642,18 +645,6 @@ fn parse_accuracy(ctx: &Ctx<'_>, raw: Option<&RawAccuracy>) -> Result<AccuracySp
     if let Some(s) = r.subdivide {
         a.subdivide = s;
     }
-    let positive = |v: &F, what: &str| -> Result<f64, SceneError> {
-        let x = ctx.finite(v, what)?;
-        if x > 0.0 {
-            Ok(x)
-        } else {
-            ctx.err(
-                SceneErrorKind::OutOfRange,
-                v.span().start,
-                format!("{what} must be positive, got {x}"),
-            )
-        }
-    };
     match (&r.tolerance_px, &r.tolerance_arcmin) {
         (Some(_), Some(am)) => {
             return ctx.err(
@@ -663,10 +654,10 @@ fn parse_accuracy(ctx: &Ctx<'_>, raw: Option<&RawAccuracy>) -> Result<AccuracySp
             )
         }
         (Some(px), None) => {
-            a.tolerance = ToleranceSpec::Pixels(positive(px, "accuracy.tolerance_px")?)
+            a.tolerance = ToleranceSpec::Pixels(ctx.positive(px, "accuracy.tolerance_px")?)
         }
         (None, Some(am)) => {
-            a.tolerance = ToleranceSpec::Arcmin(positive(am, "accuracy.tolerance_arcmin")?)
+            a.tolerance = ToleranceSpec::Arcmin(ctx.positive(am, "accuracy.tolerance_arcmin")?)
         }
         (None, None) => {}
     }
@@ -785,28 +776,16 @@ fn parse_colour(ctx: &Ctx<'_>, raw: Option<&RawColour>) -> Result<ColourSpec, Sc
             }
         },
     };
-    let positive = |v: &F, what: &str| -> Result<f64, SceneError> {
-        let x = ctx.finite(v, what)?;
-        if x > 0.0 {
-            Ok(x)
-        } else {
-            ctx.err(
-                SceneErrorKind::OutOfRange,
-                v.span().start,
-                format!("{what} must be positive, got {x}"),
-            )
-        }
-    };
     Ok(ColourSpec {
         model,
         exposure: r
             .exposure
             .as_ref()
-            .map_or(Ok(1.0), |v| positive(v, "colour.exposure"))?,
+            .map_or(Ok(1.0), |v| ctx.positive(v, "colour.exposure"))?,
         shift_compress: r
             .shift_compress
             .as_ref()
-            .map_or(Ok(1.0), |v| positive(v, "colour.shift_compress"))?,
+            .map_or(Ok(1.0), |v| ctx.positive(v, "colour.shift_compress"))?,
         white_balance: match &r.white_balance {
             None => false,
             Some(w) => match w.get_ref().as_str() {
@@ -866,17 +845,7 @@ fn parse_time(ctx: &Ctx<'_>, t: Option<&RawTime>) -> Result<TimeSpec, SceneError
         None => 1,
     };
     let fps = match &t.fps {
-        Some(f) => {
-            let v = ctx.finite(f, "time.fps")?;
-            if v <= 0.0 {
-                return ctx.err(
-                    SceneErrorKind::OutOfRange,
-                    f.span().start,
-                    format!("time.fps must be positive, got {v}"),
-                );
-            }
-            v
-        }
+        Some(f) => ctx.positive(f, "time.fps")?,
         None => 24.0,
     };
     Ok(TimeSpec {

@@ -118,3 +118,28 @@ pub fn repo() -> PathBuf {
 pub fn relexport() -> std::process::Command {
     std::process::Command::new(env!("CARGO_BIN_EXE_relexport"))
 }
+
+/// Writes `text` as `scene.toml` (and `files` beside it) into a fresh scratch folder and runs
+/// `relexport export scene.toml -o out --quiet` there. Returns the output and the `out` folder.
+pub fn export_text(
+    name: &str,
+    text: &str,
+    files: &[(&str, &[u8])],
+) -> (std::process::Output, PathBuf) {
+    let dir = scratch(name);
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, text).unwrap();
+    for (f, bytes) in files {
+        std::fs::write(dir.join(f), bytes).unwrap();
+    }
+    let out = dir.join("out");
+    let o = relexport()
+        .arg("export")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&out)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    (o, out)
+}
