@@ -78,7 +78,11 @@ fn faster_than_light_observer() {
 #[test]
 fn non_finite_numbers_anywhere() {
     let cases: &[(&str, &str, &str)] = &[
-        ("c = inf\n", "scene.toml:1:", "c (the speed of light) must be a finite number"),
+        (
+            "c = inf\n",
+            "scene.toml:1:",
+            "c (the speed of light) must be a finite number",
+        ),
         ("[time]\nstart = nan\n", "scene.toml:2:", "time.start"),
         ("[time]\nend = inf\n", "scene.toml:2:", "time.end"),
         (

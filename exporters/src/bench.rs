@@ -466,6 +466,60 @@ fn accuracy(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     )
 }
 
+fn raster(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
+    let _ = writeln!(
+        report,
+        "\n## Rasterizer and export throughput, 1280×720, {} threads\n",
+        rayon::current_num_threads()
+    );
+    let _ = writeln!(report, "| frame | triangles | median raster | triangles/s | median export (solve + colour + .glb) | shaded triangles/s |");
+    let _ = writeln!(report, "|---|---|---|---|---|---|");
+    let mut rows = Vec::new();
+    for target in [10_000usize, 100_000, 1_000_000] {
+        // A sphere of about `target` triangles passing at 0.8c, subdivision off.
+        let text = sphere_scene(target / 2, "", "")
+            .replace("[ambient]", "[accuracy]\nsubdivide = false\n[ambient]");
+        let plan = plan_from(&text)?;
+        let frame = plan.frame(3);
+        let tris = frame.triangle_count(&plan);
+        let t_raster = median_secs(o.repeats.min(7), || {
+            std::hint::black_box(crate::preview::render_frame(
+                &plan,
+                &frame,
+                Some([1280, 720]),
+            ));
+        });
+        let mut f = plan.frame(3);
+        let t_export = median_secs(o.repeats.min(7), || {
+            plan.frame_into(3, &mut f);
+            std::hint::black_box(crate::gltf_writer::frame_glb(&plan, &f).expect("finite"));
+        });
+        rows.push(format!(
+            "{tris},{t_raster:.6},{:.0},{t_export:.6},{:.0}",
+            tris as f64 / t_raster,
+            tris as f64 / t_export
+        ));
+        let _ = writeln!(
+            report,
+            "| sphere | {tris} | {:.2} ms | {:.3e} | {:.2} ms | {:.3e} |",
+            t_raster * 1e3,
+            tris as f64 / t_raster,
+            t_export * 1e3,
+            tris as f64 / t_export
+        );
+    }
+    let _ = writeln!(
+        report,
+        "\n(pyvista's off-screen render of the same .glb is not measured yet.)"
+    );
+    write_csv(
+        &o.out,
+        "raster.csv",
+        "triangles,raster_median_s,raster_triangles_per_s,export_median_s,export_triangles_per_s",
+        &rows,
+    )
+}
+
 /// Runs the chosen sections; returns the Markdown report.
 pub fn run(o: &BenchOptions) -> anyhow::Result<String> {
     let mut report = String::new();
@@ -498,8 +552,9 @@ pub fn run(o: &BenchOptions) -> anyhow::Result<String> {
             "colour" => colour(o, &mut report)?,
             "effects" => effects(o, &mut report)?,
             "accuracy" => accuracy(o, &mut report)?,
+            "raster" => raster(o, &mut report)?,
             other => anyhow::bail!(
-                "unknown bench section \"{other}\" (kernel, colour, effects, accuracy)"
+                "unknown bench section \"{other}\" (kernel, colour, effects, accuracy, raster)"
             ),
         }
     }
