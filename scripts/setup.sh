@@ -8,6 +8,7 @@
 # Everything big is kept in a cache folder reused when present:
 #   ${RELEXPORT_CACHE:-$HOME/.cache/relexport}
 #     node/node_modules/gltf-validator   Khronos glTF-Validator (npm, pinned)
+#   and from Debian (when missing): povray, nodejs, npm
 #     venv-bench/                        Python venv with numpy for the bench peers (--bench)
 set -euo pipefail
 
@@ -42,6 +43,9 @@ apt_install() {
 
 # Rust: the machine's toolchain; fmt and clippy are part of the test run.
 command -v cargo >/dev/null || { echo "setup: cargo not found: install Rust (rustup) first" >&2; exit 1; }
+
+# POV-Ray (Debian package) for the POV-Ray export tests.
+command -v povray >/dev/null || apt_install povray
 
 # Node.js for the glTF validator.
 if ! command -v node >/dev/null || ! command -v npm >/dev/null; then

@@ -5,6 +5,7 @@ mod cli;
 mod colour;
 mod common;
 mod physics;
+mod pov;
 mod preview;
 mod scene_errors;
 mod subdivision;

@@ -145,6 +145,15 @@ pub struct ExportSummary {
     pub coarsened: (usize, f64),
 }
 
+/// What `export` writes per frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// Binary glTF, `frame_NNNNN.glb`.
+    Gltf,
+    /// POV-Ray scenes, `frame_NNNNN.pov`, plus `sequence.pov` and `sequence.ini`.
+    Pov,
+}
+
 /// Exports frames `range` (inclusive) of `scene` into `out`, calling `on_frame` after each.
 /// Frames are computed in parallel on the current rayon pool and each is written atomically;
 /// the manifest is written last.
@@ -155,17 +164,36 @@ pub fn export(
     scene: &LoadedScene,
     out: &Path,
     range: (u32, u32),
+    format: Format,
     on_frame: &(dyn Fn() + Sync),
 ) -> Result<ExportSummary, ExportError> {
     use rayon::prelude::*;
     std::fs::create_dir_all(out).map_err(|e| ExportError::io(out, e))?;
     let plan = &scene.plan;
+    if format == Format::Pov {
+        write_atomic(
+            &out.join("sequence.pov"),
+            crate::pov_writer::sequence_pov().as_bytes(),
+        )?;
+        write_atomic(
+            &out.join("sequence.ini"),
+            crate::pov_writer::sequence_ini(plan, range.0, range.1).as_bytes(),
+        )?;
+    }
     let entries: Vec<FrameEntry> = (range.0..=range.1)
         .into_par_iter()
         .map_init(relexport::Frame::default, |frame, k| {
             plan.frame_into(k, frame);
-            let bytes = gltf_writer::frame_glb(plan, frame)?;
-            let file = manifest::frame_file_name(k);
+            let (bytes, file) = match format {
+                Format::Gltf => (
+                    gltf_writer::frame_glb(plan, frame)?,
+                    manifest::frame_file_name(k),
+                ),
+                Format::Pov => (
+                    crate::pov_writer::frame_pov(plan, frame)?.into_bytes(),
+                    manifest::frame_file_name(k).replace(".glb", ".pov"),
+                ),
+            };
             write_atomic(&out.join(&file), &bytes)?;
             on_frame();
             Ok(FrameEntry {

@@ -23,6 +23,12 @@ struct Cli {
     command: Command,
 }
 
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum FormatArg {
+    Gltf,
+    Pov,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Export frames as DIR/frame_NNNNN.glb and DIR/sequence.json.
@@ -41,6 +47,10 @@ enum Command {
         /// No progress bar and no summary.
         #[arg(short, long)]
         quiet: bool,
+        /// gltf: frame_NNNNN.glb; pov: POV-Ray scenes frame_NNNNN.pov plus sequence.ini
+        /// (render with `povray -D sequence.ini`).
+        #[arg(long, value_enum, default_value = "gltf")]
+        format: FormatArg,
     },
     /// Render preview images of what `export` writes, with the built-in rasterizer.
     ///
@@ -348,7 +358,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             frames,
             jobs,
             quiet,
+            format,
         } => {
+            let format = match format {
+                FormatArg::Gltf => relexport_exporters::export::Format::Gltf,
+                FormatArg::Pov => relexport_exporters::export::Format::Pov,
+            };
             let pool = pool(jobs)?;
             let loaded = load_scene(&scene)?;
             warn_all(&loaded);
@@ -359,7 +374,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             };
             let count = u64::from(range.1 - range.0 + 1);
             let bar = progress(quiet, count, "frames");
-            let summary = pool.install(|| export(&loaded, &output, range, &|| bar.inc(1)))?;
+            let summary =
+                pool.install(|| export(&loaded, &output, range, format, &|| bar.inc(1)))?;
             bar.finish_and_clear();
             if summary.coarsened.0 > 0 {
                 eprintln!(

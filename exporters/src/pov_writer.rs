@@ -1,0 +1,104 @@
+//! One frame as a POV-Ray 3.7 scene, and the files that render a whole sequence.
+//!
+//! POV-Ray is left-handed (x right, y up, z into the picture). Positions are first taken into
+//! the observer camera's axes (x right, y up, looking along −z, right-handed) and then z is
+//! negated, so the POV-Ray camera sits at the origin looking along +z with `up y`,
+//! `right x·W/H` and `direction z·0.5/tan(φ/2)` — the same vertical field of view φ. Each object
+//! is a `mesh2` with one texture per vertex (its display colour, COLOR_0, as an `emission`
+//! finish), which POV-Ray interpolates across faces; `assumed_gamma 1.0` keeps colours linear.
+//! Render a frame with `povray -D +W640 +H360 frame_00000.pov`, the sequence with
+//! `povray -D sequence.ini`.
+
+use crate::ExportError;
+use relexport::frame::camera_rotation;
+use relexport::{Frame, Plan};
+use std::fmt::Write;
+
+fn num(x: f64) -> String {
+    // Shortest round-trip form; POV-Ray reads exponents.
+    let v = x as f32;
+    format!("{v:?}")
+}
+
+/// The POV-Ray scene of a computed frame.
+///
+/// # Errors
+/// [`ExportError::NonFinite`] when a value is not finite (nothing is written).
+pub fn frame_pov(plan: &Plan, frame: &Frame) -> Result<String, ExportError> {
+    let o = &plan.scene.observer;
+    let to_camera = camera_rotation(o.look, o.up).inverse();
+    let (w, h) = (o.resolution[0], o.resolution[1]);
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "// relexport frame {} of \"{}\", observer time {}\n// {}\n#version 3.7;\nglobal_settings {{ assumed_gamma 1.0 }}\nbackground {{ rgb 0 }}\n\
+         camera {{\n  perspective\n  location <0, 0, 0>\n  up y\n  right x*{}\n  direction z*{}\n}}",
+        frame.index,
+        plan.scene.name.replace(['"', '\n'], " "),
+        frame.observer_time,
+        crate::gltf_writer::GENERATOR,
+        num(f64::from(w) / f64::from(h)),
+        num(0.5 / (o.fov_deg.to_radians() / 2.0).tan()),
+    );
+    for (obj, data) in plan.objects.iter().zip(&frame.objects) {
+        let tris = data.triangles(obj);
+        let _ = writeln!(
+            s,
+            "// object \"{}\"\nmesh2 {{\n  vertex_vectors {{\n    {},",
+            obj.name.replace('\n', " "),
+            data.positions.len()
+        );
+        for (i, p) in data.positions.iter().enumerate() {
+            let c = to_camera * *p;
+            if !c.is_finite() {
+                return Err(ExportError::NonFinite {
+                    frame: frame.index,
+                    object: obj.name.clone(),
+                    vertex: i,
+                    what: "position",
+                    value: c.x + c.y + c.z,
+                });
+            }
+            let _ = writeln!(s, "    <{}, {}, {}>,", num(c.x), num(c.y), num(-c.z));
+        }
+        let _ = writeln!(s, "  }}\n  texture_list {{\n    {},", data.color.len());
+        for c in data.color.iter() {
+            let _ = writeln!(
+                s,
+                "    texture {{ pigment {{ rgb <{}, {}, {}> }} finish {{ emission 1 diffuse 0 ambient 0 }} }}",
+                num(c.x),
+                num(c.y),
+                num(c.z)
+            );
+        }
+        let _ = writeln!(s, "  }}\n  face_indices {{\n    {},", tris.len());
+        for t in tris {
+            let _ = writeln!(
+                s,
+                "    <{}, {}, {}>, {}, {}, {},",
+                t[0], t[1], t[2], t[0], t[1], t[2]
+            );
+        }
+        let _ = writeln!(s, "  }}\n}}");
+    }
+    Ok(s)
+}
+
+/// `sequence.pov`: includes the frame file named by POV-Ray's `frame_number`.
+pub fn sequence_pov() -> String {
+    "// Renders frame_NNNNN.pov for POV-Ray's frame_number; driven by sequence.ini.\n\
+     #version 3.7;\n#include concat(\"frame_\", str(frame_number, -5, 0), \".pov\")\n"
+        .to_string()
+}
+
+/// `sequence.ini`: renders frames `first..=last` at the scene's resolution as `render_NN.png`.
+pub fn sequence_ini(plan: &Plan, first: u32, last: u32) -> String {
+    let o = &plan.scene.observer;
+    format!(
+        "; Render the whole sequence: povray -D sequence.ini (PNG frames: render_NN.png)\n\
+         Input_File_Name=sequence.pov\nOutput_File_Name=render_\nOutput_File_Type=N\n\
+         Initial_Frame={first}\nFinal_Frame={last}\nWidth={}\nHeight={}\nAntialias=On\nDisplay=Off\n\
+         File_Gamma=sRGB\n",
+        o.resolution[0], o.resolution[1]
+    )
+}

@@ -1,0 +1,124 @@
+//! `relexport export --format pov`, rendered by the real POV-Ray and compared with the preview
+//! rasterizer.
+
+use crate::common::*;
+use relexport_exporters::export::load_scene;
+use relexport_exporters::preview::{render, PreviewOptions};
+
+fn povray() -> std::process::Command {
+    let found = std::process::Command::new("povray")
+        .arg("--version")
+        .output()
+        .is_ok();
+    assert!(
+        found,
+        "POV-Ray is not installed: run scripts/setup.sh (Debian package povray)"
+    );
+    std::process::Command::new("povray")
+}
+
+#[test]
+fn povray_renders_the_same_silhouette_and_colour_as_the_preview() {
+    for (name, k) in [
+        ("terrell_cube.toml", 40u32),
+        ("plate6_board.toml", 60),
+        ("plate2_two_ships.toml", 220),
+    ] {
+        let scene = repo().join("examples").join(name);
+        let out = scratch("pov");
+        let o = relexport()
+            .args([
+                "export",
+                "--format",
+                "pov",
+                "--quiet",
+                "--frames",
+                &k.to_string(),
+            ])
+            .arg(&scene)
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let pov = format!("frame_{k:05}.pov");
+        let r = povray()
+            .current_dir(&out)
+            .args(["-D", "+W160", "+H90", "-A", "+Orender.png", &pov])
+            .output()
+            .unwrap();
+        assert!(
+            r.status.success(),
+            "povray failed: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+        let rendered = image::open(out.join("render.png")).unwrap().to_rgb8();
+        let loaded = load_scene(&scene).unwrap();
+        let preview = render(
+            &loaded.plan,
+            None,
+            k,
+            &PreviewOptions {
+                size: Some([160, 90]),
+                ..Default::default()
+            },
+        );
+        let srgb = preview.to_srgb8(1.0);
+        let (mut both, mut either, mut worst) = (0usize, 0usize, 0i32);
+        for i in 0..160 * 90 {
+            let a = rendered.as_raw()[3 * i..3 * i + 3].iter().any(|&c| c > 0);
+            let b = preview.coverage[i] != 0 && srgb[3 * i..3 * i + 3].iter().any(|&c| c > 0);
+            both += usize::from(a && b);
+            either += usize::from(a || b);
+        }
+        // Colour where both cover the pixel and its 3×3 neighbourhood (away from edges).
+        for y in 1..89usize {
+            for x in 1..159usize {
+                let inside =
+                    (0..9).all(|n| preview.coverage[(y + n / 3 - 1) * 160 + x + n % 3 - 1] != 0);
+                if inside {
+                    for c in 0..3 {
+                        let i = 3 * (y * 160 + x) + c;
+                        worst =
+                            worst.max((i32::from(rendered.as_raw()[i]) - i32::from(srgb[i])).abs());
+                    }
+                }
+            }
+        }
+        let iou = both as f64 / either.max(1) as f64;
+        assert!(either > 50, "{name}: something is in view");
+        assert!(iou >= 0.97, "{name}: silhouette IoU {iou}");
+        assert!(worst <= 3, "{name}: interior colour differs by {worst} LSB");
+    }
+}
+
+#[test]
+fn the_sequence_ini_renders_every_frame() {
+    let out = scratch("pov-seq");
+    let scene = repo().join("examples/terrell_cube.toml");
+    let o = relexport()
+        .args(["export", "--format", "pov", "--quiet", "--frames", "39..41"])
+        .arg(&scene)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let r = povray()
+        .current_dir(&out)
+        .args(["-D", "sequence.ini", "+W32", "+H18"])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let pngs = std::fs::read_dir(&out)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .starts_with("render_")
+        })
+        .count();
+    assert_eq!(pngs, 3);
+}
