@@ -21,7 +21,14 @@
 //! observer frame: its geometry and D are computed once and only its clock advances per frame.
 //!
 //! D is computed whenever geometry is (it is data attached to every vertex); the `doppler` and
-//! `searchlight` effects govern only what it does to colour.
+//! `searchlight` effects govern only what it does to colour ([`crate::shading`]).
+//!
+//! After the original vertices, moving objects are refined ([`crate::subdivision`]) with the
+//! apparent mapping of this frame; added vertices carry interpolated rest-frame data and go
+//! through the same light-cone solve, and their colour is the interpolation of the corners'
+//! colours seen with the new vertex's own D (colour is linear in the rest-frame data at fixed D).
+//! Frames reuse their buffers ([`Plan::frame_into`]); what cannot change between frames is
+//! shared, not copied.
 
 use crate::camera::Camera;
 use crate::kinematics::{Beta, Boost, Event, Inertial};

@@ -454,6 +454,39 @@ fn print_plan(loaded: &LoadedScene) -> String {
         o.resolution[1]
     )
     .unwrap();
+    let a = &s.accuracy;
+    if a.subdivide {
+        writeln!(
+            w,
+            "  subdivision: tolerance {}, {} topology, max_depth {}, max_triangles {} per frame",
+            match a.tolerance {
+                relexport::scene::ToleranceSpec::Pixels(px) => format!("{px} px"),
+                relexport::scene::ToleranceSpec::Arcmin(am) => format!("{am} arcmin"),
+            },
+            match a.topology {
+                relexport::scene::Topology::Adaptive => "adaptive",
+                relexport::scene::Topology::Fixed => "fixed",
+            },
+            a.max_depth,
+            a.max_triangles
+        )
+        .unwrap();
+    } else {
+        writeln!(w, "  subdivision: off").unwrap();
+    }
+    writeln!(
+        w,
+        "  colour: {} model, exposure {}, shift_compress {}, {} light(s), ambient {}",
+        match s.colour.model {
+            relexport::scene::ColourModel::Spectral => "spectral",
+            relexport::scene::ColourModel::Bands => "five-band",
+        },
+        s.colour.exposure,
+        s.colour.shift_compress,
+        s.lighting.lights.len(),
+        s.lighting.ambient
+    )
+    .unwrap();
     writeln!(w, "  objects:").unwrap();
     for obj in &loaded.plan.objects {
         let st = obj.stages;
@@ -473,6 +506,14 @@ fn print_plan(loaded: &LoadedScene) -> String {
             v.push("boost to observer");
             v.push("Doppler factor");
             v.push("clock");
+            v.push(if obj.colour().is_constant() {
+                "colour (once)"
+            } else {
+                "colour from D"
+            });
+            if s.accuracy.subdivide {
+                v.push("adaptive subdivision");
+            }
             format!("per frame: {}", v.join(", "))
         };
         writeln!(
