@@ -405,11 +405,13 @@ fn accuracy(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     );
     let _ = writeln!(report, "|---|---|---|---|---|");
     let mut rows = Vec::new();
+    let mut curves: Vec<(String, Vec<[f64; 4]>)> = Vec::new();
     for (file, k) in [
         ("terrell_cube.toml", 40u32),
         ("plate2_two_ships.toml", 220),
         ("plate4_city.toml", 80),
     ] {
+        curves.push((file.trim_end_matches(".toml").replace('_', " "), Vec::new()));
         let base = crate::export::load_scene(&root.join(file))?;
         for tol in [f64::INFINITY, 4.0, 2.0, 1.0, 0.5, 0.25] {
             let mut scene = base.plan.scene.clone();
@@ -445,6 +447,11 @@ fn accuracy(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
                     err = err.max(max_edge_error(rest, tri, &[], &map, &px));
                 }
             }
+            if tol.is_finite() {
+                if let Some(c) = curves.last_mut() {
+                    c.1.push([tol, tris as f64, t * 1e3, err]);
+                }
+            }
             let label = if tol.is_finite() {
                 format!("{tol} px")
             } else {
@@ -463,7 +470,46 @@ fn accuracy(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         "accuracy.csv",
         "scene,tolerance,triangles,median_s,max_error_px",
         &rows,
-    )
+    )?;
+    use crate::plot::{legend, log_log_panel, Canvas, Series};
+    let mut canvas = Canvas::new(1260, 470);
+    canvas.text(
+        20,
+        10,
+        "ACCURACY AND ITS COST: ONE FRAME PER SCENE",
+        3,
+        image::Rgb([0, 0, 0]),
+    );
+    let panels = [
+        ("TRIANGLES", 1usize),
+        ("FRAME TIME MS", 2),
+        ("MEASURED MAX ERROR PX", 3),
+    ];
+    for (i, (title, col)) in panels.iter().enumerate() {
+        let series: Vec<Series> = curves
+            .iter()
+            .map(|(name, pts)| Series {
+                label: name.clone(),
+                points: pts.iter().map(|p| (p[0], p[*col])).collect(),
+            })
+            .collect();
+        log_log_panel(
+            &mut canvas,
+            (20 + i as i64 * 415, 45, 400, 370),
+            title,
+            "TOLERANCE PX",
+            &series,
+        );
+    }
+    let names: Vec<String> = curves.iter().map(|c| c.0.to_uppercase()).collect();
+    legend(&mut canvas, 60, 440, &names);
+    let path = o.out.join("accuracy.png");
+    canvas
+        .image
+        .save(&path)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    let _ = writeln!(report, "\nPlot: accuracy.png.");
+    Ok(())
 }
 
 fn raster(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {

@@ -11,6 +11,7 @@ pub mod export;
 pub mod gltf_writer;
 pub mod manifest;
 pub mod mesh_import;
+pub mod plot;
 pub mod pov_writer;
 pub mod preview;
 
