@@ -566,6 +566,91 @@ fn raster(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     )
 }
 
+/// Runs `relexport export` on `scene` into a scratch folder and returns (wall seconds, peak
+/// resident memory in bytes), the peak read from the child's VmHWM while it runs.
+fn export_peak(scene: &Path, out: &Path) -> anyhow::Result<(f64, u64)> {
+    let exe = std::env::current_exe()?;
+    let _ = std::fs::remove_dir_all(out);
+    let start = Instant::now();
+    let mut child = std::process::Command::new(exe)
+        .args(["export", "--quiet", "--jobs", "1"])
+        .arg(scene)
+        .arg("-o")
+        .arg(out)
+        .spawn()?;
+    let status_path = format!("/proc/{}/status", child.id());
+    let mut peak = 0u64;
+    loop {
+        if let Ok(text) = std::fs::read_to_string(&status_path) {
+            if let Some(kb) = text
+                .lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|v| v.parse::<u64>().ok())
+            {
+                peak = peak.max(kb * 1024);
+            }
+        }
+        if let Some(st) = child.try_wait()? {
+            anyhow::ensure!(st.success(), "export of {} failed", scene.display());
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    Ok((start.elapsed().as_secs_f64(), peak))
+}
+
+fn scale(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
+    let dir = o.out.join("scale-scenes");
+    std::fs::create_dir_all(&dir)?;
+    let _ = writeln!(
+        report,
+        "\n## Scale: export time and peak memory (one worker thread, subdivision off)\n"
+    );
+    let _ = writeln!(
+        report,
+        "| vertices | frames | wall time | peak memory | per vertex |"
+    );
+    let _ = writeln!(report, "|---|---|---|---|---|");
+    let mut rows = Vec::new();
+    let cases: Vec<(usize, u32)> = vec![
+        (10_000, 4),
+        (100_000, 4),
+        (1_000_000, 4),
+        (4_000_000, 4),
+        (100_000, 16),
+        (100_000, 64),
+    ];
+    for (vertices, frames) in cases {
+        let text = sphere_scene(vertices, "", "")
+            .replace("frames = 11", &format!("frames = {frames}"))
+            .replace("[ambient]", "[accuracy]\nsubdivide = false\n[ambient]");
+        let scene = dir.join(format!("sphere_{vertices}_{frames}.toml"));
+        std::fs::write(&scene, text)?;
+        let (t, peak) = export_peak(&scene, &dir.join("out"))?;
+        let n =
+            sphere_segments(vertices) as usize * (sphere_segments(vertices) as usize / 2 - 1) + 2;
+        rows.push(format!("{n},{frames},{t:.3},{peak}"));
+        let _ = writeln!(
+            report,
+            "| {n} | {frames} | {t:.2} s | {:.1} MiB | {:.0} B |",
+            peak as f64 / (1 << 20) as f64,
+            peak as f64 / n as f64
+        );
+    }
+    let _ = std::fs::remove_dir_all(dir.join("out"));
+    let _ = writeln!(
+        report,
+        "\nFrames stream (one frame in flight per worker), so peak memory depends on the vertex count, not on the frame count."
+    );
+    write_csv(
+        &o.out,
+        "scale.csv",
+        "vertices,frames,wall_s,peak_bytes",
+        &rows,
+    )
+}
+
 /// Runs the chosen sections; returns the Markdown report.
 pub fn run(o: &BenchOptions) -> anyhow::Result<String> {
     let mut report = String::new();
@@ -599,8 +684,9 @@ pub fn run(o: &BenchOptions) -> anyhow::Result<String> {
             "effects" => effects(o, &mut report)?,
             "accuracy" => accuracy(o, &mut report)?,
             "raster" => raster(o, &mut report)?,
+            "scale" => scale(o, &mut report)?,
             other => anyhow::bail!(
-                "unknown bench section \"{other}\" (kernel, colour, effects, accuracy, raster)"
+                "unknown bench section \"{other}\" (kernel, colour, effects, accuracy, raster, scale)"
             ),
         }
     }
