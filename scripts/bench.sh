@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Runs every benchmark: `relexport bench` (kernel against numpy, colour cost, effect cost) in a
-# release build. Results (CSV, report.md) go to target/bench; copy the report into
+# Runs every benchmark: `relexport bench` (kernel against numpy, colour cost, effect cost,
+# accuracy sweep, rasterizer, scale) in a release build, then the criterion micro-benchmarks. Results (CSV, report.md) go to target/bench; copy the report into
 # tests/bench/RESULTS.md when recording a run.
 #
 #   scripts/bench.sh [extra relexport bench options, e.g. --repeats 3]
@@ -9,3 +9,5 @@ cd "$(dirname "$0")/.."
 eval "$(scripts/setup.sh --env --bench)"
 cargo build --release --quiet
 target/release/relexport bench --python "$RELEXPORT_BENCH_PYTHON" --out target/bench "$@"
+# Criterion micro-benchmarks of the inner loops (tests/bench/kernels.rs).
+cargo bench --quiet -p relexport-exporters --bench kernels -- --warm-up-time 1 --measurement-time 3

@@ -1,0 +1,78 @@
+//! Criterion micro-benchmarks of the per-vertex kernels: the closed-form light-cone solve, a
+//! whole frame's geometry, spectral colour, and the rasterizer. `relexport bench` measures the
+//! same things at scale with side-by-side ratios; these give statistically careful timings of
+//! the inner loops.
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use glam::DVec3;
+use relexport::kinematics::Beta;
+use relexport::lightcone::retarded_offset;
+use relexport::mesh::Builtin;
+use relexport::scene;
+use relexport::Plan;
+use std::hint::black_box;
+
+fn plan(colour: bool) -> Plan {
+    let effects = if colour {
+        ""
+    } else {
+        "doppler = false\nsearchlight = false"
+    };
+    let text = format!(
+        "[time]\nend = 2.0\nframes = 3\n[effects]\n{effects}\n[accuracy]\nsubdivide = false\n\
+         [[object]]\nname = \"ball\"\nmesh = \"builtin:sphere\"\nsegments = 256\nposition = [-8.0, 0.0, -20.0]\nvelocity = [0.8, 0.0, 0.0]\n"
+    );
+    let desc = scene::parse(&text, "bench").unwrap();
+    Plan::new(desc, vec![Builtin::Sphere.mesh(256).unwrap()])
+}
+
+fn kernels(c: &mut Criterion) {
+    let beta = Beta::new(DVec3::new(0.8, 0.1, -0.3)).unwrap();
+    let points: Vec<DVec3> = (0..4096)
+        .map(|i| {
+            DVec3::new(
+                i as f64 * 0.01 - 20.0,
+                (i % 17) as f64,
+                -10.0 - (i % 5) as f64,
+            )
+        })
+        .collect();
+    let mut g = c.benchmark_group("lightcone");
+    g.throughput(Throughput::Elements(points.len() as u64));
+    g.bench_function("retarded_offset", |b| {
+        b.iter(|| {
+            points
+                .iter()
+                .map(|p| retarded_offset(black_box(*p), beta))
+                .sum::<f64>()
+        })
+    });
+    g.finish();
+
+    for (name, colour) in [
+        ("frame geometry", false),
+        ("frame geometry + spectral colour", true),
+    ] {
+        let p = plan(colour);
+        let n = p.objects[0].vertex_count() as u64;
+        let mut f = p.frame(1);
+        let mut g = c.benchmark_group(name);
+        g.throughput(Throughput::Elements(n));
+        g.bench_function("sphere 256", |b| {
+            b.iter(|| p.frame_into(1, black_box(&mut f)))
+        });
+        g.finish();
+    }
+
+    let p = plan(true);
+    let f = p.frame(1);
+    let mut g = c.benchmark_group("raster");
+    g.throughput(Throughput::Elements(p.objects[0].triangle_count() as u64));
+    g.bench_function("sphere 256 at 1280x720", |b| {
+        b.iter(|| relexport_exporters::preview::render_frame(&p, black_box(&f), Some([1280, 720])))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, kernels);
+criterion_main!(benches);
