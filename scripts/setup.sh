@@ -9,12 +9,13 @@
 #   ${RELEXPORT_CACHE:-$HOME/.cache/relexport}
 #     node/node_modules/gltf-validator   Khronos glTF-Validator (npm, pinned)
 #   and from Debian (when missing): povray, nodejs, npm
-#     venv-bench/                        Python venv with numpy for the bench peers (--bench)
+#     venv-bench/                        Python venv with numpy and pyvista for the bench peers (--bench)
 set -euo pipefail
 
 GLTF_VALIDATOR_VERSION="2.0.0-dev.3.10"
 CACHE="${RELEXPORT_CACHE:-$HOME/.cache/relexport}"
 NUMPY_VERSION="2.2.6"
+PYVISTA_VERSION="0.46.5"
 print_env=0
 bench=0
 for arg in "$@"; do
@@ -61,10 +62,10 @@ fi
 
 if [ "$bench" -eq 1 ]; then
   venv="$CACHE/venv-bench"
-  if ! "$venv/bin/python" -c "import numpy; assert numpy.__version__ == '$NUMPY_VERSION'" 2>/dev/null; then
-    log "creating $venv with numpy $NUMPY_VERSION"
+  if ! "$venv/bin/python" -c "import numpy, pyvista; assert numpy.__version__ == '$NUMPY_VERSION' and pyvista.__version__ == '$PYVISTA_VERSION'" 2>/dev/null; then
+    log "creating $venv with numpy $NUMPY_VERSION and pyvista $PYVISTA_VERSION"
     python3 -m venv "$venv"
-    "$venv/bin/pip" install --quiet --disable-pip-version-check "numpy==$NUMPY_VERSION"
+    "$venv/bin/pip" install --quiet --disable-pip-version-check "numpy==$NUMPY_VERSION" "pyvista==$PYVISTA_VERSION"
   fi
 fi
 
