@@ -91,6 +91,59 @@ fn write_csv(out: &Path, name: &str, header: &str, rows: &[String]) -> anyhow::R
     std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))
 }
 
+/// Saves a bar chart into the output folder.
+fn save_bars(
+    o: &BenchOptions,
+    file: &str,
+    title: &str,
+    unit: &str,
+    items: &[(String, f64)],
+) -> anyhow::Result<()> {
+    let mut canvas = crate::plot::Canvas::new(900, 60 + 36 * items.len() as u32);
+    crate::plot::bars(
+        &mut canvas,
+        (20, 15, 860, 40 + 36 * items.len() as i64),
+        title,
+        unit,
+        items,
+    );
+    let path = o.out.join(file);
+    canvas
+        .image
+        .save(&path)
+        .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Saves log–log panels (title, x label, series) side by side into the output folder.
+fn save_panels(
+    o: &BenchOptions,
+    file: &str,
+    title: &str,
+    panels: &[(&str, &str, Vec<crate::plot::Series>)],
+) -> anyhow::Result<()> {
+    use crate::plot::{legend, log_log_panel, Canvas};
+    let mut canvas = Canvas::new((20 + 415 * panels.len() as u32).max(900), 470);
+    canvas.text(20, 10, title, 3, image::Rgb([0, 0, 0]));
+    for (i, (t, xl, series)) in panels.iter().enumerate() {
+        log_log_panel(
+            &mut canvas,
+            (20 + i as i64 * 415, 45, 400, 370),
+            t,
+            xl,
+            series,
+        );
+    }
+    if let Some((_, _, series)) = panels.first() {
+        let names: Vec<String> = series.iter().map(|s| s.label.to_uppercase()).collect();
+        legend(&mut canvas, 60, 440, &names);
+    }
+    let path = o.out.join(file);
+    canvas
+        .image
+        .save(&path)
+        .with_context(|| format!("cannot write {}", path.display()))
+}
+
 /// Copy bandwidth of this machine (GB/s, one thread, 256 MiB buffers), the memory limit the
 /// kernel is compared with.
 fn copy_bandwidth(repeats: usize) -> f64 {
@@ -200,6 +253,22 @@ fn kernel(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         100.0 * rate[0] * bytes / 1e9 / bandwidth,
         100.0 * rate[1] * bytes / 1e9 / bandwidth
     );
+    let mut items = vec![
+        ("RELEXPORT 1 CORE".to_string(), rate[0]),
+        ("RELEXPORT 2 CORES".to_string(), rate[1]),
+    ];
+    if let Some(peer) = rows.iter().find(|r| r.starts_with("numpy")) {
+        if let Some(v) = peer.rsplit(',').next().and_then(|v| v.parse::<f64>().ok()) {
+            items.push(("NUMPY 1 CORE".to_string(), v));
+        }
+    }
+    save_bars(
+        o,
+        "kernel.png",
+        "LIGHT-CONE KERNEL: VERTICES PER SECOND",
+        "/S",
+        &items,
+    )?;
     write_csv(
         &o.out,
         "kernel.csv",
@@ -277,7 +346,12 @@ fn colour(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         "| colour | median frame | vertices/s | cost vs geometry only (median of paired runs) |"
     );
     let _ = writeln!(report, "|---|---|---|---|");
+    let mut items = Vec::new();
     for ((name, _, _), (t, ratio)) in cases.iter().zip(results) {
+        items.push((
+            name.split(" (").next().unwrap_or(name).to_uppercase(),
+            n as f64 / t,
+        ));
         rows.push(format!("{name},{n},{t:.6},{:.0},{ratio:.3}", n as f64 / t));
         let _ = writeln!(
             report,
@@ -286,6 +360,13 @@ fn colour(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
             n as f64 / t
         );
     }
+    save_bars(
+        o,
+        "colour.png",
+        "COLOUR COST, ONE CORE: VERTICES PER SECOND",
+        "/S",
+        &items,
+    )?;
     write_csv(
         &o.out,
         "colour.csv",
@@ -294,10 +375,15 @@ fn colour(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     )
 }
 
+/// 20 spheres and blocks; `effects` lines go into `[effects]`, except the pseudo-effect
+/// `subdivide`, which turns on adaptive subdivision (off otherwise, so that effect costs are
+/// compared on the same geometry).
 fn board_scene(effects: &str, moving: bool) -> String {
+    let subdivide = effects.contains("subdivide");
+    let effects = effects.replace("subdivide", "");
     let mut s = format!(
         "[time]\nend = 4.0\nframes = 5\n[observer]\nposition = [0.0, 4.0, 12.0]\nlook = [0.0, -0.3, -1.0]\n\
-         [effects]\n{effects}\n[[light]]\ndirection = [0.3, 1.0, 0.5]\n[ambient]\nintensity = 0.2\n"
+         [effects]\n{effects}\n[accuracy]\nsubdivide = {subdivide}\n[[light]]\ndirection = [0.3, 1.0, 0.5]\n[ambient]\nintensity = 0.2\n"
     );
     for i in 0..20 {
         let v = if moving {
@@ -327,9 +413,11 @@ fn effects(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         ("+ Doppler colour", "searchlight = false\nillumination_aberration = false"),
         ("+ searchlight", "illumination_aberration = false"),
         ("all", ""),
+        ("all + subdivision 0.5 px", "subdivide"),
     ];
     let threads = rayon::current_num_threads();
     let mut rows = Vec::new();
+    let mut items = Vec::new();
     let _ = writeln!(
         report,
         "\n## Effect cost: 20 moving spheres and blocks, {threads} threads\n"
@@ -351,6 +439,7 @@ fn effects(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
             }
         }) / 5.0;
         let rate = tris as f64 / t;
+        items.push((name.to_uppercase(), t * 1e3));
         rows.push(format!("{name},{tris},{t:.6},{rate:.0}"));
         let _ = writeln!(
             report,
@@ -359,6 +448,13 @@ fn effects(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
             rate / 31_500.0
         );
     }
+    save_bars(
+        o,
+        "effects.png",
+        "EFFECT COST: MILLISECONDS PER FRAME",
+        "MS",
+        &items,
+    )?;
     // An all-static scene costs the same as the same scene with every effect off.
     let off = plan_from(&board_scene(sets[0].1, false))?;
     let on = plan_from(&board_scene("", false))?;
@@ -545,6 +641,7 @@ fn raster(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     let _ = writeln!(report, "|---|---|---|---|---|---|---|");
     let mut rows = Vec::new();
     let peer_dir = o.out.join("raster-peer");
+    let mut curves: [Vec<(f64, f64)>; 3] = Default::default();
     for target in [10_000usize, 100_000, 1_000_000] {
         // A sphere of about `target` triangles passing at 0.8c, subdivision off.
         let text = sphere_scene(target / 2, "", "")
@@ -580,6 +677,11 @@ fn raster(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
             }
             None => None,
         };
+        curves[0].push((tris as f64, t_raster * 1e3));
+        curves[1].push((tris as f64, t_export * 1e3));
+        if let Some(p) = peer {
+            curves[2].push((tris as f64, p * 1e3));
+        }
         rows.push(format!(
             "{tris},{t_raster:.6},{:.0},{t_export:.6},{:.0},{}",
             tris as f64 / t_raster,
@@ -599,6 +701,27 @@ fn raster(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         );
     }
     let _ = std::fs::remove_dir_all(&peer_dir);
+    let [preview, export, pyvista] = curves;
+    let series = vec![
+        crate::plot::Series {
+            label: "preview raster".into(),
+            points: preview,
+        },
+        crate::plot::Series {
+            label: "export with glb".into(),
+            points: export,
+        },
+        crate::plot::Series {
+            label: "pyvista render".into(),
+            points: pyvista,
+        },
+    ];
+    save_panels(
+        o,
+        "raster.png",
+        "RASTERIZER AND EXPORT AT 1280X720",
+        &[("MILLISECONDS PER FRAME", "TRIANGLES", series)],
+    )?;
     if o.python.is_none() {
         let _ = writeln!(
             report,
@@ -660,6 +783,7 @@ fn scale(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     );
     let _ = writeln!(report, "|---|---|---|---|---|");
     let mut rows = Vec::new();
+    let (mut time_pts, mut mem_pts) = (Vec::new(), Vec::new());
     let cases: Vec<(usize, u32)> = vec![
         (10_000, 4),
         (100_000, 4),
@@ -678,6 +802,10 @@ fn scale(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         let n =
             sphere_segments(vertices) as usize * (sphere_segments(vertices) as usize / 2 - 1) + 2;
         rows.push(format!("{n},{frames},{t:.3},{peak}"));
+        if frames == 4 {
+            time_pts.push((n as f64, t));
+            mem_pts.push((n as f64, peak as f64 / (1 << 20) as f64));
+        }
         let _ = writeln!(
             report,
             "| {n} | {frames} | {t:.2} s | {:.1} MiB | {:.0} B |",
@@ -686,6 +814,21 @@ fn scale(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         );
     }
     let _ = std::fs::remove_dir_all(dir.join("out"));
+    let series = |label: &str, points: Vec<(f64, f64)>| {
+        vec![crate::plot::Series {
+            label: label.into(),
+            points,
+        }]
+    };
+    save_panels(
+        o,
+        "scale.png",
+        "SCALE: EXPORT OF 4 FRAMES, ONE THREAD",
+        &[
+            ("WALL TIME S", "VERTICES", series("sphere", time_pts)),
+            ("PEAK MEMORY MIB", "VERTICES", series("sphere", mem_pts)),
+        ],
+    )?;
     let _ = writeln!(
         report,
         "\nFrames stream (one frame in flight per worker), so peak memory depends on the vertex count, not on the frame count."

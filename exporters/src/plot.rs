@@ -246,3 +246,58 @@ pub fn legend(canvas: &mut Canvas, x: i64, y: i64, labels: &[String]) {
         cx += 14 + Canvas::text_width(l, 2) + 20;
     }
 }
+
+/// A horizontal bar chart in the rectangle (x, y, w, h): one bar per (label, value), value
+/// written at the bar's end.
+pub fn bars(
+    canvas: &mut Canvas,
+    (x, y, w, h): (i64, i64, i64, i64),
+    title: &str,
+    unit: &str,
+    items: &[(String, f64)],
+) {
+    canvas.text(x, y, title, 2, INK);
+    let max = items.iter().map(|i| i.1).fold(0.0, f64::max);
+    if items.is_empty() || max <= 0.0 {
+        return;
+    }
+    let label_w = items
+        .iter()
+        .map(|i| Canvas::text_width(&i.0, 2))
+        .max()
+        .unwrap_or(0)
+        + 10;
+    let row = ((h - 24) / items.len() as i64).clamp(12, 40);
+    for (k, (label, v)) in items.iter().enumerate() {
+        let top = y + 24 + k as i64 * row;
+        canvas.text(x, top + row / 2 - 5, label, 2, INK);
+        let len = ((w - label_w - 110) as f64 * v / max).round() as i64;
+        canvas.rect(
+            x + label_w,
+            top + 2,
+            len.max(1),
+            row - 6,
+            PALETTE[k % PALETTE.len()],
+        );
+        let value = format!("{} {unit}", number(*v));
+        canvas.text(x + label_w + len + 6, top + row / 2 - 5, &value, 2, INK);
+    }
+}
+
+/// A compact number: 3 significant digits, K/M/G suffixes.
+pub fn number(v: f64) -> String {
+    let (v, suffix) = match v.abs() {
+        a if a >= 1e9 => (v / 1e9, "G"),
+        a if a >= 1e6 => (v / 1e6, "M"),
+        a if a >= 1e4 => (v / 1e3, "K"),
+        _ => (v, ""),
+    };
+    let digits = if v.abs() >= 100.0 {
+        0
+    } else if v.abs() >= 10.0 {
+        1
+    } else {
+        2
+    };
+    format!("{v:.digits$}{suffix}")
+}
