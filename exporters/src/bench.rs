@@ -70,7 +70,7 @@ fn sphere_segments(vertices: usize) -> u32 {
 fn sphere_scene(vertices: usize, effects: &str, colour: &str) -> String {
     format!(
         "[time]\nend = 10.0\nframes = 11\n[effects]\n{effects}\n{colour}\n[[light]]\ndirection = [0.3, 1.0, 0.5]\n\
-         spectrum = {{ blackbody_k = 5800 }}\n[ambient]\nintensity = 0.2\n\
+         spectrum = {{ blackbody_k = 5800 }}\n[ambient]\nintensity = 0.2\n[accuracy]\nsubdivide = false\n\
          [[object]]\nname = \"ball\"\nmesh = \"builtin:sphere\"\nsegments = {}\nscale = 2.0\n\
          position = [-8.0, 0.0, -20.0]\nvelocity = [0.8, 0.0, 0.0]\nalbedo = [0.7, 0.4, 0.2]\n",
         sphere_segments(vertices)
@@ -644,8 +644,7 @@ fn raster(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     let mut curves: [Vec<(f64, f64)>; 3] = Default::default();
     for target in [10_000usize, 100_000, 1_000_000] {
         // A sphere of about `target` triangles passing at 0.8c, subdivision off.
-        let text = sphere_scene(target / 2, "", "")
-            .replace("[ambient]", "[accuracy]\nsubdivide = false\n[ambient]");
+        let text = sphere_scene(target / 2, "", "");
         let plan = plan_from(&text)?;
         let frame = plan.frame(3);
         let tris = frame.triangle_count(&plan);
@@ -793,9 +792,8 @@ fn scale(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         (100_000, 64),
     ];
     for (vertices, frames) in cases {
-        let text = sphere_scene(vertices, "", "")
-            .replace("frames = 11", &format!("frames = {frames}"))
-            .replace("[ambient]", "[accuracy]\nsubdivide = false\n[ambient]");
+        let text =
+            sphere_scene(vertices, "", "").replace("frames = 11", &format!("frames = {frames}"));
         let scene = dir.join(format!("sphere_{vertices}_{frames}.toml"));
         std::fs::write(&scene, text)?;
         let (t, peak) = export_peak(&scene, &dir.join("out"))?;

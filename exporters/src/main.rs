@@ -97,10 +97,10 @@ enum Command {
     },
     /// Measure what stages and effects cost (medians, side-by-side ratios, CSV into --out).
     Bench {
-        /// Sections to run, comma-separated: kernel, colour, effects, accuracy.
+        /// Sections to run, comma-separated: kernel, colour, effects, accuracy, raster, scale.
         #[arg(
             long,
-            default_value = "kernel,colour,effects,accuracy",
+            default_value = "kernel,colour,effects,accuracy,raster,scale",
             value_delimiter = ','
         )]
         sections: Vec<String>,
