@@ -788,6 +788,7 @@ fn scale(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         (100_000, 4),
         (1_000_000, 4),
         (4_000_000, 4),
+        (10_000_000, 2),
         (100_000, 16),
         (100_000, 64),
     ];
@@ -800,7 +801,7 @@ fn scale(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         let n =
             sphere_segments(vertices) as usize * (sphere_segments(vertices) as usize / 2 - 1) + 2;
         rows.push(format!("{n},{frames},{t:.3},{peak}"));
-        if frames == 4 {
+        if frames <= 4 {
             time_pts.push((n as f64, t));
             mem_pts.push((n as f64, peak as f64 / (1 << 20) as f64));
         }
@@ -821,7 +822,7 @@ fn scale(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     save_panels(
         o,
         "scale.png",
-        "SCALE: EXPORT OF 4 FRAMES, ONE THREAD",
+        "SCALE: EXPORT OF 2-4 FRAMES, ONE THREAD",
         &[
             ("WALL TIME S", "VERTICES", series("sphere", time_pts)),
             ("PEAK MEMORY MIB", "VERTICES", series("sphere", mem_pts)),
