@@ -2,8 +2,6 @@
 //! rasterizer.
 
 use crate::common::*;
-use relexport_exporters::export::load_scene;
-use relexport_exporters::preview::{render, PreviewOptions};
 
 fn povray() -> std::process::Command {
     let found = std::process::Command::new("povray")
@@ -53,16 +51,7 @@ fn povray_renders_the_same_silhouette_and_colour_as_the_preview() {
             String::from_utf8_lossy(&r.stderr)
         );
         let rendered = image::open(out.join("render.png")).unwrap().to_rgb8();
-        let loaded = load_scene(&scene).unwrap();
-        let preview = render(
-            &loaded.plan,
-            None,
-            k,
-            &PreviewOptions {
-                size: Some([160, 90]),
-                ..Default::default()
-            },
-        );
+        let preview = small_preview(&scene, k);
         let srgb = preview.to_srgb8(1.0);
         let (mut both, mut either, mut worst) = (0usize, 0usize, 0i32);
         for i in 0..160 * 90 {

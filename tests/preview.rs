@@ -237,16 +237,7 @@ fn golden_images_match() {
             "plate6_board",
         ),
     ] {
-        let loaded = load_scene(&scene).unwrap();
-        let img = render(
-            &loaded.plan,
-            None,
-            k,
-            &PreviewOptions {
-                size: Some([160, 90]),
-                ..Default::default()
-            },
-        );
+        let img = small_preview(&scene, k);
         let golden = image::open(g.join(format!("{name}.png")))
             .unwrap()
             .to_rgb8();

@@ -181,6 +181,23 @@ fn camera() -> Camera {
     }
 }
 
+/// Refines and measures: the refined mesh and its largest edge error (pixels).
+fn refine_measured(
+    mesh: &Mesh,
+    map: &dyn Fn(DVec3) -> DVec3,
+    tol_px: f64,
+) -> (relexport::subdivision::Refined, f64) {
+    let (refined, _) = refine(mesh, map, tol_px);
+    let err = max_edge_error(
+        &mesh.positions,
+        &refined.triangles,
+        &refined.vertices,
+        map,
+        &camera(),
+    );
+    (refined, err)
+}
+
 fn refine(
     mesh: &Mesh,
     map: &dyn Fn(DVec3) -> DVec3,
@@ -240,15 +257,8 @@ fn tolerance_holds_on_every_output_edge() {
         let unrefined = max_edge_error(&mesh.positions, &mesh.triangles, &[], &map, &camera());
         assert!(unrefined > 0.5, "{unrefined}");
         for tol in [2.0, 0.5] {
-            let (refined, _) = refine(&mesh, &map, tol);
+            let (refined, err) = refine_measured(&mesh, &map, tol);
             added += refined.vertices.len();
-            let err = max_edge_error(
-                &mesh.positions,
-                &refined.triangles,
-                &refined.vertices,
-                &map,
-                &camera(),
-            );
             assert!(
                 err <= tol * 1.0001,
                 "max error {err} px > tolerance {tol} px"
@@ -272,14 +282,8 @@ fn convergence_follows_the_chord_error_law() {
     let map = independent_map(DVec3::new(0.0, -1.5, -12.0), DVec3::new(0.0, 0.0, 0.9));
     let mut sweep = Vec::new();
     for tol in [4.0, 2.0, 1.0, 0.5, 0.25] {
-        let (refined, _) = refine(&mesh, &map, tol);
-        let err = max_edge_error(
-            &mesh.positions,
-            &refined.triangles,
-            &refined.vertices,
-            &map,
-            &camera(),
-        );
+        let (refined, err) = refine_measured(&mesh, &map, tol);
+
         assert!(err <= tol * 1.0001);
         sweep.push((refined.triangles.len() as f64, err));
         println!(

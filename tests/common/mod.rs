@@ -143,3 +143,17 @@ pub fn export_text(
         .unwrap();
     (o, out)
 }
+
+/// The preview (160 × 90) of frame `k` of a scene file, through the loader.
+pub fn small_preview(scene: &Path, k: u32) -> relexport::raster::Image {
+    let loaded = relexport_exporters::export::load_scene(scene).unwrap();
+    relexport_exporters::preview::render(
+        &loaded.plan,
+        None,
+        k,
+        &relexport_exporters::preview::PreviewOptions {
+            size: Some([160, 90]),
+            ..Default::default()
+        },
+    )
+}
