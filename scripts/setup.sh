@@ -3,13 +3,14 @@
 #
 #   scripts/setup.sh                  # install (or reuse) what the tests need
 #   eval "$(scripts/setup.sh --env)"  # ... and print the environment the tests read
-#   scripts/setup.sh --bench          # ... plus the benchmark peers (numpy venv)
+#   scripts/setup.sh --bench          # ... and print the bench peers' Python too
 #
 # Everything big is kept in a cache folder reused when present:
 #   ${RELEXPORT_CACHE:-$HOME/.cache/relexport}
 #     node/node_modules/gltf-validator   Khronos glTF-Validator (npm, pinned)
 #   and from Debian (when missing): povray, nodejs, npm
-#     venv-bench/                        Python venv with numpy and pyvista for the bench peers (--bench)
+#     venv-py/                           Python venv with numpy and pyvista (the pyvista renderer's tests
+#                                        and the bench peers)
 set -euo pipefail
 
 GLTF_VALIDATOR_VERSION="2.0.0-dev.3.10"
@@ -60,17 +61,17 @@ if [ ! -f "$CACHE/node/node_modules/gltf-validator/package.json" ] ||
   (cd "$CACHE/node" && npm install --silent --no-audit --no-fund --no-save "gltf-validator@$GLTF_VALIDATOR_VERSION" >/dev/null)
 fi
 
-if [ "$bench" -eq 1 ]; then
-  venv="$CACHE/venv-bench"
-  if ! "$venv/bin/python" -c "import numpy, pyvista; assert numpy.__version__ == '$NUMPY_VERSION' and pyvista.__version__ == '$PYVISTA_VERSION'" 2>/dev/null; then
-    log "creating $venv with numpy $NUMPY_VERSION and pyvista $PYVISTA_VERSION"
-    python3 -m venv "$venv"
-    "$venv/bin/pip" install --quiet --disable-pip-version-check "numpy==$NUMPY_VERSION" "pyvista==$PYVISTA_VERSION"
-  fi
+# Python with numpy and pyvista: the pyvista renderer (exporters/pyvista) and the bench peers.
+venv="$CACHE/venv-py"
+if ! "$venv/bin/python" -c "import numpy, pyvista; assert numpy.__version__ == '$NUMPY_VERSION' and pyvista.__version__ == '$PYVISTA_VERSION'" 2>/dev/null; then
+  log "creating $venv with numpy $NUMPY_VERSION and pyvista $PYVISTA_VERSION"
+  python3 -m venv "$venv"
+  "$venv/bin/pip" install --quiet --disable-pip-version-check "numpy==$NUMPY_VERSION" "pyvista==$PYVISTA_VERSION"
 fi
 
 if [ "$print_env" -eq 1 ]; then
   echo "export RELEXPORT_NODE_MODULES='$CACHE/node/node_modules'"
-  [ "$bench" -eq 1 ] && echo "export RELEXPORT_BENCH_PYTHON='$CACHE/venv-bench/bin/python'"
+  echo "export RELEXPORT_PYTHON='$CACHE/venv-py/bin/python'"
+  [ "$bench" -eq 1 ] && echo "export RELEXPORT_BENCH_PYTHON='$CACHE/venv-py/bin/python'"
 fi
 log "ready (cache: $CACHE)"

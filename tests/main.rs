@@ -7,5 +7,6 @@ mod common;
 mod physics;
 mod pov;
 mod preview;
+mod pyvista;
 mod scene_errors;
 mod subdivision;
