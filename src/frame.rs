@@ -337,16 +337,7 @@ impl Plan {
                     }
                 }
             }
-            let triangles: usize = self
-                .objects
-                .iter()
-                .zip(&union)
-                .map(|(o, d)| {
-                    d.as_ref().map_or(o.triangles.len(), |d| {
-                        d.triangle_count(&o.rest, &o.triangles)
-                    })
-                })
-                .sum();
+            let triangles = self.refined_triangle_count(&union);
             if (complete && triangles <= options.max_triangles) || factor > 1e15 {
                 for (o, d) in self.objects.iter_mut().zip(union) {
                     o.fixed = if complete {
@@ -448,6 +439,19 @@ impl Plan {
         })
     }
 
+    /// Triangles the frame will have with these per-object decisions (`None`: unrefined).
+    fn refined_triangle_count(&self, decisions: &[Option<Decisions>]) -> usize {
+        self.objects
+            .iter()
+            .zip(decisions)
+            .map(|(o, d)| {
+                d.as_ref().map_or(o.triangles.len(), |d| {
+                    d.triangle_count(&o.rest, &o.triangles)
+                })
+            })
+            .sum()
+    }
+
     /// The apparent mapping of object `obj` at observer time `tau` (scene units): a rest-frame
     /// point (object frame after scale and rotation, see [`ObjectPlan::rest_positions`]) to its
     /// apparent position in the observer frame. Subdivision refines with it.
@@ -509,16 +513,7 @@ impl Plan {
         let mut factor = 1.0;
         let decisions = loop {
             if let Some(d) = self.decisions(tau, factor, frame, &options) {
-                let triangles: usize = self
-                    .objects
-                    .iter()
-                    .zip(&d)
-                    .map(|(o, d)| {
-                        d.as_ref().map_or(o.triangles.len(), |d| {
-                            d.triangle_count(&o.rest, &o.triangles)
-                        })
-                    })
-                    .sum();
+                let triangles = self.refined_triangle_count(&d);
                 let fixed = self.objects.iter().any(|o| o.fixed.is_some());
                 if fixed || triangles <= options.max_triangles {
                     break d;

@@ -121,26 +121,15 @@ fn export_reads_back_with_the_right_names_counts_and_values() {
             let hi: Vec<f32> = (0..3)
                 .map(|k| pos.iter().map(|p| p[k]).fold(f32::NEG_INFINITY, f32::max))
                 .collect();
-            let bounds = pos_acc.min().unwrap();
-            assert_eq!(
-                bounds
-                    .as_array()
+            let as_f32 = |v: &serde_json::Value| -> Vec<f32> {
+                v.as_array()
                     .unwrap()
                     .iter()
-                    .map(|v| v.as_f64().unwrap() as f32)
-                    .collect::<Vec<_>>(),
-                lo
-            );
-            let bounds = pos_acc.max().unwrap();
-            assert_eq!(
-                bounds
-                    .as_array()
-                    .unwrap()
-                    .iter()
-                    .map(|v| v.as_f64().unwrap() as f32)
-                    .collect::<Vec<_>>(),
-                hi
-            );
+                    .map(|x| x.as_f64().unwrap() as f32)
+                    .collect()
+            };
+            assert_eq!(as_f32(&pos_acc.min().unwrap()), lo);
+            assert_eq!(as_f32(&pos_acc.max().unwrap()), hi);
             vertices += pos.len();
             triangles += prim.indices().unwrap().count() / 3;
         }
