@@ -11,12 +11,16 @@
 #   and from Debian (when missing): povray, nodejs, npm
 #     venv-py/                           Python venv with numpy and pyvista (the pyvista renderer's tests
 #                                        and the bench peers)
+#     venv-bpy/                          Python 3.11 venv with Blender as a module (bpy 4.5 LTS, numpy<2),
+#                                        for exporters/blender
 set -euo pipefail
 
 GLTF_VALIDATOR_VERSION="2.0.0-dev.3.10"
 CACHE="${RELEXPORT_CACHE:-$HOME/.cache/relexport}"
 NUMPY_VERSION="2.2.6"
 PYVISTA_VERSION="0.46.5"
+BPY_VERSION="4.5.15"
+BPY_NUMPY_VERSION="1.26.4"
 print_env=0
 bench=0
 for arg in "$@"; do
@@ -69,9 +73,27 @@ if ! "$venv/bin/python" -c "import numpy, pyvista; assert numpy.__version__ == '
   "$venv/bin/pip" install --quiet --disable-pip-version-check "numpy==$NUMPY_VERSION" "pyvista==$PYVISTA_VERSION"
 fi
 
+# Blender as a Python module: bpy 4.5 LTS needs exactly CPython 3.11 and numpy < 2, so it gets
+# its own venv.
+bvenv="$CACHE/venv-bpy"
+if ! "$bvenv/bin/python" -c "import numpy, importlib.metadata as m; assert m.version('bpy') == '$BPY_VERSION' and numpy.__version__ == '$BPY_NUMPY_VERSION'" 2>/dev/null; then
+  py311=""
+  for c in python3.11 python3; do
+    if command -v "$c" >/dev/null && "$c" -c 'import sys; assert sys.version_info[:2] == (3, 11)' 2>/dev/null; then
+      py311=$c; break
+    fi
+  done
+  [ -n "$py311" ] || { echo "setup: bpy $BPY_VERSION needs CPython 3.11, not found" >&2; exit 1; }
+  log "creating $bvenv with bpy $BPY_VERSION and numpy $BPY_NUMPY_VERSION"
+  rm -rf "$bvenv"
+  "$py311" -m venv "$bvenv"
+  "$bvenv/bin/pip" install --quiet --disable-pip-version-check "bpy==$BPY_VERSION" "numpy==$BPY_NUMPY_VERSION"
+fi
+
 if [ "$print_env" -eq 1 ]; then
   echo "export RELEXPORT_NODE_MODULES='$CACHE/node/node_modules'"
   echo "export RELEXPORT_PYTHON='$CACHE/venv-py/bin/python'"
+  echo "export RELEXPORT_BLENDER_PYTHON='$CACHE/venv-bpy/bin/python'"
   [ "$bench" -eq 1 ] && echo "export RELEXPORT_BENCH_PYTHON='$CACHE/venv-py/bin/python'"
 fi
 log "ready (cache: $CACHE)"

@@ -2,7 +2,6 @@
 
 use crate::common::*;
 use relexport_exporters::export::load_scene;
-use relexport_exporters::manifest::Manifest;
 use std::path::{Path, PathBuf};
 
 fn export(scene: &Path, out: &Path, extra: &[&str]) {
@@ -22,27 +21,8 @@ fn export(scene: &Path, out: &Path, extra: &[&str]) {
     );
 }
 
-fn manifest(dir: &Path) -> Manifest {
-    serde_json::from_slice(&std::fs::read(dir.join("sequence.json")).unwrap()).unwrap()
-}
-
 fn example(name: &str) -> PathBuf {
     repo().join("examples").join(name)
-}
-
-/// Reads a float VEC3 accessor back into f32 triples.
-fn read_vec3(doc: &gltf::Gltf, accessor: &gltf::Accessor) -> Vec<[f32; 3]> {
-    assert_eq!(accessor.data_type(), gltf::accessor::DataType::F32);
-    assert_eq!(accessor.dimensions(), gltf::accessor::Dimensions::Vec3);
-    let view = accessor.view().unwrap();
-    let blob = doc.blob.as_ref().unwrap();
-    let start = view.offset() + accessor.offset();
-    (0..accessor.count())
-        .map(|i| {
-            let b = &blob[start + 12 * i..start + 12 * i + 12];
-            [0, 1, 2].map(|k| f32::from_le_bytes(b[4 * k..4 * k + 4].try_into().unwrap()))
-        })
-        .collect()
 }
 
 #[test]
@@ -152,24 +132,8 @@ fn export_reads_back_with_the_right_names_counts_and_values() {
     }
 }
 
-fn validator_modules() -> PathBuf {
-    let p = std::env::var_os("RELEXPORT_NODE_MODULES")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(std::env::var_os("HOME").unwrap())
-                .join(".cache/relexport/node/node_modules")
-        });
-    assert!(
-        p.join("gltf-validator").exists(),
-        "the Khronos glTF-Validator is not installed at {}: run scripts/setup.sh",
-        p.display()
-    );
-    p
-}
-
 #[test]
 fn every_bundled_example_passes_gltf_validator() {
-    let modules = validator_modules();
     let mut files = Vec::new();
     for scene in std::fs::read_dir(repo().join("examples")).unwrap() {
         let scene = scene.unwrap().path();
@@ -185,23 +149,7 @@ fn every_bundled_example_passes_gltf_validator() {
         }
     }
     assert!(files.len() >= 15, "all five examples exported");
-    let o = std::process::Command::new("node")
-        .arg(repo().join("scripts/validate_gltf.mjs"))
-        .args(&files)
-        .env("RELEXPORT_NODE_MODULES", &modules)
-        .output()
-        .expect("node runs (scripts/setup.sh installs it)");
-    let report = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success(),
-        "glTF-Validator found errors:\n{report}{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    assert_eq!(
-        report.matches(": 0 errors").count(),
-        files.len(),
-        "{report}"
-    );
+    assert_valid_gltf(&files);
 }
 
 #[test]
@@ -326,4 +274,120 @@ fn help_lists_the_commands() {
     let o = relexport().args(["export", "--help"]).output().unwrap();
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains("--frames") && text.contains("--jobs") && text.contains("--quiet"));
+}
+
+#[test]
+fn bundle_is_one_node_per_frame_shown_by_step_keys_half_a_frame_early() {
+    let out = scratch("bundle");
+    export(
+        &example("terrell_cube.toml"),
+        &out,
+        &["--frames", "10..15", "--bundle", "--quiet"],
+    );
+    let m = manifest(&out);
+    assert_eq!(m.bundle.len(), 1);
+    assert_eq!(m.bundle[0].file, "sequence.glb");
+    assert_eq!(m.bundle[0].frames, [10, 15]);
+    let path = out.join("sequence.glb");
+    assert_valid_gltf(std::slice::from_ref(&path));
+    let bytes = std::fs::read(&path).unwrap();
+    let doc = gltf::Gltf::from_slice(&bytes).unwrap();
+    assert!(doc.extensions_required().next().is_none());
+    let fps = 24.0f64;
+    let frame_nodes: Vec<_> = doc
+        .nodes()
+        .filter(|n| n.name().is_some_and(|s| s.starts_with("frame_")))
+        .collect();
+    assert_eq!(frame_nodes.len(), 6);
+    let anims: Vec<_> = doc.animations().collect();
+    assert_eq!(anims.len(), 1);
+    let mut animated = Vec::new();
+    for ch in anims[0].channels() {
+        let node = ch.target().node();
+        assert_eq!(ch.target().property(), gltf::animation::Property::Scale);
+        let sampler = ch.sampler();
+        assert_eq!(
+            sampler.interpolation(),
+            gltf::animation::Interpolation::Step
+        );
+        let k: u32 = node.name().unwrap()["frame_".len()..].parse().unwrap();
+        // The frame's children are its objects, with the per-frame file's vertex counts.
+        let count: usize = node
+            .children()
+            .map(|c| {
+                c.mesh()
+                    .unwrap()
+                    .primitives()
+                    .next()
+                    .unwrap()
+                    .get(&gltf::Semantic::Positions)
+                    .unwrap()
+                    .count()
+            })
+            .sum();
+        assert_eq!(
+            count,
+            m.frames.iter().find(|f| f.index == k).unwrap().vertices
+        );
+        // Times and scales: hidden from 0, shown from (k - ½)/fps, hidden again at (k + ½)/fps.
+        let input = sampler.input();
+        let blob = doc.blob.as_ref().unwrap();
+        let at = input.view().unwrap().offset() + input.offset();
+        let times: Vec<f32> = (0..input.count())
+            .map(|i| f32::from_le_bytes(blob[at + 4 * i..at + 4 * i + 4].try_into().unwrap()))
+            .collect();
+        let scales = read_vec3(&doc, &sampler.output());
+        let on = ((f64::from(k) - 0.5) / fps) as f32;
+        let off = ((f64::from(k) + 0.5) / fps) as f32;
+        assert_eq!(times, vec![0.0, on, off], "frame {k}");
+        assert_eq!(scales, vec![[0.0; 3], [1.0; 3], [0.0; 3]], "frame {k}");
+        animated.push(k);
+    }
+    animated.sort();
+    assert_eq!(animated, (10..=15).collect::<Vec<_>>());
+}
+
+#[test]
+fn bundle_splits_above_the_size_limit_and_refuses_pov() {
+    let out = scratch("bundle-split");
+    export(
+        &example("penrose_sphere.toml"),
+        &out,
+        &[
+            "--frames",
+            "0..11",
+            "--bundle",
+            "--bundle-max-mb",
+            "1",
+            "--quiet",
+        ],
+    );
+    let m = manifest(&out);
+    assert!(m.bundle.len() >= 3, "{:?}", m.bundle);
+    let mut next = 0;
+    for (i, b) in m.bundle.iter().enumerate() {
+        assert_eq!(b.file, format!("sequence_{i:03}.glb"));
+        assert_eq!(b.frames[0], next, "consecutive ranges");
+        next = b.frames[1] + 1;
+        let size = std::fs::metadata(out.join(&b.file)).unwrap().len();
+        assert!(
+            size <= (1 << 20) + 64 * 1024 || b.frames[0] == b.frames[1],
+            "{} is {size} bytes",
+            b.file
+        );
+    }
+    assert_eq!(next, 12);
+    assert!(!out.join("sequence.glb").exists());
+    let pov_out = scratch("bundle-pov").join("out");
+    let o = relexport()
+        .arg("export")
+        .arg(example("terrell_cube.toml"))
+        .arg("-o")
+        .arg(&pov_out)
+        .args(["--bundle", "--format", "pov", "--quiet"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--bundle"));
+    assert!(!pov_out.exists(), "no output folder on a usage error");
 }

@@ -154,23 +154,108 @@ pub enum Format {
     Pov,
 }
 
+/// Options of [`export`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExportOptions {
+    /// What is written per frame. Default value: [`Format::Gltf`].
+    pub format: Format,
+    /// Also write the frames into one animated file, `sequence.glb` (glTF only), split into
+    /// `sequence_NNN.glb` files of at most [`ExportOptions::bundle_max_bytes`] each.
+    /// Default value: false.
+    pub bundle: bool,
+    /// Largest binary chunk of one bundle file, in bytes (a frame larger than this gets a file
+    /// of its own). Default value: 1 GiB, well below the 4 GiB a .glb can address and the 2 GiB
+    /// some readers handle.
+    pub bundle_max_bytes: usize,
+}
+
+impl ExportOptions {
+    /// The defaults.
+    pub const DEFAULT: ExportOptions = ExportOptions {
+        format: Format::Gltf,
+        bundle: false,
+        bundle_max_bytes: 1 << 30,
+    };
+}
+
+impl Default for ExportOptions {
+    fn default() -> Self {
+        ExportOptions::DEFAULT
+    }
+}
+
+/// Collects bundle frames and writes a chunk when it is full. Chunks are first written under
+/// temporary names and renamed when the chunk count is known.
+struct Bundler<'a> {
+    out: &'a Path,
+    max_bytes: usize,
+    current: gltf_writer::BundleWriter,
+    written: Vec<(PathBuf, [u32; 2])>,
+}
+
+impl Bundler<'_> {
+    fn push(&mut self, plan: &Plan, frame: &gltf_writer::EncodedFrame) -> Result<(), ExportError> {
+        if self.current.range().is_some()
+            && self.current.byte_size() + frame.byte_size() > self.max_bytes
+        {
+            self.flush(plan)?;
+        }
+        self.current.push(frame);
+        Ok(())
+    }
+
+    fn flush(&mut self, plan: &Plan) -> Result<(), ExportError> {
+        let Some((a, b)) = self.current.range() else {
+            return Ok(());
+        };
+        let bundle = std::mem::take(&mut self.current);
+        let path = self
+            .out
+            .join(format!(".sequence_part_{:03}.glb", self.written.len()));
+        write_atomic(&path, &bundle.finish(plan))?;
+        self.written.push((path, [a, b]));
+        Ok(())
+    }
+
+    fn finish(mut self, plan: &Plan) -> Result<Vec<manifest::BundleFile>, ExportError> {
+        self.flush(plan)?;
+        let n = self.written.len();
+        self.written
+            .into_iter()
+            .enumerate()
+            .map(|(i, (tmp, frames))| {
+                let file = manifest::bundle_file_name(i, n);
+                let path = self.out.join(&file);
+                std::fs::rename(&tmp, &path).map_err(|e| ExportError::io(&path, e))?;
+                Ok(manifest::BundleFile { file, frames })
+            })
+            .collect()
+    }
+}
+
 /// Exports frames `range` (inclusive) of `scene` into `out`, calling `on_frame` after each.
 /// Frames are computed in parallel on the current rayon pool and each is written atomically;
-/// the manifest is written last.
+/// the bundle files, when asked for, after them; the manifest last.
 ///
 /// # Errors
-/// I/O errors (with the path) and non-finite results (with frame, object and vertex).
+/// I/O errors (with the path) and non-finite results (with frame, object and vertex);
+/// [`ExportError::Usage`] for a bundle in POV-Ray format.
 pub fn export(
     scene: &LoadedScene,
     out: &Path,
     range: (u32, u32),
-    format: Format,
+    options: ExportOptions,
     on_frame: &(dyn Fn() + Sync),
 ) -> Result<ExportSummary, ExportError> {
     use rayon::prelude::*;
+    if options.bundle && options.format != Format::Gltf {
+        return Err(ExportError::Usage(
+            "--bundle writes glTF; it cannot be combined with --format pov".to_string(),
+        ));
+    }
     std::fs::create_dir_all(out).map_err(|e| ExportError::io(out, e))?;
     let plan = &scene.plan;
-    if format == Format::Pov {
+    if options.format == Format::Pov {
         write_atomic(
             &out.join("sequence.pov"),
             crate::pov_writer::sequence_pov().as_bytes(),
@@ -180,35 +265,69 @@ pub fn export(
             crate::pov_writer::sequence_ini(plan, range.0, range.1).as_bytes(),
         )?;
     }
-    let entries: Vec<FrameEntry> = (range.0..=range.1)
-        .into_par_iter()
-        .map_init(relexport::Frame::default, |frame, k| {
-            plan.frame_into(k, frame);
-            let (bytes, file) = match format {
-                Format::Gltf => (
-                    gltf_writer::frame_glb(plan, frame)?,
-                    manifest::frame_file_name(k),
-                ),
-                Format::Pov => (
-                    crate::pov_writer::frame_pov(plan, frame)?.into_bytes(),
-                    manifest::frame_file_name(k).replace(".glb", ".pov"),
-                ),
-            };
-            write_atomic(&out.join(&file), &bytes)?;
-            on_frame();
-            Ok(FrameEntry {
-                index: k,
-                observer_time: frame.observer_time,
-                file,
-                vertices: frame.vertex_count(),
-                triangles: frame.triangle_count(plan),
-                subdivision: manifest::Subdivision {
-                    added_vertices: frame.subdivision.added_vertices,
-                    coarsened: frame.subdivision.coarsened,
-                },
+    let mut bundler = options.bundle.then(|| Bundler {
+        out,
+        max_bytes: options.bundle_max_bytes,
+        current: gltf_writer::BundleWriter::new(),
+        written: Vec::new(),
+    });
+    // Frames go in batches so that a bundle receives them in order without holding them all.
+    let batch = 2 * rayon::current_num_threads() as u32;
+    let mut entries: Vec<FrameEntry> = Vec::with_capacity((range.1 - range.0 + 1) as usize);
+    let mut start = range.0;
+    while start <= range.1 {
+        let end = range.1.min(start.saturating_add(batch - 1));
+        let done: Vec<(FrameEntry, Option<gltf_writer::EncodedFrame>)> = (start..=end)
+            .into_par_iter()
+            .map_init(relexport::Frame::default, |frame, k| {
+                plan.frame_into(k, frame);
+                let (bytes, file, encoded) = match options.format {
+                    Format::Gltf => {
+                        let encoded = gltf_writer::encode(plan, frame)?;
+                        let bytes = gltf_writer::encoded_frame_glb(plan, &encoded);
+                        (
+                            bytes,
+                            manifest::frame_file_name(k),
+                            options.bundle.then_some(encoded),
+                        )
+                    }
+                    Format::Pov => (
+                        crate::pov_writer::frame_pov(plan, frame)?.into_bytes(),
+                        manifest::frame_file_name(k).replace(".glb", ".pov"),
+                        None,
+                    ),
+                };
+                write_atomic(&out.join(&file), &bytes)?;
+                on_frame();
+                let entry = FrameEntry {
+                    index: k,
+                    observer_time: frame.observer_time,
+                    file,
+                    vertices: frame.vertex_count(),
+                    triangles: frame.triangle_count(plan),
+                    subdivision: manifest::Subdivision {
+                        added_vertices: frame.subdivision.added_vertices,
+                        coarsened: frame.subdivision.coarsened,
+                    },
+                };
+                Ok((entry, encoded))
             })
-        })
-        .collect::<Result<_, ExportError>>()?;
+            .collect::<Result<_, ExportError>>()?;
+        for (entry, encoded) in done {
+            if let (Some(bundler), Some(encoded)) = (bundler.as_mut(), encoded) {
+                bundler.push(plan, &encoded)?;
+            }
+            entries.push(entry);
+        }
+        if end == range.1 {
+            break;
+        }
+        start = end + 1;
+    }
+    let bundle = match bundler {
+        Some(b) => b.finish(plan)?,
+        None => Vec::new(),
+    };
     let written = entries.len();
     let coarsened = entries
         .iter()
@@ -217,6 +336,7 @@ pub fn export(
             (n + 1, m.max(e.subdivision.coarsened))
         });
     let mut m = Manifest::new(plan, entries);
+    m.bundle = bundle;
     let mpath = out.join(manifest::FILE_NAME);
     let merged = match std::fs::read(&mpath) {
         Ok(bytes) => match serde_json::from_slice::<Manifest>(&bytes) {

@@ -14,6 +14,13 @@
 //! Every custom attribute is float VEC3: Blender's importer crashes, depending on Python's hash
 //! seed, when one primitive's custom attributes differ in type. The output is deterministic: the
 //! same frame gives the same bytes.
+//!
+//! [`BundleWriter`] puts many frames into one file (`export --bundle`): one node per frame
+//! (`frame_NNNNN`, its objects as children) and one animation of the frame nodes' scale with
+//! STEP keys, frame k shown (scale 1) from time (k − ½)/fps to (k + ½)/fps and hidden (scale 0)
+//! otherwise. The keys sit half a frame early because Blender's importer maps time t to frame
+//! t·fps in floating point, and a key that lands a hair after an integer frame shows the
+//! previous mesh on that frame (seen at 25 and 30 fps). No extension is required to read it.
 
 use crate::ExportError;
 use gltf_json as json;
@@ -32,13 +39,53 @@ pub const CAMERA_ZNEAR: f32 = 0.01;
 struct Builder {
     root: json::Root,
     bin: Vec<u8>,
+    material: json::Index<json::Material>,
+}
+
+fn bytes_of(values: &[[f32; 3]]) -> Vec<u8> {
+    values
+        .iter()
+        .flatten()
+        .flat_map(|x| x.to_le_bytes())
+        .collect()
 }
 
 impl Builder {
+    fn new() -> Builder {
+        let mut root = json::Root {
+            asset: json::Asset {
+                generator: Some(GENERATOR.to_string()),
+                ..Default::default()
+            },
+            extensions_used: vec!["KHR_materials_unlit".to_string()],
+            ..Default::default()
+        };
+        let material = root.push(json::Material {
+            name: Some("relexport unlit vertex colour".to_string()),
+            pbr_metallic_roughness: json::material::PbrMetallicRoughness {
+                base_color_factor: json::material::PbrBaseColorFactor([1.0, 1.0, 1.0, 1.0]),
+                metallic_factor: json::material::StrengthFactor(0.0),
+                roughness_factor: json::material::StrengthFactor(1.0),
+                ..Default::default()
+            },
+            double_sided: true,
+            extensions: Some(json::extensions::material::Material {
+                unlit: Some(json::extensions::material::Unlit {}),
+                ..Default::default()
+            }),
+            ..Default::default()
+        });
+        Builder {
+            root,
+            bin: Vec::new(),
+            material,
+        }
+    }
+
     fn view(
         &mut self,
         bytes: &[u8],
-        target: json::buffer::Target,
+        target: Option<json::buffer::Target>,
     ) -> json::Index<json::buffer::View> {
         debug_assert_eq!(self.bin.len() % 4, 0);
         let offset = self.bin.len();
@@ -49,22 +96,27 @@ impl Builder {
             byte_offset: Some(USize64::from(offset)),
             byte_stride: None,
             name: None,
-            target: Some(Valid(target)),
+            target: target.map(Valid),
             extensions: None,
             extras: None,
         })
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn accessor(
         &mut self,
         data: &[u8],
         count: usize,
         component: json::accessor::ComponentType,
         type_: json::accessor::Type,
-        target: json::buffer::Target,
-        bounds: Option<([f32; 3], [f32; 3])>,
+        target: Option<json::buffer::Target>,
+        bounds: Option<(Vec<f32>, Vec<f32>)>,
     ) -> json::Index<json::Accessor> {
         let view = self.view(data, target);
+        let (min, max) = match bounds {
+            Some((lo, hi)) => (Some(json::Value::from(lo)), Some(json::Value::from(hi))),
+            None => (None, None),
+        };
         self.root.push(json::Accessor {
             buffer_view: Some(view),
             byte_offset: None,
@@ -73,8 +125,8 @@ impl Builder {
             extensions: None,
             extras: None,
             type_: Valid(type_),
-            min: bounds.map(|b| json::Value::from(b.0.to_vec())),
-            max: bounds.map(|b| json::Value::from(b.1.to_vec())),
+            min,
+            max,
             name: None,
             normalized: false,
             sparse: None,
@@ -91,149 +143,80 @@ impl Builder {
                     hi[k] = hi[k].max(v[k]);
                 }
             }
-            (lo, hi)
+            (lo.to_vec(), hi.to_vec())
         });
-        let bytes: Vec<u8> = values
-            .iter()
-            .flatten()
-            .flat_map(|x| x.to_le_bytes())
-            .collect();
         self.accessor(
-            &bytes,
+            &bytes_of(values),
             values.len(),
             json::accessor::ComponentType::F32,
             json::accessor::Type::Vec3,
-            json::buffer::Target::ArrayBuffer,
+            Some(json::buffer::Target::ArrayBuffer),
             b,
         )
     }
-}
 
-fn raw(value: serde_json::Value) -> Option<Box<RawValue>> {
-    RawValue::from_string(value.to_string()).ok()
-}
+    /// Animation data: a SCALAR time input (with its required min/max) or VEC3 output.
+    fn animation_data(
+        &mut self,
+        times: &[f32],
+        scales: &[[f32; 3]],
+    ) -> [json::Index<json::Accessor>; 2] {
+        let t_bytes: Vec<u8> = times.iter().flat_map(|x| x.to_le_bytes()).collect();
+        let lo = times.iter().copied().fold(f32::INFINITY, f32::min);
+        let hi = times.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        let input = self.accessor(
+            &t_bytes,
+            times.len(),
+            json::accessor::ComponentType::F32,
+            json::accessor::Type::Scalar,
+            None,
+            Some((vec![lo], vec![hi])),
+        );
+        let output = self.accessor(
+            &bytes_of(scales),
+            scales.len(),
+            json::accessor::ComponentType::F32,
+            json::accessor::Type::Vec3,
+            None,
+            None,
+        );
+        [input, output]
+    }
 
-fn to_f32(
-    frame: u32,
-    object: &str,
-    what: &'static str,
-    v: &[f64],
-) -> Result<Vec<f32>, ExportError> {
-    v.iter()
-        .enumerate()
-        .map(|(i, &x)| {
-            let y = x as f32;
-            if y.is_finite() {
-                Ok(y)
-            } else {
-                Err(ExportError::NonFinite {
-                    frame,
-                    object: object.to_string(),
-                    vertex: i / 3,
-                    what,
-                    value: x,
-                })
-            }
-        })
-        .collect()
-}
-
-fn vec3_f32(
-    frame: u32,
-    object: &str,
-    what: &'static str,
-    v: impl Iterator<Item = [f64; 3]>,
-) -> Result<Vec<[f32; 3]>, ExportError> {
-    let flat: Vec<f64> = v.flatten().collect();
-    let f = to_f32(frame, object, what, &flat)?;
-    Ok(f.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
-}
-
-/// Encodes a computed frame as .glb bytes.
-///
-/// # Errors
-/// [`ExportError::NonFinite`] when a value would not be finite in f32 (nothing is written).
-pub fn frame_glb(plan: &Plan, frame: &Frame) -> Result<Vec<u8>, ExportError> {
-    let mut b = Builder {
-        root: json::Root {
-            asset: json::Asset {
-                generator: Some(GENERATOR.to_string()),
-                ..Default::default()
-            },
-            extensions_used: vec!["KHR_materials_unlit".to_string()],
-            ..Default::default()
-        },
-        bin: Vec::new(),
-    };
-    let material = b.root.push(json::Material {
-        name: Some("relexport unlit vertex colour".to_string()),
-        pbr_metallic_roughness: json::material::PbrMetallicRoughness {
-            base_color_factor: json::material::PbrBaseColorFactor([1.0, 1.0, 1.0, 1.0]),
-            metallic_factor: json::material::StrengthFactor(0.0),
-            roughness_factor: json::material::StrengthFactor(1.0),
-            ..Default::default()
-        },
-        double_sided: true,
-        extensions: Some(json::extensions::material::Material {
-            unlit: Some(json::extensions::material::Unlit {}),
-            ..Default::default()
-        }),
-        ..Default::default()
-    });
-    let mut nodes = Vec::new();
-    for (obj, data) in plan.objects.iter().zip(&frame.objects) {
-        let name = obj.name.as_str();
-        let k = frame.index;
-        let pos = vec3_f32(
-            k,
-            name,
-            "position",
-            data.positions.iter().map(|p| p.to_array()),
-        )?;
-        let col = vec3_f32(k, name, "COLOR_0", data.color.iter().map(|p| p.to_array()))?;
-        let hdr = vec3_f32(
-            k,
-            name,
-            "_RGB_HDR",
-            data.rgb_hdr.iter().map(|p| p.to_array()),
-        )?;
-        let rel = vec3_f32(
-            k,
-            name,
-            "_RELATIVITY",
-            (0..data.positions.len()).map(|i| [data.doppler[i], data.clock[i], data.light_time[i]]),
-        )?;
+    /// One object's mesh and node.
+    fn object_node(&mut self, obj: &EncodedObject, name: String) -> json::Index<json::Node> {
         let mut attributes = BTreeMap::new();
-        attributes.insert(Valid(json::mesh::Semantic::Positions), b.vec3(&pos, true));
-        attributes.insert(Valid(json::mesh::Semantic::Colors(0)), b.vec3(&col, false));
+        attributes.insert(
+            Valid(json::mesh::Semantic::Positions),
+            self.vec3(&obj.position, true),
+        );
+        attributes.insert(
+            Valid(json::mesh::Semantic::Colors(0)),
+            self.vec3(&obj.color, false),
+        );
         attributes.insert(
             Valid(json::mesh::Semantic::Extras("RGB_HDR".to_string())),
-            b.vec3(&hdr, false),
+            self.vec3(&obj.rgb_hdr, false),
         );
         attributes.insert(
             Valid(json::mesh::Semantic::Extras("RELATIVITY".to_string())),
-            b.vec3(&rel, false),
+            self.vec3(&obj.relativity, false),
         );
-        let triangles = data.triangles(obj);
-        let idx: Vec<u8> = triangles
-            .iter()
-            .flatten()
-            .flat_map(|i| i.to_le_bytes())
-            .collect();
-        let indices = b.accessor(
+        let idx: Vec<u8> = obj.indices.iter().flat_map(|i| i.to_le_bytes()).collect();
+        let indices = self.accessor(
             &idx,
-            triangles.len() * 3,
+            obj.indices.len(),
             json::accessor::ComponentType::U32,
             json::accessor::Type::Scalar,
-            json::buffer::Target::ElementArrayBuffer,
+            Some(json::buffer::Target::ElementArrayBuffer),
             None,
         );
-        let mesh = b.root.push(json::Mesh {
-            name: Some(obj.name.clone()),
+        let mesh = self.root.push(json::Mesh {
+            name: Some(name.clone()),
             primitives: vec![json::mesh::Primitive {
                 attributes,
                 indices: Some(indices),
-                material: Some(material),
+                material: Some(self.material),
                 mode: Valid(json::mesh::Mode::Triangles),
                 extensions: None,
                 extras: None,
@@ -243,72 +226,366 @@ pub fn frame_glb(plan: &Plan, frame: &Frame) -> Result<Vec<u8>, ExportError> {
             extras: None,
             weights: None,
         });
-        nodes.push(b.root.push(json::Node {
-            name: Some(obj.name.clone()),
+        self.root.push(json::Node {
+            name: Some(name),
             mesh: Some(mesh),
             extras: raw(serde_json::json!({
-                "beta": obj.beta.vector().to_array(),
+                "object": obj.name,
+                "beta": obj.beta,
                 "gamma": obj.gamma,
             })),
             ..Default::default()
-        }));
+        })
     }
-    let o = &plan.scene.observer;
-    let camera = b.root.push(json::Camera {
-        name: Some("observer".to_string()),
-        orthographic: None,
-        perspective: Some(json::camera::Perspective {
-            aspect_ratio: Some(o.resolution[0] as f32 / o.resolution[1] as f32),
-            yfov: o.fov_deg.to_radians() as f32,
-            zfar: None,
-            znear: CAMERA_ZNEAR,
+
+    /// The `observer` camera node, oriented by look/up, with `extras`.
+    fn camera_node(&mut self, plan: &Plan, extras: serde_json::Value) -> json::Index<json::Node> {
+        let o = &plan.scene.observer;
+        let camera = self.root.push(json::Camera {
+            name: Some("observer".to_string()),
+            orthographic: None,
+            perspective: Some(json::camera::Perspective {
+                aspect_ratio: Some(o.resolution[0] as f32 / o.resolution[1] as f32),
+                yfov: o.fov_deg.to_radians() as f32,
+                zfar: None,
+                znear: CAMERA_ZNEAR,
+                extensions: None,
+                extras: None,
+            }),
+            type_: Valid(json::camera::Type::Perspective),
             extensions: None,
             extras: None,
-        }),
-        type_: Valid(json::camera::Type::Perspective),
-        extensions: None,
-        extras: None,
-    });
-    let q = camera_rotation(o.look, o.up);
-    nodes.push(b.root.push(json::Node {
-        name: Some("observer".to_string()),
-        camera: Some(camera),
-        rotation: Some(json::scene::UnitQuaternion([
-            q.x as f32, q.y as f32, q.z as f32, q.w as f32,
-        ])),
-        extras: raw(serde_json::json!({
+        });
+        let q = camera_rotation(o.look, o.up);
+        self.root.push(json::Node {
+            name: Some("observer".to_string()),
+            camera: Some(camera),
+            rotation: Some(json::scene::UnitQuaternion([
+                q.x as f32, q.y as f32, q.z as f32, q.w as f32,
+            ])),
+            extras: raw(extras),
+            ..Default::default()
+        })
+    }
+
+    /// Adds the scene and the buffer, and encodes the .glb.
+    fn finish(
+        mut self,
+        name: &str,
+        nodes: Vec<json::Index<json::Node>>,
+        extras: serde_json::Value,
+    ) -> Vec<u8> {
+        let scene = self.root.push(json::Scene {
+            name: Some(name.to_string()),
+            nodes,
+            extensions: None,
+            extras: raw(extras),
+        });
+        self.root.scene = Some(scene);
+        self.root.push(json::Buffer {
+            byte_length: USize64::from(self.bin.len()),
+            name: None,
+            uri: None,
+            extensions: None,
+            extras: None,
+        });
+        let json_bytes = json::serialize::to_vec(&self.root).expect("glTF JSON serialises");
+        let glb = gltf::binary::Glb {
+            header: gltf::binary::Header {
+                magic: *b"glTF",
+                version: 2,
+                length: 0,
+            },
+            json: std::borrow::Cow::Owned(json_bytes),
+            bin: Some(std::borrow::Cow::Owned(self.bin)),
+        };
+        glb.to_vec().expect("glb encodes")
+    }
+}
+
+fn raw(value: serde_json::Value) -> Option<Box<RawValue>> {
+    RawValue::from_string(value.to_string()).ok()
+}
+
+fn vec3_f32(
+    frame: u32,
+    object: &str,
+    what: &'static str,
+    v: impl Iterator<Item = [f64; 3]>,
+) -> Result<Vec<[f32; 3]>, ExportError> {
+    v.enumerate()
+        .map(|(i, p)| {
+            let q = p.map(|x| x as f32);
+            match p.iter().zip(&q).find(|(_, y)| !y.is_finite()) {
+                None => Ok(q),
+                Some((&x, _)) => Err(ExportError::NonFinite {
+                    frame,
+                    object: object.to_string(),
+                    vertex: i,
+                    what,
+                    value: x,
+                }),
+            }
+        })
+        .collect()
+}
+
+/// One object of a frame as written: f32 buffers, every value checked finite.
+#[derive(Debug, Clone)]
+pub struct EncodedObject {
+    /// Object name.
+    pub name: String,
+    /// World-frame velocity.
+    pub beta: [f64; 3],
+    /// Lorentz factor.
+    pub gamma: f64,
+    /// `POSITION`.
+    pub position: Vec<[f32; 3]>,
+    /// `COLOR_0`.
+    pub color: Vec<[f32; 3]>,
+    /// `_RGB_HDR`.
+    pub rgb_hdr: Vec<[f32; 3]>,
+    /// `_RELATIVITY`.
+    pub relativity: Vec<[f32; 3]>,
+    /// Triangle indices, three per triangle.
+    pub indices: Vec<u32>,
+}
+
+/// A computed frame converted to what the glTF files hold.
+#[derive(Debug, Clone)]
+pub struct EncodedFrame {
+    /// Frame index.
+    pub index: u32,
+    /// Observer proper time.
+    pub observer_time: f64,
+    /// Objects in scene order.
+    pub objects: Vec<EncodedObject>,
+}
+
+impl EncodedFrame {
+    /// Bytes this frame adds to a binary chunk.
+    pub fn byte_size(&self) -> usize {
+        self.objects
+            .iter()
+            .map(|o| 48 * o.position.len() + 4 * o.indices.len())
+            .sum()
+    }
+}
+
+/// Converts a computed frame to f32 buffers.
+///
+/// # Errors
+/// [`ExportError::NonFinite`] when a value would not be finite in f32.
+pub fn encode(plan: &Plan, frame: &Frame) -> Result<EncodedFrame, ExportError> {
+    let k = frame.index;
+    let objects = plan
+        .objects
+        .iter()
+        .zip(&frame.objects)
+        .map(|(obj, data)| {
+            let name = obj.name.as_str();
+            let n = data.positions.len();
+            Ok(EncodedObject {
+                name: obj.name.clone(),
+                beta: obj.beta.vector().to_array(),
+                gamma: obj.gamma,
+                position: vec3_f32(
+                    k,
+                    name,
+                    "position",
+                    data.positions.iter().map(|p| p.to_array()),
+                )?,
+                color: vec3_f32(k, name, "COLOR_0", data.color.iter().map(|p| p.to_array()))?,
+                rgb_hdr: vec3_f32(
+                    k,
+                    name,
+                    "_RGB_HDR",
+                    data.rgb_hdr.iter().map(|p| p.to_array()),
+                )?,
+                relativity: vec3_f32(
+                    k,
+                    name,
+                    "_RELATIVITY",
+                    (0..n).map(|i| [data.doppler[i], data.clock[i], data.light_time[i]]),
+                )?,
+                indices: data.triangles(obj).iter().flatten().copied().collect(),
+            })
+        })
+        .collect::<Result<_, ExportError>>()?;
+    Ok(EncodedFrame {
+        index: k,
+        observer_time: frame.observer_time,
+        objects,
+    })
+}
+
+/// Encodes a computed frame as .glb bytes.
+///
+/// # Errors
+/// [`ExportError::NonFinite`] when a value would not be finite in f32 (nothing is written).
+pub fn frame_glb(plan: &Plan, frame: &Frame) -> Result<Vec<u8>, ExportError> {
+    Ok(encoded_frame_glb(plan, &encode(plan, frame)?))
+}
+
+/// Encodes an already converted frame as .glb bytes.
+pub fn encoded_frame_glb(plan: &Plan, frame: &EncodedFrame) -> Vec<u8> {
+    let mut b = Builder::new();
+    let mut nodes: Vec<_> = frame
+        .objects
+        .iter()
+        .map(|obj| b.object_node(obj, obj.name.clone()))
+        .collect();
+    let o = &plan.scene.observer;
+    nodes.push(b.camera_node(
+        plan,
+        serde_json::json!({
             "beta": o.beta.vector().to_array(),
             "gamma": o.beta.lorentz_factor(),
             "observer_time": frame.observer_time,
-        })),
-        ..Default::default()
-    }));
-    let scene = b.root.push(json::Scene {
-        name: Some(plan.scene.name.clone()),
+        }),
+    ));
+    b.finish(
+        &plan.scene.name,
         nodes,
-        extensions: None,
-        extras: raw(serde_json::json!({
+        serde_json::json!({
             "frame": frame.index,
             "observer_time": frame.observer_time,
-        })),
-    });
-    b.root.scene = Some(scene);
-    b.root.push(json::Buffer {
-        byte_length: USize64::from(b.bin.len()),
-        name: None,
-        uri: None,
-        extensions: None,
-        extras: None,
-    });
-    let json_bytes = json::serialize::to_vec(&b.root).expect("glTF JSON serialises");
-    let glb = gltf::binary::Glb {
-        header: gltf::binary::Header {
-            magic: *b"glTF",
-            version: 2,
-            length: 0,
-        },
-        json: std::borrow::Cow::Owned(json_bytes),
-        bin: Some(std::borrow::Cow::Owned(b.bin)),
-    };
-    Ok(glb.to_vec().expect("glb encodes"))
+        }),
+    )
+}
+
+/// Name of frame k's node in a bundle: `frame_00000`.
+pub fn bundle_node_name(k: u32) -> String {
+    format!("frame_{k:05}")
+}
+
+/// Many frames in one .glb, shown one at a time by a STEP animation of node scale (see the
+/// module docs). Push frames in increasing index order, then [`BundleWriter::finish`].
+pub struct BundleWriter {
+    builder: Builder,
+    frames: Vec<(u32, json::Index<json::Node>)>,
+}
+
+impl Default for BundleWriter {
+    fn default() -> Self {
+        BundleWriter::new()
+    }
+}
+
+impl BundleWriter {
+    /// An empty bundle.
+    pub fn new() -> BundleWriter {
+        BundleWriter {
+            builder: Builder::new(),
+            frames: Vec::new(),
+        }
+    }
+
+    /// Bytes of the binary chunk so far.
+    pub fn byte_size(&self) -> usize {
+        self.builder.bin.len()
+    }
+
+    /// Frames pushed so far (first, last), if any.
+    pub fn range(&self) -> Option<(u32, u32)> {
+        Some((self.frames.first()?.0, self.frames.last()?.0))
+    }
+
+    /// Adds a frame: a node `frame_NNNNN` whose children are the frame's objects.
+    pub fn push(&mut self, frame: &EncodedFrame) {
+        assert!(
+            self.frames.last().is_none_or(|&(k, _)| k < frame.index),
+            "bundle frames must be pushed in increasing order"
+        );
+        let children: Vec<_> = frame
+            .objects
+            .iter()
+            .map(|obj| {
+                self.builder
+                    .object_node(obj, format!("{}_{:05}", obj.name, frame.index))
+            })
+            .collect();
+        // Only the first frame shows in a viewer that does not play the animation.
+        let scale = (!self.frames.is_empty()).then_some([0.0; 3]);
+        let node = self.builder.root.push(json::Node {
+            name: Some(bundle_node_name(frame.index)),
+            children: Some(children),
+            scale,
+            extras: raw(serde_json::json!({
+                "frame": frame.index,
+                "observer_time": frame.observer_time,
+            })),
+            ..Default::default()
+        });
+        self.frames.push((frame.index, node));
+    }
+
+    /// Adds the camera and the animation and encodes the .glb.
+    ///
+    /// Frame k is visible from (k − ½)/fps (from 0 for the first frame of the bundle) until
+    /// (k + ½)/fps (forever for the last frame of the scene).
+    pub fn finish(mut self, plan: &Plan) -> Vec<u8> {
+        let fps = plan.scene.time.fps;
+        let last_of_scene = plan.scene.time.frames - 1;
+        let b = &mut self.builder;
+        let mut channels = Vec::new();
+        let mut samplers = Vec::new();
+        let (show, hide) = ([1.0f32; 3], [0.0f32; 3]);
+        for &(k, node) in &self.frames {
+            let on = ((f64::from(k) - 0.5) / fps) as f32;
+            let off = ((f64::from(k) + 0.5) / fps) as f32;
+            let (mut times, mut scales) = if k == 0 {
+                (vec![0.0], vec![show])
+            } else {
+                (vec![0.0, on], vec![hide, show])
+            };
+            if k < last_of_scene {
+                times.push(off);
+                scales.push(hide);
+            }
+            let [input, output] = b.animation_data(&times, &scales);
+            let sampler = json::Index::new(samplers.len() as u32);
+            samplers.push(json::animation::Sampler {
+                input,
+                output,
+                interpolation: Valid(json::animation::Interpolation::Step),
+                extensions: None,
+                extras: None,
+            });
+            channels.push(json::animation::Channel {
+                sampler,
+                target: json::animation::Target {
+                    node,
+                    path: Valid(json::animation::Property::Scale),
+                    extensions: None,
+                    extras: None,
+                },
+                extensions: None,
+                extras: None,
+            });
+        }
+        b.root.push(json::Animation {
+            name: Some("relexport frames".to_string()),
+            channels,
+            samplers,
+            extensions: None,
+            extras: None,
+        });
+        let (first, last) = self.range().expect("a bundle holds at least one frame");
+        let o = &plan.scene.observer;
+        let mut nodes: Vec<_> = self.frames.iter().map(|&(_, n)| n).collect();
+        let b = &mut self.builder;
+        nodes.push(b.camera_node(
+            plan,
+            serde_json::json!({
+                "beta": o.beta.vector().to_array(),
+                "gamma": o.beta.lorentz_factor(),
+            }),
+        ));
+        self.builder.finish(
+            &plan.scene.name,
+            nodes,
+            serde_json::json!({ "frames": [first, last], "fps": fps }),
+        )
+    }
 }

@@ -51,6 +51,14 @@ enum Command {
         /// (render with `povray -D sequence.ini`).
         #[arg(long, value_enum, default_value = "gltf")]
         format: FormatArg,
+        /// Also write the whole range as one animated file, DIR/sequence.glb: one node per
+        /// frame, shown in turn by a STEP scale animation at the scene's fps (what the Blender
+        /// importer reads). Split into sequence_NNN.glb files above --bundle-max-mb.
+        #[arg(long)]
+        bundle: bool,
+        /// Largest bundle file, in MiB.
+        #[arg(long, value_name = "MIB", default_value_t = 1024, requires = "bundle")]
+        bundle_max_mb: usize,
     },
     /// Render preview images of what `export` writes, with the built-in rasterizer.
     ///
@@ -359,10 +367,19 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             jobs,
             quiet,
             format,
+            bundle,
+            bundle_max_mb,
         } => {
-            let format = match format {
-                FormatArg::Gltf => relexport_exporters::export::Format::Gltf,
-                FormatArg::Pov => relexport_exporters::export::Format::Pov,
+            if bundle_max_mb == 0 {
+                anyhow::bail!("--bundle-max-mb must be at least 1");
+            }
+            let options = relexport_exporters::export::ExportOptions {
+                format: match format {
+                    FormatArg::Gltf => relexport_exporters::export::Format::Gltf,
+                    FormatArg::Pov => relexport_exporters::export::Format::Pov,
+                },
+                bundle,
+                bundle_max_bytes: bundle_max_mb.saturating_mul(1 << 20),
             };
             let pool = pool(jobs)?;
             let loaded = load_scene(&scene)?;
@@ -375,7 +392,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let count = u64::from(range.1 - range.0 + 1);
             let bar = progress(quiet, count, "frames");
             let summary =
-                pool.install(|| export(&loaded, &output, range, format, &|| bar.inc(1)))?;
+                pool.install(|| export(&loaded, &output, range, options, &|| bar.inc(1)))?;
             bar.finish_and_clear();
             if summary.coarsened.0 > 0 {
                 eprintln!(

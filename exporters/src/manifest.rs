@@ -97,6 +97,19 @@ pub struct Manifest {
     pub objects: Vec<Object>,
     /// Written frames, by index.
     pub frames: Vec<FrameEntry>,
+    /// The bundled single-file form (`export --bundle`), when written: files holding
+    /// consecutive frames, each one node per frame animated by a STEP scale animation.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub bundle: Vec<BundleFile>,
+}
+
+/// One file of the bundled form.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BundleFile {
+    /// File name, relative to the manifest.
+    pub file: String,
+    /// First and last frame index it holds (inclusive).
+    pub frames: [u32; 2],
 }
 
 impl Manifest {
@@ -135,6 +148,7 @@ impl Manifest {
                 })
                 .collect(),
             frames,
+            bundle: Vec::new(),
         }
     }
 
@@ -144,10 +158,12 @@ impl Manifest {
         let same = Manifest {
             frames: Vec::new(),
             generator: String::new(),
+            bundle: Vec::new(),
             ..previous.clone()
         } == Manifest {
             frames: Vec::new(),
             generator: String::new(),
+            bundle: Vec::new(),
             ..self.clone()
         };
         if !same {
@@ -160,6 +176,16 @@ impl Manifest {
         }
         self.frames.sort_by_key(|f| f.index);
         true
+    }
+}
+
+/// File name of bundle chunk `i` of `n`: `sequence.glb` when there is one, else
+/// `sequence_000.glb`, `sequence_001.glb`, ...
+pub fn bundle_file_name(i: usize, n: usize) -> String {
+    if n == 1 {
+        "sequence.glb".to_string()
+    } else {
+        format!("sequence_{i:03}.glb")
     }
 }
 

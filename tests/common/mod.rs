@@ -157,3 +157,60 @@ pub fn small_preview(scene: &Path, k: u32) -> relexport::raster::Image {
         },
     )
 }
+
+/// The manifest (`sequence.json`) of an export folder.
+pub fn manifest(dir: &Path) -> relexport_exporters::manifest::Manifest {
+    serde_json::from_slice(&std::fs::read(dir.join("sequence.json")).unwrap()).unwrap()
+}
+
+/// Reads a float VEC3 accessor of a .glb back into f32 triples.
+pub fn read_vec3(doc: &gltf::Gltf, accessor: &gltf::Accessor) -> Vec<[f32; 3]> {
+    assert_eq!(accessor.data_type(), gltf::accessor::DataType::F32);
+    assert_eq!(accessor.dimensions(), gltf::accessor::Dimensions::Vec3);
+    let view = accessor.view().unwrap();
+    let blob = doc.blob.as_ref().unwrap();
+    let start = view.offset() + accessor.offset();
+    (0..accessor.count())
+        .map(|i| {
+            let b = &blob[start + 12 * i..start + 12 * i + 12];
+            [0, 1, 2].map(|k| f32::from_le_bytes(b[4 * k..4 * k + 4].try_into().unwrap()))
+        })
+        .collect()
+}
+
+/// Where scripts/setup.sh installed the Khronos glTF-Validator.
+pub fn validator_modules() -> PathBuf {
+    let p = std::env::var_os("RELEXPORT_NODE_MODULES")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            PathBuf::from(std::env::var_os("HOME").unwrap())
+                .join(".cache/relexport/node/node_modules")
+        });
+    assert!(
+        p.join("gltf-validator").exists(),
+        "the Khronos glTF-Validator is not installed at {}: run scripts/setup.sh",
+        p.display()
+    );
+    p
+}
+
+/// Runs glTF-Validator on `files`; panics with its report unless every file has 0 errors.
+pub fn assert_valid_gltf(files: &[PathBuf]) {
+    let o = std::process::Command::new("node")
+        .arg(repo().join("scripts/validate_gltf.mjs"))
+        .args(files)
+        .env("RELEXPORT_NODE_MODULES", validator_modules())
+        .output()
+        .expect("node runs (scripts/setup.sh installs it)");
+    let report = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "glTF-Validator found errors:\n{report}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(
+        report.matches(": 0 errors").count(),
+        files.len(),
+        "{report}"
+    );
+}

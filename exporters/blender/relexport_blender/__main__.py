@@ -1,0 +1,110 @@
+"""Headless use with the PyPI ``bpy`` module.
+
+    python -m relexport_blender import DIR [--save OUT.blend] [--source auto|bundle|frames]
+    python -m relexport_blender render DIR -o OUT.png|OUTDIR [--frame K | --frames A..B]
+                                      [--size WxH] [--samples N] [--engine cycles|workbench]
+
+(with ``exporters/blender`` on PYTHONPATH). Errors name the file or value and exit with 1.
+"""
+
+import argparse
+import json
+import os
+import sys
+
+
+def _range(text):
+    a, sep, b = text.partition("..")
+    try:
+        first = int(a)
+        last = int(b.lstrip("=")) if sep else first
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected A..B (inclusive) or a single frame K")
+    if first < 0 or last < first:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected 0 <= A <= B")
+    return first, last
+
+
+def _size(text):
+    w, sep, h = text.partition("x")
+    try:
+        size = int(w), int(h)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected WxH, e.g. 320x180")
+    if not sep or min(size) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected WxH with W, H >= 1")
+    return size
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(
+        prog="python -m relexport_blender",
+        description="Import relexport sequences into Blender and render them (headless bpy).",
+    )
+    sub = p.add_subparsers(dest="command", required=True)
+    imp = sub.add_parser("import", help="import DIR into a new scene; print what was built")
+    imp.add_argument("directory", metavar="DIR", help="folder written by `relexport export`")
+    imp.add_argument("--save", metavar="OUT.blend", help="save the result as a .blend file")
+    imp.add_argument("--source", choices=["auto", "bundle", "frames"], default="auto",
+                     help="frames from the bundle (sequence.glb) or the per-frame files (default: auto)")
+    imp.add_argument("--json", action="store_true", help="print the summary as JSON")
+    ren = sub.add_parser("render", help="render frames of DIR to PNG")
+    ren.add_argument("directory", metavar="DIR", help="folder written by `relexport export`")
+    ren.add_argument("-o", "--output", required=True,
+                     help="a .png file (one frame) or a folder for render_NNNNN.png")
+    which = ren.add_mutually_exclusive_group()
+    which.add_argument("--frame", type=_range, metavar="K", help="one frame")
+    which.add_argument("--frames", type=_range, metavar="A..B", help="inclusive range (default: all)")
+    ren.add_argument("--size", type=_size, metavar="WxH", help="image size (default: the scene's)")
+    ren.add_argument("--samples", type=int, default=16, help="Cycles samples per pixel (default 16)")
+    ren.add_argument("--engine", choices=["cycles", "workbench"], default="cycles",
+                     help="cycles: emission from _RGB_HDR (default); workbench: 8-bit COLOR_0, fast")
+    ren.add_argument("--source", choices=["auto", "bundle", "frames"], default="auto")
+    args = p.parse_args(argv)
+
+    try:
+        import bpy
+    except ImportError:
+        print("relexport_blender: needs Blender's Python module `bpy` (pip install bpy, CPython 3.11)",
+              file=sys.stderr)
+        return 1
+    from .importer import import_sequence, render_frames
+
+    try:
+        if args.command == "import":
+            bpy.ops.wm.read_factory_settings(use_empty=True)
+            r = import_sequence(args.directory, source=args.source)
+            scene = bpy.context.scene
+            summary = {
+                "scene": r.scene_name,
+                "source": r.source,
+                "frames": [k for k, _ in r.frames],
+                "fps": scene.render.fps / scene.render.fps_base,
+                "frame_range": [scene.frame_start, scene.frame_end],
+                "camera": r.camera.name,
+            }
+            if args.save:
+                bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.save))
+                summary["saved"] = args.save
+            if args.json:
+                print(json.dumps(summary))
+            else:
+                print(f"imported {len(r.frames)} frame(s) of \"{r.scene_name}\" from the {r.source} "
+                      f"at {summary['fps']:g} fps, frames {scene.frame_start}..{scene.frame_end}"
+                      + (f"; saved {args.save}" if args.save else ""))
+        else:
+            if args.samples < 1:
+                raise ValueError(f"--samples {args.samples}: must be at least 1")
+            frames = args.frame or args.frames
+            engine = "CYCLES" if args.engine == "cycles" else "BLENDER_WORKBENCH"
+            paths = render_frames(args.directory, args.output, frames=frames, size=args.size,
+                                  samples=args.samples, engine=engine, source=args.source)
+            print(f"rendered {len(paths)} frame(s) to {args.output}")
+    except ValueError as e:
+        print(f"relexport_blender: {e}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,364 @@
+//! The Blender path (exporters/blender) with the real Blender, as the PyPI `bpy` 4.5 LTS module:
+//! imports checked against the .glb files and the manifest under several Python hash seeds,
+//! frame k on Blender frame k at 24, 25 and 30 fps, a Cycles render against the preview, and
+//! the extension zip installed and used.
+
+use crate::common::*;
+use std::path::{Path, PathBuf};
+
+fn blender_python() -> PathBuf {
+    let p = std::env::var_os("RELEXPORT_BLENDER_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            PathBuf::from(std::env::var_os("HOME").unwrap())
+                .join(".cache/relexport/venv-bpy/bin/python")
+        });
+    assert!(
+        p.exists(),
+        "no Python with bpy at {}: run scripts/setup.sh",
+        p.display()
+    );
+    p
+}
+
+/// A Blender Python process with the relexport_blender module importable and its own,
+/// empty Blender user folder.
+fn bpy(seed: u32, home: &Path) -> std::process::Command {
+    let mut c = std::process::Command::new(blender_python());
+    c.env("PYTHONPATH", repo().join("exporters/blender"))
+        .env("PYTHONHASHSEED", seed.to_string())
+        .env("HOME", home);
+    c
+}
+
+fn run(mut c: std::process::Command, what: &str) -> String {
+    let o = c.output().unwrap();
+    assert!(
+        o.status.success(),
+        "{what} failed:\n{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// A lamp passing at 0.8c and a lit box: emission and reflection, two objects per frame.
+fn scene(frames: u32, fps: f64, segments: u32) -> String {
+    lamp(frames, fps, segments)
+        + r#"
+[[object]]
+name = "box"
+mesh = "builtin:cube"
+segments = 2
+position = [0.0, -2.5, -9.0]
+velocity = [-0.5, 0.0, 0.0]
+albedo = [0.6, 0.6, 0.6]
+"#
+}
+
+/// The lamp alone.
+fn lamp(frames: u32, fps: f64, segments: u32) -> String {
+    format!(
+        r#"
+name = "blender check"
+[time]
+start = -6.0
+end = 6.0
+frames = {frames}
+fps = {fps}
+[observer]
+fov_deg = 60.0
+resolution = [160, 90]
+[ambient]
+intensity = 0.0
+[[light]]
+direction = [0.0, 1.0, 0.3]
+intensity = 0.3
+[[object]]
+name = "lamp"
+mesh = "builtin:sphere"
+segments = {segments}
+position = [0.0, 0.0, -6.0]
+velocity = [0.8, 0.0, 0.0]
+emission = {{ blackbody_k = 5000, radiance = 0.3 }}
+"#
+    )
+}
+
+/// Exports `text` with `--bundle` plus `extra` flags; returns the scene file and the output.
+fn export_bundle(text: &str, extra: &[&str]) -> (PathBuf, PathBuf) {
+    let dir = scratch("blender");
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.join("out");
+    let mut c = relexport();
+    c.arg("export")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&out)
+        .args(["--quiet", "--bundle"])
+        .args(extra);
+    run(c, "export");
+    (scene, out)
+}
+
+/// What tests/blender/inspect_import.py found after importing `out`.
+fn inspect(out: &Path, source: &str, seed: u32) -> serde_json::Value {
+    let report = out.join(format!("inspect-{source}-{seed}.json"));
+    let mut c = bpy(seed, &out.join("blender-home"));
+    c.arg(repo().join("tests/blender/inspect_import.py"))
+        .arg(out)
+        .args(["--source", source, "--out"])
+        .arg(&report);
+    run(c, &format!("import ({source}, PYTHONHASHSEED={seed})"));
+    serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap()
+}
+
+fn floats(v: &serde_json::Value) -> Vec<f32> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap() as f32)
+        .collect()
+}
+
+/// Per object node of a per-frame .glb: (name, vertices, _RGB_HDR, _RELATIVITY), read with the
+/// gltf crate.
+fn glb_objects(path: &Path) -> Vec<(String, usize, Vec<f32>, Vec<f32>)> {
+    let doc = gltf::Gltf::from_slice(&std::fs::read(path).unwrap()).unwrap();
+    let mut v: Vec<_> = doc
+        .nodes()
+        .filter_map(|n| {
+            let prim = n.mesh()?.primitives().next().unwrap();
+            let attr = |name: &str| {
+                let (_, a) = prim
+                    .attributes()
+                    .find(|(s, _)| *s == gltf::Semantic::Extras(name.to_string()))
+                    .unwrap();
+                read_vec3(&doc, &a)
+                    .into_iter()
+                    .flatten()
+                    .collect::<Vec<f32>>()
+            };
+            let count = prim.get(&gltf::Semantic::Positions).unwrap().count();
+            Some((
+                n.name().unwrap().to_string(),
+                count,
+                attr("RGB_HDR"),
+                attr("RELATIVITY"),
+            ))
+        })
+        .collect();
+    v.sort_by(|a, b| a.0.cmp(&b.0));
+    v
+}
+
+#[test]
+fn blender_imports_both_forms_with_the_values_of_the_glb_files() {
+    let (_, out) = export_bundle(&scene(6, 24.0, 10), &[]);
+    let m = manifest(&out);
+    assert_eq!(m.bundle.len(), 1);
+    for source in ["bundle", "frames"] {
+        // Blender's glTF importer keys custom attributes by a Python set: a type mismatch
+        // between them crashes at some hash seeds, so every import runs under several.
+        for seed in [0u32, 1, 2, 12345] {
+            let r = inspect(&out, source, seed);
+            let at = format!("{source}, PYTHONHASHSEED={seed}");
+            assert_eq!(r["source"], source, "{at}");
+            assert_eq!(r["fps"].as_f64(), Some(24.0), "{at}");
+            assert_eq!(r["frame_range"], serde_json::json!([0, 5]), "{at}");
+            assert_eq!(r["camera"], "observer", "{at}");
+            assert_eq!(r["cameras"], 1, "{at}");
+            assert_eq!(r["resolution"], serde_json::json!([160, 90]), "{at}");
+            assert_eq!(r["view_transform"], "Standard", "{at}");
+            assert_eq!(r["relexport"]["scene"], "blender check", "{at}");
+            assert_eq!(r["relexport"]["frame_count"], 6, "{at}");
+            let frames = r["frames"].as_array().unwrap();
+            assert_eq!(frames.len(), m.frames.len(), "{at}");
+            for (f, entry) in frames.iter().zip(&m.frames) {
+                assert_eq!(f["index"], entry.index, "{at}");
+                assert_eq!(f["frame_prop"], entry.index, "{at}");
+                assert_eq!(
+                    f["observer_time"].as_f64(),
+                    Some(entry.observer_time),
+                    "{at}"
+                );
+                let expected = glb_objects(&out.join(&entry.file));
+                let got = f["objects"].as_array().unwrap();
+                assert_eq!(got.len(), expected.len(), "{at}: frame {}", entry.index);
+                let total: usize = expected.iter().map(|e| e.1).sum();
+                assert_eq!(total, entry.vertices, "{at}: manifest vertex count");
+                for (g, (name, count, hdr, rel)) in got.iter().zip(&expected) {
+                    let what = format!("{at}: frame {} object {name}", entry.index);
+                    assert_eq!(g["name"], name.as_str(), "{what}");
+                    assert_eq!(g["vertices"].as_u64(), Some(*count as u64), "{what}");
+                    assert_eq!(g["material"], "relexport emission (_RGB_HDR)", "{what}");
+                    assert_eq!(&floats(&g["rgb_hdr"]), hdr, "{what}: _RGB_HDR");
+                    assert_eq!(&floats(&g["relativity"]), rel, "{what}: _RELATIVITY");
+                }
+            }
+            for v in r["visible"].as_array().unwrap() {
+                let f = v["blender_frame"].as_u64().unwrap();
+                let entry = &m.frames[f as usize];
+                assert_eq!(
+                    v["shown"],
+                    serde_json::json!([[entry.index, entry.vertices]]),
+                    "{at}: Blender frame {f}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn frame_k_shows_mesh_k_at_24_25_and_30_fps() {
+    for (fps, extra) in [
+        (24.0, &[][..]),
+        (25.0, &[][..]),
+        // Large enough frames that the bundle splits into several files.
+        (30.0, &["--bundle-max-mb", "1"][..]),
+    ] {
+        let segments = if fps == 30.0 { 96 } else { 12 };
+        let (_, out) = export_bundle(&scene(48, fps, segments), extra);
+        let m = manifest(&out);
+        if fps == 30.0 {
+            assert!(m.bundle.len() > 2, "split bundle: {:?}", m.bundle);
+            let files: Vec<PathBuf> = m.bundle.iter().map(|b| out.join(&b.file)).collect();
+            assert_valid_gltf(&files);
+        }
+        let r = inspect(&out, "bundle", 0);
+        assert_eq!(r["fps"].as_f64(), Some(fps));
+        let visible = r["visible"].as_array().unwrap();
+        assert_eq!(visible.len(), 48);
+        for v in visible {
+            let f = v["blender_frame"].as_u64().unwrap();
+            let entry = &m.frames[f as usize];
+            assert_eq!(
+                v["shown"],
+                serde_json::json!([[entry.index, entry.vertices]]),
+                "{fps} fps: Blender frame {f} must show frame {f} alone"
+            );
+        }
+    }
+}
+
+#[test]
+fn cycles_renders_the_apparent_colour_of_two_frames() {
+    let (scene, out) = export_bundle(&lamp(13, 24.0, 24), &["--frames", "5..11"]);
+    let mut colours = Vec::new();
+    for k in [7u32, 10] {
+        let png = out.join(format!("cycles_{k}.png"));
+        let mut c = bpy(0, &out.join("blender-home"));
+        c.args(["-m", "relexport_blender", "render"])
+            .arg(&out)
+            .args([
+                "--frame",
+                &k.to_string(),
+                "--size",
+                "160x90",
+                "--samples",
+                "16",
+                "-o",
+            ])
+            .arg(&png);
+        run(c, "render");
+        let cycles = image::open(&png).unwrap().to_rgb8();
+        assert_eq!((cycles.width(), cycles.height()), (160, 90));
+        let preview = small_preview(&scene, k);
+        let srgb = preview.to_srgb8(1.0);
+        // The spot: the brightest preview pixel whose 3×3 neighbourhood has its colour within
+        // 4 levels (inside the image, away from edges, where Cycles' pixel filter cannot mix
+        // in the background).
+        let px = |x: u32, y: u32| {
+            let i = 3 * (y * 160 + x) as usize;
+            [srgb[i], srgb[i + 1], srgb[i + 2]]
+        };
+        let lit = |x: u32, y: u32| px(x, y).iter().map(|&c| u32::from(c)).sum::<u32>();
+        let mut best = None;
+        for y in 2..88 {
+            for x in 2..158 {
+                let c = px(x, y);
+                let flat = (0..3).all(|dy| {
+                    (0..3).all(|dx| {
+                        let n = px(x + dx - 1, y + dy - 1);
+                        (0..3).all(|ch| n[ch].abs_diff(c[ch]) <= 4)
+                    })
+                });
+                if flat && lit(x, y) > 60 && best.is_none_or(|(_, _, l)| lit(x, y) > l) {
+                    best = Some((x, y, lit(x, y)));
+                }
+            }
+        }
+        let (x, y, _) = best.unwrap_or_else(|| panic!("frame {k}: something lit in view"));
+        let expected = px(x, y);
+        assert!(
+            expected.iter().all(|&c| c < 250),
+            "unclamped colour {expected:?}"
+        );
+        let got = cycles.get_pixel(x, y).0;
+        for ch in 0..3 {
+            assert!(
+                (i32::from(got[ch]) - i32::from(expected[ch])).abs() <= 4,
+                "frame {k} at ({x}, {y}): Cycles {got:?}, preview {expected:?}"
+            );
+        }
+        colours.push(got);
+    }
+    // The lamp approaching, then receding: the brightest flat spot is bluer before than after.
+    let ratio = |c: [u8; 3]| f64::from(c[2]) / f64::from(c[0].max(1));
+    assert!(
+        ratio(colours[0]) > 1.2 * ratio(colours[1]),
+        "blue/red before {:?} vs after {:?}",
+        colours[0],
+        colours[1]
+    );
+}
+
+#[test]
+fn the_extension_zip_installs_and_imports() {
+    let dir = scratch("blender-addon");
+    let zip = dir.join("relexport_blender.zip");
+    let mut c = std::process::Command::new("bash");
+    c.arg(repo().join("scripts/blender_addon.sh")).arg(&zip);
+    run(c, "scripts/blender_addon.sh");
+    let (_, out) = export_bundle(&scene(4, 24.0, 8), &[]);
+    let script = r#"
+import sys, bpy
+zip, seq = sys.argv[1], sys.argv[2]
+assert "FINISHED" in bpy.ops.extensions.package_install_files(
+    filepath=zip, repo="user_default", enable_on_install=True)
+assert "bl_ext.user_default.relexport_blender" in bpy.context.preferences.addons.keys()
+for o in list(bpy.data.objects):
+    bpy.data.objects.remove(o)
+assert "FINISHED" in bpy.ops.import_scene.relexport_sequence(filepath=seq)
+names = sorted(o.name for o in bpy.data.objects if o.name.startswith("frame_"))
+print("FRAMES", " ".join(names))
+print("CAMERA", bpy.context.scene.camera.name)
+"#;
+    let mut c = bpy(0, &dir.join("home"));
+    c.env_remove("PYTHONPATH")
+        .args(["-c", script])
+        .arg(&zip)
+        .arg(out.join("sequence.json"));
+    let stdout = run(c, "extension install");
+    assert!(
+        stdout.contains("FRAMES frame_00000 frame_00001 frame_00002 frame_00003"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("CAMERA observer"), "{stdout}");
+}
+
+#[test]
+fn headless_errors_name_the_folder() {
+    let dir = scratch("blender-bad");
+    let mut c = bpy(0, &dir);
+    c.args(["-m", "relexport_blender", "import"]).arg(&dir);
+    let o = c.output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(&dir.join("sequence.json").display().to_string())
+            && err.contains("no sequence.json"),
+        "{err}"
+    );
+}
