@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
-# Renders the README pictures of the bundled examples with the built-in preview rasterizer
-# (rest view on the left, what the observer sees on the right) into examples/gallery/.
+# Renders the README pictures of the bundled examples into examples/gallery/: with the built-in
+# preview rasterizer (rest view on the left, what the observer sees on the right), and the same
+# frames through Blender (Cycles, emission from _RGB_HDR), POV-Ray and pyvista.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+eval "$(scripts/setup.sh --env)"
 cargo build --release --quiet
 bin=target/release/relexport
 out=examples/gallery
@@ -14,4 +16,35 @@ mkdir -p "$out"
 "$bin" preview examples/penrose_sphere.toml   --frame 30  --side-by-side --size 480x270 -o "$out/penrose_sphere.png" --quiet
 "$bin" preview examples/lamp_row.toml        --frame 80  --side-by-side --size 480x270 -o "$out/lamp_row.png" --quiet
 "$bin" preview examples/plate4_city.toml      --frames 0..160 --gif "$out/plate4_city.gif" --size 320x180 --quiet
+
+# The same frames through Blender: export the one frame, import it headless, render with Cycles.
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+for spec in plate4_city:80 plate2_two_ships:220 plate6_board:60 terrell_cube:40 penrose_sphere:30 lamp_row:80; do
+  name=${spec%%:*}; k=${spec##*:}
+  "$bin" export "examples/$name.toml" -o "$tmp/$name" --frames "$k" --quiet
+  PYTHONPATH=exporters/blender "$RELEXPORT_BLENDER_PYTHON" -m relexport_blender render "$tmp/$name" \
+    --frame "$k" --size 480x270 --samples 32 --keep-hue -o "$out/blender_$name.png" >/dev/null 2>&1
+  echo "gallery: $out/blender_$name.png"
+done
+# POV-Ray and pyvista, one frame each.
+"$bin" export examples/plate6_board.toml -o "$tmp/pov" --frames 60 --format pov --quiet
+(cd "$tmp/pov" && povray -D +W480 +H270 +O"$PWD/pov.png" frame_00060.pov >/dev/null 2>&1)
+cp "$tmp/pov/pov.png" "$out/povray_plate6_board.png"
+"$RELEXPORT_PYTHON" exporters/pyvista/relexport_pyvista.py render "$tmp/plate6_board/frame_00060.glb" \
+  -o "$out/pyvista_plate6_board.png" --size 480x270
+# Side by side: Blender | POV-Ray | pyvista.
+"$RELEXPORT_PYTHON" - "$out" <<'PY'
+import sys
+from PIL import Image
+out = sys.argv[1]
+ims = [Image.open(f"{out}/{r}_plate6_board.png").convert("RGB") for r in ("blender", "povray", "pyvista")]
+strip = Image.new("RGB", (sum(i.width for i in ims) + 8 * (len(ims) - 1), ims[0].height), (40, 40, 40))
+x = 0
+for im in ims:
+    strip.paste(im, (x, 0))
+    x += im.width + 8
+strip.save(f"{out}/renderers_plate6_board.png")
+PY
+rm -f "$out/povray_plate6_board.png" "$out/pyvista_plate6_board.png"
 ls -la "$out"

@@ -9,8 +9,8 @@
 #   ${RELEXPORT_CACHE:-$HOME/.cache/relexport}
 #     node/node_modules/gltf-validator   Khronos glTF-Validator (npm, pinned)
 #   and from Debian (when missing): povray, nodejs, npm
-#     venv-py/                           Python venv with numpy and pyvista (the pyvista renderer's tests
-#                                        and the bench peers)
+#     venv-py/                           Python venv with numpy, pyvista, imageio+ffmpeg (the pyvista renderer
+#                                        and its tests, and the bench peers)
 #     venv-bpy/                          Python 3.11 venv with Blender as a module (bpy 4.5 LTS, numpy<2),
 #                                        for exporters/blender
 set -euo pipefail
@@ -19,6 +19,8 @@ GLTF_VALIDATOR_VERSION="2.0.0-dev.3.10"
 CACHE="${RELEXPORT_CACHE:-$HOME/.cache/relexport}"
 NUMPY_VERSION="2.2.6"
 PYVISTA_VERSION="0.46.5"
+IMAGEIO_VERSION="2.37.0"
+IMAGEIO_FFMPEG_VERSION="0.6.0"
 BPY_VERSION="4.5.15"
 BPY_NUMPY_VERSION="1.26.4"
 print_env=0
@@ -67,10 +69,11 @@ fi
 
 # Python with numpy and pyvista: the pyvista renderer (exporters/pyvista) and the bench peers.
 venv="$CACHE/venv-py"
-if ! "$venv/bin/python" -c "import numpy, pyvista; assert numpy.__version__ == '$NUMPY_VERSION' and pyvista.__version__ == '$PYVISTA_VERSION'" 2>/dev/null; then
-  log "creating $venv with numpy $NUMPY_VERSION and pyvista $PYVISTA_VERSION"
-  python3 -m venv "$venv"
-  "$venv/bin/pip" install --quiet --disable-pip-version-check "numpy==$NUMPY_VERSION" "pyvista==$PYVISTA_VERSION"
+if ! "$venv/bin/python" -c "import numpy, pyvista, imageio, imageio_ffmpeg; assert numpy.__version__ == '$NUMPY_VERSION' and pyvista.__version__ == '$PYVISTA_VERSION' and imageio.__version__ == '$IMAGEIO_VERSION' and imageio_ffmpeg.__version__ == '$IMAGEIO_FFMPEG_VERSION'" 2>/dev/null; then
+  log "making $venv with numpy $NUMPY_VERSION, pyvista $PYVISTA_VERSION, imageio $IMAGEIO_VERSION (+ ffmpeg $IMAGEIO_FFMPEG_VERSION)"
+  [ -x "$venv/bin/pip" ] || python3 -m venv "$venv"
+  "$venv/bin/pip" install --quiet --disable-pip-version-check "numpy==$NUMPY_VERSION" "pyvista==$PYVISTA_VERSION" \
+    "imageio==$IMAGEIO_VERSION" "imageio-ffmpeg==$IMAGEIO_FFMPEG_VERSION"
 fi
 
 # Blender as a Python module: bpy 4.5 LTS needs exactly CPython 3.11 and numpy < 2, so it gets

@@ -44,7 +44,7 @@ fn run(mut c: std::process::Command, what: &str) -> String {
 
 /// A lamp passing at 0.8c and a lit box: emission and reflection, two objects per frame.
 fn scene(frames: u32, fps: f64, segments: u32) -> String {
-    lamp(frames, fps, segments)
+    lamp(frames, fps, segments, 0.3)
         + r#"
 [[object]]
 name = "box"
@@ -56,8 +56,8 @@ albedo = [0.6, 0.6, 0.6]
 "#
 }
 
-/// The lamp alone.
-fn lamp(frames: u32, fps: f64, segments: u32) -> String {
+/// The lamp alone, with emission `radiance`.
+fn lamp(frames: u32, fps: f64, segments: u32, radiance: f64) -> String {
     format!(
         r#"
 name = "blender check"
@@ -80,7 +80,7 @@ mesh = "builtin:sphere"
 segments = {segments}
 position = [0.0, 0.0, -6.0]
 velocity = [0.8, 0.0, 0.0]
-emission = {{ blackbody_k = 5000, radiance = 0.3 }}
+emission = {{ blackbody_k = 5000, radiance = {radiance} }}
 "#
     )
 }
@@ -242,66 +242,79 @@ fn frame_k_shows_mesh_k_at_24_25_and_30_fps() {
     }
 }
 
-#[test]
-fn cycles_renders_the_apparent_colour_of_two_frames() {
-    let (scene, out) = export_bundle(&lamp(13, 24.0, 24), &["--frames", "5..11"]);
-    let mut colours = Vec::new();
-    for k in [7u32, 10] {
-        let png = out.join(format!("cycles_{k}.png"));
-        let mut c = bpy(0, &out.join("blender-home"));
-        c.args(["-m", "relexport_blender", "render"])
-            .arg(&out)
-            .args([
-                "--frame",
-                &k.to_string(),
-                "--size",
-                "160x90",
-                "--samples",
-                "16",
-                "-o",
-            ])
-            .arg(&png);
-        run(c, "render");
-        let cycles = image::open(&png).unwrap().to_rgb8();
-        assert_eq!((cycles.width(), cycles.height()), (160, 90));
-        let preview = small_preview(&scene, k);
-        let srgb = preview.to_srgb8(1.0);
-        // The spot: the brightest preview pixel whose 3×3 neighbourhood has its colour within
-        // 4 levels (inside the image, away from edges, where Cycles' pixel filter cannot mix
-        // in the background).
-        let px = |x: u32, y: u32| {
-            let i = 3 * (y * 160 + x) as usize;
-            [srgb[i], srgb[i + 1], srgb[i + 2]]
-        };
-        let lit = |x: u32, y: u32| px(x, y).iter().map(|&c| u32::from(c)).sum::<u32>();
-        let mut best = None;
-        for y in 2..88 {
-            for x in 2..158 {
-                let c = px(x, y);
-                let flat = (0..3).all(|dy| {
-                    (0..3).all(|dx| {
-                        let n = px(x + dx - 1, y + dy - 1);
-                        (0..3).all(|ch| n[ch].abs_diff(c[ch]) <= 4)
-                    })
-                });
-                if flat && lit(x, y) > 60 && best.is_none_or(|(_, _, l)| lit(x, y) > l) {
-                    best = Some((x, y, lit(x, y)));
-                }
+/// Renders frame `k` of `out` with Cycles (160 × 90) and returns, at the brightest preview
+/// pixel whose 3×3 neighbourhood has its colour within 4 levels (inside the image, away from
+/// edges, where Cycles' pixel filter cannot mix in the background), the Cycles and the preview
+/// colour.
+fn cycles_and_preview_at_a_flat_spot(
+    scene: &Path,
+    out: &Path,
+    k: u32,
+    extra: &[&str],
+) -> ([u8; 3], [u8; 3]) {
+    let png = out.join(format!("cycles_{k}_{}.png", extra.len()));
+    let mut c = bpy(0, &out.join("blender-home"));
+    c.args(["-m", "relexport_blender", "render"])
+        .arg(out)
+        .args([
+            "--frame",
+            &k.to_string(),
+            "--size",
+            "160x90",
+            "--samples",
+            "16",
+        ])
+        .args(extra)
+        .arg("-o")
+        .arg(&png);
+    run(c, "render");
+    let cycles = image::open(&png).unwrap().to_rgb8();
+    assert_eq!((cycles.width(), cycles.height()), (160, 90));
+    let srgb = small_preview(scene, k).to_srgb8(1.0);
+    let px = |x: u32, y: u32| {
+        let i = 3 * (y * 160 + x) as usize;
+        [srgb[i], srgb[i + 1], srgb[i + 2]]
+    };
+    let lit = |x: u32, y: u32| px(x, y).iter().map(|&c| u32::from(c)).sum::<u32>();
+    let mut best = None;
+    for y in 2..88 {
+        for x in 2..158 {
+            let c = px(x, y);
+            let flat = (0..3).all(|dy| {
+                (0..3).all(|dx| {
+                    let n = px(x + dx - 1, y + dy - 1);
+                    (0..3).all(|ch| n[ch].abs_diff(c[ch]) <= 4)
+                })
+            });
+            if flat && lit(x, y) > 60 && best.is_none_or(|(_, _, l)| lit(x, y) > l) {
+                best = Some((x, y, lit(x, y)));
             }
         }
-        let (x, y, _) = best.unwrap_or_else(|| panic!("frame {k}: something lit in view"));
-        let expected = px(x, y);
+    }
+    let (x, y, _) = best.unwrap_or_else(|| panic!("frame {k}: something lit in view"));
+    (cycles.get_pixel(x, y).0, px(x, y))
+}
+
+fn assert_close(got: [u8; 3], expected: [u8; 3], what: &str) {
+    for ch in 0..3 {
+        assert!(
+            got[ch].abs_diff(expected[ch]) <= 4,
+            "{what}: Cycles {got:?}, preview {expected:?}"
+        );
+    }
+}
+
+#[test]
+fn cycles_renders_the_apparent_colour_of_two_frames() {
+    let (scene, out) = export_bundle(&lamp(13, 24.0, 24, 0.3), &["--frames", "5..11"]);
+    let mut colours = Vec::new();
+    for k in [7u32, 10] {
+        let (got, expected) = cycles_and_preview_at_a_flat_spot(&scene, &out, k, &[]);
         assert!(
             expected.iter().all(|&c| c < 250),
             "unclamped colour {expected:?}"
         );
-        let got = cycles.get_pixel(x, y).0;
-        for ch in 0..3 {
-            assert!(
-                (i32::from(got[ch]) - i32::from(expected[ch])).abs() <= 4,
-                "frame {k} at ({x}, {y}): Cycles {got:?}, preview {expected:?}"
-            );
-        }
+        assert_close(got, expected, &format!("frame {k}"));
         colours.push(got);
     }
     // The lamp approaching, then receding: the brightest flat spot is bluer before than after.
@@ -311,6 +324,25 @@ fn cycles_renders_the_apparent_colour_of_two_frames() {
         "blue/red before {:?} vs after {:?}",
         colours[0],
         colours[1]
+    );
+}
+
+#[test]
+fn keep_hue_matches_the_preview_where_light_is_brighter_than_white() {
+    // A hundred times brighter: the receding, reddened lamp's channels pass 1.
+    let (scene, out) = export_bundle(&lamp(13, 24.0, 24, 30.0), &["--frames", "10"]);
+    let (kept, expected) = cycles_and_preview_at_a_flat_spot(&scene, &out, 10, &["--keep-hue"]);
+    assert!(
+        expected.contains(&255),
+        "the preview clamps here: {expected:?}"
+    );
+    assert_close(kept, expected, "--keep-hue");
+    // Without it the view transform clips each channel: the same spot turns whiter.
+    let (clipped, _) = cycles_and_preview_at_a_flat_spot(&scene, &out, 10, &[]);
+    let min = |c: [u8; 3]| *c.iter().min().unwrap();
+    assert!(
+        u32::from(min(clipped)) > u32::from(min(kept)) + 20,
+        "clipped {clipped:?} vs kept {kept:?}"
     );
 }
 

@@ -102,3 +102,83 @@ fn pyvista_renders_a_sequence_to_a_gif() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("missing.glb"));
 }
+
+#[test]
+fn pyvista_turntable_orbits_the_apparent_geometry() {
+    let out = export_frames("terrell_cube.toml", "40");
+    let gif = out.join("turn.gif");
+    let o = std::process::Command::new(python())
+        .arg(script())
+        .arg("turntable")
+        .arg(out.join("frame_00040.glb"))
+        .arg("-o")
+        .arg(&gif)
+        .args(["--size", "96x96", "--steps", "8"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    use image::AnimationDecoder;
+    let frames: Vec<image::RgbaImage> = image::codecs::gif::GifDecoder::new(
+        std::io::BufReader::new(std::fs::File::open(&gif).unwrap()),
+    )
+    .unwrap()
+    .into_frames()
+    .map(|f| f.unwrap().into_buffer())
+    .collect();
+    assert_eq!(frames.len(), 8, "one GIF frame per step");
+    let masks: Vec<Vec<bool>> = frames
+        .iter()
+        .map(|f| {
+            f.pixels()
+                .map(|p| p.0[..3].iter().any(|&c| c > 8))
+                .collect()
+        })
+        .collect();
+    for (i, m) in masks.iter().enumerate() {
+        // The bounding sphere spans 1/1.2 of the view: the cube is big in every view.
+        let covered = m.iter().filter(|&&b| b).count();
+        assert!(covered > 96 * 96 / 10, "view {i}: {covered} pixels");
+    }
+    // The camera really moves: a quarter turn later the picture differs in many pixels.
+    let differ = frames[0]
+        .pixels()
+        .zip(frames[2].pixels())
+        .filter(|(a, b)| (0..3).any(|c| a.0[c].abs_diff(b.0[c]) > 16))
+        .count();
+    assert!(
+        differ > 96 * 96 / 20,
+        "views 0 and 2 differ in {differ} pixels"
+    );
+}
+
+#[test]
+fn pyvista_writes_an_mp4_that_reads_back() {
+    let out = export_frames("terrell_cube.toml", "38..42");
+    let mp4 = out.join("seq.mp4");
+    let o = std::process::Command::new(python())
+        .arg(script())
+        .arg("sequence")
+        .arg(&out)
+        .arg("-o")
+        .arg(&mp4)
+        .args(["--size", "96x54"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = std::process::Command::new(python())
+        .args([
+            "-c",
+            "import sys, imageio.v2 as iio; r = iio.get_reader(sys.argv[1]); m = r.get_meta_data(); \
+             print(r.count_frames(), m['fps'], *m['size'])",
+        ])
+        .arg(&mp4)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        text.split_whitespace().collect::<Vec<_>>(),
+        ["5", "24.0", "96", "54"],
+        "{text}"
+    );
+}

@@ -2,13 +2,15 @@
 """Render relexport frames with pyvista (VTK), off-screen.
 
   python relexport_pyvista.py render FRAME.glb -o out.png [--size 640x360] [--hdr [--exposure E]]
-  python relexport_pyvista.py sequence DIR -o out.gif [--size 320x180] [--hdr]
+  python relexport_pyvista.py sequence DIR -o out.gif|out.mp4 [--size 320x180] [--hdr]
+  python relexport_pyvista.py turntable FRAME.glb -o out.gif|out.mp4 [--steps 36] [--elevation 20]
 
 The camera is the frame's own `observer` camera (position at the origin, orientation and vertical
 field of view from the .glb). Colours are emitted, so lighting is off. VTK takes 8-bit colours as
 sRGB-encoded, so the linear COLOR_0 (or, with --hdr, exposure × _RGB_HDR, clamped keeping hue) is
 sRGB-encoded first. A sequence is rendered frame by frame from sequence.json into an animated GIF
-at the scene's fps.
+or an H.264 mp4 at the scene's fps. A turntable orbits a camera around one frame's apparent
+geometry (the shape the observer's eye reconstructs, seen from outside) in --steps views.
 """
 import argparse
 import json
@@ -71,10 +73,8 @@ def meshes(block):
         yield block
 
 
-def render(path, size, hdr=False, exposure=1.0):
-    """The frame as an (H, W, 3) uint8 image."""
-    doc = glb_json(path)
-    look, up, fov = observer_camera(doc)
+def scene_plotter(path, size, hdr=False, exposure=1.0):
+    """An off-screen plotter holding the frame's meshes with their sRGB-encoded colours."""
     plotter = pv.Plotter(off_screen=True, window_size=size)
     plotter.set_background("black")
     for mesh in meshes(pv.read(path)):
@@ -84,6 +84,13 @@ def render(path, size, hdr=False, exposure=1.0):
             colours = np.asarray(mesh.point_data["COLOR_0"], dtype=np.float64)[:, :3]
         mesh.point_data["display_srgb"] = srgb8(colours)
         plotter.add_mesh(mesh, scalars="display_srgb", rgb=True, lighting=False, show_scalar_bar=False)
+    return plotter
+
+
+def render(path, size, hdr=False, exposure=1.0):
+    """The frame as an (H, W, 3) uint8 image, seen by its observer camera."""
+    look, up, fov = observer_camera(glb_json(path))
+    plotter = scene_plotter(path, size, hdr, exposure)
     plotter.camera.position = (0.0, 0.0, 0.0)
     plotter.camera.focal_point = tuple(look)
     plotter.camera.up = tuple(up)
@@ -92,6 +99,60 @@ def render(path, size, hdr=False, exposure=1.0):
     image = plotter.screenshot(return_img=True)
     plotter.close()
     return image
+
+
+def turntable(path, size, steps, elevation_deg=20.0, hdr=False, exposure=1.0):
+    """``steps`` views of the frame's geometry from a camera orbiting its bounding-box centre
+    about the frame's up axis, far enough that the bounding sphere fills 1/1.2 of the view, ``elevation_deg`` above the horizon."""
+    _, up, fov = observer_camera(glb_json(path))
+    up = up / np.linalg.norm(up)
+    plotter = scene_plotter(path, size, hdr, exposure)
+    lo, hi = np.array(plotter.bounds[0::2]), np.array(plotter.bounds[1::2])
+    centre, radius = (lo + hi) / 2.0, max(np.linalg.norm(hi - lo) / 2.0, 1e-9)
+    # A horizontal basis (a, b) perpendicular to up.
+    a = np.cross(up, [1.0, 0.0, 0.0])
+    if np.linalg.norm(a) < 1e-6:
+        a = np.cross(up, [0.0, 0.0, 1.0])
+    a /= np.linalg.norm(a)
+    b = np.cross(up, a)
+    distance = 1.2 * radius / math.sin(math.radians(min(fov, 120.0)) / 2.0)
+    el = math.radians(elevation_deg)
+    images = []
+    for i in range(steps):
+        phi = 2.0 * math.pi * i / steps
+        d = math.cos(el) * (math.cos(phi) * a + math.sin(phi) * b) + math.sin(el) * up
+        plotter.camera.position = tuple(centre + distance * d)
+        plotter.camera.focal_point = tuple(centre)
+        plotter.camera.up = tuple(up)
+        plotter.camera.view_angle = fov
+        plotter.camera.clipping_range = (max(distance - 2.0 * radius, distance * 1e-4), distance + 2.0 * radius)
+        plotter.render()
+        images.append(plotter.screenshot(return_img=True))
+    plotter.close()
+    return images
+
+
+def write_animation(images, path, fps):
+    """An animated GIF or (by extension .mp4) an H.264 video of equal-sized RGB images."""
+    if path.lower().endswith(".mp4"):
+        try:
+            import imageio.v2 as imageio
+        except ImportError:
+            raise SystemExit("mp4 output needs imageio and imageio-ffmpeg (scripts/setup.sh installs them)")
+        # H.264 wants even sizes; yuv420p keeps the file playable everywhere.
+        h, w = images[0].shape[:2]
+        with imageio.get_writer(path, fps=fps, codec="libx264", macro_block_size=2,
+                                pixelformat="yuv420p", ffmpeg_params=["-crf", "18"]) as writer:
+            for im in images:
+                writer.append_data(im[: h - h % 2, : w - w % 2])
+    elif path.lower().endswith(".gif"):
+        from PIL import Image
+
+        frames = [Image.fromarray(im) for im in images]
+        frames[0].save(path, save_all=True, append_images=frames[1:], loop=0,
+                       duration=max(10, round(1000.0 / fps)))
+    else:
+        raise SystemExit(f"{path}: expected a .gif or .mp4 output")
 
 
 def parse_size(text):
@@ -109,9 +170,14 @@ def main(argv=None):
     sub = ap.add_subparsers(dest="command", required=True)
     r = sub.add_parser("render", help="render one frame to a PNG")
     r.add_argument("frame")
-    s = sub.add_parser("sequence", help="render a sequence folder to an animated GIF")
+    s = sub.add_parser("sequence", help="render a sequence folder to an animated GIF or mp4")
     s.add_argument("folder")
-    for p in (r, s):
+    t = sub.add_parser("turntable", help="orbit a camera around one frame's geometry (GIF or mp4)")
+    t.add_argument("frame")
+    t.add_argument("--steps", type=int, default=36, help="views in one turn (default 36)")
+    t.add_argument("--elevation", type=float, default=20.0, help="camera elevation, degrees (default 20)")
+    t.add_argument("--fps", type=float, default=12.0, help="playback rate (default 12)")
+    for p in (r, s, t):
         p.add_argument("-o", "--output", required=True)
         p.add_argument("--size", default="640x360")
         p.add_argument("--hdr", action="store_true", help="colour from _RGB_HDR instead of COLOR_0")
@@ -120,22 +186,27 @@ def main(argv=None):
     size = parse_size(a.size)
     from PIL import Image
 
+    if a.command in ("render", "turntable") and not os.path.isfile(a.frame):
+        raise SystemExit(f"{a.frame}: no such file")
     if a.command == "render":
-        if not os.path.isfile(a.frame):
-            raise SystemExit(f"{a.frame}: no such file")
         Image.fromarray(render(a.frame, size, a.hdr, a.exposure)).save(a.output)
+    elif a.command == "turntable":
+        if a.steps < 2:
+            raise SystemExit(f"--steps {a.steps}: at least 2")
+        if not a.fps > 0:
+            raise SystemExit(f"--fps {a.fps}: must be positive")
+        write_animation(turntable(a.frame, size, a.steps, a.elevation, a.hdr, a.exposure), a.output, a.fps)
     else:
         manifest = os.path.join(a.folder, "sequence.json")
         if not os.path.isfile(manifest):
             raise SystemExit(f"{manifest}: no such file (export a sequence first)")
         with open(manifest) as f:
             m = json.load(f)
-        frames = [Image.fromarray(render(os.path.join(a.folder, e["file"]), size, a.hdr, a.exposure))
+        frames = [render(os.path.join(a.folder, e["file"]), size, a.hdr, a.exposure)
                   for e in m["frames"] if e["file"].endswith(".glb")]
         if not frames:
             raise SystemExit(f"{manifest}: no .glb frames listed")
-        frames[0].save(a.output, save_all=True, append_images=frames[1:], loop=0,
-                       duration=max(10, round(1000.0 / m.get("fps", 24))))
+        write_animation(frames, a.output, m.get("fps", 24))
     return 0
 
 

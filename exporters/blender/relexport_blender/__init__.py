@@ -51,13 +51,21 @@ if bpy is not None:
             ],
             default="AUTO",
         )
+        keep_hue: bpy.props.BoolProperty(
+            name="Keep hue",
+            description="Scale colours brighter than 1 down as a whole, as relexport's preview does, "
+            "instead of letting the view transform clip each channel",
+            default=False,
+        )
 
         def execute(self, context):
             import os
 
             try:
                 result = import_sequence(
-                    os.path.dirname(self.filepath), source=self.source.lower()
+                    os.path.dirname(self.filepath),
+                    source=self.source.lower(),
+                    keep_hue=self.keep_hue,
                 )
             except (OSError, ValueError) as e:
                 self.report({"ERROR"}, str(e))

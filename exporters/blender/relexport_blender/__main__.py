@@ -3,6 +3,7 @@
     python -m relexport_blender import DIR [--save OUT.blend] [--source auto|bundle|frames]
     python -m relexport_blender render DIR -o OUT.png|OUTDIR [--frame K | --frames A..B]
                                       [--size WxH] [--samples N] [--engine cycles|workbench]
+                                      [--keep-hue]
 
 (with ``exporters/blender`` on PYTHONPATH). Errors name the file or value and exit with 1.
 """
@@ -60,6 +61,10 @@ def main(argv=None):
     ren.add_argument("--engine", choices=["cycles", "workbench"], default="cycles",
                      help="cycles: emission from _RGB_HDR (default); workbench: 8-bit COLOR_0, fast")
     ren.add_argument("--source", choices=["auto", "bundle", "frames"], default="auto")
+    for q in (imp, ren):
+        q.add_argument("--keep-hue", action="store_true",
+                       help="scale colours brighter than 1 down as a whole (as relexport's preview) "
+                            "instead of letting the view transform clip each channel")
     args = p.parse_args(argv)
 
     try:
@@ -73,7 +78,7 @@ def main(argv=None):
     try:
         if args.command == "import":
             bpy.ops.wm.read_factory_settings(use_empty=True)
-            r = import_sequence(args.directory, source=args.source)
+            r = import_sequence(args.directory, source=args.source, keep_hue=args.keep_hue)
             scene = bpy.context.scene
             summary = {
                 "scene": r.scene_name,
@@ -98,7 +103,8 @@ def main(argv=None):
             frames = args.frame or args.frames
             engine = "CYCLES" if args.engine == "cycles" else "BLENDER_WORKBENCH"
             paths = render_frames(args.directory, args.output, frames=frames, size=args.size,
-                                  samples=args.samples, engine=engine, source=args.source)
+                                  samples=args.samples, engine=engine, source=args.source,
+                                  keep_hue=args.keep_hue)
             print(f"rendered {len(paths)} frame(s) to {args.output}")
     except ValueError as e:
         print(f"relexport_blender: {e}", file=sys.stderr)

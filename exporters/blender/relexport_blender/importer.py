@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 FORMAT = "relexport-sequence"
 VERSION = 1
 MATERIAL_NAME = "relexport emission (_RGB_HDR)"
+MATERIAL_NAME_KEEP_HUE = "relexport emission (_RGB_HDR, hue kept)"
 WORLD_NAME = "relexport black"
 
 
@@ -99,14 +100,21 @@ def _relink(objects, collection):
         collection.objects.link(o)
 
 
-def emission_material():
-    """The shared material: emission = the float ``_RGB_HDR`` attribute, strength 1."""
+def emission_material(keep_hue=False):
+    """The shared material: emission = the float ``_RGB_HDR`` attribute, strength 1.
+
+    With ``keep_hue`` the colour is first divided by max(1, its largest channel), the same
+    hue-keeping clamp as relexport's own preview and ``COLOR_0``; without it the full HDR value
+    is emitted and the view transform clips each channel on its own (bright blue-shifted light
+    turns white).
+    """
     import bpy
 
-    mat = bpy.data.materials.get(MATERIAL_NAME)
+    name = MATERIAL_NAME_KEEP_HUE if keep_hue else MATERIAL_NAME
+    mat = bpy.data.materials.get(name)
     if mat is not None:
         return mat
-    mat = bpy.data.materials.new(MATERIAL_NAME)
+    mat = bpy.data.materials.new(name)
     mat.use_nodes = True
     nodes, links = mat.node_tree.nodes, mat.node_tree.links
     nodes.clear()
@@ -116,9 +124,32 @@ def emission_material():
     emit = nodes.new("ShaderNodeEmission")
     emit.inputs["Strength"].default_value = 1.0
     out = nodes.new("ShaderNodeOutputMaterial")
-    links.new(attr.outputs["Vector"], emit.inputs["Color"])
+    colour = attr.outputs["Vector"]
+    if keep_hue:
+        sep = nodes.new("ShaderNodeSeparateXYZ")
+        links.new(colour, sep.inputs["Vector"])
+        m1 = nodes.new("ShaderNodeMath")
+        m1.operation = "MAXIMUM"
+        links.new(sep.outputs["X"], m1.inputs[0])
+        links.new(sep.outputs["Y"], m1.inputs[1])
+        m2 = nodes.new("ShaderNodeMath")
+        m2.operation = "MAXIMUM"
+        links.new(m1.outputs["Value"], m2.inputs[0])
+        links.new(sep.outputs["Z"], m2.inputs[1])
+        m3 = nodes.new("ShaderNodeMath")
+        m3.operation = "MAXIMUM"
+        links.new(m2.outputs["Value"], m3.inputs[0])
+        m3.inputs[1].default_value = 1.0
+        div = nodes.new("ShaderNodeVectorMath")
+        div.operation = "DIVIDE"
+        links.new(colour, div.inputs[0])
+        links.new(m3.outputs["Value"], div.inputs[1])
+        colour = div.outputs["Vector"]
+        for i, n in enumerate((sep, m1, m2, m3, div)):
+            n.location = (-650 + 130 * i, -200)
+    links.new(colour, emit.inputs["Color"])
     links.new(emit.outputs["Emission"], out.inputs["Surface"])
-    attr.location, emit.location, out.location = (-400, 0), (-150, 0), (100, 0)
+    attr.location, emit.location, out.location = (-800, 0), (100, 0), (350, 0)
     return mat
 
 
@@ -177,13 +208,13 @@ def _progress(what, i, n):
         print(f"\r{what} {i}/{n}", end="" if i < n else "\n", file=sys.stderr, flush=True)
 
 
-def import_sequence(directory, source="auto", frames=None):
+def import_sequence(directory, source="auto", frames=None, keep_hue=False):
     """Imports the sequence in ``directory`` into the current scene.
 
     ``source``: "bundle" (``sequence.glb``, from ``export --bundle``), "frames" (the per-frame
     .glb files) or "auto" (the bundle when the manifest lists one). ``frames``: an inclusive
     (first, last) range of frame indices to import (per-frame files only), default all listed.
-    Returns an :class:`ImportResult`; raises ValueError naming the file for unusable input.
+    ``keep_hue``: see :func:`emission_material`. Returns an :class:`ImportResult`; raises ValueError naming the file for unusable input.
     """
     import bpy
 
@@ -203,7 +234,7 @@ def import_sequence(directory, source="auto", frames=None):
     scene = bpy.context.scene
     collection = bpy.data.collections.new(f"relexport {m['scene']}")
     scene.collection.children.link(collection)
-    material = emission_material()
+    material = emission_material(keep_hue)
     created = []
     result = ImportResult(m["scene"], "bundle" if use_bundle else "frames", m["fps"], collection, None)
 
@@ -299,18 +330,21 @@ def visible_frame(result):
     return shown[0] if shown else None
 
 
-def render_frames(directory, output, frames=None, size=None, samples=16, engine="CYCLES", source="auto"):
+def render_frames(directory, output, frames=None, size=None, samples=16, engine="CYCLES", source="auto",
+                  keep_hue=False):
     """Imports ``directory`` into an empty scene and renders frames to PNG files.
 
     ``output``: a .png file for a single frame, otherwise a folder that receives
     ``render_NNNNN.png``. ``frames``: inclusive (first, last), default all. ``size``: (w, h)
-    instead of the scene's resolution (same vertical field of view). Cycles runs on the CPU
+    instead of the scene's resolution (same vertical field of view). ``keep_hue``: see
+    :func:`emission_material`. Cycles runs on the CPU
     with ``samples`` samples, no denoising and a fixed seed. Returns the written paths.
     """
     import bpy
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
-    result = import_sequence(directory, source=source, frames=frames if source == "frames" else None)
+    result = import_sequence(directory, source=source, frames=frames if source == "frames" else None,
+                             keep_hue=keep_hue)
     scene = bpy.context.scene
     wanted = [k for k, _ in result.frames if frames is None or frames[0] <= k <= frames[1]]
     if not wanted:

@@ -1,0 +1,85 @@
+"""Unit tests of exporters/blender/relexport_blender that need no Blender scene (run with the
+bpy venv's Python by scripts/test.sh; the import itself is tested in tests/blender.rs)."""
+import json
+import os
+import sys
+import tempfile
+import unittest
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "exporters", "blender"))
+from relexport_blender import importer  # noqa: E402
+from relexport_blender.__main__ import _range, _size, main  # noqa: E402
+
+
+def write_manifest(d, **fields):
+    m = {"format": "relexport-sequence", "version": 1, "fps": 24, "frames": [{"index": 0}]}
+    m.update(fields)
+    with open(os.path.join(d, "sequence.json"), "w") as f:
+        json.dump(m, f)
+
+
+class BlenderFps(unittest.TestCase):
+    def test_whole_rates_have_base_one(self):
+        for fps in (24, 25, 30, 60):
+            self.assertEqual(importer.blender_fps(fps), (fps, 1.0))
+
+    def test_ntsc_rate_plays_at_29_97(self):
+        fps, base = importer.blender_fps(30000 / 1001)
+        self.assertEqual(fps, 30)
+        self.assertAlmostEqual(fps / base, 30000 / 1001, places=12)
+
+
+class Manifest(unittest.TestCase):
+    def test_missing_folder_names_the_file(self):
+        with tempfile.TemporaryDirectory() as d:
+            with self.assertRaises(ValueError) as e:
+                importer.read_manifest(d)
+            self.assertIn(os.path.join(d, "sequence.json"), str(e.exception))
+
+    def test_wrong_format_version_and_fps_are_named(self):
+        for fields, word in [({"format": "x"}, "format"), ({"version": 9}, "version"),
+                             ({"fps": 0}, "fps"), ({"frames": []}, "no frames")]:
+            with tempfile.TemporaryDirectory() as d:
+                write_manifest(d, **fields)
+                with self.assertRaises(ValueError) as e:
+                    importer.read_manifest(d)
+                self.assertIn(word, str(e.exception))
+
+    def test_not_json(self):
+        with tempfile.TemporaryDirectory() as d:
+            with open(os.path.join(d, "sequence.json"), "w") as f:
+                f.write("{")
+            with self.assertRaises(ValueError) as e:
+                importer.read_manifest(d)
+            self.assertIn("not JSON", str(e.exception))
+
+
+class IdProps(unittest.TestCase):
+    def test_none_is_dropped_everywhere(self):
+        self.assertEqual(importer._idprop({"a": None, "b": {"c": None, "d": 1}, "e": [{"f": None}]}),
+                         {"b": {"d": 1}, "e": [{}]})
+
+
+class Arguments(unittest.TestCase):
+    def test_ranges(self):
+        self.assertEqual(_range("3"), (3, 3))
+        self.assertEqual(_range("2..5"), (2, 5))
+        self.assertEqual(_range("2..=5"), (2, 5))
+        for bad in ("5..2", "x", "-1"):
+            with self.assertRaises(Exception):
+                _range(bad)
+
+    def test_sizes(self):
+        self.assertEqual(_size("320x180"), (320, 180))
+        for bad in ("320", "0x10", "axb"):
+            with self.assertRaises(Exception):
+                _size(bad)
+
+    def test_render_refuses_zero_samples(self):
+        with tempfile.TemporaryDirectory() as d:
+            write_manifest(d)
+            self.assertEqual(main(["render", d, "-o", os.path.join(d, "x.png"), "--samples", "0"]), 1)
+
+
+if __name__ == "__main__":
+    unittest.main()
