@@ -182,10 +182,80 @@ enum Law {
     Brightness,
 }
 
+/// Where a basis spectrum's weight comes from.
+#[derive(Debug, Clone, Copy)]
+enum Source {
+    /// A light: intensity × Lambert factor with its rest-frame direction.
+    Light { direction: DVec3, intensity: f64 },
+    /// Ambient light of this intensity.
+    Ambient(f64),
+    /// Self-luminous emission (weight 1).
+    Emission,
+}
+
+/// How a surface point's reflectance weights follow from its albedo.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Reflectance {
+    /// One reflectance for the whole object (weight 1).
+    Uniform,
+    /// Per-point RGB albedo as Smits' seven basis weights.
+    Smits,
+}
+
+/// The weights of a spectral plan's basis spectra at a surface point: one function for mesh
+/// vertices and for traced points alike.
+#[derive(Debug, Clone)]
+struct Terms {
+    reflectance: Reflectance,
+    /// Per basis spectrum: its reflectance index (Smits basis j, or 0) and its source.
+    terms: Vec<(usize, Source)>,
+}
+
+impl Terms {
+    fn weights(&self, normal: DVec3, albedo: DVec3, out: &mut [f64]) {
+        let smits = (self.reflectance == Reflectance::Smits).then(|| smits_weights(albedo));
+        for (w, (j, source)) in out.iter_mut().zip(&self.terms) {
+            let r = smits.map_or(1.0, |s| s[*j]);
+            *w = match *source {
+                Source::Light {
+                    direction,
+                    intensity,
+                } => intensity * lambert(normal, direction) * r,
+                Source::Ambient(a) => a * r,
+                Source::Emission => 1.0,
+            };
+        }
+    }
+}
+
+/// Betts' five bands at a surface point.
+#[derive(Debug, Clone)]
+struct BandTerms {
+    emission: [f64; 5],
+    /// Uniform reflectance bands, or `None` for per-point albedo.
+    reflect: Option<[f64; 5]>,
+    ambient: f64,
+    /// Per light: rest-frame direction, intensity, rest-frame irradiance bands.
+    lights: Vec<(DVec3, f64, [f64; 5])>,
+}
+
+impl BandTerms {
+    fn emitted(&self, normal: DVec3, albedo: DVec3) -> [f64; 5] {
+        let reflect = self.reflect.unwrap_or_else(|| albedo_bands(albedo));
+        let mut e = self.emission;
+        for (i, value) in e.iter_mut().enumerate() {
+            let mut irradiance = self.ambient;
+            for (dir, intensity, lb) in &self.lights {
+                irradiance += intensity * lambert(normal, *dir) * lb[i];
+            }
+            *value += reflect[i] * irradiance;
+        }
+        e
+    }
+}
+
 #[derive(Debug, Clone)]
 enum Model {
-    /// Colour independent of the frame.
-    Constant,
     /// Σ_b weights[v·k + b] · table_b(D_c), the k basis tables interleaved sample by sample
     /// and already turned into exposed linear sRGB (the colour transform is linear), so a vertex
     /// reads one contiguous run of the table.
@@ -193,15 +263,21 @@ enum Model {
         k: usize,
         table: Vec<DVec3>,
         weights: Vec<f64>,
+        terms: Terms,
     },
     /// Five emitted bands per vertex.
-    Bands { emitted: Vec<[f64; 5]> },
+    Bands {
+        emitted: Vec<[f64; 5]>,
+        terms: BandTerms,
+    },
 }
 
 /// The per-object colour plan: built once, evaluated per frame from each vertex's D.
 #[derive(Debug, Clone)]
 pub struct ColourPlan {
     model: Model,
+    /// Colours cannot change between frames (no Doppler colour, no searchlight).
+    constant: bool,
     law: Law,
     compress: f64,
     /// Per-channel factor on linear sRGB: exposure × white balance.
@@ -298,15 +374,13 @@ impl ColourPlan {
         plan.exposure = exposure;
         plan.compress = colour.shift_compress;
         plan.rest = (0..n).map(|v| plan.shifted(v, 1.0)).collect();
-        if !varies {
-            plan.model = Model::Constant;
-        }
+        plan.constant = !varies;
         plan
     }
 
     /// True when colours cannot change between frames (no Doppler colour, no searchlight).
     pub fn is_constant(&self) -> bool {
-        matches!(self.model, Model::Constant)
+        self.constant
     }
 
     /// The colour of every vertex at D = 1.
@@ -318,46 +392,82 @@ impl ColourPlan {
     #[inline]
     fn shifted(&self, v: usize, dc: f64) -> DVec3 {
         match &self.model {
-            Model::Constant => self.rest[v],
-            Model::Spectral { k, table, weights } => {
-                let Some((i, t)) = DopplerTable::locate(dc) else {
-                    return DVec3::ZERO;
-                };
-                let k = *k;
-                let w = &weights[v * k..(v + 1) * k];
-                let (lo, hi) = (&table[i * k..(i + 1) * k], &table[(i + 1) * k..(i + 2) * k]);
-                let mut rgb = DVec3::ZERO;
-                for b in 0..k {
-                    rgb += w[b] * (lo[b] + (hi[b] - lo[b]) * t);
-                }
-                rgb
+            Model::Spectral { k, weights, .. } => {
+                self.spectral_shifted(&weights[v * k..(v + 1) * k], dc)
             }
-            Model::Bands { emitted } => {
-                let e = &emitted[v];
-                let rgb = [1, 2, 3].map(|c| band_value(e, BAND_FREQUENCIES_THZ[c] / dc));
-                DVec3::from_array(rgb) * self.exposure
-            }
+            Model::Bands { emitted, .. } => self.bands_shifted(&emitted[v], dc),
         }
+    }
+
+    #[inline]
+    fn spectral_shifted(&self, w: &[f64], dc: f64) -> DVec3 {
+        let Model::Spectral { k, table, .. } = &self.model else {
+            unreachable!("spectral model")
+        };
+        let Some((i, t)) = DopplerTable::locate(dc) else {
+            return DVec3::ZERO;
+        };
+        let k = *k;
+        let (lo, hi) = (&table[i * k..(i + 1) * k], &table[(i + 1) * k..(i + 2) * k]);
+        let mut rgb = DVec3::ZERO;
+        for b in 0..k {
+            rgb += w[b] * (lo[b] + (hi[b] - lo[b]) * t);
+        }
+        rgb
+    }
+
+    fn bands_shifted(&self, e: &[f64; 5], dc: f64) -> DVec3 {
+        let rgb = [1, 2, 3].map(|c| band_value(e, BAND_FREQUENCIES_THZ[c] / dc));
+        DVec3::from_array(rgb) * self.exposure
     }
 
     /// The observed colour of vertex `v` seen with Doppler factor `d`: unclamped linear sRGB.
     #[inline]
     pub fn observed(&self, v: usize, d: f64) -> DVec3 {
-        if self.is_constant() {
+        if self.constant {
             return self.rest[v];
         }
+        self.apply_law(self.rest[v], d, |dc| self.shifted(v, dc))
+    }
+
+    /// The observed colour of any surface point of the object, given its rest-frame unit normal
+    /// and (for objects coloured per vertex) its RGB albedo, seen with Doppler factor `d`: the
+    /// same model as [`ColourPlan::observed`], evaluated where no vertex is (the reference ray
+    /// tracer's hit points). A plan built for points has every light's basis, whichever way
+    /// the mesh's vertices face.
+    pub fn observed_at(&self, normal: DVec3, albedo: DVec3, d: f64) -> DVec3 {
+        let at = |dc: f64| match &self.model {
+            Model::Spectral { k, terms, .. } => {
+                let mut w = [0.0; 64];
+                assert!(*k <= w.len(), "at most 64 basis spectra per object");
+                terms.weights(normal, albedo, &mut w[..*k]);
+                self.spectral_shifted(&w[..*k], dc)
+            }
+            Model::Bands { terms, .. } => self.bands_shifted(&terms.emitted(normal, albedo), dc),
+        };
+        let rest = at(1.0);
+        if self.constant {
+            return rest;
+        }
+        self.apply_law(rest, d, at)
+    }
+
+    /// Colour Doppler factor, then the law: `rest` is the colour at D = 1, `shifted(dc)` the
+    /// spectrum shifted by D_c without any power of D.
+    #[inline]
+    fn apply_law(&self, rest: DVec3, d: f64, shifted: impl Fn(f64) -> DVec3) -> DVec3 {
         let dc = if self.compress == 1.0 {
             d
         } else {
             d.powf(1.0 / self.compress)
         };
         let c = match self.law {
-            Law::Brightness => self.rest[v] * (dc * dc) * (dc * dc),
+            Law::Brightness => rest * (dc * dc) * (dc * dc),
             Law::Shift { power } => {
                 if dc == 1.0 {
-                    self.rest[v] * dc.powi(power)
+                    rest * dc.powi(power)
                 } else {
-                    self.shifted(v, dc) * dc.powi(power)
+                    shifted(dc) * dc.powi(power)
                 }
             }
         };
@@ -369,6 +479,18 @@ impl ColourPlan {
     }
 }
 
+/// Per vertex: normal and albedo (the object's, or the vertex's own).
+fn vertex_points<'a>(surface: &'a SurfaceInput<'_>) -> impl Iterator<Item = (DVec3, DVec3)> + 'a {
+    let uniform = surface.albedo.unwrap_or(crate::frame::DEFAULT_ALBEDO);
+    surface.normals.iter().enumerate().map(move |(v, n)| {
+        let a = match (surface.bands, surface.albedo, surface.vertex_albedo) {
+            (None, None, Some(c)) => c[v],
+            _ => uniform,
+        };
+        (*n, a)
+    })
+}
+
 fn spectral(
     surface: &SurfaceInput<'_>,
     lighting: &Lighting,
@@ -377,59 +499,70 @@ fn spectral(
     n: usize,
     exposure: DVec3,
 ) -> ColourPlan {
-    // Reflectance bases and per-vertex weights of each.
-    let (reflectances, reflect_weights): (Vec<Spectrum>, Vec<Vec<f64>>) =
+    // Reflectance bases: one uniform reflectance, or Smits' seven for per-vertex albedo.
+    let (reflectances, reflectance): (Vec<Spectrum>, Reflectance) =
         match (surface.bands, surface.albedo, surface.vertex_albedo) {
-            (Some(b), _, _) => (vec![bands_reflectance(&b)], vec![vec![1.0]; n]),
+            (Some(b), _, _) => (vec![bands_reflectance(&b)], Reflectance::Uniform),
             (None, Some(a), _) => (
                 vec![crate::spectrum::uplift_reflectance(a)],
-                vec![vec![1.0]; n],
+                Reflectance::Uniform,
             ),
-            (None, None, Some(colors)) => (
+            (None, None, Some(_)) => (
                 (0..7).map(|j| smits_basis(j).clone()).collect(),
-                colors.iter().map(|c| smits_weights(*c).to_vec()).collect(),
+                Reflectance::Smits,
             ),
             (None, None, None) => (
                 vec![crate::spectrum::uplift_reflectance(
                     crate::frame::DEFAULT_ALBEDO,
                 )],
-                vec![vec![1.0]; n],
+                Reflectance::Uniform,
             ),
         };
-    let mut bases: Vec<Spectrum> = Vec::new();
-    let mut columns: Vec<Vec<f64>> = Vec::new();
+    let mut candidates: Vec<(Spectrum, (usize, Source))> = Vec::new();
     for (j, rho) in reflectances.iter().enumerate() {
         for (dir, s, spec, _) in &lit.lights {
-            let w: Vec<f64> = (0..n)
-                .map(|v| spec.intensity * lambert(surface.normals[v], *dir) * reflect_weights[v][j])
-                .collect();
-            if w.iter().any(|x| *x != 0.0) {
-                bases.push(rho.times(s));
-                columns.push(w);
-            }
+            let source = Source::Light {
+                direction: *dir,
+                intensity: spec.intensity,
+            };
+            candidates.push((rho.times(s), (j, source)));
         }
         if lighting.ambient > 0.0 {
-            let w: Vec<f64> = (0..n)
-                .map(|v| lighting.ambient * reflect_weights[v][j])
-                .collect();
-            if w.iter().any(|x| *x != 0.0) {
-                bases.push(rho.times(ambient_spectrum()));
-                columns.push(w);
-            }
+            candidates.push((
+                rho.times(ambient_spectrum()),
+                (j, Source::Ambient(lighting.ambient)),
+            ));
         }
     }
     if let Some(e) = surface.emission {
         if e.radiance > 0.0 {
-            bases.push(emission_spectrum(e));
-            columns.push(vec![1.0; n]);
+            candidates.push((emission_spectrum(e), (0, Source::Emission)));
         }
     }
+    // A mesh keeps only the bases some vertex uses; a plan for points (no vertices) keeps all.
+    let all = Terms {
+        reflectance,
+        terms: candidates.iter().map(|(_, t)| *t).collect(),
+    };
+    let mut column = vec![0.0; candidates.len()];
+    let mut used = vec![n == 0; candidates.len()];
+    for (normal, albedo) in vertex_points(surface) {
+        all.weights(normal, albedo, &mut column);
+        for (u, w) in used.iter_mut().zip(&column) {
+            *u |= *w != 0.0;
+        }
+    }
+    let (bases, terms): (Vec<Spectrum>, Vec<(usize, Source)>) = candidates
+        .into_iter()
+        .zip(&used)
+        .filter(|(_, u)| **u)
+        .map(|(c, _)| c)
+        .unzip();
+    let terms = Terms { reflectance, terms };
     let k = bases.len();
     let mut weights = vec![0.0; n * k];
-    for (b, col) in columns.iter().enumerate() {
-        for v in 0..n {
-            weights[v * k + b] = col[v];
-        }
+    for (v, (normal, albedo)) in vertex_points(surface).enumerate() {
+        terms.weights(normal, albedo, &mut weights[v * k..(v + 1) * k]);
     }
     let tables: Vec<Arc<DopplerTable>> = bases.into_iter().map(|s| cache.get(s)).collect();
     let samples = DopplerTable::SAMPLES;
@@ -440,7 +573,13 @@ fn spectral(
         }
     }
     ColourPlan {
-        model: Model::Spectral { k, table, weights },
+        model: Model::Spectral {
+            k,
+            table,
+            weights,
+            terms,
+        },
+        constant: false,
         law: Law::Shift { power: 5 },
         compress: 1.0,
         exposure: DVec3::ONE,
@@ -469,7 +608,7 @@ fn light_bands(spec: &LightSpec, doppler: f64) -> [f64; 5] {
     BAND_FREQUENCIES_THZ.map(|f| doppler * per_frequency(wavelength_nm(f) * doppler) / green)
 }
 
-fn bands(surface: &SurfaceInput<'_>, lighting: &Lighting, lit: &Lit, n: usize) -> ColourPlan {
+fn bands(surface: &SurfaceInput<'_>, lighting: &Lighting, lit: &Lit, _n: usize) -> ColourPlan {
     let emission: [f64; 5] = match surface.emission {
         Some(e) => {
             let unit = planck(wavelength_nm(BAND_FREQUENCIES_THZ[2]), 6504.0)
@@ -481,32 +620,27 @@ fn bands(surface: &SurfaceInput<'_>, lighting: &Lighting, lit: &Lit, n: usize) -
         }
         None => [0.0; 5],
     };
-    let light_bands: Vec<[f64; 5]> = lit
-        .lights
-        .iter()
-        .map(|(_, _, spec, d)| light_bands(spec, *d))
-        .collect();
-    let emitted = (0..n)
-        .map(|v| {
-            let reflect = match (surface.bands, surface.albedo, surface.vertex_albedo) {
-                (Some(b), _, _) => b,
-                (None, Some(a), _) => albedo_bands(a),
-                (None, None, Some(c)) => albedo_bands(c[v]),
-                (None, None, None) => albedo_bands(crate::frame::DEFAULT_ALBEDO),
-            };
-            let mut e = emission;
-            for (i, value) in e.iter_mut().enumerate() {
-                let mut irradiance = lighting.ambient;
-                for ((dir, _, spec, _), lb) in lit.lights.iter().zip(&light_bands) {
-                    irradiance += spec.intensity * lambert(surface.normals[v], *dir) * lb[i];
-                }
-                *value += reflect[i] * irradiance;
-            }
-            e
-        })
+    let terms = BandTerms {
+        emission,
+        reflect: match (surface.bands, surface.albedo, surface.vertex_albedo) {
+            (Some(b), _, _) => Some(b),
+            (None, Some(a), _) => Some(albedo_bands(a)),
+            (None, None, Some(_)) => None,
+            (None, None, None) => Some(albedo_bands(crate::frame::DEFAULT_ALBEDO)),
+        },
+        ambient: lighting.ambient,
+        lights: lit
+            .lights
+            .iter()
+            .map(|(dir, _, spec, d)| (*dir, spec.intensity, light_bands(spec, *d)))
+            .collect(),
+    };
+    let emitted = vertex_points(surface)
+        .map(|(normal, albedo)| terms.emitted(normal, albedo))
         .collect();
     ColourPlan {
-        model: Model::Bands { emitted },
+        model: Model::Bands { emitted, terms },
+        constant: false,
         law: Law::Shift { power: 3 },
         compress: 1.0,
         exposure: DVec3::ONE,
