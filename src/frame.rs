@@ -73,6 +73,8 @@ pub struct ObjectPlan {
     origin: DVec3,
     /// Rest-frame offsets from the origin (after scale and rotation).
     rest: Vec<DVec3>,
+    /// Rest-frame unit normals per vertex.
+    rest_normals: Vec<DVec3>,
     /// Direction of motion and the contraction 1 − 1/γ applied along it (0 without contraction).
     contraction_axis: (DVec3, f64),
     /// World-frame offsets from the origin at fixed world time (contracted if contraction runs).
@@ -109,6 +111,16 @@ impl ObjectPlan {
     /// Rest-frame vertex positions relative to the object origin, after scale and rotation.
     pub fn rest_positions(&self) -> &[DVec3] {
         &self.rest
+    }
+
+    /// Rest-frame unit normals per vertex (what the colour plan shades with).
+    pub fn rest_normals(&self) -> &[DVec3] {
+        &self.rest_normals
+    }
+
+    /// Position of the object's origin at world time 0 (internal units).
+    pub fn origin(&self) -> DVec3 {
+        self.origin
     }
 
     /// The colour plan.
@@ -356,6 +368,11 @@ impl Plan {
     /// The rest-frame meshes the plan was made from, one per object.
     pub fn meshes(&self) -> Vec<Mesh> {
         self.meshes.clone()
+    }
+
+    /// The mesh object `i` was made from (before scale and rotation).
+    pub fn mesh(&self, i: usize) -> &Mesh {
+        &self.meshes[i]
     }
 
     /// The observation event of observer proper time `tau` (scene units), internal units.
@@ -639,6 +656,55 @@ fn reuse<T: Clone + Default>(buffer: &mut Arc<Vec<T>>, n: usize) -> &mut Vec<T> 
     v
 }
 
+/// The colour plan's inputs for an object: its own albedo, bands or emission, else the mesh's
+/// per-vertex colours, else [`DEFAULT_ALBEDO`].
+fn surface_input<'a>(spec: &ObjectSpec, mesh: &'a Mesh, normals: &'a [DVec3]) -> SurfaceInput<'a> {
+    let uniform = spec.albedo.is_some() || spec.bands.is_some() || mesh.colors.is_none();
+    SurfaceInput {
+        normals,
+        albedo: if uniform && spec.bands.is_none() {
+            Some(spec.albedo.unwrap_or(DEFAULT_ALBEDO))
+        } else {
+            None
+        },
+        bands: spec.bands,
+        vertex_albedo: if uniform {
+            None
+        } else {
+            mesh.colors.as_deref()
+        },
+        emission: spec.emission,
+        beta: spec.beta,
+    }
+}
+
+impl Plan {
+    /// A colour plan of object `i` for arbitrary surface points
+    /// ([`ColourPlan::observed_at`]): the same model as the object's own plan, with every basis
+    /// spectrum kept whichever way its vertices face.
+    pub fn point_colour_plan(&self, i: usize) -> ColourPlan {
+        let spec = &self.scene.objects[i];
+        let mut surface = surface_input(spec, &self.meshes[i], &[]);
+        if surface.vertex_albedo.is_some() {
+            surface.vertex_albedo = Some(&[]);
+        }
+        ColourPlan::new(
+            &surface,
+            &self.scene.lighting,
+            &self.scene.colour,
+            &self.scene.effects,
+            &mut TableCache::default(),
+        )
+    }
+
+    /// Whether object `i` takes its albedo from its mesh's per-vertex colours.
+    pub fn colours_per_vertex(&self, i: usize) -> bool {
+        surface_input(&self.scene.objects[i], &self.meshes[i], &[])
+            .vertex_albedo
+            .is_some()
+    }
+}
+
 fn plan_object(
     spec: &ObjectSpec,
     mesh: Mesh,
@@ -677,23 +743,7 @@ fn plan_object(
                 .unwrap_or(DVec3::Y)
         })
         .collect();
-    let uniform = spec.albedo.is_some() || spec.bands.is_some() || mesh.colors.is_none();
-    let surface = SurfaceInput {
-        normals: &normals,
-        albedo: if uniform && spec.bands.is_none() {
-            Some(spec.albedo.unwrap_or(DEFAULT_ALBEDO))
-        } else {
-            None
-        },
-        bands: spec.bands,
-        vertex_albedo: if uniform {
-            None
-        } else {
-            mesh.colors.as_deref()
-        },
-        emission: spec.emission,
-        beta,
-    };
+    let surface = surface_input(spec, &mesh, &normals);
     let colour = ColourPlan::new(&surface, &scene.lighting, &scene.colour, effects, cache);
     let constant = colour.is_constant().then(|| {
         let rgb = colour.rest_colors().to_vec();
@@ -712,6 +762,7 @@ fn plan_object(
         },
         origin: spec.position,
         rest,
+        rest_normals: normals,
         contraction_axis: (dir, if contraction { 1.0 - 1.0 / gamma } else { 0.0 }),
         offsets,
         clock_offsets,

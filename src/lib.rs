@@ -40,6 +40,7 @@ pub mod scene;
 pub mod shading;
 pub mod spectrum;
 pub mod subdivision;
+pub mod trace;
 
 pub use frame::{Frame, ObjectFrame, Plan};
 pub use kinematics::{Beta, Boost, Event};

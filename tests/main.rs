@@ -11,3 +11,4 @@ mod preview;
 mod pyvista;
 mod scene_errors;
 mod subdivision;
+mod trace;

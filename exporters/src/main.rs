@@ -5,7 +5,7 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use relexport_exporters::export::{export, load_scene, parse_frame_range, LoadedScene};
 use relexport_exporters::preview::{save, PreviewOptions};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -96,6 +96,44 @@ enum Command {
         /// the pixel), for compositing and for the golden-image tests.
         #[arg(long, value_name = "FILE", conflicts_with = "frames")]
         coverage: Option<PathBuf>,
+        /// Worker threads. Default: one per core.
+        #[arg(long, value_name = "N")]
+        jobs: Option<usize>,
+        /// No progress bar and no summary.
+        #[arg(short, long)]
+        quiet: bool,
+    },
+    /// Render a frame with the exact reference ray tracer (per-pixel light cones, exact D).
+    ///
+    /// The ground truth the mesh pipeline approximates: every sample's backward light ray is
+    /// carried into each object's rest frame and intersected there; colour comes from the same
+    /// spectral model with the exact Doppler factor. `--compare` also rasterizes the frame with
+    /// the mesh pipeline at the same size and prints how the two differ.
+    Trace {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Output image: .png (8-bit sRGB) or .exr (linear float).
+        #[arg(short, long, value_name = "FILE")]
+        output: PathBuf,
+        /// The frame to render.
+        #[arg(long, value_name = "K", default_value_t = 0)]
+        frame: u32,
+        /// Image size WxH instead of the scene's resolution (same field of view).
+        #[arg(long, value_name = "WxH")]
+        size: Option<String>,
+        /// N×N samples per pixel on a regular grid (1: the pixel centre).
+        #[arg(long, value_name = "N", default_value_t = 2)]
+        samples: u32,
+        /// Builtin spheres and cubes as exact surfaces instead of their triangle meshes.
+        #[arg(long)]
+        analytic: bool,
+        /// Multiplies radiance before display encoding (PNG).
+        #[arg(long, default_value_t = 1.0)]
+        exposure: f64,
+        /// Also rasterize the frame (mesh pipeline, same size) and print the silhouette mismatch
+        /// and colour error against the trace.
+        #[arg(long)]
+        compare: bool,
         /// Worker threads. Default: one per core.
         #[arg(long, value_name = "N")]
         jobs: Option<usize>,
@@ -301,8 +339,112 @@ fn preview(
     Ok(())
 }
 
+#[allow(clippy::too_many_arguments)]
+fn trace(
+    scene: &Path,
+    output: &Path,
+    frame: u32,
+    size: Option<String>,
+    samples: u32,
+    analytic: bool,
+    exposure: f64,
+    compare: bool,
+    quiet: bool,
+) -> anyhow::Result<()> {
+    let size = size.as_deref().map(parse_size).transpose()?;
+    if !(exposure.is_finite() && exposure > 0.0) {
+        anyhow::bail!("--exposure must be a positive number, got {exposure}");
+    }
+    if samples == 0 || samples > 64 {
+        anyhow::bail!("--samples {samples}: must be in 1..=64 (N×N samples per pixel)");
+    }
+    if !output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png") || e.eq_ignore_ascii_case("exr"))
+    {
+        anyhow::bail!(
+            "-o {}: the output must be a .png or .exr file",
+            output.display()
+        );
+    }
+    let loaded = load_scene(scene)?;
+    warn_all(&loaded);
+    let plan = &loaded.plan;
+    let total = plan.scene.time.frames;
+    if frame >= total {
+        anyhow::bail!("--frame {frame}: the scene has frames 0..{}", total - 1);
+    }
+    let options = relexport::trace::TraceOptions {
+        samples,
+        size,
+        geometry: if analytic {
+            relexport::trace::Geometry::Analytic
+        } else {
+            relexport::trace::Geometry::Mesh
+        },
+    };
+    let tracer = relexport::trace::Tracer::new(plan, &options)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", scene.display()))?;
+    let camera = *tracer.camera();
+    let bar = progress(quiet, u64::from(camera.height), "rows");
+    let start = std::time::Instant::now();
+    let traced = tracer.trace(frame, &|| bar.inc(1));
+    let seconds = start.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    relexport_exporters::preview::save(output, &traced.to_image(), exposure)?;
+    if !quiet {
+        let covered = traced.coverage.iter().filter(|&&c| c >= 0.5).count();
+        eprintln!(
+            "wrote {} (frame {frame}, {}×{}, {}×{} samples per pixel, {covered} pixels covered, {seconds:.2} s)",
+            output.display(),
+            camera.width,
+            camera.height,
+            samples,
+            samples
+        );
+    }
+    if compare {
+        let raster = relexport_exporters::preview::render(
+            plan,
+            None,
+            frame,
+            &PreviewOptions {
+                size: Some([camera.width, camera.height]),
+                ..Default::default()
+            },
+        );
+        let a = relexport::trace::agreement(&traced, &raster);
+        println!(
+            "mesh pipeline vs trace, frame {frame}: coverage mismatch {:.3} % of {} object pixels; \
+             relative luminance error over {} interior pixels: mean {:.3} %, 99th percentile {:.3} %",
+            100.0 * a.coverage_mismatch,
+            a.object_pixels,
+            a.compared_pixels,
+            100.0 * a.luminance_error_mean,
+            100.0 * a.luminance_error_p99
+        );
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Trace {
+            scene,
+            output,
+            frame,
+            size,
+            samples,
+            analytic,
+            exposure,
+            compare,
+            jobs,
+            quiet,
+        } => pool(jobs)?.install(|| {
+            trace(
+                &scene, &output, frame, size, samples, analytic, exposure, compare, quiet,
+            )
+        }),
         Command::Bench {
             sections,
             repeats,

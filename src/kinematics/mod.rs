@@ -142,6 +142,28 @@ impl Beta {
     }
 }
 
+/// A light ray traced backwards, seen from another frame: a photon that arrives travelling along
+/// −n̂ with energy 1 in frame F (so the backward ray leaves along n̂) has, in the frame F′ moving
+/// with β relative to F, the energy γ(1 + β·n̂) and arrives along −û with
+///
+/// û = (n̂⊥/γ + β̂ (β̂·n̂ + |β|)) / (1 + β·n̂)
+///
+/// (the aberration of light, e.g. Rindler, *Relativity: Special, General and Cosmological*,
+/// 2nd ed., §4.3). Returns (û, γ(1 + β·n̂)). Both brackets are computed without cancellation,
+/// 1 + β·n̂ by [`Beta::one_plus_dot_unit`] and β̂·n̂ + |β| as |β̂ + n̂|²/2 − (1 − |β|), so the
+/// result stays accurate for n̂ ≈ −β̂ and |β| → 1.
+pub fn aberrate_backward(n: DVec3, beta: Beta) -> (DVec3, f64) {
+    if beta.is_zero() {
+        return (n, 1.0);
+    }
+    let b = beta.direction();
+    let one_plus = beta.one_plus_dot_unit(n);
+    let parallel = 0.5 * (b + n).length_squared() - beta.one_minus_speed();
+    let perpendicular = n - b * b.dot(n);
+    let u = (perpendicular / beta.lorentz_factor() + b * parallel) / one_plus;
+    (u.normalize(), beta.lorentz_factor() * one_plus)
+}
+
 /// A spacetime event `(t, x)` in units with c = 1.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Event {
@@ -349,6 +371,34 @@ mod tests {
             Beta::new(DVec3::new(f64::NAN, 0.0, 0.0)),
             Err(BetaError::NotFinite(_))
         ));
+    }
+
+    #[test]
+    fn aberration_agrees_with_boosting_the_photon() {
+        // The photon arriving along −n with energy 1 is the 4-vector (1, −n); boost it.
+        for (b, n) in [
+            (DVec3::new(0.6, 0.0, 0.0), DVec3::new(0.0, 0.0, -1.0)),
+            (DVec3::new(0.3, -0.5, 0.7), DVec3::new(0.48, 0.6, 0.64)),
+            (DVec3::new(-0.9, 0.1, 0.0), DVec3::new(-1.0, 0.0, 0.0)),
+        ] {
+            let beta = Beta::new(b).unwrap();
+            let p = Boost::new(beta).apply(Event::new(1.0, -n));
+            let (u, energy) = aberrate_backward(n, beta);
+            assert!((energy - p.t).abs() < 1e-12, "{energy} vs {}", p.t);
+            assert!((u + p.x / p.t).length() < 1e-12);
+        }
+        // Head-on at |β| = 1 − 1e-12: energy γ(1 − |β|) = √((1 − |β|)/(1 + |β|)) to full precision
+        // (1 − |β| of the f64 speed, which is exact by Sterbenz' lemma).
+        let speed = 1.0 - 1e-12;
+        let e = 1.0 - speed;
+        let beta = Beta::new(DVec3::new(speed, 0.0, 0.0)).unwrap();
+        let (u, energy) = aberrate_backward(DVec3::new(-1.0, 0.0, 0.0), beta);
+        let expected = (e / (2.0 - e)).sqrt();
+        assert!(
+            (energy / expected - 1.0).abs() < 1e-9,
+            "{energy} vs {expected}"
+        );
+        assert!((u - DVec3::new(-1.0, 0.0, 0.0)).length() < 1e-12);
     }
 
     #[test]

@@ -1,0 +1,570 @@
+//! The exact reference: a special-relativistic ray tracer on the same scenes and colour model.
+//!
+//! Per pixel sample, the observer's backward null ray leaves the observation event E_o along
+//! the observer-frame direction n̂ through the sample: the events E_o + λ(−1, n̂), λ ≥ 0 the
+//! light travel time in the observer frame. For each object the ray is carried into the
+//! object's rest frame, where the object is static: E_o with the full boost
+//! ([`crate::kinematics::Boost`]) and the direction by aberration
+//! ([`crate::kinematics::aberrate_backward`], first into the world frame, then into the rest
+//! frame), which also gives the photon's rest-frame energy a = γ_o(1 − β_o·n̂) · γ(1 + β·n̂_w)
+//! relative to its observed energy 1. There the ray is the straight line x′₀ + s û, emitted at
+//! rest-frame time t′₀ − s, and meets the rest-frame mesh (through a BVH, [`bvh`]) or the exact
+//! builtin sphere or cube at rest distance s, i.e. at λ = s/a. The object seen is the one with
+//! the smallest λ — the most recent emission on the past light cone. Its colour is the object's
+//! colour model ([`crate::shading::ColourPlan::observed_at`]) at the hit point — rest-frame
+//! normal and albedo interpolated from the mesh's vertices (or the exact surface normal) —
+//! seen with the exact per-sample Doppler factor D = 1/a.
+//!
+//! This is the model of Hsiung & Dunn ("Visualizing relativistic effects in spacetime",
+//! Supercomputing '89) and of later relativistic ray tracers (rela-tracer, Backlight), here
+//! exactly for relexport's scenes: inertial objects, a moving observer, infinitely distant
+//! lights shaded in each rest frame. Not modelled yet: accelerated world lines, shadows and
+//! inter-reflection (the mesh pipeline has none either), and the `contraction = false` /
+//! `light_delay = false` teaching switches (a tracer of the real light cone has no such
+//! switches; [`Tracer::new`] refuses such scenes).
+
+pub mod bvh;
+
+use crate::camera::Camera;
+use crate::kinematics::{aberrate_backward, Beta, Boost, Event};
+use crate::mesh::Builtin;
+use crate::raster::Image;
+use crate::scene::MeshSource;
+use crate::shading::ColourPlan;
+use crate::Plan;
+use bvh::Bvh;
+use glam::{DMat3, DVec2, DVec3};
+use rayon::prelude::*;
+
+/// How objects' surfaces are intersected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Geometry {
+    /// The rest-frame triangle mesh, through a BVH: the same surface the mesh pipeline draws.
+    Mesh,
+    /// Builtin spheres and cubes as the exact surfaces they approximate (other meshes as
+    /// triangles).
+    Analytic,
+}
+
+/// Options of [`Tracer`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TraceOptions {
+    /// Samples per pixel along each axis, on a regular grid inside the pixel (1: the pixel
+    /// centre, as the preview rasterizer samples). Default value: 2 (4 samples per pixel).
+    pub samples: u32,
+    /// Image size, or `None` for the scene's resolution (same field of view).
+    /// Default value: `None`.
+    pub size: Option<[u32; 2]>,
+    /// Surfaces. Default value: [`Geometry::Mesh`].
+    pub geometry: Geometry,
+}
+
+impl TraceOptions {
+    /// The defaults.
+    pub const DEFAULT: TraceOptions = TraceOptions {
+        samples: 2,
+        size: None,
+        geometry: Geometry::Mesh,
+    };
+}
+
+impl Default for TraceOptions {
+    fn default() -> Self {
+        TraceOptions::DEFAULT
+    }
+}
+
+/// Why a scene cannot be traced.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum TraceError {
+    /// An effect the tracer cannot switch off is off.
+    Unsupported(&'static str),
+    /// `samples` is 0.
+    NoSamples,
+}
+
+impl std::fmt::Display for TraceError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TraceError::Unsupported(what) => write!(
+                f,
+                "the reference tracer follows real light cones and cannot trace with {what}"
+            ),
+            TraceError::NoSamples => write!(f, "at least one sample per pixel is needed"),
+        }
+    }
+}
+
+impl std::error::Error for TraceError {}
+
+/// What a ray sees.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hit {
+    /// Index of the object.
+    pub object: usize,
+    /// Light travel time in the observer frame (internal units), = distance of the apparent
+    /// position from the observer.
+    pub light_time: f64,
+    /// Doppler factor D = ν_obs/ν_emit.
+    pub doppler: f64,
+    /// Rest-frame time of emission (the object's clock, internal units).
+    pub clock: f64,
+    /// The hit point in the object's rest frame, relative to its origin.
+    pub rest_point: DVec3,
+    /// The rest-frame unit normal used for shading.
+    pub normal: DVec3,
+    /// Observed colour: unclamped linear sRGB.
+    pub color: DVec3,
+}
+
+/// A traced image: linear HDR colour, the fraction of samples that hit an object, and the mean
+/// Doppler factor of the samples that did (0 where none did).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TraceImage {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Linear HDR RGB per pixel (mean over samples; background black), row-major from the top.
+    pub color: Vec<[f32; 3]>,
+    /// Fraction of the pixel's samples that hit an object.
+    pub coverage: Vec<f32>,
+    /// Mean D over the samples that hit.
+    pub doppler: Vec<f32>,
+}
+
+impl TraceImage {
+    /// As a raster [`Image`] (coverage 1 where at least half the samples hit), for the image
+    /// encoders.
+    pub fn to_image(&self) -> Image {
+        Image {
+            width: self.width,
+            height: self.height,
+            color: self.color.clone(),
+            coverage: self.coverage.iter().map(|&c| u32::from(c >= 0.5)).collect(),
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+enum Surface {
+    Mesh(Bvh),
+    /// A builtin in its own coordinates ([-1, 1]³), with the scale-then-rotate map into the rest
+    /// frame.
+    Exact {
+        shape: Builtin,
+        scale: DVec3,
+        rotation: DMat3,
+    },
+}
+
+#[derive(Debug, Clone)]
+struct TraceObject {
+    beta: Beta,
+    boost: Boost,
+    origin: DVec3,
+    surface: Surface,
+    triangles: Vec<[u32; 3]>,
+    normals: Vec<DVec3>,
+    albedo: Option<Vec<DVec3>>,
+    colour: ColourPlan,
+}
+
+/// The reference tracer of one scene (built once; any frame can then be traced).
+#[derive(Debug, Clone)]
+pub struct Tracer<'a> {
+    plan: &'a Plan,
+    camera: Camera,
+    samples: u32,
+    observer_beta: Beta,
+    objects: Vec<TraceObject>,
+}
+
+impl<'a> Tracer<'a> {
+    /// Prepares the scene of `plan`: per object its rest-frame surface (BVH or exact shape) and
+    /// its colour model for arbitrary points.
+    ///
+    /// # Errors
+    /// [`TraceError::Unsupported`] when `contraction` or `light_delay` is off;
+    /// [`TraceError::NoSamples`] for `samples = 0`.
+    pub fn new(plan: &'a Plan, options: &TraceOptions) -> Result<Tracer<'a>, TraceError> {
+        let effects = &plan.scene.effects;
+        if !effects.contraction {
+            return Err(TraceError::Unsupported("contraction = false"));
+        }
+        if !effects.light_delay {
+            return Err(TraceError::Unsupported("light_delay = false"));
+        }
+        if options.samples == 0 {
+            return Err(TraceError::NoSamples);
+        }
+        let mut camera = Camera::from_observer(&plan.scene.observer);
+        if let Some([w, h]) = options.size {
+            camera = camera.with_size(w, h);
+        }
+        let objects = plan
+            .objects
+            .iter()
+            .enumerate()
+            .map(|(i, obj)| {
+                let spec = &plan.scene.objects[i];
+                let exact = match (&spec.mesh, options.geometry) {
+                    (
+                        MeshSource::Builtin {
+                            shape: shape @ (Builtin::Sphere | Builtin::Cube),
+                            ..
+                        },
+                        Geometry::Analytic,
+                    ) => Some(*shape),
+                    _ => None,
+                };
+                let surface = match exact {
+                    Some(shape) => Surface::Exact {
+                        shape,
+                        scale: spec.scale,
+                        rotation: crate::frame::euler_xyz_deg(spec.rotation_deg),
+                    },
+                    None => Surface::Mesh(Bvh::new(obj.rest_positions(), obj.triangles())),
+                };
+                TraceObject {
+                    beta: obj.beta,
+                    boost: Boost::new(obj.beta),
+                    origin: obj.origin(),
+                    surface,
+                    triangles: obj.triangles().to_vec(),
+                    normals: obj.rest_normals().to_vec(),
+                    albedo: plan
+                        .colours_per_vertex(i)
+                        .then(|| plan.mesh(i).colors.clone().unwrap_or_default()),
+                    colour: plan.point_colour_plan(i),
+                }
+            })
+            .collect();
+        Ok(Tracer {
+            plan,
+            camera,
+            samples: options.samples,
+            observer_beta: plan.scene.observer.beta,
+            objects,
+        })
+    }
+
+    /// The camera the tracer renders with.
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    /// The observer-frame unit direction through image point `p` (pixels, top-left origin).
+    pub fn direction(&self, p: DVec2) -> DVec3 {
+        let c = &self.camera;
+        let f = 1.0 / (c.fov_y / 2.0).tan();
+        let aspect = f64::from(c.width) / f64::from(c.height);
+        let x = (2.0 * p.x / f64::from(c.width) - 1.0) * aspect / f;
+        let y = (1.0 - 2.0 * p.y / f64::from(c.height)) / f;
+        (c.rotation * DVec3::new(x, y, -1.0)).normalize()
+    }
+
+    /// What the observer sees at proper time `tau` (scene time units) in the observer-frame
+    /// unit direction `n`: the nearest emission on the past light cone, or `None`.
+    pub fn ray(&self, tau: f64, n: DVec3) -> Option<Hit> {
+        let e_o = self.plan.observation_event(tau);
+        self.ray_from(e_o, n)
+    }
+
+    fn ray_from(&self, e_o: Event, n: DVec3) -> Option<Hit> {
+        // Into the world frame (which moves with −β_o relative to the observer).
+        let (n_w, energy_w) = aberrate_backward(n, self.observer_beta.reversed());
+        let mut best: Option<(f64, usize, f64, f64, SurfaceHit)> = None;
+        for (i, obj) in self.objects.iter().enumerate() {
+            let (u, factor) = aberrate_backward(n_w, obj.beta);
+            let a = energy_w * factor;
+            let start = obj.boost.apply(Event::new(e_o.t, e_o.x - obj.origin));
+            let limit = best.map_or(f64::INFINITY, |b| b.0 * a);
+            let Some(hit) = obj.intersect(start.x, u, limit) else {
+                continue;
+            };
+            let lambda = hit.s / a;
+            if best.is_none_or(|b| lambda < b.0) {
+                best = Some((lambda, i, a, start.t - hit.s, hit));
+            }
+        }
+        let (light_time, object, a, clock, hit) = best?;
+        let (rest_point, normal) = (hit.point, hit.normal);
+        let obj = &self.objects[object];
+        let doppler = 1.0 / a;
+        let albedo = match (&obj.albedo, hit.corners) {
+            (Some(colors), Some((t, w))) => (0..3).map(|k| colors[t[k] as usize] * w[k]).sum(),
+            _ => crate::frame::DEFAULT_ALBEDO,
+        };
+        let color = obj.colour.observed_at(normal, albedo, doppler);
+        Some(Hit {
+            object,
+            light_time,
+            doppler,
+            clock,
+            rest_point,
+            normal,
+            color: if color.is_finite() {
+                color
+            } else {
+                DVec3::ZERO
+            },
+        })
+    }
+
+    /// Traces frame `k`, rows in parallel, calling `on_row` after each row.
+    pub fn trace(&self, k: u32, on_row: &(dyn Fn() + Sync)) -> TraceImage {
+        let tau = self.plan.scene.time.observer_time(k);
+        let e_o = self.plan.observation_event(tau);
+        let (w, h) = (self.camera.width as usize, self.camera.height as usize);
+        let s = self.samples;
+        let n = f64::from(s * s);
+        let rows: Vec<Vec<([f32; 3], f32, f32)>> = (0..h)
+            .into_par_iter()
+            .map(|y| {
+                let row = (0..w)
+                    .map(|x| {
+                        let (mut rgb, mut hits, mut d) = (DVec3::ZERO, 0u32, 0.0);
+                        for j in 0..s {
+                            for i in 0..s {
+                                let p = DVec2::new(
+                                    x as f64 + (f64::from(i) + 0.5) / f64::from(s),
+                                    y as f64 + (f64::from(j) + 0.5) / f64::from(s),
+                                );
+                                if let Some(hit) = self.ray_from(e_o, self.direction(p)) {
+                                    rgb += hit.color;
+                                    hits += 1;
+                                    d += hit.doppler;
+                                }
+                            }
+                        }
+                        let mean_d = if hits > 0 { d / f64::from(hits) } else { 0.0 };
+                        (
+                            (rgb / n).as_vec3().to_array(),
+                            (f64::from(hits) / n) as f32,
+                            mean_d as f32,
+                        )
+                    })
+                    .collect();
+                on_row();
+                row
+            })
+            .collect();
+        let mut img = TraceImage {
+            width: w as u32,
+            height: h as u32,
+            color: Vec::with_capacity(w * h),
+            coverage: Vec::with_capacity(w * h),
+            doppler: Vec::with_capacity(w * h),
+        };
+        for (c, cov, d) in rows.into_iter().flatten() {
+            img.color.push(c);
+            img.coverage.push(cov);
+            img.doppler.push(d);
+        }
+        img
+    }
+}
+
+/// A rest-frame hit: distance, point, shading normal, and on a mesh the triangle's corners with
+/// their barycentric weights.
+#[derive(Debug, Clone, Copy)]
+struct SurfaceHit {
+    s: f64,
+    point: DVec3,
+    normal: DVec3,
+    corners: Option<([u32; 3], [f64; 3])>,
+}
+
+impl TraceObject {
+    /// Nearest rest-frame hit of the ray `o + s u` with s in (0, `limit`).
+    fn intersect(&self, o: DVec3, u: DVec3, limit: f64) -> Option<SurfaceHit> {
+        match &self.surface {
+            Surface::Mesh(bvh) => {
+                let hit = bvh.nearest(o, u, limit)?;
+                let t = self.triangles[hit.triangle];
+                let [b1, b2] = hit.uv;
+                let w = [1.0 - b1 - b2, b1, b2];
+                let normal = (0..3)
+                    .map(|k| self.normals[t[k] as usize] * w[k])
+                    .sum::<DVec3>()
+                    .try_normalize()
+                    .unwrap_or(DVec3::Y);
+                Some(SurfaceHit {
+                    s: hit.distance,
+                    point: o + u * hit.distance,
+                    normal,
+                    corners: Some((t, w)),
+                })
+            }
+            Surface::Exact {
+                shape,
+                scale,
+                rotation,
+            } => {
+                // Local coordinates: undo rotation, then scale. Distances stay those of the
+                // rest frame because the local direction is not renormalised.
+                let inv = rotation.transpose();
+                let lo = (inv * o) / *scale;
+                let lu = (inv * u) / *scale;
+                let (s, local_normal) = match shape {
+                    Builtin::Sphere => unit_sphere(lo, lu)?,
+                    _ => unit_cube(lo, lu)?,
+                };
+                if s >= limit {
+                    return None;
+                }
+                let normal = (*rotation * (local_normal / *scale))
+                    .try_normalize()
+                    .unwrap_or(DVec3::Y);
+                Some(SurfaceHit {
+                    s,
+                    point: o + u * s,
+                    normal,
+                    corners: None,
+                })
+            }
+        }
+    }
+}
+
+/// Nearest positive hit of o + s d with the unit sphere, and the outward normal there.
+fn unit_sphere(o: DVec3, d: DVec3) -> Option<(f64, DVec3)> {
+    let a = d.length_squared();
+    let b = o.dot(d);
+    let c = o.length_squared() - 1.0;
+    let disc = b * b - a * c;
+    if disc < 0.0 {
+        return None;
+    }
+    let q = -(b + b.signum() * disc.sqrt());
+    let (s0, s1) = if q == 0.0 {
+        (0.0, 0.0)
+    } else {
+        let (x, y) = (q / a, c / q);
+        (x.min(y), x.max(y))
+    };
+    let s = if s0 > 0.0 { s0 } else { s1 };
+    (s > 0.0).then(|| (s, o + d * s))
+}
+
+/// Nearest positive hit of o + s d with the cube [-1, 1]³ (slabs), and the face normal there.
+fn unit_cube(o: DVec3, d: DVec3) -> Option<(f64, DVec3)> {
+    let inv = d.recip();
+    let a = (DVec3::splat(-1.0) - o) * inv;
+    let b = (DVec3::ONE - o) * inv;
+    let near = a.min(b);
+    let far = a.max(b);
+    let t0 = near.max_element();
+    let t1 = far.min_element();
+    if t0 > t1 || t1 <= 0.0 {
+        return None;
+    }
+    // From outside the entry face, from inside the exit face.
+    let (s, v) = if t0 > 0.0 { (t0, near) } else { (t1, far) };
+    let axis = if v.x == s {
+        0
+    } else if v.y == s {
+        1
+    } else {
+        2
+    };
+    let mut n = DVec3::ZERO;
+    n[axis] = (o[axis] + d[axis] * s).signum();
+    Some((s, n))
+}
+
+/// How a rasterized frame of the mesh pipeline differs from the traced one (same frame, camera
+/// and size).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Agreement {
+    /// Pixels the tracer sees covered (at least half of its samples hit).
+    pub object_pixels: usize,
+    /// Pixels whose coverage differs (covered in one image, not in the other), as a fraction of
+    /// `object_pixels`.
+    pub coverage_mismatch: f64,
+    /// Interior pixels compared for colour: fully covered in both images, and so are their
+    /// eight neighbours (no edge pixel, whose colour depends on anti-aliasing).
+    pub compared_pixels: usize,
+    /// Mean relative luminance error |Y_mesh − Y_traced| / max(Y_traced, Y_floor) over the
+    /// compared pixels, Y = 0.2126 R + 0.7152 G + 0.0722 B (linear sRGB, ITU-R BT.709), Y_floor
+    /// 1 % of the traced mean so that black pixels do not divide by zero.
+    pub luminance_error_mean: f64,
+    /// The 99th percentile of that error.
+    pub luminance_error_p99: f64,
+}
+
+/// Compares a rasterized frame with the traced one.
+///
+/// # Panics
+/// If the two images differ in size (a caller bug).
+pub fn agreement(traced: &TraceImage, raster: &Image) -> Agreement {
+    assert_eq!(
+        (traced.width, traced.height),
+        (raster.width, raster.height),
+        "images of the same size"
+    );
+    let (w, h) = (traced.width as usize, traced.height as usize);
+    let t_cov = |i: usize| traced.coverage[i] >= 0.5;
+    let r_cov = |i: usize| raster.coverage[i] != 0;
+    let object_pixels = (0..w * h).filter(|&i| t_cov(i)).count();
+    let mismatched = (0..w * h).filter(|&i| t_cov(i) != r_cov(i)).count();
+    let lum = |c: [f32; 3]| {
+        0.2126 * f64::from(c[0]) + 0.7152 * f64::from(c[1]) + 0.0722 * f64::from(c[2])
+    };
+    let mut pairs = Vec::new();
+    for y in 1..h.saturating_sub(1) {
+        for x in 1..w.saturating_sub(1) {
+            let interior = (0..3).all(|dy| {
+                (0..3).all(|dx| {
+                    let j = (y + dy - 1) * w + x + dx - 1;
+                    traced.coverage[j] == 1.0 && r_cov(j)
+                })
+            });
+            if interior {
+                let i = y * w + x;
+                pairs.push((lum(raster.color[i]), lum(traced.color[i])));
+            }
+        }
+    }
+    let mean_traced = pairs.iter().map(|p| p.1).sum::<f64>() / pairs.len().max(1) as f64;
+    let floor = (0.01 * mean_traced).max(f64::MIN_POSITIVE);
+    let mut errors: Vec<f64> = pairs
+        .iter()
+        .map(|(m, t)| (m - t).abs() / t.max(floor))
+        .collect();
+    errors.sort_by(f64::total_cmp);
+    let p99 = if errors.is_empty() {
+        0.0
+    } else {
+        errors[((errors.len() - 1) as f64 * 0.99).round() as usize]
+    };
+    Agreement {
+        object_pixels,
+        coverage_mismatch: mismatched as f64 / object_pixels.max(1) as f64,
+        compared_pixels: errors.len(),
+        luminance_error_mean: errors.iter().sum::<f64>() / errors.len().max(1) as f64,
+        luminance_error_p99: p99,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exact_shapes_hit_where_they_should() {
+        // Unit sphere from z = 5 straight in: distance 4, normal +z; from inside: distance 1.
+        let (s, n) = unit_sphere(DVec3::new(0.0, 0.0, 5.0), DVec3::new(0.0, 0.0, -1.0)).unwrap();
+        assert!((s - 4.0).abs() < 1e-12 && (n - DVec3::Z).length() < 1e-12);
+        let (s, _) = unit_sphere(DVec3::ZERO, DVec3::X).unwrap();
+        assert!((s - 1.0).abs() < 1e-12);
+        assert!(unit_sphere(DVec3::new(0.0, 2.0, 5.0), DVec3::new(0.0, 0.0, -1.0)).is_none());
+        // Cube: the +x face from outside, the far face from inside.
+        let (s, n) = unit_cube(DVec3::new(3.0, 0.2, 0.1), DVec3::new(-1.0, 0.0, 0.0)).unwrap();
+        assert!((s - 2.0).abs() < 1e-12 && n == DVec3::X);
+        let (s, n) = unit_cube(DVec3::ZERO, DVec3::new(0.0, -1.0, 0.0)).unwrap();
+        assert!((s - 1.0).abs() < 1e-12 && n == DVec3::new(0.0, -1.0, 0.0));
+        assert!(unit_cube(DVec3::new(3.0, 2.0, 0.0), DVec3::new(-1.0, 0.0, 0.0)).is_none());
+    }
+}

@@ -1,0 +1,366 @@
+//! The reference ray tracer (src/trace): against closed forms computed here independently, on
+//! hard cases, and the mesh pipeline against it.
+
+use crate::common::*;
+use glam::{DVec2, DVec3};
+use relexport::kinematics::{Beta, Boost, Event};
+use relexport::trace::{agreement, Geometry, TraceOptions, Tracer};
+
+fn options(samples: u32, geometry: Geometry) -> TraceOptions {
+    TraceOptions {
+        samples,
+        size: None,
+        geometry,
+    }
+}
+
+#[test]
+fn penrose_sphere_outline_is_the_aberrated_rest_frame_cone() {
+    // A unit sphere at 0.9c crossing in front of an observer at rest, seen at t = 0.
+    let text = r#"
+name = "penrose"
+[time]
+start = 0.0
+end = 0.0
+frames = 1
+[observer]
+look = [-5.0, 0.5, -8.0]         # where the sphere is seen: light delay puts it far left
+fov_deg = 40.0
+resolution = [240, 240]
+[[object]]
+name = "sphere"
+mesh = "builtin:sphere"
+segments = 8
+position = [4.0, 0.5, -8.0]
+velocity = [0.9, 0.0, 0.0]
+"#;
+    let plan = plan(text);
+    let tracer = Tracer::new(&plan, &options(1, Geometry::Analytic)).unwrap();
+    let img = tracer.trace(0, &|| {});
+    // Independently: in the sphere's rest frame the observation event is x0′ (full boost of
+    // (0, −origin)); the sphere is seen within the cone of half-angle asin(R/|x0′|) around
+    // −x0′. Boost the photons on the cone's edge, (1, −b), back into the observer frame.
+    let beta = Beta::new(DVec3::new(0.9, 0.0, 0.0)).unwrap();
+    let x0 = Boost::new(beta)
+        .apply(Event::new(0.0, -DVec3::new(4.0, 0.5, -8.0)))
+        .x;
+    let axis = -x0.normalize();
+    let half = (1.0 / x0.length()).asin();
+    let e1 = axis.cross(DVec3::Y).normalize();
+    let e2 = axis.cross(e1);
+    let edge: Vec<DVec3> = (0..12)
+        .map(|i| {
+            let phi = f64::from(i) * std::f64::consts::TAU / 12.0;
+            let b = axis * half.cos() + (e1 * phi.cos() + e2 * phi.sin()) * half.sin();
+            let p = Boost::new(beta.reversed()).apply(Event::new(1.0, -b));
+            -p.x.normalize()
+        })
+        .collect();
+    // The edge is a circle on the sky (aberration is conformal): the plane through three of
+    // its points holds the others, and its normal is the circle's centre.
+    let centre = (edge[4] - edge[0]).cross(edge[8] - edge[0]).normalize();
+    let centre = if centre.dot(edge[0]) < 0.0 {
+        -centre
+    } else {
+        centre
+    };
+    let radius = centre.dot(edge[0]).acos();
+    for b in &edge {
+        assert!((centre.dot(*b).acos() - radius).abs() < 1e-12, "a circle");
+    }
+    // Every pixel well inside is covered, every pixel well outside is not.
+    let pixel = 40f64.to_radians() / 240.0;
+    let (mut inside, mut outside) = (0, 0);
+    for y in 0..240 {
+        for x in 0..240 {
+            let d = tracer.direction(DVec2::new(x as f64 + 0.5, y as f64 + 0.5));
+            let angle = centre.dot(d).clamp(-1.0, 1.0).acos();
+            let covered = img.coverage[y * 240 + x] > 0.0;
+            if angle < radius - 1.5 * pixel {
+                assert!(covered, "pixel ({x}, {y}) inside the outline");
+                inside += 1;
+            } else if angle > radius + 1.5 * pixel {
+                assert!(!covered, "pixel ({x}, {y}) outside the outline");
+                outside += 1;
+            }
+        }
+    }
+    assert!(inside > 1000 && outside > 1000, "{inside} {outside}");
+}
+
+/// World-frame retarded time of a point x(t) = p + β t seen from the origin at time 0, by
+/// bisection on c(0 − t) = |x(t)|: the apparent position.
+fn apparent(p: DVec3, beta: DVec3) -> DVec3 {
+    let f = |t: f64| -t - (p + beta * t).length();
+    let (mut lo, mut hi) = (-1e3, 0.0);
+    assert!(f(lo) > 0.0 && f(hi) < 0.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    p + beta * lo
+}
+
+#[test]
+fn terrell_cube_face_widths() {
+    // examples/terrell_cube.toml at its middle frame: the cube at 0.6c is seen straight ahead.
+    let scene = repo().join("examples/terrell_cube.toml");
+    let loaded = relexport_exporters::export::load_scene(&scene).unwrap();
+    let plan = &loaded.plan;
+    let tracer = Tracer::new(plan, &options(1, Geometry::Mesh)).unwrap();
+    let tau = plan.scene.time.observer_time(40);
+    assert_eq!(tau, 0.0);
+    // A fan of rays in the horizontal plane through the cube's centre height.
+    let (mut front, mut trailing) = ((f64::MAX, f64::MIN), (f64::MAX, f64::MIN));
+    for i in 0..20_000 {
+        let a = -0.35 + 0.7 * f64::from(i) / 20_000.0;
+        let n = DVec3::new(a.sin(), 0.0, -a.cos());
+        let Some(hit) = tracer.ray(tau, n) else {
+            continue;
+        };
+        let x = (n * hit.light_time).x;
+        let grow = |r: &mut (f64, f64)| *r = (r.0.min(x), r.1.max(x));
+        if hit.normal.z > 0.99 {
+            grow(&mut front);
+        } else if hit.normal.x < -0.99 {
+            grow(&mut trailing);
+        }
+    }
+    // Independently: the corners' world lines (contracted offsets ±0.8 along x, centre
+    // (6 + 0.6 t, 0, −10)) solved for their retarded times by bisection.
+    let beta = DVec3::new(0.6, 0.0, 0.0);
+    let corner = |x: f64, z: f64| apparent(DVec3::new(6.0 + 0.8 * x, 0.0, -10.0 + z), beta);
+    let (fl, fr, tb) = (corner(-1.0, 1.0), corner(1.0, 1.0), corner(-1.0, -1.0));
+    // Apparent x where the fan meets each corner's image: the ray through it, at its distance.
+    let front_width = fr.x - fl.x;
+    let trailing_width = fl.x - tb.x;
+    let step = 0.7 / 20_000.0 * 11.0; // one fan step at the far corner's distance
+    assert!(
+        ((front.1 - front.0) - front_width).abs() < 2.0 * step,
+        "front face {front:?} vs {front_width}"
+    );
+    assert!(
+        ((trailing.1 - trailing.0) - trailing_width).abs() < 2.0 * step,
+        "trailing face {trailing:?} vs {trailing_width}"
+    );
+    // Terrell: near L/γ = 1.6 and β L = 1.2 (exact only for a distant observer).
+    assert!((front_width / 1.6 - 1.0).abs() < 0.05, "{front_width}");
+    assert!((trailing_width / 1.2 - 1.0).abs() < 0.1, "{trailing_width}");
+}
+
+fn head_on(speed: f64) -> String {
+    format!(
+        r#"
+name = "head on"
+[time]
+start = 0.0
+end = 0.0
+frames = 1
+[observer]
+fov_deg = 30.0
+resolution = [64, 64]
+[[object]]
+name = "sphere"
+mesh = "builtin:sphere"
+segments = 32
+position = [0.0, 0.0, -5.0]
+velocity = [0.0, 0.0, {speed}]
+emission = {{ blackbody_k = 5000, radiance = 1.0 }}
+"#
+    )
+}
+
+#[test]
+fn doppler_at_the_centre_of_an_approaching_sphere() {
+    for speed in [0.6, 0.99, 1.0 - 1e-9] {
+        let plan = plan(&head_on(speed));
+        for geometry in [Geometry::Analytic, Geometry::Mesh] {
+            let tracer = Tracer::new(&plan, &options(1, geometry)).unwrap();
+            let hit = tracer.ray(0.0, DVec3::new(0.0, 0.0, -1.0)).unwrap();
+            // Head-on: D = √((1 + β)/(1 − β)), with 1 − β of the f64 speed (exact).
+            let one_minus = 1.0 - speed;
+            let expected = ((1.0 + speed) / one_minus).sqrt();
+            assert!(
+                rel(hit.doppler, expected) < 1e-9,
+                "β = {speed}: D = {} vs {expected}",
+                hit.doppler
+            );
+            assert!(hit.color.is_finite());
+        }
+    }
+}
+
+#[test]
+fn hard_cases_give_finite_colours() {
+    let finite = |plan: &relexport::Plan, what: &str| {
+        let tracer = Tracer::new(plan, &options(2, Geometry::Mesh)).unwrap();
+        let img = tracer.trace(0, &|| {});
+        assert!(
+            img.color.iter().flatten().all(|c| c.is_finite()),
+            "{what}: finite colours"
+        );
+        assert!(
+            img.doppler.iter().all(|d| d.is_finite()),
+            "{what}: finite D"
+        );
+        img
+    };
+    // β = 1 − 1e-9 head on (seen far away, emitted long ago).
+    finite(&plan(&head_on(1.0 - 1e-9)), "β = 1 − 1e-9");
+    // The observer inside a large moving sphere, at 0.7c and at 1 − 1e-9: every pixel sees its
+    // inside, with D from ~1e-5 behind to ~4e4 ahead.
+    let inside = r#"
+name = "inside"
+[time]
+start = 0.0
+end = 1.0
+frames = 2
+[observer]
+fov_deg = 90.0
+resolution = [32, 32]
+[[object]]
+name = "bubble"
+mesh = "builtin:sphere"
+segments = 24
+scale = 50.0
+position = [0.0, 0.0, 0.0]
+velocity = [0.0, 0.7, 0.0]
+"#;
+    for speed in ["0.7", "0.999999999"] {
+        let text = inside.replace("0.7", speed);
+        let img = finite(&plan(&text), "observer inside");
+        assert!(img.coverage.iter().all(|&c| c == 1.0), "β = {speed}");
+    }
+    // Rays through a cube's edge and down its face plane: the central ray meets the edge where
+    // the faces x = 0 and y = 0 of a cube at rest meet.
+    let edge = r#"
+name = "edge"
+[time]
+start = 0.0
+end = 0.0
+frames = 1
+[observer]
+fov_deg = 10.0
+resolution = [33, 33]
+[[object]]
+name = "cube"
+mesh = "builtin:cube"
+segments = 1
+position = [1.0, 1.0, -5.0]
+"#;
+    let plan = plan(edge);
+    finite(&plan, "grazing");
+    let tracer = Tracer::new(&plan, &options(1, Geometry::Mesh)).unwrap();
+    if let Some(hit) = tracer.ray(0.0, DVec3::new(0.0, 0.0, -1.0)) {
+        assert!(hit.color.is_finite() && hit.light_time.is_finite());
+    }
+}
+
+#[test]
+fn the_tracer_refuses_what_it_cannot_model() {
+    let text = head_on(0.5).replace("[observer]", "[effects]\nlight_delay = false\n[observer]");
+    let plan = plan(&text);
+    let e = Tracer::new(&plan, &TraceOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("light_delay = false"), "{e}");
+    let plan = self::plan(&head_on(0.5));
+    assert!(Tracer::new(&plan, &options(0, Geometry::Mesh)).is_err());
+}
+
+#[test]
+fn colour_at_a_vertex_is_the_colour_plan_of_that_vertex() {
+    // The tracer shades points with the same model as the mesh pipeline's vertices.
+    let loaded =
+        relexport_exporters::export::load_scene(&repo().join("examples/plate6_board.toml"))
+            .unwrap();
+    let plan = &loaded.plan;
+    for (i, obj) in plan.objects.iter().enumerate() {
+        let points = plan.point_colour_plan(i);
+        for v in (0..obj.vertex_count()).step_by(7) {
+            let albedo = match &plan.mesh(i).colors {
+                Some(c) if plan.colours_per_vertex(i) => c[v],
+                _ => relexport::frame::DEFAULT_ALBEDO,
+            };
+            for d in [0.5, 1.0, 1.7] {
+                let a = obj.colour().observed(v, d);
+                let b = points.observed_at(obj.rest_normals()[v], albedo, d);
+                assert!(
+                    (a - b).length() <= 1e-12 * a.length().max(1e-12),
+                    "{a} vs {b}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn trace_command_writes_an_image_and_compares() {
+    let dir = scratch("trace-cli");
+    let png = dir.join("t.png");
+    let o = relexport()
+        .arg("trace")
+        .arg(repo().join("examples/terrell_cube.toml"))
+        .args([
+            "--frame",
+            "40",
+            "--size",
+            "96x54",
+            "--compare",
+            "--quiet",
+            "-o",
+        ])
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = image::open(&png).unwrap().to_rgb8();
+    assert_eq!((img.width(), img.height()), (96, 54));
+    assert!(img.pixels().any(|p| p.0.iter().any(|&c| c > 50)));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("coverage mismatch"));
+    // Bad input: named, exit 1, nothing written.
+    for (args, word) in [
+        (vec!["--frame", "999"], "--frame 999"),
+        (vec!["--samples", "0"], "--samples 0"),
+    ] {
+        let bad = dir.join("bad.png");
+        let o = relexport()
+            .arg("trace")
+            .arg(repo().join("examples/terrell_cube.toml"))
+            .args(&args)
+            .arg("-o")
+            .arg(&bad)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1));
+        assert!(String::from_utf8_lossy(&o.stderr).contains(word));
+        assert!(!bad.exists());
+    }
+}
+
+#[test]
+fn agreement_is_zero_for_identical_images_and_counts_differences() {
+    let plan = plan(&head_on(0.5));
+    let tracer = Tracer::new(&plan, &options(1, Geometry::Mesh)).unwrap();
+    let traced = tracer.trace(0, &|| {});
+    let same = traced.to_image();
+    let a = agreement(&traced, &same);
+    assert_eq!(a.coverage_mismatch, 0.0);
+    assert_eq!(a.luminance_error_p99, 0.0);
+    assert!(a.compared_pixels > 100);
+    // Uncover ten object pixels and brighten the rest by 10 %.
+    let mut other = same.clone();
+    let mut n = 0;
+    for c in other.coverage.iter_mut() {
+        if *c != 0 && n < 10 {
+            *c = 0;
+            n += 1;
+        }
+    }
+    other.color.iter_mut().flatten().for_each(|c| *c *= 1.1);
+    let a = agreement(&traced, &other);
+    assert!((a.coverage_mismatch - 10.0 / a.object_pixels as f64).abs() < 1e-12);
+    assert!((a.luminance_error_mean - 0.1).abs() < 1e-6, "{a:?}");
+}
