@@ -33,6 +33,9 @@ done
 cp "$tmp/pov/pov.png" "$out/povray_plate6_board.png"
 "$RELEXPORT_PYTHON" exporters/pyvista/relexport_pyvista.py render "$tmp/plate6_board/frame_00060.glb" \
   -o "$out/pyvista_plate6_board.png" --size 480x270
+# The reference tracer beside the preview.
+"$bin" trace examples/plate6_board.toml --frame 60 --size 480x270 -o "$tmp/trace.png" --quiet
+"$bin" preview examples/plate6_board.toml --frame 60 --size 480x270 -o "$tmp/preview.png" --quiet
 # Side by side: Blender | POV-Ray | pyvista.
 "$RELEXPORT_PYTHON" - "$out" <<'PY'
 import sys
@@ -45,6 +48,16 @@ for im in ims:
     strip.paste(im, (x, 0))
     x += im.width + 8
 strip.save(f"{out}/renderers_plate6_board.png")
+PY
+"$RELEXPORT_PYTHON" - "$tmp" "$out" <<'PY'
+import sys
+from PIL import Image
+tmp, out = sys.argv[1], sys.argv[2]
+a, b = Image.open(f"{tmp}/preview.png").convert("RGB"), Image.open(f"{tmp}/trace.png").convert("RGB")
+pair = Image.new("RGB", (a.width + b.width + 8, a.height), (40, 40, 40))
+pair.paste(a, (0, 0))
+pair.paste(b, (a.width + 8, 0))
+pair.save(f"{out}/trace_plate6_board.png")
 PY
 rm -f "$out/povray_plate6_board.png" "$out/pyvista_plate6_board.png"
 ls -la "$out"

@@ -453,6 +453,7 @@ impl Plan {
             tolerance,
             max_depth: a.max_depth,
             max_triangles: a.max_triangles,
+            doppler: (a.doppler_tolerance > 0.0).then_some(a.doppler_tolerance),
         })
     }
 
@@ -478,6 +479,16 @@ impl Plan {
         move |r| ctx.apparent(obj, &self.observer, r, light_delay).0
     }
 
+    /// The apparent mapping with the Doppler factor of each point, for subdivision.
+    fn apparent_mapping<'a>(&'a self, obj: &'a ObjectPlan, tau: f64) -> ApparentMapping<'a> {
+        ApparentMapping {
+            ctx: FrameContext::new(obj, &self.observer, tau * self.scene.c),
+            obj,
+            observer: &self.observer,
+            light_delay: self.scene.effects.light_delay,
+        }
+    }
+
     /// Where every moving object needs points in the frame at `tau`, with the tolerance scaled
     /// by `factor`, or `None` when the frame's budget of new points (half the triangle budget
     /// less the original triangles) runs out.
@@ -490,6 +501,7 @@ impl Plan {
     ) -> Option<Vec<Option<Decisions>>> {
         let options = SubdivisionOptions {
             tolerance: options.tolerance.scaled(factor),
+            doppler: options.doppler.map(|d| d * factor),
             ..*options
         };
         let original: usize = self.objects.iter().map(|o| o.triangles.len()).sum();
@@ -504,10 +516,13 @@ impl Plan {
                 if let Some(fixed) = &obj.fixed {
                     return Some(Some(fixed.clone()));
                 }
-                let map = self.mapper(obj, tau);
+                let map = self.apparent_mapping(obj, tau);
+                // Colours that cannot change need no Doppler criterion.
+                let doppler = (!obj.colour.is_constant()).then(|| &f.doppler[..obj.rest.len()]);
                 decide(
                     &obj.rest,
                     &f.positions[..obj.rest.len()],
+                    doppler,
                     &obj.triangles,
                     &map,
                     &options,
@@ -643,6 +658,27 @@ impl FrameContext {
             observer,
             light_delay,
         )
+    }
+}
+
+/// [`Plan::mapper`] with the Doppler factor, as subdivision's [`crate::subdivision::Mapping`].
+struct ApparentMapping<'a> {
+    ctx: FrameContext,
+    obj: &'a ObjectPlan,
+    observer: &'a ObserverPlan,
+    light_delay: bool,
+}
+
+impl crate::subdivision::Mapping for ApparentMapping<'_> {
+    fn map(&self, rest: DVec3) -> DVec3 {
+        self.map_doppler(rest).0
+    }
+
+    fn map_doppler(&self, rest: DVec3) -> (DVec3, f64) {
+        let (x, d, _, _) = self
+            .ctx
+            .apparent(self.obj, self.observer, rest, self.light_delay);
+        (x, d)
     }
 }
 

@@ -211,10 +211,12 @@ fn refine(
         },
         max_depth: 16,
         max_triangles: 10_000_000,
+        doppler: None,
     };
     let d = decide(
         &mesh.positions,
         &seen,
+        None,
         &mesh.triangles,
         &map,
         &options,
@@ -415,6 +417,7 @@ fn adaptive_needs_far_fewer_triangles_than_uniform_at_the_same_error() {
             let d = decide(
                 o.rest_positions(),
                 &seen,
+                None,
                 o.triangles(),
                 map,
                 &options,

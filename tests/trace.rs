@@ -4,13 +4,14 @@
 use crate::common::*;
 use glam::{DVec2, DVec3};
 use relexport::kinematics::{Beta, Boost, Event};
-use relexport::trace::{agreement, Geometry, TraceOptions, Tracer};
+use relexport::trace::{agreement, Geometry, Shading, TraceOptions, Tracer};
 
 fn options(samples: u32, geometry: Geometry) -> TraceOptions {
     TraceOptions {
         samples,
         size: None,
         geometry,
+        shading: Shading::Smooth,
     }
 }
 
@@ -363,4 +364,78 @@ fn agreement_is_zero_for_identical_images_and_counts_differences() {
     let a = agreement(&traced, &other);
     assert!((a.coverage_mismatch - 10.0 / a.object_pixels as f64).abs() < 1e-12);
     assert!((a.luminance_error_mean - 0.1).abs() < 1e-6, "{a:?}");
+}
+
+/// The mesh pipeline's preview against the tracer (one sample per pixel at the pixel centre,
+/// as the rasterizer samples; rest-frame shading interpolated from the corners, as the mesh
+/// pipeline does) for frame `k` of an example at subdivision tolerance `tol_px` and Doppler
+/// tolerance `doppler`.
+fn agreement_at(
+    name: &str,
+    k: u32,
+    (tol_px, doppler): (f64, f64),
+    size: [u32; 2],
+) -> relexport::trace::Agreement {
+    let loaded =
+        relexport_exporters::export::load_scene(&repo().join("examples").join(name)).unwrap();
+    let mut desc = loaded.plan.scene.clone();
+    desc.accuracy.tolerance = relexport::scene::ToleranceSpec::Pixels(tol_px);
+    desc.accuracy.doppler_tolerance = doppler;
+    let plan = relexport::Plan::new(desc, loaded.plan.meshes());
+    let tracer = Tracer::new(
+        &plan,
+        &TraceOptions {
+            samples: 1,
+            size: Some(size),
+            geometry: Geometry::Mesh,
+            shading: Shading::Vertex,
+        },
+    )
+    .unwrap();
+    let traced = tracer.trace(k, &|| {});
+    let raster = relexport_exporters::preview::render(
+        &plan,
+        None,
+        k,
+        &relexport_exporters::preview::PreviewOptions {
+            size: Some(size),
+            ..Default::default()
+        },
+    );
+    agreement(&traced, &raster)
+}
+
+#[test]
+fn mesh_pipeline_agrees_with_the_tracer_on_every_bundled_scene() {
+    for (name, k) in [
+        ("plate2_two_ships.toml", 220),
+        ("plate4_city.toml", 80),
+        ("plate6_board.toml", 60),
+        ("terrell_cube.toml", 40),
+        ("penrose_sphere.toml", 30),
+        ("lamp_row.toml", 80),
+    ] {
+        // Fine: 0.1 px, D within 3 % along every edge.
+        let a = agreement_at(name, k, (0.1, 0.03), [640, 360]);
+        assert!(
+            a.object_pixels > 500 && a.compared_pixels > 300,
+            "{name}: {a:?}"
+        );
+        assert!(a.coverage_mismatch < 0.005, "{name}: coverage {a:?}");
+        assert!(a.luminance_error_p99 < 0.02, "{name}: colour {a:?}");
+    }
+}
+
+#[test]
+fn disagreement_shrinks_with_the_tolerance() {
+    const SCENE: (&str, u32) = ("plate4_city.toml", 80);
+    let errors: Vec<f64> = [8.0, 4.0, 2.0, 1.0, 0.5]
+        .iter()
+        .map(|&tol| agreement_at(SCENE.0, SCENE.1, (tol, 0.05), [480, 270]).coverage_mismatch)
+        .collect();
+    for w in errors.windows(2) {
+        // A trend, not a law per step: allow a pixel's worth of noise.
+        assert!(w[1] <= w[0] * 1.05 + 1e-4, "{errors:?}");
+    }
+    assert!(errors[4] < errors[0] / 3.0, "{errors:?}");
 }

@@ -497,11 +497,19 @@ fn accuracy(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     );
     let _ = writeln!(
         report,
-        "| scene | tolerance | triangles | median frame | measured max error |"
+        "Against the exact answer: each frame rasterized at 480×270 and traced with the \
+         reference tracer (one sample per pixel, rest-frame shading interpolated as the mesh \
+         pipeline does, exact D); coverage mismatch as a fraction of the traced object pixels, \
+         colour as the 99th percentile of the relative luminance error over interior pixels.\n"
     );
-    let _ = writeln!(report, "|---|---|---|---|---|");
+    let _ = writeln!(
+        report,
+        "| scene | tolerance | triangles | median frame | measured max error | coverage mismatch | luminance error p99 |"
+    );
+    let _ = writeln!(report, "|---|---|---|---|---|---|---|");
     let mut rows = Vec::new();
-    let mut curves: Vec<(String, Vec<[f64; 4]>)> = Vec::new();
+    let mut curves: Vec<(String, Vec<[f64; 5]>)> = Vec::new();
+    let mut trace_costs = Vec::new();
     for (file, k) in [
         ("terrell_cube.toml", 40u32),
         ("plate2_two_ships.toml", 220),
@@ -530,7 +538,7 @@ fn accuracy(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
                 let (rest, tri) = (obj.rest_positions(), obj.triangles());
                 if let Some(options) = plan.subdivision_options() {
                     let seen: Vec<_> = rest.iter().map(|r| map(*r)).collect();
-                    if let Ok(d) = decide(rest, &seen, tri, &map, &options, &mut 10_000_000) {
+                    if let Ok(d) = decide(rest, &seen, None, tri, &map, &options, &mut 10_000_000) {
                         let check = InteriorCheck {
                             map: &map,
                             tolerance: options.tolerance,
@@ -543,9 +551,37 @@ fn accuracy(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
                     err = err.max(max_edge_error(rest, tri, &[], &map, &px));
                 }
             }
+            let size = [480, 270];
+            let tracer = relexport::trace::Tracer::new(
+                &plan,
+                &relexport::trace::TraceOptions {
+                    samples: 1,
+                    size: Some(size),
+                    geometry: relexport::trace::Geometry::Mesh,
+                    shading: relexport::trace::Shading::Vertex,
+                },
+            )?;
+            let traced = tracer.trace(k, &|| {});
+            if !tol.is_finite() {
+                let t_trace = median_secs(o.repeats.min(3), || {
+                    std::hint::black_box(tracer.trace(k, &|| {}));
+                });
+                let t_raster = median_secs(o.repeats.min(5), || {
+                    std::hint::black_box(crate::preview::render_frame(&plan, &f, Some(size)));
+                });
+                trace_costs.push((file, t_trace, t_raster));
+            }
+            let raster = crate::preview::render_frame(&plan, &f, Some(size));
+            let agree = relexport::trace::agreement(&traced, &raster);
             if tol.is_finite() {
                 if let Some(c) = curves.last_mut() {
-                    c.1.push([tol, tris as f64, t * 1e3, err]);
+                    c.1.push([
+                        tol,
+                        tris as f64,
+                        t * 1e3,
+                        err,
+                        (100.0 * agree.coverage_mismatch).max(1e-3),
+                    ]);
                 }
             }
             let label = if tol.is_finite() {
@@ -553,22 +589,43 @@ fn accuracy(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
             } else {
                 "off".to_string()
             };
-            rows.push(format!("{file},{label},{tris},{t:.6},{err:.4}"));
+            rows.push(format!(
+                "{file},{label},{tris},{t:.6},{err:.4},{:.6},{:.6}",
+                agree.coverage_mismatch, agree.luminance_error_p99
+            ));
             let _ = writeln!(
                 report,
-                "| {file} | {label} | {tris} | {:.2} ms | {err:.3} px |",
-                t * 1e3
+                "| {file} | {label} | {tris} | {:.2} ms | {err:.3} px | {:.3} % | {:.3} % |",
+                t * 1e3,
+                100.0 * agree.coverage_mismatch,
+                100.0 * agree.luminance_error_p99
             );
         }
     }
     write_csv(
         &o.out,
         "accuracy.csv",
-        "scene,tolerance,triangles,median_s,max_error_px",
+        "scene,tolerance,triangles,median_s,max_error_px,coverage_mismatch,luminance_error_p99",
         &rows,
     )?;
+    let _ = writeln!(
+        report,
+        "\nThe cost of exactness: the tracer against the preview rasterizer on the same frame \
+         (subdivision off for both, 480×270, one sample per pixel; medians).\n"
+    );
+    let _ = writeln!(report, "| scene | trace | rasterize | ratio |");
+    let _ = writeln!(report, "|---|---|---|---|");
+    for (file, tt, tr) in &trace_costs {
+        let _ = writeln!(
+            report,
+            "| {file} | {:.1} ms | {:.2} ms | {:.0}× |",
+            tt * 1e3,
+            tr * 1e3,
+            tt / tr
+        );
+    }
     use crate::plot::{legend, log_log_panel, Canvas, Series};
-    let mut canvas = Canvas::new(1260, 470);
+    let mut canvas = Canvas::new(1680, 470);
     canvas.text(
         20,
         10,
@@ -580,6 +637,7 @@ fn accuracy(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         ("TRIANGLES", 1usize),
         ("FRAME TIME MS", 2),
         ("MEASURED MAX ERROR PX", 3),
+        ("COVERAGE MISMATCH VS TRACER %", 4),
     ];
     for (i, (title, col)) in panels.iter().enumerate() {
         let series: Vec<Series> = curves

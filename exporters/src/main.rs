@@ -127,6 +127,12 @@ enum Command {
         /// Builtin spheres and cubes as exact surfaces instead of their triangle meshes.
         #[arg(long)]
         analytic: bool,
+        /// Shade mesh hits by interpolating the rest-frame shading of the triangle's corners (as
+        /// the mesh pipeline does) instead of shading with the interpolated normal; the exact D
+        /// is applied either way. With --compare this isolates what relativity costs the mesh
+        /// pipeline from ordinary Gouraud shading.
+        #[arg(long)]
+        vertex_shading: bool,
         /// Multiplies radiance before display encoding (PNG).
         #[arg(long, default_value_t = 1.0)]
         exposure: f64,
@@ -346,7 +352,7 @@ fn trace(
     frame: u32,
     size: Option<String>,
     samples: u32,
-    analytic: bool,
+    (analytic, vertex_shading): (bool, bool),
     exposure: f64,
     compare: bool,
     quiet: bool,
@@ -381,6 +387,11 @@ fn trace(
             relexport::trace::Geometry::Analytic
         } else {
             relexport::trace::Geometry::Mesh
+        },
+        shading: if vertex_shading {
+            relexport::trace::Shading::Vertex
+        } else {
+            relexport::trace::Shading::Smooth
         },
     };
     let tracer = relexport::trace::Tracer::new(plan, &options)
@@ -436,13 +447,22 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             size,
             samples,
             analytic,
+            vertex_shading,
             exposure,
             compare,
             jobs,
             quiet,
         } => pool(jobs)?.install(|| {
             trace(
-                &scene, &output, frame, size, samples, analytic, exposure, compare, quiet,
+                &scene,
+                &output,
+                frame,
+                size,
+                samples,
+                (analytic, vertex_shading),
+                exposure,
+                compare,
+                quiet,
             )
         }),
         Command::Bench {

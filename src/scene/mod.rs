@@ -300,6 +300,9 @@ pub struct AccuracySpec {
     pub max_depth: u32,
     /// Triangles allowed per frame. Default value: 5 000 000.
     pub max_triangles: usize,
+    /// Largest change of ln D along an output edge (colour accuracy), 0 to refine for geometry
+    /// only. Default value: 0.05.
+    pub doppler_tolerance: f64,
     /// Adaptive or fixed. Default value: adaptive.
     pub topology: Topology,
 }
@@ -311,6 +314,7 @@ impl AccuracySpec {
         tolerance: ToleranceSpec::Pixels(0.5),
         max_depth: 12,
         max_triangles: 5_000_000,
+        doppler_tolerance: 0.05,
         topology: Topology::Adaptive,
     };
 }
@@ -405,6 +409,7 @@ struct RawAccuracy {
     tolerance_arcmin: Option<F>,
     max_depth: Option<Spanned<i64>>,
     max_triangles: Option<Spanned<i64>>,
+    doppler_tolerance: Option<F>,
     topology: Option<Spanned<String>>,
 }
 
@@ -660,6 +665,17 @@ fn parse_accuracy(ctx: &Ctx<'_>, raw: Option<&RawAccuracy>) -> Result<AccuracySp
             a.tolerance = ToleranceSpec::Arcmin(ctx.positive(am, "accuracy.tolerance_arcmin")?)
         }
         (None, None) => {}
+    }
+    if let Some(d) = &r.doppler_tolerance {
+        let v = *d.get_ref();
+        if !(v.is_finite() && (0.0..=10.0).contains(&v)) {
+            return ctx.err(
+                SceneErrorKind::OutOfRange,
+                d.span().start,
+                format!("accuracy.doppler_tolerance must be in 0..=10 (0: off), got {v}"),
+            );
+        }
+        a.doppler_tolerance = v;
     }
     if let Some(d) = &r.max_depth {
         let v = *d.get_ref();

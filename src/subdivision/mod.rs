@@ -19,6 +19,16 @@
 //! observer's sky is converted with the central density f = H/(2 tan(φ/2)) pixels per radian.
 //! [`Tolerance::Angle`] measures angles everywhere, for camera-free use.
 //!
+//! ## Colour: the Doppler factor along edges
+//!
+//! Colours are computed at vertices and interpolated across faces, while the true colour follows
+//! D, which can change by orders of magnitude across one large face of a fast object (a ground
+//! plane seen ahead and beside a moving observer). With a Doppler tolerance δ
+//! ([`SubdivisionOptions::doppler`]) an edge is also split while ln D at its midpoint differs by
+//! more than δ from ln D at either end, and a face is 4-split while ln D at its centroid or
+//! corners spreads by more than δ: across every output edge D changes by at most a factor e^δ,
+//! and the colour, a smooth function of ln D, is interpolated between close values.
+//!
 //! ## Crack-free by construction
 //!
 //! Split decisions are made per edge, keyed by the rest positions of its two endpoints and taken
@@ -149,12 +159,32 @@ pub struct SubdivisionOptions {
     pub max_depth: u32,
     /// Triangles allowed per frame (all objects). Default value: 5 000 000.
     pub max_triangles: usize,
+    /// Largest change of ln D allowed along an edge or across a face, or `None` to refine for
+    /// geometry only. Default value: `Some(0.05)` (D within 5 % between neighbouring vertices).
+    pub doppler: Option<f64>,
 }
 
 /// A rest-frame point and where it is seen.
 pub trait Mapping {
     /// The apparent (observer-frame) position of a rest-frame point of the object.
     fn map(&self, rest: DVec3) -> DVec3;
+
+    /// The apparent position and the Doppler factor there. Default: D = 1 everywhere (no
+    /// Doppler criterion).
+    fn map_doppler(&self, rest: DVec3) -> (DVec3, f64) {
+        (self.map(rest), 1.0)
+    }
+}
+
+/// Whether Doppler factors `d` (all of one edge or face) spread by more than `delta` in ln D.
+fn doppler_spread(delta: Option<f64>, d: &[f64]) -> bool {
+    let Some(delta) = delta else { return false };
+    let (lo, hi) = d
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        });
+    lo > 0.0 && hi.is_finite() && (hi / lo).ln() > delta
 }
 
 impl<F: Fn(DVec3) -> DVec3> Mapping for F {
@@ -240,18 +270,22 @@ impl Decisions {
 pub struct BudgetExceeded;
 
 /// Decides where the mesh needs points: `rest` are rest-frame vertex positions (object frame
-/// after scale and rotation), `seen` their apparent positions, `map` the apparent mapping.
+/// after scale and rotation), `seen` their apparent positions, `doppler` their Doppler factors
+/// (`None`: no Doppler criterion), `map` the apparent mapping.
 /// At most `budget` points are added (the count left is written back); when they run out the
 /// work stops at once with [`BudgetExceeded`], so a pathological mapping costs bounded time.
 pub fn decide(
     rest: &[DVec3],
     seen: &[DVec3],
+    doppler: Option<&[f64]>,
     triangles: &[[u32; 3]],
     map: &impl Mapping,
     options: &SubdivisionOptions,
     budget: &mut usize,
 ) -> Result<Decisions, BudgetExceeded> {
     let tol = &options.tolerance;
+    let delta = doppler.and(options.doppler);
+    let d_of = |i: usize| doppler.map_or(1.0, |d| d[i]);
     let mut d = Decisions {
         edges: HashMap::new(),
         interior: vec![Vec::new(); triangles.len()],
@@ -268,9 +302,18 @@ pub fn decide(
             let mut work = Work {
                 budget,
                 max_depth: options.max_depth,
+                delta,
             };
             bisect(
-                rest[a], rest[b], seen[a], seen[b], 0.0, 1.0, 0, map, tol, &mut work, &mut ts,
+                (rest[a], rest[b]),
+                (seen[a], seen[b]),
+                (d_of(a), d_of(b)),
+                (0.0, 1.0),
+                0,
+                map,
+                tol,
+                &mut work,
+                &mut ts,
             )?;
             d.edges.insert(key, ts);
         }
@@ -278,13 +321,15 @@ pub fn decide(
     for (f, t) in triangles.iter().enumerate() {
         let r = t.map(|i| rest[i as usize]);
         let x = t.map(|i| seen[i as usize]);
+        let dc = t.map(|i| d_of(i as usize));
         let mut pts = Vec::new();
         let corners = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
         let mut work = Work {
             budget,
             max_depth: options.max_depth,
+            delta,
         };
-        split_face(&r, corners, x, 0, map, tol, &mut work, &mut pts)?;
+        split_face(&r, corners, x, dc, 0, map, tol, &mut work, &mut pts)?;
         pts.sort_by(|a, b| {
             a.iter()
                 .zip(b)
@@ -298,10 +343,11 @@ pub fn decide(
     Ok(d)
 }
 
-/// The recursion's limits: points left and depth.
+/// The recursion's limits (points left, depth) and the Doppler tolerance.
 struct Work<'a> {
     budget: &'a mut usize,
     max_depth: u32,
+    delta: Option<f64>,
 }
 
 impl Work<'_> {
@@ -316,12 +362,10 @@ impl Work<'_> {
 
 #[allow(clippy::too_many_arguments)]
 fn bisect(
-    ra: DVec3,
-    rb: DVec3,
-    xa: DVec3,
-    xb: DVec3,
-    t0: f64,
-    t1: f64,
+    (ra, rb): (DVec3, DVec3),
+    (xa, xb): (DVec3, DVec3),
+    (da, db): (f64, f64),
+    (t0, t1): (f64, f64),
     depth: u32,
     map: &impl Mapping,
     tol: &Tolerance,
@@ -332,14 +376,37 @@ fn bisect(
         return Ok(());
     }
     let tm = 0.5 * (t0 + t1);
-    let xm = map.map(ra.lerp(rb, tm));
-    if !xm.is_finite() || tol.edge_error(xa, xb, xm) <= 1.0 {
+    let (xm, dm) = map.map_doppler(ra.lerp(rb, tm));
+    if !xm.is_finite()
+        || (tol.edge_error(xa, xb, xm) <= 1.0 && !doppler_spread(work.delta, &[da, db, dm]))
+    {
         return Ok(());
     }
     work.take(1)?;
-    bisect(ra, rb, xa, xm, t0, tm, depth + 1, map, tol, work, out)?;
+    let r = (ra, rb);
+    bisect(
+        r,
+        (xa, xm),
+        (da, dm),
+        (t0, tm),
+        depth + 1,
+        map,
+        tol,
+        work,
+        out,
+    )?;
     out.push(tm);
-    bisect(ra, rb, xm, xb, tm, t1, depth + 1, map, tol, work, out)
+    bisect(
+        r,
+        (xm, xb),
+        (dm, db),
+        (tm, t1),
+        depth + 1,
+        map,
+        tol,
+        work,
+        out,
+    )
 }
 
 fn at(r: &[DVec3; 3], b: [f64; 3]) -> DVec3 {
@@ -351,6 +418,7 @@ fn split_face(
     r: &[DVec3; 3],
     corners: [[f64; 3]; 3],
     x: [DVec3; 3],
+    d: [f64; 3],
     depth: u32,
     map: &impl Mapping,
     tol: &Tolerance,
@@ -361,15 +429,20 @@ fn split_face(
         return Ok(());
     }
     let centroid = [0, 1, 2].map(|k| (corners[0][k] + corners[1][k] + corners[2][k]) / 3.0);
-    let truth = map.map(at(r, centroid));
+    let (truth, dm) = map.map_doppler(at(r, centroid));
     let rendered = (x[0] + x[1] + x[2]) / 3.0;
-    if !truth.is_finite() || tol.point_error(rendered, truth) <= 1.0 {
+    if !truth.is_finite()
+        || (tol.point_error(rendered, truth) <= 1.0
+            && !doppler_spread(work.delta, &[d[0], d[1], d[2], dm]))
+    {
         return Ok(());
     }
     work.take(3)?;
     let mid = |i: usize, j: usize| [0, 1, 2].map(|k| 0.5 * (corners[i][k] + corners[j][k]));
     let m = [mid(0, 1), mid(1, 2), mid(2, 0)];
-    let xm = m.map(|b| map.map(at(r, b)));
+    let md = m.map(|b| map.map_doppler(at(r, b)));
+    let xm = md.map(|p| p.0);
+    let dmid = md.map(|p| p.1);
     if xm.iter().any(|p| !p.is_finite()) {
         return Ok(());
     }
@@ -379,13 +452,25 @@ fn split_face(
         }
     }
     let kids = [
-        ([corners[0], m[0], m[2]], [x[0], xm[0], xm[2]]),
-        ([m[0], corners[1], m[1]], [xm[0], x[1], xm[1]]),
-        ([m[2], m[1], corners[2]], [xm[2], xm[1], x[2]]),
-        ([m[0], m[1], m[2]], [xm[0], xm[1], xm[2]]),
+        (
+            [corners[0], m[0], m[2]],
+            [x[0], xm[0], xm[2]],
+            [d[0], dmid[0], dmid[2]],
+        ),
+        (
+            [m[0], corners[1], m[1]],
+            [xm[0], x[1], xm[1]],
+            [dmid[0], d[1], dmid[1]],
+        ),
+        (
+            [m[2], m[1], corners[2]],
+            [xm[2], xm[1], x[2]],
+            [dmid[2], dmid[1], d[2]],
+        ),
+        ([m[0], m[1], m[2]], [xm[0], xm[1], xm[2]], dmid),
     ];
-    for (c, xs) in kids {
-        split_face(r, c, xs, depth + 1, map, tol, work, out)?;
+    for (c, xs, ds) in kids {
+        split_face(r, c, xs, ds, depth + 1, map, tol, work, out)?;
     }
     Ok(())
 }
@@ -636,10 +721,68 @@ mod tests {
             tolerance: Tolerance::Angle { radians: 1e-9 },
             max_depth: 12,
             max_triangles: 1000,
+            doppler: None,
         };
-        let d = decide(&m.positions, &seen, &m.triangles, &map, &o, &mut 1000).unwrap();
+        let d = decide(&m.positions, &seen, None, &m.triangles, &map, &o, &mut 1000).unwrap();
         // Angles of an affine image still bend under perspective only in depth, never on the
         // sky: no edge point deviates from its chord's great circle.
         assert_eq!(d.edges.values().map(Vec::len).sum::<usize>(), 0);
+    }
+
+    /// A flat segment far away whose D grows as e^(3x) along it.
+    struct Ramp;
+
+    impl Mapping for Ramp {
+        fn map(&self, rest: DVec3) -> DVec3 {
+            rest + DVec3::new(0.0, 0.0, -100.0)
+        }
+        fn map_doppler(&self, rest: DVec3) -> (DVec3, f64) {
+            (self.map(rest), (3.0 * rest.x).exp())
+        }
+    }
+
+    #[test]
+    fn doppler_criterion_bounds_the_change_of_d_along_every_piece() {
+        let rest = [DVec3::ZERO, DVec3::X, DVec3::new(0.0, 1e-3, 0.0)];
+        let seen = rest.map(|r| Ramp.map(r));
+        let doppler = rest.map(|r| Ramp.map_doppler(r).1);
+        let o = SubdivisionOptions {
+            tolerance: Tolerance::Angle { radians: 1.0 },
+            max_depth: 12,
+            max_triangles: 100_000,
+            doppler: Some(0.03),
+        };
+        let d = decide(
+            &rest,
+            &seen,
+            Some(&doppler),
+            &[[0, 1, 2]],
+            &Ramp,
+            &o,
+            &mut 100_000,
+        )
+        .unwrap();
+        let ts = &d.edges[&edge_key(rest[0], rest[1]).0];
+        // ln D changes by 3 along the edge: at least 3/0.03 = 100 pieces, a power of two.
+        assert_eq!(ts.len() + 1, 128);
+        let mut points = vec![0.0];
+        points.extend(ts);
+        points.push(1.0);
+        for w in points.windows(2) {
+            assert!(3.0 * (w[1] - w[0]) <= 0.03, "{w:?}");
+        }
+        // Without the criterion the flat edge is not split at all.
+        let off = SubdivisionOptions { doppler: None, ..o };
+        let d = decide(
+            &rest,
+            &seen,
+            Some(&doppler),
+            &[[0, 1, 2]],
+            &Ramp,
+            &off,
+            &mut 100_000,
+        )
+        .unwrap();
+        assert!(d.edges.values().all(Vec::is_empty));
     }
 }

@@ -46,6 +46,19 @@ pub enum Geometry {
     Analytic,
 }
 
+/// How a mesh hit is shaded in its rest frame (before the exact Doppler shift).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shading {
+    /// The colour model evaluated at the hit with the interpolated vertex normal: the smooth
+    /// surface the mesh stands for.
+    Smooth,
+    /// The colour model evaluated at the triangle's corners and interpolated (as the mesh
+    /// pipeline interpolates rest-frame shading), then shifted with the hit's own exact D: the
+    /// comparison then measures only what relativity does to the mesh pipeline (chords, D
+    /// interpolated across faces), not Gouraud shading.
+    Vertex,
+}
+
 /// Options of [`Tracer`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TraceOptions {
@@ -57,6 +70,9 @@ pub struct TraceOptions {
     pub size: Option<[u32; 2]>,
     /// Surfaces. Default value: [`Geometry::Mesh`].
     pub geometry: Geometry,
+    /// Rest-frame shading of mesh hits (exact surfaces are always smooth).
+    /// Default value: [`Shading::Smooth`].
+    pub shading: Shading,
 }
 
 impl TraceOptions {
@@ -65,6 +81,7 @@ impl TraceOptions {
         samples: 2,
         size: None,
         geometry: Geometry::Mesh,
+        shading: Shading::Smooth,
     };
 }
 
@@ -176,6 +193,7 @@ pub struct Tracer<'a> {
     plan: &'a Plan,
     camera: Camera,
     samples: u32,
+    shading: Shading,
     observer_beta: Beta,
     objects: Vec<TraceObject>,
 }
@@ -244,6 +262,7 @@ impl<'a> Tracer<'a> {
             plan,
             camera,
             samples: options.samples,
+            shading: options.shading,
             observer_beta: plan.scene.observer.beta,
             objects,
         })
@@ -292,11 +311,30 @@ impl<'a> Tracer<'a> {
         let (rest_point, normal) = (hit.point, hit.normal);
         let obj = &self.objects[object];
         let doppler = 1.0 / a;
-        let albedo = match (&obj.albedo, hit.corners) {
-            (Some(colors), Some((t, w))) => (0..3).map(|k| colors[t[k] as usize] * w[k]).sum(),
-            _ => crate::frame::DEFAULT_ALBEDO,
+        let albedo_of = |v: u32| {
+            obj.albedo
+                .as_ref()
+                .map_or(crate::frame::DEFAULT_ALBEDO, |c| c[v as usize])
         };
-        let color = obj.colour.observed_at(normal, albedo, doppler);
+        let color = match (self.shading, hit.corners) {
+            (Shading::Vertex, Some((t, w))) => (0..3)
+                .map(|k| {
+                    let v = t[k];
+                    obj.colour
+                        .observed_at(obj.normals[v as usize], albedo_of(v), doppler)
+                        * w[k]
+                })
+                .sum(),
+            _ => {
+                let albedo = match (&obj.albedo, hit.corners) {
+                    (Some(colors), Some((t, w))) => {
+                        (0..3).map(|k| colors[t[k] as usize] * w[k]).sum()
+                    }
+                    _ => crate::frame::DEFAULT_ALBEDO,
+                };
+                obj.colour.observed_at(normal, albedo, doppler)
+            }
+        };
         Some(Hit {
             object,
             light_time,
