@@ -15,6 +15,9 @@ mkdir -p "$out"
 "$bin" preview examples/terrell_cube.toml     --frame 40  --side-by-side --size 480x270 -o "$out/terrell_cube.png" --quiet
 "$bin" preview examples/penrose_sphere.toml   --frame 30  --side-by-side --size 480x270 -o "$out/penrose_sphere.png" --quiet
 "$bin" preview examples/lamp_row.toml        --frame 80  --side-by-side --size 480x270 -o "$out/lamp_row.png" --quiet
+"$bin" preview examples/rocket.toml           --frame 60  --side-by-side --size 480x270 -o "$out/rocket.png" --quiet
+"$bin" preview examples/clock_flyby.toml      --frame 62  --side-by-side --size 480x270 -o "$out/clock_flyby.png" --quiet
+"$bin" preview examples/betts_rotating_clock.toml --frame 40 --side-by-side --size 480x270 -o "$out/betts_rotating_clock.png" --quiet
 "$bin" preview examples/plate4_city.toml      --frames 0..160 --gif "$out/plate4_city.gif" --size 320x180 --quiet
 
 # The same frames through Blender: export the one frame, import it headless, render with Cycles.

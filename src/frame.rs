@@ -34,7 +34,7 @@ use crate::camera::Camera;
 use crate::kinematics::{Beta, Boost, Event, Inertial};
 use crate::lightcone::{retarded_offset, simultaneous_offset};
 use crate::mesh::Mesh;
-use crate::scene::{Effects, ObjectSpec, SceneDescription};
+use crate::scene::{Effects, ObjectSpec, PatternSpec, SceneDescription};
 use crate::scene::{ToleranceSpec, Topology};
 use crate::shading::{ColourPlan, SurfaceInput, TableCache};
 use crate::subdivision::{build, decide, Decisions, InteriorCheck, SubdivisionOptions, Tolerance};
@@ -90,6 +90,12 @@ pub struct ObjectPlan {
     cached: Option<(f64, ObjectFrame)>,
     /// With fixed topology: the union of every frame's refinement.
     fixed: Option<Decisions>,
+    /// How the object moves; anything but inertial goes through the general light-cone solve.
+    motion: crate::kinematics::Motion,
+    /// Whether offsets are contracted (the `contraction` effect).
+    contracted: bool,
+    /// Clock-hand patterns, each with its emission's colour plan.
+    patterns: Vec<(PatternSpec, ColourPlan)>,
 }
 
 impl ObjectPlan {
@@ -126,6 +132,26 @@ impl ObjectPlan {
     /// The colour plan.
     pub fn colour(&self) -> &ColourPlan {
         &self.colour
+    }
+
+    /// How the object moves.
+    pub fn motion(&self) -> &crate::kinematics::Motion {
+        &self.motion
+    }
+
+    /// Whether the object carries clock patterns.
+    pub fn has_patterns(&self) -> bool {
+        !self.patterns.is_empty()
+    }
+
+    /// The emitted colour of the object's lit patterns at rest point `r` whose clock read
+    /// `clock` (scene time units) at emission, seen with Doppler factor `d`.
+    pub fn pattern_colour(&self, r: DVec3, clock: f64, d: f64) -> DVec3 {
+        self.patterns
+            .iter()
+            .filter(|(p, _)| pattern_lit(p, r, clock))
+            .map(|(_, plan)| plan.observed_at(DVec3::Y, DEFAULT_ALBEDO, d))
+            .sum()
     }
 }
 
@@ -195,6 +221,9 @@ pub struct Frame {
     pub objects: Vec<ObjectFrame>,
     /// How subdivision ended.
     pub subdivision: SubdivisionReport,
+    /// Vertices whose general light-cone solve did not converge (accelerated or keyframed
+    /// objects; their data is the solver's best estimate).
+    pub unconverged: usize,
 }
 
 impl Frame {
@@ -211,6 +240,48 @@ impl Frame {
             .map(|(f, o)| f.triangles(o).len())
             .sum()
     }
+}
+
+/// Why an object's mesh cannot follow its motion, if it cannot: a Born-rigid body under uniform
+/// proper acceleration α must lie wholly ahead of its Rindler horizon, a distance 1/α behind
+/// its reference point along the acceleration (c = 1).
+pub fn motion_problem(spec: &ObjectSpec, mesh: &Mesh) -> Option<String> {
+    let crate::kinematics::Motion::Accelerated(h) = &spec.motion else {
+        return None;
+    };
+    let rotation = euler_xyz_deg(spec.rotation_deg);
+    let deepest = mesh
+        .positions
+        .iter()
+        .map(|p| (rotation * (*p * spec.scale)).dot(h.direction))
+        .fold(f64::INFINITY, f64::min);
+    (deepest <= h.horizon_offset()).then(|| {
+        format!(
+            "the mesh reaches {:.6} behind its origin along the acceleration, beyond the Rindler \
+             horizon at {:.6} (c²/a): no rigid body that long can accelerate this hard",
+            -deepest,
+            -h.horizon_offset()
+        )
+    })
+}
+
+/// Whether a clock hand covers rest point `r` at proper time `clock` (scene time units): see
+/// [`PatternSpec`]. Each point is judged at its own clock reading at emission, so a rotating
+/// hand seen across a light-travel difference appears bent, and one whose image sweeps faster
+/// than light is seen in several places at once.
+pub fn pattern_lit(p: &PatternSpec, r: DVec3, clock: f64) -> bool {
+    let axis = p.axis;
+    let e1 = axis
+        .cross(DVec3::Z)
+        .try_normalize()
+        .unwrap_or_else(|| axis.cross(DVec3::X).normalize());
+    let e2 = axis.cross(e1);
+    let angle = p.phase + std::f64::consts::TAU * clock / p.period;
+    let u = e1 * angle.cos() + e2 * angle.sin();
+    let q = r - axis * r.dot(axis);
+    let along = q.dot(u);
+    let across = (q - u * along).length();
+    (0.0..=p.length).contains(&along) && across <= 0.5 * p.width
 }
 
 /// The default albedo of an object whose scene entry and mesh give none.
@@ -407,6 +478,7 @@ impl Plan {
         frame
             .objects
             .resize_with(self.objects.len(), ObjectFrame::default);
+        let mut unconverged = 0;
         for (obj, out) in self.objects.iter().zip(&mut frame.objects) {
             match &obj.cached {
                 Some((reference, f)) => {
@@ -420,16 +492,19 @@ impl Plan {
                     out.clock.extend(f.clock.iter().map(|c| c + advance));
                     out.triangles = None;
                 }
-                None => compute_object(
-                    obj,
-                    &self.observer,
-                    &self.scene.effects,
-                    self.scene.c,
-                    tau,
-                    out,
-                ),
+                None => {
+                    unconverged += compute_object(
+                        obj,
+                        &self.observer,
+                        &self.scene.effects,
+                        self.scene.c,
+                        tau,
+                        out,
+                    )
+                }
             }
         }
+        frame.unconverged = unconverged;
     }
 }
 
@@ -561,6 +636,7 @@ impl Plan {
             factor = self.fixed_coarsening;
         }
         let mut added = 0;
+        let mut unconverged = 0;
         let light_delay = self.scene.effects.light_delay;
         for ((obj, out), d) in self.objects.iter().zip(&mut frame.objects).zip(decisions) {
             let Some(d) = d else { continue };
@@ -600,21 +676,27 @@ impl Plan {
                 let r: DVec3 = (0..3)
                     .map(|k| obj.rest[v.corners[k] as usize] * v.weights[k])
                     .sum();
-                let (x, dop, clock, light) = ctx.apparent(obj, &self.observer, r, light_delay);
+                let ((x, dop, clock, light), ok) =
+                    ctx.apparent_status(obj, &self.observer, r, light_delay);
+                unconverged += usize::from(!ok);
                 positions.push(x);
                 doppler.push(dop);
                 out.clock.push(clock / c);
                 light_time.push(light / c);
                 // Colour is linear in each vertex's rest-frame data at a given D: interpolate the
                 // corners' colours seen with this vertex's own D.
-                let colour: DVec3 = (0..3)
+                let mut colour: DVec3 = (0..3)
                     .map(|k| obj.colour.observed(v.corners[k] as usize, dop) * v.weights[k])
                     .sum();
+                if !obj.patterns.is_empty() {
+                    colour += obj.pattern_colour(r, clock / c, dop);
+                }
                 rgb.push(colour);
                 display.push(display_color(colour));
             }
             out.triangles = Some(Arc::new(refined.triangles));
         }
+        frame.unconverged += unconverged;
         SubdivisionReport {
             added_vertices: added,
             coarsened: factor,
@@ -622,10 +704,11 @@ impl Plan {
     }
 }
 
-/// What a frame fixes for one object: the observation time and the object's origin relative to
-/// the observer then.
+/// What a frame fixes for one object: the observation event and the object's origin relative
+/// to the observer then.
 struct FrameContext {
     t_o: f64,
+    x_o: DVec3,
     base: DVec3,
 }
 
@@ -635,6 +718,7 @@ impl FrameContext {
         let x_o = observer.world_line.position(t_o);
         FrameContext {
             t_o,
+            x_o,
             base: obj.origin + obj.beta.vector() * t_o - x_o,
         }
     }
@@ -647,9 +731,29 @@ impl FrameContext {
         r: DVec3,
         light_delay: bool,
     ) -> (DVec3, f64, f64, f64) {
+        self.apparent_status(obj, observer, r, light_delay).0
+    }
+
+    /// [`FrameContext::apparent`] and whether its light-cone solve converged.
+    fn apparent_status(
+        &self,
+        obj: &ObjectPlan,
+        observer: &ObserverPlan,
+        r: DVec3,
+        light_delay: bool,
+    ) -> ((DVec3, f64, f64, f64), bool) {
+        if !obj.motion.is_inertial() {
+            return apparent_general(
+                obj,
+                observer,
+                r,
+                Event::new(self.t_o, self.x_o),
+                light_delay,
+            );
+        }
         let (dir, k) = obj.contraction_axis;
         let q = r - dir * (r.dot(dir) * k);
-        apparent_vertex(
+        let v = apparent_vertex(
             self.base + q,
             -obj.beta.vector().dot(r),
             self.t_o,
@@ -657,8 +761,56 @@ impl FrameContext {
             obj.gamma,
             observer,
             light_delay,
-        )
+        );
+        (v, true)
     }
+}
+
+/// The apparent data of rest point `r` of an object on a general world line
+/// ([`crate::kinematics::Motion`]) seen at world event `e_o`, by the bracketed light-cone solve
+/// ([`crate::lightcone::retarded_time`]); and whether the solve converged.
+fn apparent_general(
+    obj: &ObjectPlan,
+    observer: &ObserverPlan,
+    r: DVec3,
+    e_o: Event,
+    light_delay: bool,
+) -> ((DVec3, f64, f64, f64), bool) {
+    use crate::lightcone::{retarded_time, simultaneous_time, SolveStatus};
+    let contraction = obj.contracted;
+    if observer.galilean {
+        let p = obj.motion.point(r, e_o.t, false);
+        return ((p.position - e_o.x, 1.0, p.clock, 0.0), true);
+    }
+    let world_line = |t: f64| {
+        let p = obj.motion.point(r, t, contraction);
+        (p.position, p.velocity)
+    };
+    let solution = if light_delay {
+        retarded_time(e_o, world_line)
+    } else {
+        simultaneous_time(e_o, observer.world_line.beta, world_line)
+    };
+    let p = obj.motion.point(r, solution.t, contraction);
+    let d = p.position - e_o.x;
+    let rel = observer.boost.apply(Event::new(solution.t - e_o.t, d));
+    let beta_o = observer.world_line.beta;
+    let (doppler, ok) = match Beta::new(p.velocity) {
+        Ok(b) => {
+            let dist = d.length();
+            let d_factor = if dist > 0.0 {
+                let n = d / dist;
+                observer.boost.lorentz_factor() * beta_o.one_plus_dot_unit(n)
+                    / (b.lorentz_factor() * b.one_plus_dot_unit(n))
+            } else {
+                observer.boost.lorentz_factor() / b.lorentz_factor()
+            };
+            (d_factor, solution.status == SolveStatus::Converged)
+        }
+        Err(_) => (0.0, false),
+    };
+    let light = if light_delay { rel.x.length() } else { 0.0 };
+    ((rel.x, doppler, p.clock, light), ok)
 }
 
 /// [`Plan::mapper`] with the Doppler factor, as subdivision's [`crate::subdivision::Mapping`].
@@ -781,7 +933,30 @@ fn plan_object(
         .collect();
     let surface = surface_input(spec, &mesh, &normals);
     let colour = ColourPlan::new(&surface, &scene.lighting, &scene.colour, effects, cache);
-    let constant = colour.is_constant().then(|| {
+    // Each pattern's emission, seen like any emitter (lights do not light it).
+    let dark = crate::scene::Lighting {
+        lights: Vec::new(),
+        ambient: 0.0,
+    };
+    let patterns: Vec<(PatternSpec, ColourPlan)> = spec
+        .patterns
+        .iter()
+        .map(|p| {
+            let surface = SurfaceInput {
+                normals: &[],
+                albedo: Some(DVec3::ZERO),
+                bands: None,
+                vertex_albedo: None,
+                emission: Some(p.emission),
+                beta,
+            };
+            (
+                *p,
+                ColourPlan::new(&surface, &dark, &scene.colour, effects, cache),
+            )
+        })
+        .collect();
+    let constant = (colour.is_constant() && patterns.is_empty()).then(|| {
         let rgb = colour.rest_colors().to_vec();
         let display = rgb.iter().map(|c| display_color(*c)).collect();
         (Arc::new(rgb), Arc::new(display))
@@ -794,7 +969,9 @@ fn plan_object(
             contraction,
             light_delay: effects.light_delay,
             static_relative: beta.vector() == observer.world_line.beta.vector()
-                && !observer.galilean,
+                && !observer.galilean
+                && spec.motion.is_inertial()
+                && spec.patterns.is_empty(),
         },
         origin: spec.position,
         rest,
@@ -807,6 +984,9 @@ fn plan_object(
         constant,
         cached: None,
         fixed: None,
+        motion: spec.motion.clone(),
+        contracted: effects.contraction,
+        patterns,
     }
 }
 
@@ -844,6 +1024,8 @@ fn apparent_vertex(
     (rel.x, doppler, (t_o + dt) / gamma + clock_offset, light)
 }
 
+/// Computes every original vertex of `obj` at observer time `tau`; returns how many general
+/// light-cone solves did not converge.
 fn compute_object(
     obj: &ObjectPlan,
     observer: &ObserverPlan,
@@ -851,13 +1033,15 @@ fn compute_object(
     c: f64,
     tau: f64,
     out: &mut ObjectFrame,
-) {
+) -> usize {
     let t_o = observer.world_line.world_time_at_proper_time(tau * c);
     let x_o = observer.world_line.position(t_o);
     // Offset of the object origin from the observer at the observation time.
     let base = obj.origin + obj.beta.vector() * t_o - x_o;
     let n = obj.offsets.len();
     let light_delay = effects.light_delay;
+    let general = !obj.motion.is_inertial();
+    let e_o = Event::new(t_o, x_o);
     out.triangles = None;
     out.clock.resize(n, 0.0);
     let (positions, doppler, light_time, clock) = (
@@ -866,11 +1050,21 @@ fn compute_object(
         reuse(&mut out.light_time, n),
         &mut out.clock,
     );
-    let fill =
-        |start: usize, pos: &mut [DVec3], dop: &mut [f64], clk: &mut [f64], lt: &mut [f64]| {
-            for j in 0..pos.len() {
-                let i = start + j;
-                let (x, d, tc, l) = apparent_vertex(
+    let fill = |start: usize,
+                pos: &mut [DVec3],
+                dop: &mut [f64],
+                clk: &mut [f64],
+                lt: &mut [f64]|
+     -> usize {
+        let mut failed = 0;
+        for j in 0..pos.len() {
+            let i = start + j;
+            let (x, d, tc, l) = if general {
+                let (v, ok) = apparent_general(obj, observer, obj.rest[i], e_o, light_delay);
+                failed += usize::from(!ok);
+                v
+            } else {
+                apparent_vertex(
                     base + obj.offsets[i],
                     obj.clock_offsets[i],
                     t_o,
@@ -878,15 +1072,17 @@ fn compute_object(
                     obj.gamma,
                     observer,
                     light_delay,
-                );
-                pos[j] = x;
-                dop[j] = d;
-                clk[j] = tc / c;
-                lt[j] = l / c;
-            }
-        };
-    if n <= PARALLEL_CHUNK {
-        fill(0, positions, doppler, clock, light_time);
+                )
+            };
+            pos[j] = x;
+            dop[j] = d;
+            clk[j] = tc / c;
+            lt[j] = l / c;
+        }
+        failed
+    };
+    let failed = if n <= PARALLEL_CHUNK {
+        fill(0, positions, doppler, clock, light_time)
     } else {
         positions
             .par_chunks_mut(PARALLEL_CHUNK)
@@ -894,8 +1090,9 @@ fn compute_object(
             .zip(clock.par_chunks_mut(PARALLEL_CHUNK))
             .zip(light_time.par_chunks_mut(PARALLEL_CHUNK))
             .enumerate()
-            .for_each(|(k, (((pos, dop), clk), lt))| fill(k * PARALLEL_CHUNK, pos, dop, clk, lt));
-    }
+            .map(|(k, (((pos, dop), clk), lt))| fill(k * PARALLEL_CHUNK, pos, dop, clk, lt))
+            .sum()
+    };
     match &obj.constant {
         Some((rgb, display)) => {
             out.rgb_hdr = rgb.clone();
@@ -903,10 +1100,15 @@ fn compute_object(
         }
         None => {
             let doppler: &[f64] = &out.doppler;
+            let clock: &[f64] = &out.clock;
             let (rgb, display) = (reuse(&mut out.rgb_hdr, n), reuse(&mut out.color, n));
             let shade = |start: usize, rgb: &mut [DVec3], display: &mut [DVec3]| {
                 for j in 0..rgb.len() {
-                    let c = obj.colour.observed(start + j, doppler[start + j]);
+                    let v = start + j;
+                    let mut c = obj.colour.observed(v, doppler[v]);
+                    if !obj.patterns.is_empty() {
+                        c += obj.pattern_colour(obj.rest[v], clock[v], doppler[v]);
+                    }
                     rgb[j] = c;
                     display[j] = display_color(c);
                 }
@@ -921,6 +1123,7 @@ fn compute_object(
             }
         }
     }
+    failed
 }
 
 #[cfg(test)]

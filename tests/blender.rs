@@ -394,3 +394,56 @@ fn headless_errors_name_the_folder() {
         "{err}"
     );
 }
+
+#[test]
+fn blink_shader_follows_each_points_clock() {
+    // An emissive cube at rest, its front face 9 from the observer: seen at t = 9.5 its clock
+    // read 0.5 at emission (first half of a 2-unit period: on), at t = 10.5 it read 1.5 (off).
+    let text = r#"
+name = "blink"
+[time]
+start = 9.5
+end = 10.5
+frames = 2
+[observer]
+fov_deg = 30.0
+resolution = [48, 48]
+[ambient]
+intensity = 0.0
+[[object]]
+name = "lamp"
+mesh = "builtin:cube"
+segments = 4
+position = [0.0, 0.0, -10.0]
+albedo = [0.0, 0.0, 0.0]
+emission = { blackbody_k = 6500, radiance = 0.5 }
+"#;
+    let (_, out) = export_bundle(text, &[]);
+    let centre = |k: u32, blink: bool| {
+        let png = out.join(format!("blink_{k}_{blink}.png"));
+        let mut c = bpy(0, &out.join("blender-home"));
+        c.args(["-m", "relexport_blender", "render"])
+            .arg(&out)
+            .args(["--frame", &k.to_string(), "--samples", "4"])
+            .args(if blink {
+                &["--blink", "2"][..]
+            } else {
+                &[][..]
+            })
+            .arg("-o")
+            .arg(&png);
+        run(c, "render");
+        let img = image::open(&png).unwrap().to_rgb8();
+        img.get_pixel(24, 24)
+            .0
+            .iter()
+            .map(|&c| u32::from(c))
+            .sum::<u32>()
+    };
+    assert!(
+        centre(0, false) > 300 && centre(1, false) > 300,
+        "lit without blinking"
+    );
+    assert!(centre(0, true) > 300, "clock 0.5 of 2: on");
+    assert!(centre(1, true) < 10, "clock 1.5 of 2: off");
+}

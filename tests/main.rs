@@ -12,3 +12,4 @@ mod pyvista;
 mod scene_errors;
 mod subdivision;
 mod trace;
+mod worldlines;

@@ -898,6 +898,78 @@ fn scale(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     )
 }
 
+/// The general light-cone solve (accelerated and keyframed objects) against the inertial closed
+/// form on the same sphere, one thread, geometry only.
+fn motion(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
+    let base = sphere_scene(o.vertices, NO_COLOUR, "");
+    let kinds = [
+        ("inertial (closed form)", base.clone()),
+        (
+            "accelerated (bracketed Newton)",
+            base.replace(
+                "velocity = [0.8, 0.0, 0.0]\n",
+                "motion = { kind = \"accelerated\", acceleration = [0.05, 0.0, 0.0], start_velocity = [0.8, 0.0, 0.0] }\n",
+            ),
+        ),
+        (
+            "keyframes (bracketed Newton)",
+            base.replace(
+                "position = [-8.0, 0.0, -20.0]\nvelocity = [0.8, 0.0, 0.0]\n",
+                "motion = { kind = \"keyframes\", keys = [[-40.0, -40.0, 0.0, -20.0], [0.0, -8.0, 0.0, -20.0], [10.0, -1.0, 1.0, -20.0], [20.0, 7.0, 0.0, -20.0]] }\n",
+            ),
+        ),
+    ];
+    let plans: Vec<Plan> = kinds
+        .iter()
+        .map(|(_, text)| plan_from(text))
+        .collect::<anyhow::Result<_>>()?;
+    let n = plans[0].objects[0].vertex_count();
+    let one = pool(1)?;
+    let mut frames: Vec<relexport::Frame> = plans.iter().map(|p| p.frame(3)).collect();
+    let results = {
+        let mut fs: Vec<Box<dyn FnMut()>> = plans
+            .iter()
+            .zip(frames.iter_mut())
+            .map(|(p, f)| {
+                let one = &one;
+                Box::new(move || one.install(|| p.frame_into(3, f))) as Box<dyn FnMut()>
+            })
+            .collect();
+        let mut refs: Vec<&mut dyn FnMut()> = fs
+            .iter_mut()
+            .map(|f| &mut **f as &mut dyn FnMut())
+            .collect();
+        interleaved(o.repeats, &mut refs)
+    };
+    let _ = writeln!(
+        report,
+        "\n## General world lines: light-cone solve per vertex, {n} vertices, one thread\n"
+    );
+    let _ = writeln!(
+        report,
+        "| motion | median frame | vertices/s | time / inertial |"
+    );
+    let _ = writeln!(report, "|---|---|---|---|");
+    let mut rows = Vec::new();
+    for ((label, _), (t, ratio)) in kinds.iter().zip(&results) {
+        let _ = writeln!(
+            report,
+            "| {label} | {:.2} ms | {:.3e} | {ratio:.2}× |",
+            t * 1e3,
+            n as f64 / t,
+        );
+        rows.push(format!("{label},{n},{t:.6},{:.0}", n as f64 / t));
+    }
+    let unconverged: usize = frames.iter().map(|f| f.unconverged).sum();
+    let _ = writeln!(report, "\nVertices not converged: {unconverged}.");
+    write_csv(
+        &o.out,
+        "motion.csv",
+        "motion,vertices,median_s,vertices_per_s",
+        &rows,
+    )
+}
+
 /// Runs the chosen sections; returns the Markdown report.
 pub fn run(o: &BenchOptions) -> anyhow::Result<String> {
     let mut report = String::new();
@@ -932,8 +1004,9 @@ pub fn run(o: &BenchOptions) -> anyhow::Result<String> {
             "accuracy" => accuracy(o, &mut report)?,
             "raster" => raster(o, &mut report)?,
             "scale" => scale(o, &mut report)?,
+            "motion" => motion(o, &mut report)?,
             other => anyhow::bail!(
-                "unknown bench section \"{other}\" (kernel, colour, effects, accuracy, raster, scale)"
+                "unknown bench section \"{other}\" (kernel, colour, effects, accuracy, raster, scale, motion)"
             ),
         }
     }

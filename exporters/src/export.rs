@@ -89,6 +89,13 @@ pub fn load_scene(path: &Path) -> Result<LoadedScene, ExportError> {
                 source.display()
             ));
         }
+        if let Some(message) = relexport::frame::motion_problem(obj, &mesh) {
+            return Err(ExportError::Mesh {
+                object: obj.name.clone(),
+                path: source.clone(),
+                message,
+            });
+        }
         // Flat faces where surfaces meet at more than 45°, smooth elsewhere (for shading).
         meshes.push(mesh.with_crease_normals(CREASE_DEG));
     }
@@ -309,6 +316,7 @@ pub fn export(
                         added_vertices: frame.subdivision.added_vertices,
                         coarsened: frame.subdivision.coarsened,
                     },
+                    unconverged: frame.unconverged,
                 };
                 Ok((entry, encoded))
             })

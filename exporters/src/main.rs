@@ -563,6 +563,22 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     summary.coarsened.0, loaded.plan.scene.accuracy.max_triangles, summary.coarsened.1
                 );
             }
+            let unconverged: Vec<&relexport_exporters::manifest::FrameEntry> = summary
+                .manifest
+                .frames
+                .iter()
+                .filter(|f| f.unconverged > 0 && (range.0..=range.1).contains(&f.index))
+                .collect();
+            if let Some(first) = unconverged.first() {
+                let total: usize = unconverged.iter().map(|f| f.unconverged).sum();
+                eprintln!(
+                    "warning: the light-cone solve did not converge for {total} vertex/vertices in {} \
+                     frame(s) (first: frame {}); their best estimates were written (see \
+                     \"unconverged\" in sequence.json)",
+                    unconverged.len(),
+                    first.index
+                );
+            }
             if !quiet {
                 let tris: usize = summary.manifest.frames.iter().map(|f| f.triangles).sum();
                 eprintln!(
@@ -674,14 +690,30 @@ fn print_plan(loaded: &LoadedScene) -> String {
                 .to_string()
         } else {
             let mut v = Vec::new();
-            if st.contraction {
-                v.push("contraction (once)");
+            let motion = obj.motion();
+            match motion {
+                relexport::kinematics::Motion::Inertial(_) => {
+                    if st.contraction {
+                        v.push("contraction (once)");
+                    }
+                    v.push(if st.light_delay {
+                        "light-cone solve (closed form)"
+                    } else {
+                        "simultaneous picture"
+                    });
+                }
+                relexport::kinematics::Motion::Accelerated(_) => {
+                    v.push("uniform proper acceleration (Born-rigid)");
+                }
+                relexport::kinematics::Motion::Keyframes(_) => v.push("keyframed path"),
             }
-            v.push(if st.light_delay {
-                "light-cone solve (closed form)"
-            } else {
-                "simultaneous picture"
-            });
+            if !motion.is_inertial() {
+                v.push(if st.light_delay {
+                    "light-cone solve (bracketed Newton per vertex)"
+                } else {
+                    "simultaneous picture (bracketed Newton per vertex)"
+                });
+            }
             v.push("boost to observer");
             v.push("Doppler factor");
             v.push("clock");
@@ -690,6 +722,9 @@ fn print_plan(loaded: &LoadedScene) -> String {
             } else {
                 "colour from D"
             });
+            if obj.has_patterns() {
+                v.push("clock patterns");
+            }
             if s.accuracy.subdivide {
                 v.push("adaptive subdivision");
             }
@@ -697,13 +732,18 @@ fn print_plan(loaded: &LoadedScene) -> String {
         };
         writeln!(
             w,
-            "    {:<20} {:>7} vertices {:>7} triangles  |β| = {:<10.6} γ = {:<10.6} {}",
+            "    {:<20} {:>7} vertices {:>7} triangles  |β| = {:<10.6} γ = {:<10.6} {}{}",
             format!("\"{}\"", obj.name),
             obj.vertex_count(),
             obj.triangle_count(),
             obj.beta.speed(),
             obj.gamma,
-            per_frame
+            per_frame,
+            if obj.motion().is_inertial() {
+                ""
+            } else {
+                " (β and γ at world time 0)"
+            }
         )
         .unwrap();
     }

@@ -64,6 +64,13 @@ pub struct FrameEntry {
     pub triangles: usize,
     /// How subdivision ended.
     pub subdivision: Subdivision,
+    /// Vertices whose general light-cone solve did not converge (best estimates written).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub unconverged: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// The manifest.

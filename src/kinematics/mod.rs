@@ -142,6 +142,9 @@ impl Beta {
     }
 }
 
+pub mod worldline;
+pub use worldline::{Hyperbolic, Keyframed, Motion, MotionError, PointState};
+
 /// A light ray traced backwards, seen from another frame: a photon that arrives travelling along
 /// −n̂ with energy 1 in frame F (so the backward ray leaves along n̂) has, in the frame F′ moving
 /// with β relative to F, the energy γ(1 + β·n̂) and arrives along −û with

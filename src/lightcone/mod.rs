@@ -21,6 +21,23 @@
 //! [`retarded_offset_rest_frame`] solves the same problem by the exact alternative route —
 //! boost E_o into the vertex's rest frame, where the vertex is static and t_e' = t_o' − |r − x_o'|,
 //! then boost back — and serves as an independent check.
+//!
+//! ## Any world line
+//!
+//! For a general world line ([`retarded_time`]) the residual f(t) = (t_o − t) − |x_o − x(t)| is
+//! strictly decreasing while the speed stays below c (f′ = −1 + û·v ≤ −(1 − |v|) < 0), so the root
+//! is unique. It is bracketed by stepping back from t_o with doubling steps (f(t_o) ≤ 0), started
+//! at the closed-form answer for the tangent world line, and polished by Newton's method
+//! safeguarded by bisection (a Newton step that leaves the bracket is replaced by the midpoint),
+//! as in Press et al., *Numerical Recipes*, 3rd ed., §9.4 (`rtsafe`). Iterations are bounded and
+//! the result carries a [`SolveStatus`]; [`simultaneous_time`] does the same for the measured
+//! picture's residual (t − t_o) − β_o·(x(t) − x_o), strictly increasing.
+//!
+//! Accuracy: the residual is a difference of two terms of size |t_o − t|, so it is known to
+//! ≈ ε|t_o − t|, and the root to ≈ ε|t_o − t| / |f′| with |f′| ≥ 1 − |v|: a source coming
+//! straight at the observer near c (|f′| ≈ 1/(2γ²)) is found to a relative ≈ 2γ²ε only — the
+//! closed form stays exact there, which is why inertial objects keep it. Elsewhere the two agree
+//! to ≈ 10⁻¹⁴.
 
 use crate::kinematics::{Beta, Boost, Event};
 use glam::DVec3;
@@ -70,6 +87,167 @@ pub fn retarded_offset_rest_frame(
     Event::new(e.t + rest_origin.t, e.x + rest_origin.x)
 }
 
+/// How a bracketed solve ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SolveStatus {
+    /// The residual is zero to rounding, or the bracket is a few ulps wide.
+    Converged,
+    /// No sign change within [`MAX_DOUBLINGS`] doublings of the search step.
+    NoBracket,
+    /// [`MAX_ITERATIONS`] Newton–bisection steps were not enough.
+    OutOfIterations,
+}
+
+/// A solve's answer and how it ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Solution {
+    /// World time of the event (the best estimate when not converged).
+    pub t: f64,
+    /// How the solve ended.
+    pub status: SolveStatus,
+    /// Newton–bisection steps taken.
+    pub iterations: u32,
+}
+
+/// Most Newton–bisection steps per solve.
+pub const MAX_ITERATIONS: u32 = 100;
+/// Most doublings of the bracketing step (2⁸⁰ times the first step).
+pub const MAX_DOUBLINGS: u32 = 80;
+
+/// Root of a strictly monotone `h` near `start`. `h(t)` returns (value, derivative, the size of
+/// the terms whose difference is the value): a residual within 8 ulps of that size is zero to
+/// rounding, and the solve stops there rather than chase rounding noise through a small
+/// derivative.
+fn solve_monotone(
+    h: impl Fn(f64) -> (f64, f64, f64),
+    start: f64,
+    scale: f64,
+    decreasing: bool,
+) -> Solution {
+    let noise = |size: f64| 8.0 * f64::EPSILON * size.max(scale * 1e-3);
+    let (h0, dh0, size0) = h(start);
+    let tol = noise(size0);
+    if h0.abs() <= tol {
+        return Solution {
+            t: start,
+            status: SolveStatus::Converged,
+            iterations: 0,
+        };
+    }
+    // Which way the root lies, and a bracket by doubling steps, the first twice the Newton step.
+    let up = (h0 < 0.0) != decreasing;
+    let dir = if up { 1.0 } else { -1.0 };
+    let newton_step = (h0 / dh0).abs();
+    let mut step = if newton_step.is_finite() {
+        (2.0 * newton_step).max(tol)
+    } else {
+        h0.abs().max(tol)
+    };
+    let mut far = start + dir * step;
+    let mut found = false;
+    for _ in 0..MAX_DOUBLINGS {
+        let (hf, _, sf) = h(far);
+        if (hf >= 0.0) != (h0 >= 0.0) || hf.abs() <= noise(sf) {
+            found = true;
+            break;
+        }
+        step *= 2.0;
+        far = start + dir * step;
+    }
+    if !found {
+        return Solution {
+            t: far,
+            status: SolveStatus::NoBracket,
+            iterations: 0,
+        };
+    }
+    let (mut lo, mut hi) = if up { (start, far) } else { (far, start) };
+    // lo has the sign of h0's opposite side for increasing h: keep "h(lo) < 0 < h(hi)" for
+    // increasing and "h(lo) > 0 > h(hi)" for decreasing.
+    // Newton from the start point, inside the bracket from now on.
+    let mut t = start - h0 / dh0;
+    if !(t > lo && t < hi) {
+        t = 0.5 * (lo + hi);
+    }
+    for i in 1..=MAX_ITERATIONS {
+        let (v, dv, size) = h(t);
+        if v.abs() <= noise(size) || hi - lo <= 4.0 * f64::EPSILON * t.abs().max(scale) {
+            return Solution {
+                t,
+                status: SolveStatus::Converged,
+                iterations: i,
+            };
+        }
+        let below = (v < 0.0) != decreasing; // the root is above t
+        if below {
+            lo = t;
+        } else {
+            hi = t;
+        }
+        let newton = t - v / dv;
+        t = if newton > lo && newton < hi && newton.is_finite() {
+            newton
+        } else {
+            0.5 * (lo + hi)
+        };
+    }
+    Solution {
+        t,
+        status: SolveStatus::OutOfIterations,
+        iterations: MAX_ITERATIONS,
+    }
+}
+
+/// The emission time on the world line `x(t)` (position, velocity; speed < 1) seen at
+/// `observation`: the root of c(t_o − t) = |x_o − x(t)|, t ≤ t_o. See the module docs.
+pub fn retarded_time(observation: Event, world_line: impl Fn(f64) -> (DVec3, DVec3)) -> Solution {
+    let (t_o, x_o) = (observation.t, observation.x);
+    let (x_now, v_now) = world_line(t_o);
+    let scale = t_o.abs() + x_o.length() + x_now.length() + (x_now - x_o).length();
+    let h = |t: f64| {
+        let (x, v) = world_line(t);
+        let d = x_o - x;
+        let len = d.length();
+        let slope = if len > 0.0 { d.dot(v) / len } else { 0.0 };
+        (
+            t_o - t - len,
+            -1.0 + slope,
+            t_o.abs() + t.abs() + x_o.length() + x.length(),
+        )
+    };
+    // Start from the tangent world line's closed-form answer.
+    let guess = Beta::new(v_now)
+        .map(|b| t_o + retarded_offset(x_now - x_o, b))
+        .unwrap_or(t_o);
+    let s = solve_monotone(h, guess, scale.max(1e-300), true);
+    if s.t > t_o {
+        return Solution { t: t_o, ..s };
+    }
+    s
+}
+
+/// The event on the world line `x(t)` simultaneous with `observation` in the frame of an
+/// observer moving with `observer_beta`: the root of (t − t_o) − β_o·(x(t) − x_o).
+pub fn simultaneous_time(
+    observation: Event,
+    observer_beta: Beta,
+    world_line: impl Fn(f64) -> (DVec3, DVec3),
+) -> Solution {
+    let (t_o, x_o) = (observation.t, observation.x);
+    let bo = observer_beta.vector();
+    let (x_now, _) = world_line(t_o);
+    let scale = t_o.abs() + x_o.length() + x_now.length();
+    let h = |t: f64| {
+        let (x, v) = world_line(t);
+        (
+            (t - t_o) - bo.dot(x - x_o),
+            1.0 - bo.dot(v),
+            t.abs() + t_o.abs() + bo.length() * (x.length() + x_o.length()),
+        )
+    };
+    solve_monotone(h, t_o, scale.max(1e-300), false)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -87,5 +265,44 @@ mod tests {
             let d = p + beta.vector() * dt;
             assert!((d.length() + dt).abs() <= 1e-12 * d.length().max(1.0));
         }
+    }
+
+    #[test]
+    fn general_solve_agrees_with_the_closed_form_on_inertial_paths() {
+        for (v, p) in [
+            (DVec3::new(0.3, 0.9, -0.2), DVec3::new(1.0, 2.0, 3.0)),
+            (DVec3::new(-0.99, 0.0, 0.0), DVec3::new(5.0, 0.0, -1.0)),
+            (DVec3::new(0.999_999, 0.0, 0.0), DVec3::new(-30.0, 1.0, 0.0)),
+            (DVec3::new(0.0, 0.0, 0.5), DVec3::new(0.0, 0.0, 100.0)),
+        ] {
+            let beta = Beta::new(v).unwrap();
+            let t_o = 2.0;
+            let x0 = p - v * t_o; // at t_o the vertex is at p from the observer at the origin
+            let closed = retarded_offset(p, beta);
+            let s = retarded_time(Event::new(t_o, DVec3::ZERO), |t| (x0 + v * t, v));
+            assert_eq!(s.status, SolveStatus::Converged, "{v} {p}");
+            assert!(
+                ((s.t - t_o) / closed - 1.0).abs() < 1e-12,
+                "{} vs {closed}",
+                s.t - t_o
+            );
+            let o = Beta::new(DVec3::new(0.0, 0.4, 0.3)).unwrap();
+            let m = simultaneous_time(Event::new(t_o, DVec3::ZERO), o, |t| (x0 + v * t, v));
+            let closed = simultaneous_offset(p, beta, o);
+            assert_eq!(m.status, SolveStatus::Converged);
+            assert!((m.t - t_o - closed).abs() < 1e-12 * closed.abs().max(1.0));
+        }
+    }
+
+    #[test]
+    fn a_solve_that_cannot_bracket_says_so() {
+        // A "world line" moving away faster than light never meets the past light cone.
+        let s = retarded_time(Event::new(0.0, DVec3::ZERO), |t| {
+            (
+                DVec3::new(1.0 - 2.0 * t, 0.0, 0.0),
+                DVec3::new(-2.0, 0.0, 0.0),
+            )
+        });
+        assert_eq!(s.status, SolveStatus::NoBracket);
     }
 }

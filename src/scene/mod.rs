@@ -9,7 +9,7 @@
 //! The format (keys and meanings) is documented in the README; units: lengths in any unit, `c`
 //! in scene length per scene time, velocities as fractions of c.
 
-use crate::kinematics::{Beta, BetaError};
+use crate::kinematics::{Beta, BetaError, Motion};
 use crate::mesh::Builtin;
 use glam::DVec3;
 use serde::Deserialize;
@@ -183,8 +183,34 @@ pub struct ObjectSpec {
     pub bands: Option<[f64; 5]>,
     /// Self-luminous blackbody emission, added to reflected light.
     pub emission: Option<EmissionSpec>,
+    /// How the object moves (internal units). Default: inertial from `position` with `beta`.
+    /// For the other kinds `position` and `beta` are the reference point's at world time 0.
+    pub motion: Motion,
+    /// Marks on the surface lit as functions of the object's proper time (Betts' LCD clock).
+    pub patterns: Vec<PatternSpec>,
     /// Where the object's table starts in the scene file.
     pub location: FileLoc,
+}
+
+/// A clock hand on an object's surface: the surface points within a strip of `length` ×
+/// `width` from the object's origin, in the plane perpendicular to `axis`, pointing at angle
+/// `phase + 2π τ / period` (counter-clockwise about `axis`, from the in-plane direction
+/// `axis × z` — or `axis × x` when `axis` is along z), emit `emission` while τ — each point's
+/// own clock reading at emission — puts the hand over them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PatternSpec {
+    /// Hand length from the origin (rest frame, after scale).
+    pub length: f64,
+    /// Hand width.
+    pub width: f64,
+    /// Proper time per turn (scene time units); negative turns clockwise.
+    pub period: f64,
+    /// Angle at τ = 0, radians.
+    pub phase: f64,
+    /// Unit rotation axis (rest frame, after rotation). Default value: +Y.
+    pub axis: DVec3,
+    /// What a lit point emits.
+    pub emission: EmissionSpec,
 }
 
 /// The spectrum of a light, as given in the world frame.
@@ -460,6 +486,29 @@ struct RawObject {
     albedo: Option<V3>,
     bands: Option<Spanned<[f64; 5]>>,
     emission: Option<Spanned<RawEmission>>,
+    motion: Option<Spanned<RawMotion>>,
+    pattern: Option<Vec<Spanned<RawPattern>>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMotion {
+    kind: Spanned<String>,
+    acceleration: Option<V3>,
+    start_velocity: Option<V3>,
+    keys: Option<Spanned<Vec<[f64; 4]>>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPattern {
+    kind: Option<Spanned<String>>,
+    length: F,
+    width: F,
+    period: F,
+    phase_deg: Option<F>,
+    axis: Option<V3>,
+    emission: Spanned<RawEmission>,
 }
 
 struct Ctx<'a> {
@@ -604,7 +653,7 @@ pub fn parse(text: &str, file: &str) -> Result<SceneDescription, SceneError> {
 
     let mut objects: Vec<ObjectSpec> = Vec::with_capacity(raw.objects.len());
     for o in &raw.objects {
-        let spec = parse_object(&ctx, o)?;
+        let spec = parse_object(&ctx, o, c)?;
         if objects.iter().any(|p| p.name == spec.name) {
             return ctx.err(
                 SceneErrorKind::DuplicateName,
@@ -948,7 +997,7 @@ fn parse_observer(ctx: &Ctx<'_>, o: Option<&RawObserver>) -> Result<ObserverSpec
     })
 }
 
-fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>) -> Result<ObjectSpec, SceneError> {
+fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>, c: f64) -> Result<ObjectSpec, SceneError> {
     let location = ctx.loc(o.span().start);
     let o = o.get_ref();
     let name = o.name.get_ref().trim().to_string();
@@ -1096,6 +1145,11 @@ fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>) -> Result<ObjectSpec, Sce
         }
         None => None,
     };
+    let (motion, position, beta) = parse_motion(ctx, o, &owner, position, beta, c)?;
+    let mut patterns = Vec::new();
+    for p in o.pattern.iter().flatten() {
+        patterns.push(parse_pattern(ctx, p, &owner)?);
+    }
     Ok(ObjectSpec {
         name,
         mesh,
@@ -1106,6 +1160,212 @@ fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>) -> Result<ObjectSpec, Sce
         albedo,
         bands,
         emission,
+        motion,
+        patterns,
         location,
+    })
+}
+
+/// `[object.motion]`: the motion, and the reference point's position and velocity at world
+/// time 0. `c` converts scene time to internal units.
+fn parse_motion(
+    ctx: &Ctx<'_>,
+    o: &RawObject,
+    owner: &str,
+    position: DVec3,
+    beta: Beta,
+    c: f64,
+) -> Result<(Motion, DVec3, Beta), SceneError> {
+    let inertial = |position, beta| {
+        Motion::Inertial(crate::kinematics::Inertial {
+            origin: position,
+            beta,
+        })
+    };
+    let Some(m) = &o.motion else {
+        return Ok((inertial(position, beta), position, beta));
+    };
+    let at = m.span().start;
+    let m = m.get_ref();
+    let kind = m.kind.get_ref().trim();
+    let conflict = |what: &str, field: &str| {
+        ctx.err::<(Motion, DVec3, Beta)>(
+            SceneErrorKind::OutOfRange,
+            at,
+            format!("{owner}: {field} does not apply to motion kind \"{what}\""),
+        )
+    };
+    match kind {
+        "inertial" => {
+            if m.acceleration.is_some() || m.start_velocity.is_some() || m.keys.is_some() {
+                return conflict(kind, "acceleration, start_velocity or keys");
+            }
+            Ok((inertial(position, beta), position, beta))
+        }
+        "accelerated" => {
+            if m.keys.is_some() {
+                return conflict(kind, "keys");
+            }
+            if o.velocity.is_some() {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    at,
+                    format!(
+                        "{owner}: an accelerated object takes motion.start_velocity, not velocity"
+                    ),
+                );
+            }
+            let Some(a) = &m.acceleration else {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    at,
+                    format!(
+                        "{owner}: motion kind \"accelerated\" needs acceleration = [ax, ay, az]"
+                    ),
+                );
+            };
+            let acc = ctx.vec3(a, &format!("{owner}: motion.acceleration"))?;
+            let start = ctx.beta(
+                &m.start_velocity,
+                &format!("{owner}: motion.start_velocity"),
+            )?;
+            // Proper acceleration in c per scene time unit: per internal time unit, divide by c.
+            match crate::kinematics::Hyperbolic::new(position, acc / c, start) {
+                Ok(h) => Ok((Motion::Accelerated(h), position, start)),
+                Err(e) => ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    a.span().start,
+                    format!("{owner}: motion: {e}"),
+                ),
+            }
+        }
+        "keyframes" => {
+            if m.acceleration.is_some() || m.start_velocity.is_some() {
+                return conflict(kind, "acceleration or start_velocity");
+            }
+            if o.velocity.is_some() || o.position.is_some() {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    at,
+                    format!("{owner}: a keyframed object takes its positions from motion.keys, not position or velocity"),
+                );
+            }
+            let Some(keys) = &m.keys else {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    at,
+                    format!("{owner}: motion kind \"keyframes\" needs keys = [[t, x, y, z], ...]"),
+                );
+            };
+            let kat = keys.span().start;
+            let mut list = Vec::new();
+            for k in keys.get_ref() {
+                if k.iter().any(|x| !x.is_finite()) {
+                    return ctx.err(
+                        SceneErrorKind::NonFinite,
+                        kat,
+                        format!("{owner}: motion.keys must be finite, got {k:?}"),
+                    );
+                }
+                list.push((k[0] * c, DVec3::new(k[1], k[2], k[3])));
+            }
+            let path = crate::kinematics::Keyframed::new(&list).or_else(|e| {
+                let e = match e {
+                    crate::kinematics::MotionError::Superluminal { time, speed } => format!(
+                        "the path reaches speed {speed:.6} c (not below c) at t = {:.6}",
+                        time / c
+                    ),
+                    crate::kinematics::MotionError::BadKeys(t) => format!(
+                        "keys need at least two entries with strictly increasing times (at t = {})",
+                        t / c
+                    ),
+                    other => other.to_string(),
+                };
+                ctx.err(
+                    SceneErrorKind::NotSubluminal,
+                    kat,
+                    format!("{owner}: motion.keys: {e}"),
+                )
+            })?;
+            let start = Beta::new(path.velocity(0.0)).unwrap_or(Beta::ZERO);
+            Ok((Motion::Keyframes(path.clone()), path.position(0.0), start))
+        }
+        other => ctx.err(
+            SceneErrorKind::OutOfRange,
+            m.kind.span().start,
+            format!(
+                "{owner}: motion kind \"{other}\" is not one of inertial, accelerated, keyframes"
+            ),
+        ),
+    }
+}
+
+fn parse_pattern(
+    ctx: &Ctx<'_>,
+    p: &Spanned<RawPattern>,
+    owner: &str,
+) -> Result<PatternSpec, SceneError> {
+    let at = p.span().start;
+    let p = p.get_ref();
+    if let Some(k) = &p.kind {
+        if k.get_ref().trim() != "hand" {
+            return ctx.err(
+                SceneErrorKind::OutOfRange,
+                k.span().start,
+                format!("{owner}: pattern kind \"{}\" is not \"hand\"", k.get_ref()),
+            );
+        }
+    }
+    let length = ctx.positive(&p.length, &format!("{owner}: pattern.length"))?;
+    let width = ctx.positive(&p.width, &format!("{owner}: pattern.width"))?;
+    let period = *p.period.get_ref();
+    if !(period.is_finite() && period != 0.0) {
+        return ctx.err(
+            SceneErrorKind::OutOfRange,
+            p.period.span().start,
+            format!("{owner}: pattern.period must be finite and non-zero, got {period}"),
+        );
+    }
+    let phase = p.phase_deg.as_ref().map_or(0.0, |x| *x.get_ref());
+    if !phase.is_finite() {
+        return ctx.err(
+            SceneErrorKind::NonFinite,
+            at,
+            format!("{owner}: pattern.phase_deg must be finite"),
+        );
+    }
+    let axis = ctx.opt_vec3(&p.axis, &format!("{owner}: pattern.axis"), DVec3::Y)?;
+    let Some(axis) = axis.try_normalize() else {
+        return ctx.err(
+            SceneErrorKind::OutOfRange,
+            at,
+            format!("{owner}: pattern.axis must not be zero"),
+        );
+    };
+    let e = p.emission.get_ref();
+    let eat = p.emission.span().start;
+    let temperature_k = ctx.temperature(
+        e.blackbody_k,
+        eat,
+        &format!("{owner}: pattern.emission.blackbody_k"),
+    )?;
+    let radiance = e.radiance.unwrap_or(1.0);
+    if !(radiance.is_finite() && radiance >= 0.0) {
+        return ctx.err(
+            SceneErrorKind::OutOfRange,
+            eat,
+            format!("{owner}: pattern.emission.radiance must be finite and non-negative, got {radiance}"),
+        );
+    }
+    Ok(PatternSpec {
+        length,
+        width,
+        period,
+        phase: phase.to_radians(),
+        axis,
+        emission: EmissionSpec {
+            temperature_k,
+            radiance,
+        },
     })
 }

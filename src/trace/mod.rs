@@ -18,7 +18,8 @@
 //! This is the model of Hsiung & Dunn ("Visualizing relativistic effects in spacetime",
 //! Supercomputing '89) and of later relativistic ray tracers (rela-tracer, Backlight), here
 //! exactly for relexport's scenes: inertial objects, a moving observer, infinitely distant
-//! lights shaded in each rest frame. Not modelled yet: accelerated world lines, shadows and
+//! lights shaded in each rest frame. Not modelled yet: accelerated and keyframed world lines
+//! (refused), clock patterns, shadows and
 //! inter-reflection (the mesh pipeline has none either), and the `contraction = false` /
 //! `light_delay = false` teaching switches (a tracer of the real light cone has no such
 //! switches; [`Tracer::new`] refuses such scenes).
@@ -215,6 +216,9 @@ impl<'a> Tracer<'a> {
         }
         if options.samples == 0 {
             return Err(TraceError::NoSamples);
+        }
+        if plan.objects.iter().any(|o| !o.motion().is_inertial()) {
+            return Err(TraceError::Unsupported("accelerated or keyframed motion"));
         }
         let mut camera = Camera::from_observer(&plan.scene.observer);
         if let Some([w, h]) = options.size {

@@ -57,6 +57,13 @@ if bpy is not None:
             "instead of letting the view transform clip each channel",
             default=False,
         )
+        blink_period: bpy.props.FloatProperty(
+            name="Blink period",
+            description="If above 0: switch each point's emission on and off with its own clock "
+            "reading (_RELATIVITY.y), on for the first half of every period of proper time",
+            default=0.0,
+            min=0.0,
+        )
 
         def execute(self, context):
             import os
@@ -66,6 +73,7 @@ if bpy is not None:
                     os.path.dirname(self.filepath),
                     source=self.source.lower(),
                     keep_hue=self.keep_hue,
+                    blink_period=self.blink_period if self.blink_period > 0 else None,
                 )
             except (OSError, ValueError) as e:
                 self.report({"ERROR"}, str(e))

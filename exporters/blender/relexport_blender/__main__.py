@@ -3,7 +3,7 @@
     python -m relexport_blender import DIR [--save OUT.blend] [--source auto|bundle|frames]
     python -m relexport_blender render DIR -o OUT.png|OUTDIR [--frame K | --frames A..B]
                                       [--size WxH] [--samples N] [--engine cycles|workbench]
-                                      [--keep-hue]
+                                      [--keep-hue] [--blink PERIOD]
 
 (with ``exporters/blender`` on PYTHONPATH). Errors name the file or value and exit with 1.
 """
@@ -65,6 +65,9 @@ def main(argv=None):
         q.add_argument("--keep-hue", action="store_true",
                        help="scale colours brighter than 1 down as a whole (as relexport's preview) "
                             "instead of letting the view transform clip each channel")
+        q.add_argument("--blink", type=float, metavar="PERIOD",
+                       help="switch each point's emission on and off with its own clock reading "
+                            "(_RELATIVITY.y): on for the first half of every PERIOD of proper time")
     args = p.parse_args(argv)
 
     try:
@@ -78,7 +81,8 @@ def main(argv=None):
     try:
         if args.command == "import":
             bpy.ops.wm.read_factory_settings(use_empty=True)
-            r = import_sequence(args.directory, source=args.source, keep_hue=args.keep_hue)
+            r = import_sequence(args.directory, source=args.source, keep_hue=args.keep_hue,
+                                blink_period=args.blink)
             scene = bpy.context.scene
             summary = {
                 "scene": r.scene_name,
@@ -104,7 +108,7 @@ def main(argv=None):
             engine = "CYCLES" if args.engine == "cycles" else "BLENDER_WORKBENCH"
             paths = render_frames(args.directory, args.output, frames=frames, size=args.size,
                                   samples=args.samples, engine=engine, source=args.source,
-                                  keep_hue=args.keep_hue)
+                                  keep_hue=args.keep_hue, blink_period=args.blink)
             print(f"rendered {len(paths)} frame(s) to {args.output}")
     except ValueError as e:
         print(f"relexport_blender: {e}", file=sys.stderr)

@@ -100,8 +100,13 @@ def _relink(objects, collection):
         collection.objects.link(o)
 
 
-def emission_material(keep_hue=False):
+def emission_material(keep_hue=False, blink_period=None):
     """The shared material: emission = the float ``_RGB_HDR`` attribute, strength 1.
+
+    With ``blink_period`` (scene time units) the emission is switched on and off by each
+    vertex's own clock reading at emission (``_RELATIVITY``.y): on while that reading is in the
+    first half of a period. Every point then blinks at the rate the observer sees its clock run
+    — time dilation and the Doppler effect on a clock, made visible in a final render.
 
     With ``keep_hue`` the colour is first divided by max(1, its largest channel), the same
     hue-keeping clamp as relexport's own preview and ``COLOR_0``; without it the full HDR value
@@ -111,6 +116,8 @@ def emission_material(keep_hue=False):
     import bpy
 
     name = MATERIAL_NAME_KEEP_HUE if keep_hue else MATERIAL_NAME
+    if blink_period is not None:
+        name += f", blinking every {blink_period:g}"
     mat = bpy.data.materials.get(name)
     if mat is not None:
         return mat
@@ -147,6 +154,30 @@ def emission_material(keep_hue=False):
         colour = div.outputs["Vector"]
         for i, n in enumerate((sep, m1, m2, m3, div)):
             n.location = (-650 + 130 * i, -200)
+    if blink_period is not None:
+        rel = nodes.new("ShaderNodeAttribute")
+        rel.attribute_type = "GEOMETRY"
+        rel.attribute_name = "_RELATIVITY"
+        sep = nodes.new("ShaderNodeSeparateXYZ")
+        links.new(rel.outputs["Vector"], sep.inputs["Vector"])
+        phase = nodes.new("ShaderNodeMath")
+        phase.operation = "DIVIDE"
+        links.new(sep.outputs["Y"], phase.inputs[0])
+        phase.inputs[1].default_value = float(blink_period)
+        frac = nodes.new("ShaderNodeMath")
+        frac.operation = "FRACT"  # x − floor(x): in [0, 1) for negative readings too
+        links.new(phase.outputs["Value"], frac.inputs[0])
+        on = nodes.new("ShaderNodeMath")
+        on.operation = "LESS_THAN"
+        links.new(frac.outputs["Value"], on.inputs[0])
+        on.inputs[1].default_value = 0.5
+        gate = nodes.new("ShaderNodeVectorMath")
+        gate.operation = "SCALE"
+        links.new(colour, gate.inputs["Vector"])
+        links.new(on.outputs["Value"], gate.inputs["Scale"])
+        colour = gate.outputs["Vector"]
+        for i, n in enumerate((rel, sep, phase, frac, on, gate)):
+            n.location = (-800 + 150 * i, -450)
     links.new(colour, emit.inputs["Color"])
     links.new(emit.outputs["Emission"], out.inputs["Surface"])
     attr.location, emit.location, out.location = (-800, 0), (100, 0), (350, 0)
@@ -208,13 +239,13 @@ def _progress(what, i, n):
         print(f"\r{what} {i}/{n}", end="" if i < n else "\n", file=sys.stderr, flush=True)
 
 
-def import_sequence(directory, source="auto", frames=None, keep_hue=False):
+def import_sequence(directory, source="auto", frames=None, keep_hue=False, blink_period=None):
     """Imports the sequence in ``directory`` into the current scene.
 
     ``source``: "bundle" (``sequence.glb``, from ``export --bundle``), "frames" (the per-frame
     .glb files) or "auto" (the bundle when the manifest lists one). ``frames``: an inclusive
     (first, last) range of frame indices to import (per-frame files only), default all listed.
-    ``keep_hue``: see :func:`emission_material`. Returns an :class:`ImportResult`; raises ValueError naming the file for unusable input.
+    ``keep_hue``, ``blink_period``: see :func:`emission_material`. Returns an :class:`ImportResult`; raises ValueError naming the file for unusable input.
     """
     import bpy
 
@@ -234,7 +265,9 @@ def import_sequence(directory, source="auto", frames=None, keep_hue=False):
     scene = bpy.context.scene
     collection = bpy.data.collections.new(f"relexport {m['scene']}")
     scene.collection.children.link(collection)
-    material = emission_material(keep_hue)
+    if blink_period is not None and not blink_period > 0:
+        raise ValueError(f"blink period {blink_period}: must be positive")
+    material = emission_material(keep_hue, blink_period)
     created = []
     result = ImportResult(m["scene"], "bundle" if use_bundle else "frames", m["fps"], collection, None)
 
@@ -331,20 +364,20 @@ def visible_frame(result):
 
 
 def render_frames(directory, output, frames=None, size=None, samples=16, engine="CYCLES", source="auto",
-                  keep_hue=False):
+                  keep_hue=False, blink_period=None):
     """Imports ``directory`` into an empty scene and renders frames to PNG files.
 
     ``output``: a .png file for a single frame, otherwise a folder that receives
     ``render_NNNNN.png``. ``frames``: inclusive (first, last), default all. ``size``: (w, h)
-    instead of the scene's resolution (same vertical field of view). ``keep_hue``: see
-    :func:`emission_material`. Cycles runs on the CPU
+    instead of the scene's resolution (same vertical field of view). ``keep_hue``,
+    ``blink_period``: see :func:`emission_material`. Cycles runs on the CPU
     with ``samples`` samples, no denoising and a fixed seed. Returns the written paths.
     """
     import bpy
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
     result = import_sequence(directory, source=source, frames=frames if source == "frames" else None,
-                             keep_hue=keep_hue)
+                             keep_hue=keep_hue, blink_period=blink_period)
     scene = bpy.context.scene
     wanted = [k for k, _ in result.frames if frames is None or frames[0] <= k <= frames[1]]
     if not wanted:
