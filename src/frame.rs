@@ -341,7 +341,8 @@ impl Plan {
     /// The rest view of the same scene: what a non-relativistic observer would see — every
     /// object at its world position at the world time of each observation, relative to the
     /// observer's world position, with no boost, no contraction, no light delay and no Doppler
-    /// or searchlight colour (D = 1). Previews show it beside the relativistic view.
+    /// or searchlight colour (D = 1), every clock showing the world time. Previews show it beside
+    /// the relativistic view.
     pub fn rest_view(&self) -> Plan {
         let mut scene = self.scene.clone();
         scene.effects = Effects {
@@ -780,7 +781,7 @@ fn apparent_general(
     let contraction = obj.contracted;
     if observer.galilean {
         let p = obj.motion.point(r, e_o.t, false);
-        return ((p.position - e_o.x, 1.0, p.clock, 0.0), true);
+        return ((p.position - e_o.x, 1.0, e_o.t, 0.0), true);
     }
     let world_line = |t: f64| {
         let p = obj.motion.point(r, t, contraction);
@@ -1002,7 +1003,8 @@ fn apparent_vertex(
     light_delay: bool,
 ) -> (DVec3, f64, f64, f64) {
     if observer.galilean {
-        return (p, 1.0, t_o / gamma + clock_offset, 0.0);
+        // The rest view has no relativity: every clock shows the world time.
+        return (p, 1.0, t_o, 0.0);
     }
     let beta_o = observer.world_line.beta;
     let dt = if light_delay {
