@@ -7,18 +7,11 @@ use crate::common::*;
 use std::path::{Path, PathBuf};
 
 fn blender_python() -> PathBuf {
-    let p = std::env::var_os("RELEXPORT_BLENDER_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(std::env::var_os("HOME").unwrap())
-                .join(".cache/relexport/venv-bpy/bin/python")
-        });
-    assert!(
-        p.exists(),
-        "no Python with bpy at {}: run scripts/setup.sh",
-        p.display()
-    );
-    p
+    installed(
+        "RELEXPORT_BLENDER_PYTHON",
+        "venv-bpy/bin/python",
+        "Python with bpy",
+    )
 }
 
 /// A Blender Python process with the relexport_blender module importable and its own,

@@ -5,18 +5,11 @@ use crate::common::*;
 use std::path::PathBuf;
 
 fn python() -> PathBuf {
-    let p = std::env::var_os("RELEXPORT_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(std::env::var_os("HOME").unwrap())
-                .join(".cache/relexport/venv-py/bin/python")
-        });
-    assert!(
-        p.exists(),
-        "no Python with pyvista at {}: run scripts/setup.sh",
-        p.display()
-    );
-    p
+    installed(
+        "RELEXPORT_PYTHON",
+        "venv-py/bin/python",
+        "Python with pyvista",
+    )
 }
 
 fn script() -> PathBuf {

@@ -149,10 +149,10 @@ enum Command {
     },
     /// Measure what stages and effects cost (medians, side-by-side ratios, CSV into --out).
     Bench {
-        /// Sections to run, comma-separated: kernel, colour, effects, accuracy, raster, scale.
+        /// Sections to run, comma-separated: kernel, colour, effects, accuracy, raster, scale, motion.
         #[arg(
             long,
-            default_value = "kernel,colour,effects,accuracy,raster,scale",
+            default_value = "kernel,colour,effects,accuracy,raster,scale,motion",
             value_delimiter = ','
         )]
         sections: Vec<String>,

@@ -178,17 +178,32 @@ pub fn read_vec3(doc: &gltf::Gltf, accessor: &gltf::Accessor) -> Vec<[f32; 3]> {
         .collect()
 }
 
+/// A tool scripts/setup.sh installs: the path in environment variable `var` (set by
+/// `scripts/setup.sh --env`), else `cache` below ~/.cache/relexport; panics naming it when absent.
+pub fn installed(var: &str, cache: &str, what: &str) -> PathBuf {
+    let p = std::env::var_os(var).map(PathBuf::from).unwrap_or_else(|| {
+        PathBuf::from(std::env::var_os("HOME").unwrap())
+            .join(".cache/relexport")
+            .join(cache)
+    });
+    assert!(
+        p.exists(),
+        "{what} is not installed at {}: run scripts/setup.sh",
+        p.display()
+    );
+    p
+}
+
 /// Where scripts/setup.sh installed the Khronos glTF-Validator.
 pub fn validator_modules() -> PathBuf {
-    let p = std::env::var_os("RELEXPORT_NODE_MODULES")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(std::env::var_os("HOME").unwrap())
-                .join(".cache/relexport/node/node_modules")
-        });
+    let p = installed(
+        "RELEXPORT_NODE_MODULES",
+        "node/node_modules",
+        "the Khronos glTF-Validator",
+    );
     assert!(
         p.join("gltf-validator").exists(),
-        "the Khronos glTF-Validator is not installed at {}: run scripts/setup.sh",
+        "the Khronos glTF-Validator is not installed in {}: run scripts/setup.sh",
         p.display()
     );
     p

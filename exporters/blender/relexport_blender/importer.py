@@ -132,52 +132,41 @@ def emission_material(keep_hue=False, blink_period=None):
     emit.inputs["Strength"].default_value = 1.0
     out = nodes.new("ShaderNodeOutputMaterial")
     colour = attr.outputs["Vector"]
+    def node(kind, operation=None, *inputs):
+        """A math node fed by `inputs` (sockets or constants), placed in a row below."""
+        n = nodes.new(kind)
+        if operation:
+            n.operation = operation
+        for k, v in enumerate(inputs):
+            if isinstance(v, (int, float)):
+                n.inputs[k].default_value = float(v)
+            else:
+                links.new(v, n.inputs[k])
+        n.location = (-900 + 140 * len(chain), -250)
+        chain.append(n)
+        return n
+
+    chain = []
     if keep_hue:
-        sep = nodes.new("ShaderNodeSeparateXYZ")
-        links.new(colour, sep.inputs["Vector"])
-        m1 = nodes.new("ShaderNodeMath")
-        m1.operation = "MAXIMUM"
-        links.new(sep.outputs["X"], m1.inputs[0])
-        links.new(sep.outputs["Y"], m1.inputs[1])
-        m2 = nodes.new("ShaderNodeMath")
-        m2.operation = "MAXIMUM"
-        links.new(m1.outputs["Value"], m2.inputs[0])
-        links.new(sep.outputs["Z"], m2.inputs[1])
-        m3 = nodes.new("ShaderNodeMath")
-        m3.operation = "MAXIMUM"
-        links.new(m2.outputs["Value"], m3.inputs[0])
-        m3.inputs[1].default_value = 1.0
-        div = nodes.new("ShaderNodeVectorMath")
-        div.operation = "DIVIDE"
-        links.new(colour, div.inputs[0])
-        links.new(m3.outputs["Value"], div.inputs[1])
-        colour = div.outputs["Vector"]
-        for i, n in enumerate((sep, m1, m2, m3, div)):
-            n.location = (-650 + 130 * i, -200)
+        # colour / max(1, r, g, b)
+        sep = node("ShaderNodeSeparateXYZ", None, colour)
+        m = node("ShaderNodeMath", "MAXIMUM", sep.outputs["X"], sep.outputs["Y"])
+        m = node("ShaderNodeMath", "MAXIMUM", m.outputs["Value"], sep.outputs["Z"])
+        m = node("ShaderNodeMath", "MAXIMUM", m.outputs["Value"], 1.0)
+        colour = node("ShaderNodeVectorMath", "DIVIDE", colour, m.outputs["Value"]).outputs["Vector"]
     if blink_period is not None:
+        # colour × (fract(clock / period) < ½), clock = _RELATIVITY.y; fract(x) = x − floor(x)
         rel = nodes.new("ShaderNodeAttribute")
         rel.attribute_type = "GEOMETRY"
         rel.attribute_name = "_RELATIVITY"
-        sep = nodes.new("ShaderNodeSeparateXYZ")
-        links.new(rel.outputs["Vector"], sep.inputs["Vector"])
-        phase = nodes.new("ShaderNodeMath")
-        phase.operation = "DIVIDE"
-        links.new(sep.outputs["Y"], phase.inputs[0])
-        phase.inputs[1].default_value = float(blink_period)
-        frac = nodes.new("ShaderNodeMath")
-        frac.operation = "FRACT"  # x − floor(x): in [0, 1) for negative readings too
-        links.new(phase.outputs["Value"], frac.inputs[0])
-        on = nodes.new("ShaderNodeMath")
-        on.operation = "LESS_THAN"
-        links.new(frac.outputs["Value"], on.inputs[0])
-        on.inputs[1].default_value = 0.5
-        gate = nodes.new("ShaderNodeVectorMath")
-        gate.operation = "SCALE"
-        links.new(colour, gate.inputs["Vector"])
+        rel.location = (-900, -450)
+        sep = node("ShaderNodeSeparateXYZ", None, rel.outputs["Vector"])
+        phase = node("ShaderNodeMath", "DIVIDE", sep.outputs["Y"], float(blink_period))
+        frac = node("ShaderNodeMath", "FRACT", phase.outputs["Value"])
+        on = node("ShaderNodeMath", "LESS_THAN", frac.outputs["Value"], 0.5)
+        gate = node("ShaderNodeVectorMath", "SCALE", colour)
         links.new(on.outputs["Value"], gate.inputs["Scale"])
         colour = gate.outputs["Vector"]
-        for i, n in enumerate((rel, sep, phase, frac, on, gate)):
-            n.location = (-800 + 150 * i, -450)
     links.new(colour, emit.inputs["Color"])
     links.new(emit.outputs["Emission"], out.inputs["Surface"])
     attr.location, emit.location, out.location = (-800, 0), (100, 0), (350, 0)
