@@ -439,3 +439,57 @@ fn disagreement_shrinks_with_the_tolerance() {
     }
     assert!(errors[4] < errors[0] / 3.0, "{errors:?}");
 }
+
+#[test]
+fn tracer_and_mesh_pipeline_see_the_same_bent_clock_hand() {
+    // Betts' rotating clock: the hand's cells are lit by each point's own retarded clock; the
+    // tracer evaluates that per pixel, the mesh pipeline per vertex.
+    let loaded =
+        relexport_exporters::export::load_scene(&repo().join("examples/betts_rotating_clock.toml"))
+            .unwrap();
+    let plan = &loaded.plan;
+    let size = [480, 270];
+    let tracer = Tracer::new(
+        plan,
+        &TraceOptions {
+            samples: 1,
+            size: Some(size),
+            geometry: Geometry::Mesh,
+            shading: Shading::Vertex,
+        },
+    )
+    .unwrap();
+    for k in [20, 40, 60] {
+        let traced = tracer.trace(k, &|| {});
+        let raster = relexport_exporters::preview::render(
+            plan,
+            None,
+            k,
+            &relexport_exporters::preview::PreviewOptions {
+                size: Some(size),
+                ..Default::default()
+            },
+        );
+        // The hand is some 30 times brighter than the face.
+        let lum = |c: [f32; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+        let at = 200 * 480 + 240;
+        assert_eq!(
+            traced.coverage[at], 1.0,
+            "the reference pixel is on the face"
+        );
+        let face = lum(traced.color[at]);
+        assert!(face > 0.0);
+        let hand = |c: &[f32; 3]| lum(*c) > 5.0 * face;
+        let (mut both, mut either) = (0, 0);
+        for (a, b) in traced.color.iter().zip(&raster.color) {
+            both += usize::from(hand(a) && hand(b));
+            either += usize::from(hand(a) || hand(b));
+        }
+        let iou = both as f64 / either.max(1) as f64;
+        assert!(
+            either > 200,
+            "frame {k}: the hand is in view ({either} pixels)"
+        );
+        assert!(iou > 0.8, "frame {k}: hand IoU {iou}");
+    }
+}

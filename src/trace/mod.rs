@@ -18,8 +18,8 @@
 //! This is the model of Hsiung & Dunn ("Visualizing relativistic effects in spacetime",
 //! Supercomputing '89) and of later relativistic ray tracers (rela-tracer, Backlight), here
 //! exactly for relexport's scenes: inertial objects, a moving observer, infinitely distant
-//! lights shaded in each rest frame. Not modelled yet: accelerated and keyframed world lines
-//! (refused), clock patterns, shadows and
+//! lights shaded in each rest frame, clock patterns lit by each hit point's own clock reading.
+//! Not modelled yet: accelerated and keyframed world lines (refused), shadows and
 //! inter-reflection (the mesh pipeline has none either), and the `contraction = false` /
 //! `light_delay = false` teaching switches (a tracer of the real light cone has no such
 //! switches; [`Tracer::new`] refuses such scenes).
@@ -338,6 +338,13 @@ impl<'a> Tracer<'a> {
                 };
                 obj.colour.observed_at(normal, albedo, doppler)
             }
+        };
+        // Clock hands: lit by the hit point's own clock reading at emission.
+        let plan_object = &self.plan.objects[object];
+        let color = if plan_object.has_patterns() {
+            color + plan_object.pattern_colour(rest_point, clock / self.plan.scene.c, doppler)
+        } else {
+            color
         };
         Some(Hit {
             object,
