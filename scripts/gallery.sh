@@ -30,6 +30,26 @@ for spec in plate4_city:80 plate2_two_ships:220 plate6_board:60 terrell_cube:40 
     --frame "$k" --size 480x270 --samples 32 --keep-hue -o "$out/blender_$name.png" >/dev/null 2>&1
   echo "gallery: $out/blender_$name.png"
 done
+# The accelerating rocket through Blender with its emission blinking on its own clock: every
+# fourth frame, the blinks stretching as the rocket's clock is seen ever slower.
+"$bin" export examples/rocket.toml -o "$tmp/rocket-all" --bundle --quiet
+PYTHONPATH=exporters/blender "$RELEXPORT_BLENDER_PYTHON" -m relexport_blender render "$tmp/rocket-all" \
+  --frames 0..80 --blink 8 --size 128x72 --samples 8 -o "$tmp/rocket-blink" >/dev/null 2>&1
+"$RELEXPORT_PYTHON" - "$tmp/rocket-blink" "$out/blender_rocket_blink.png" <<'PY'
+import sys
+from PIL import Image, ImageDraw
+src, dst = sys.argv[1], sys.argv[2]
+frames = list(range(0, 81, 4))
+cols = 7
+tiles = [Image.open(f"{src}/render_{k:05}.png").convert("RGB") for k in frames]
+w, h = tiles[0].size
+sheet = Image.new("RGB", (cols * (w + 4), ((len(tiles) + cols - 1) // cols) * (h + 4)), (40, 40, 40))
+for i, (k, t) in enumerate(zip(frames, tiles)):
+    ImageDraw.Draw(t).text((3, 2), str(k), fill=(200, 200, 200))
+    sheet.paste(t, ((i % cols) * (w + 4), (i // cols) * (h + 4)))
+sheet.save(dst)
+PY
+echo "gallery: $out/blender_rocket_blink.png"
 # POV-Ray and pyvista, one frame each.
 "$bin" export examples/plate6_board.toml -o "$tmp/pov" --frames 60 --format pov --quiet
 (cd "$tmp/pov" && povray -D +W480 +H270 +O"$PWD/pov.png" frame_00060.pov >/dev/null 2>&1)
