@@ -261,6 +261,10 @@ fn duplicate_names_and_bad_ranges() {
         ("[observer]\nlook = [0.0, 0.0, 0.0]\n", "observer.look"),
         ("[observer]\nup = [0.0, 0.0, -2.0]\n", "not parallel"),
         ("[time]\nfps = 0.0\n", "time.fps"),
+        (
+            "[accuracy]\ndoppler_tolerance = -0.1\n",
+            "accuracy.doppler_tolerance must be in 0..=10",
+        ),
     ];
     for (i, (head, needle)) in cases.iter().enumerate() {
         let text = format!("{head}{GOOD_OBJECT}");
@@ -286,6 +290,41 @@ fn duplicate_names_and_bad_ranges() {
         &[],
         &["scene.toml:4:", "albedo must not be negative"],
     );
+}
+
+#[test]
+fn bad_clock_patterns_are_named() {
+    let cases: &[(&str, &str)] = &[
+        ("length = 0.0\nwidth = 0.1\nperiod = 1.0\n", "pattern.length must be positive"),
+        ("length = 1.0\nwidth = -0.1\nperiod = 1.0\n", "pattern.width must be positive"),
+        ("length = 1.0\nwidth = 0.1\nperiod = 0.0\n", "pattern.period must be finite and non-zero"),
+        (
+            "length = 1.0\nwidth = 0.1\nperiod = 1.0\naxis = [0.0, 0.0, 0.0]\n",
+            "pattern.axis must not be zero",
+        ),
+        (
+            "kind = \"spiral\"\nlength = 1.0\nwidth = 0.1\nperiod = 1.0\n",
+            "pattern kind \"spiral\" is not \"hand\"",
+        ),
+        (
+            "length = 1.0\nwidth = 0.1\nperiod = 1.0\nemission = { blackbody_k = 0.5 }\n",
+            "pattern.emission.blackbody_k",
+        ),
+    ];
+    for (i, (body, needle)) in cases.iter().enumerate() {
+        let emission = if body.contains("emission") {
+            ""
+        } else {
+            "emission = { blackbody_k = 3000 }\n"
+        };
+        let text = format!("{GOOD_OBJECT}[[object.pattern]]\n{body}{emission}");
+        expect_error(
+            &format!("pattern{i}"),
+            &text,
+            &[],
+            &["scene.toml:", "object \"ship\"", needle],
+        );
+    }
 }
 
 #[test]
