@@ -295,9 +295,18 @@ fn duplicate_names_and_bad_ranges() {
 #[test]
 fn bad_clock_patterns_are_named() {
     let cases: &[(&str, &str)] = &[
-        ("length = 0.0\nwidth = 0.1\nperiod = 1.0\n", "pattern.length must be positive"),
-        ("length = 1.0\nwidth = -0.1\nperiod = 1.0\n", "pattern.width must be positive"),
-        ("length = 1.0\nwidth = 0.1\nperiod = 0.0\n", "pattern.period must be finite and non-zero"),
+        (
+            "length = 0.0\nwidth = 0.1\nperiod = 1.0\n",
+            "pattern.length must be positive",
+        ),
+        (
+            "length = 1.0\nwidth = -0.1\nperiod = 1.0\n",
+            "pattern.width must be positive",
+        ),
+        (
+            "length = 1.0\nwidth = 0.1\nperiod = 0.0\n",
+            "pattern.period must be finite and non-zero",
+        ),
         (
             "length = 1.0\nwidth = 0.1\nperiod = 1.0\naxis = [0.0, 0.0, 0.0]\n",
             "pattern.axis must not be zero",

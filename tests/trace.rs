@@ -493,3 +493,115 @@ fn tracer_and_mesh_pipeline_see_the_same_bent_clock_hand() {
         assert!(iou > 0.8, "frame {k}: hand IoU {iou}");
     }
 }
+
+fn trace_and_preview(
+    plan: &relexport::Plan,
+    k: u32,
+    size: [u32; 2],
+) -> relexport::trace::Agreement {
+    let tracer = Tracer::new(
+        plan,
+        &TraceOptions {
+            samples: 1,
+            size: Some(size),
+            geometry: Geometry::Mesh,
+            shading: Shading::Vertex,
+        },
+    )
+    .unwrap();
+    let traced = tracer.trace(k, &|| {});
+    let raster = relexport_exporters::preview::render(
+        plan,
+        None,
+        k,
+        &relexport_exporters::preview::PreviewOptions {
+            size: Some(size),
+            ..Default::default()
+        },
+    );
+    agreement(&traced, &raster)
+}
+
+#[test]
+fn marching_a_keyframed_inertial_path_gives_the_exact_inertial_trace() {
+    let inertial = r#"
+name = "k"
+[time]
+start = 0.0
+end = 4.0
+frames = 3
+[observer]
+fov_deg = 50.0
+resolution = [192, 108]
+velocity = [0.0, 0.0, -0.4]
+[[light]]
+direction = [0.3, 1.0, 0.5]
+[[object]]
+name = "box"
+mesh = "builtin:cube"
+segments = 2
+position = [1.0, 0.0, -8.0]
+velocity = [0.5, 0.0, 0.1]
+"#;
+    let keys: Vec<String> = [-60.0, -20.0, 0.0, 10.0]
+        .iter()
+        .map(|t: &f64| format!("[{t}, {}, 0.0, {}]", 1.0 + 0.5 * t, -8.0 + 0.1 * t))
+        .collect();
+    let keyed = inertial
+        .replace(
+            "position = [1.0, 0.0, -8.0]\nvelocity = [0.5, 0.0, 0.1]\n",
+            "",
+        )
+        .replace(
+            "segments = 2\n",
+            &format!(
+                "segments = 2\nmotion = {{ kind = \"keyframes\", keys = [{}] }}\n",
+                keys.join(", ")
+            ),
+        );
+    let (a, b) = (plan(inertial), plan(&keyed));
+    let opts = options(1, Geometry::Mesh);
+    let (ta, tb) = (
+        Tracer::new(&a, &opts).unwrap(),
+        Tracer::new(&b, &opts).unwrap(),
+    );
+    for k in 0..3 {
+        let (ia, ib) = (ta.trace(k, &|| {}), tb.trace(k, &|| {}));
+        let covered = ia.coverage.iter().filter(|&&c| c > 0.0).count();
+        assert!(covered > 100, "frame {k}: the box is in view");
+        let differ = ia
+            .coverage
+            .iter()
+            .zip(&ib.coverage)
+            .filter(|(x, y)| x != y)
+            .count();
+        assert!(
+            differ <= covered / 200,
+            "frame {k}: {differ} pixels differ in coverage"
+        );
+        for (i, (ca, cb)) in ia.color.iter().zip(&ib.color).enumerate() {
+            if ia.coverage[i] > 0.0 && ib.coverage[i] > 0.0 {
+                for ch in 0..3 {
+                    assert!(
+                        (ca[ch] - cb[ch]).abs() <= 1e-4 * ca[ch].abs().max(1e-3),
+                        "frame {k} pixel {i}: {ca:?} vs {cb:?}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn mesh_pipeline_agrees_with_the_tracer_on_an_accelerating_rocket() {
+    // examples/rocket.toml without its clock hand (whose edges the mesh resolves per vertex).
+    let text = std::fs::read_to_string(repo().join("examples/rocket.toml")).unwrap();
+    let text = &text[..text.find("[[object.pattern]]").unwrap()];
+    let plan = plan(text);
+    for k in [0, 40, 80] {
+        let a = trace_and_preview(&plan, k, [320, 180]);
+        assert!(a.object_pixels > 1000, "frame {k}: {a:?}");
+        assert!(a.coverage_mismatch < 0.005, "frame {k}: {a:?}");
+        assert!(a.luminance_error_p99 < 0.02, "frame {k}: {a:?}");
+    }
+}

@@ -75,6 +75,33 @@ impl Motion {
             Motion::Keyframes(k) => k.point(r, t, contraction),
         }
     }
+
+    /// The inverse of [`Motion::point`]: the rest offset of the material point that is at world
+    /// position `x` at world time `t`, or `None` where no point of a Born-rigid body can be
+    /// (behind its Rindler horizon).
+    pub fn rest_offset(&self, x: DVec3, t: f64, contraction: bool) -> Option<DVec3> {
+        let decontract = |d: DVec3, v: DVec3| {
+            let speed2 = v.length_squared();
+            if contraction && speed2 > 0.0 {
+                let dir = v / speed2.sqrt();
+                let gamma = 1.0 / (1.0 - speed2).sqrt();
+                d + dir * (d.dot(dir) * (gamma - 1.0))
+            } else {
+                d
+            }
+        };
+        match self {
+            Motion::Inertial(w) => Some(decontract(x - w.position(t), w.beta.vector())),
+            Motion::Accelerated(h) => {
+                if contraction {
+                    h.rest_offset(x, t)
+                } else {
+                    Some(x - h.point(DVec3::ZERO, t).position)
+                }
+            }
+            Motion::Keyframes(k) => Some(decontract(x - k.position(t), k.velocity(t))),
+        }
+    }
 }
 
 /// Where a material point is and what it shows, at one world time.
@@ -170,6 +197,51 @@ impl Hyperbolic {
         -1.0 / self.acceleration
     }
 
+    /// The rest offset of the point at world position `x` at world time `t` (the inverse of
+    /// [`Hyperbolic::point`]), or `None` behind the Rindler horizon.
+    pub fn rest_offset(&self, x: DVec3, t: f64) -> Option<DVec3> {
+        let d = x - self.origin;
+        let along = d.dot(self.direction);
+        let perpendicular = d - self.direction * along;
+        let inv_a = 1.0 / self.acceleration;
+        let base = inv_a.hypot(self.s0);
+        let l = if t >= 0.0 {
+            // √(L² + s²) = along + base.
+            let s = t + self.s0;
+            let r = along + base;
+            let l2 = r * r - s * s;
+            if !(r > 0.0 && l2 > 0.0) {
+                return None;
+            }
+            l2.sqrt()
+        } else {
+            // Before the start: along = √(L² + s₀²) − base + s₀ t / √(L² + s₀²), increasing in
+            // L for t < 0; Newton from the start-at-rest answer.
+            let f = |l: f64| {
+                let q = l.hypot(self.s0);
+                (
+                    q - base + self.s0 * t / q - along,
+                    l / q * (1.0 - self.s0 * t / (q * q)),
+                )
+            };
+            let mut l = (along + inv_a).max(1e-12 * inv_a);
+            for _ in 0..60 {
+                let (v, dv) = f(l);
+                let next = l - v / dv;
+                if !(next.is_finite()) {
+                    return None;
+                }
+                let done = (next - l).abs() <= 1e-15 * l.abs().max(inv_a);
+                l = next.max(1e-300);
+                if done {
+                    break;
+                }
+            }
+            l
+        };
+        Some(perpendicular + self.direction * (l - inv_a))
+    }
+
     /// The point at rest offset `r`, at world time `t`.
     pub fn point(&self, r: DVec3, t: f64) -> PointState {
         if t < 0.0 {
@@ -207,7 +279,7 @@ pub struct Keyframed {
 }
 
 /// Speed samples per segment when checking that a path stays below c.
-const SPEED_SAMPLES: usize = 256;
+pub const SPEED_SAMPLES: usize = 256;
 
 /// Gauss–Legendre nodes and weights on [−1, 1], 8 points.
 const GAUSS: [(f64, f64); 8] = [
@@ -404,6 +476,46 @@ mod tests {
         // A point 1 ahead has proper acceleration 1/(2 + 1) = 1/3 and keeps its proper distance.
         let p = h.point(DVec3::new(1.0, 0.0, 0.0), 0.0);
         assert!((p.position.x - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn rest_offset_inverts_point() {
+        let r = DVec3::new(0.3, -0.7, 1.9);
+        let motions = [
+            Motion::Accelerated(
+                Hyperbolic::new(
+                    DVec3::new(1.0, 2.0, 3.0),
+                    DVec3::new(0.0, 0.0, -0.2),
+                    Beta::ZERO,
+                )
+                .unwrap(),
+            ),
+            Motion::Accelerated(
+                Hyperbolic::new(
+                    DVec3::ZERO,
+                    DVec3::new(0.1, 0.0, 0.0),
+                    Beta::new(DVec3::new(0.6, 0.0, 0.0)).unwrap(),
+                )
+                .unwrap(),
+            ),
+            Motion::Keyframes(
+                Keyframed::new(&[
+                    (-5.0, DVec3::ZERO),
+                    (0.0, DVec3::new(2.0, 0.5, 0.0)),
+                    (4.0, DVec3::new(4.0, 3.0, -1.0)),
+                ])
+                .unwrap(),
+            ),
+        ];
+        for m in &motions {
+            for t in [-3.0, 0.0, 0.5, 7.0] {
+                for contraction in [true, false] {
+                    let x = m.point(r, t, contraction).position;
+                    let back = m.rest_offset(x, t, contraction).unwrap();
+                    assert!((back - r).length() < 1e-9, "{m:?} t = {t}: {back} vs {r}");
+                }
+            }
+        }
     }
 
     #[test]

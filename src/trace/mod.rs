@@ -19,10 +19,14 @@
 //! Supercomputing '89) and of later relativistic ray tracers (rela-tracer, Backlight), here
 //! exactly for relexport's scenes: inertial objects, a moving observer, infinitely distant
 //! lights shaded in each rest frame, clock patterns lit by each hit point's own clock reading.
-//! Not modelled yet: accelerated and keyframed world lines (refused), shadows and
-//! inter-reflection (the mesh pipeline has none either), and the `contraction = false` /
-//! `light_delay = false` teaching switches (a tracer of the real light cone has no such
-//! switches; [`Tracer::new`] refuses such scenes).
+//! Accelerated and keyframed objects have no single rest frame: there the ray is marched
+//! through the body's own rest coordinates along the ray
+//! ([`crate::kinematics::Motion::rest_offset`]) — sphere tracing to the body's bounding sphere,
+//! then chords of a sixteenth of its radius tested against the rest-frame surface and bisected
+//! at the crossing — with D from the hit point's velocity at emission. Not modelled yet:
+//! shadows and inter-reflection (the mesh pipeline has none either), and the
+//! `contraction = false` / `light_delay = false` teaching switches (a tracer of the real light
+//! cone has no such switches; [`Tracer::new`] refuses such scenes).
 
 pub mod bvh;
 
@@ -181,6 +185,12 @@ struct TraceObject {
     beta: Beta,
     boost: Boost,
     origin: DVec3,
+    /// Accelerated or keyframed: the world line to march along (inertial objects: `None`).
+    motion: Option<crate::kinematics::Motion>,
+    /// Whether offsets are contracted (the `contraction` effect).
+    contracted: bool,
+    /// Radius of a sphere about the origin holding the rest-frame mesh.
+    radius: f64,
     surface: Surface,
     triangles: Vec<[u32; 3]>,
     normals: Vec<DVec3>,
@@ -217,9 +227,7 @@ impl<'a> Tracer<'a> {
         if options.samples == 0 {
             return Err(TraceError::NoSamples);
         }
-        if plan.objects.iter().any(|o| !o.motion().is_inertial()) {
-            return Err(TraceError::Unsupported("accelerated or keyframed motion"));
-        }
+
         let mut camera = Camera::from_observer(&plan.scene.observer);
         if let Some([w, h]) = options.size {
             camera = camera.with_size(w, h);
@@ -252,6 +260,15 @@ impl<'a> Tracer<'a> {
                     beta: obj.beta,
                     boost: Boost::new(obj.beta),
                     origin: obj.origin(),
+                    motion: (!obj.motion().is_inertial()).then(|| obj.motion().clone()),
+                    contracted: effects.contraction,
+                    radius: obj
+                        .rest_positions()
+                        .iter()
+                        .map(|r| r.length())
+                        .fold(0.0, f64::max)
+                        * (1.0 + 1e-6)
+                        + 1e-12,
                     surface,
                     triangles: obj.triangles().to_vec(),
                     normals: obj.rest_normals().to_vec(),
@@ -299,6 +316,14 @@ impl<'a> Tracer<'a> {
         let (n_w, energy_w) = aberrate_backward(n, self.observer_beta.reversed());
         let mut best: Option<(f64, usize, f64, f64, SurfaceHit)> = None;
         for (i, obj) in self.objects.iter().enumerate() {
+            if let Some(motion) = &obj.motion {
+                let limit = best.map_or(f64::INFINITY, |b| b.0);
+                if let Some((lambda, a, clock, hit)) = obj.march(motion, e_o, n_w, energy_w, limit)
+                {
+                    best = Some((lambda, i, a, clock, hit));
+                }
+                continue;
+            }
             let (u, factor) = aberrate_backward(n_w, obj.beta);
             let a = energy_w * factor;
             let start = obj.boost.apply(Event::new(e_o.t, e_o.x - obj.origin));
@@ -425,7 +450,108 @@ struct SurfaceHit {
     corners: Option<([u32; 3], [f64; 3])>,
 }
 
+/// Steps of one march along a backward ray before it gives up.
+const MARCH_STEPS: usize = 20_000;
+
 impl TraceObject {
+    /// The first hit of the backward ray (world direction `n_w`, world photon energy
+    /// `energy_w`) with an object on a general world line, before observer-frame distance
+    /// `limit`: (λ, a = rest-frame photon energy, clock at emission, hit).
+    ///
+    /// The ray's events E_o + λ(−e_w, e_w n̂_w) are mapped to the rest offsets q(λ) of the body
+    /// points they pass ([`crate::kinematics::Motion::rest_offset`]); the body is seen where the
+    /// curve q(λ) first crosses its rest-frame surface. The march sphere-traces towards the
+    /// body's bounding sphere, crosses it in chords of a sixteenth of its radius tested against
+    /// the surface, and bisects a hit chord down to 10⁻¹⁰ of the radius.
+    fn march(
+        &self,
+        motion: &crate::kinematics::Motion,
+        e_o: Event,
+        n_w: DVec3,
+        energy_w: f64,
+        limit: f64,
+    ) -> Option<(f64, f64, f64, SurfaceHit)> {
+        let q = |lambda: f64| {
+            motion.rest_offset(
+                e_o.x + n_w * (energy_w * lambda),
+                e_o.t - energy_w * lambda,
+                self.contracted,
+            )
+        };
+        let r = self.radius;
+        let chord_hit = |a: DVec3, b: DVec3| {
+            let len = (b - a).length();
+            if len == 0.0 {
+                return None;
+            }
+            self.intersect(a, (b - a) / len, len)
+                .map(|h| (h, h.s / len))
+        };
+        let mut lambda = 0.0;
+        let mut here = q(0.0);
+        for _ in 0..MARCH_STEPS {
+            if lambda >= limit {
+                return None;
+            }
+            let Some(qa) = here else {
+                lambda += r;
+                here = q(lambda);
+                continue;
+            };
+            // Speed of q along λ, from a short difference.
+            let delta = 1e-6 * r.max(1e-9 * lambda);
+            let speed = q(lambda + delta)
+                .map_or(1.0, |b| (b - qa).length() / delta)
+                .max(1e-12);
+            let outside = qa.length() - r;
+            if outside > 0.0 {
+                lambda += (0.5 * outside / speed).max(r * 1e-4 / speed);
+                here = q(lambda);
+                continue;
+            }
+            let step = r / 16.0 / speed;
+            let next = lambda + step;
+            let Some(qb) = q(next) else {
+                lambda = next;
+                here = None;
+                continue;
+            };
+            if let Some(first) = chord_hit(qa, qb) {
+                // Narrow the chord to the crossing.
+                let (mut l0, mut l1, mut a, mut b, mut hit) = (lambda, next, qa, qb, first);
+                for _ in 0..60 {
+                    if (b - a).length() <= 1e-10 * r {
+                        break;
+                    }
+                    let lm = 0.5 * (l0 + l1);
+                    let Some(m) = q(lm) else { break };
+                    if let Some(h) = chord_hit(a, m) {
+                        (l1, b, hit) = (lm, m, h);
+                    } else if let Some(h) = chord_hit(m, b) {
+                        (l0, a, hit) = (lm, m, h);
+                    } else {
+                        break;
+                    }
+                }
+                let (h, f) = hit;
+                let lambda_hit = l0 + (l1 - l0) * f;
+                if lambda_hit >= limit {
+                    return None;
+                }
+                let t = e_o.t - energy_w * lambda_hit;
+                let state = motion.point(h.point, t, self.contracted);
+                let a = match Beta::new(state.velocity) {
+                    Ok(b) => energy_w * aberrate_backward(n_w, b).1,
+                    Err(_) => return None,
+                };
+                return Some((lambda_hit, a, state.clock, h));
+            }
+            lambda = next;
+            here = Some(qb);
+        }
+        None
+    }
+
     /// Nearest rest-frame hit of the ray `o + s u` with s in (0, `limit`).
     fn intersect(&self, o: DVec3, u: DVec3, limit: f64) -> Option<SurfaceHit> {
         match &self.surface {
