@@ -191,16 +191,25 @@ fn validator_really_rejects_a_broken_file() {
 
 #[test]
 fn re_export_is_byte_identical_whatever_the_thread_count() {
+    // Frames, the bundle and the manifest alike.
     let scene = example("plate6_board.toml");
     let (a, b) = (scratch("det-a"), scratch("det-b"));
-    export(&scene, &a, &["--frames", "0..7", "--jobs", "1", "--quiet"]);
-    export(&scene, &b, &["--frames", "0..7", "--jobs", "2", "--quiet"]);
+    export(
+        &scene,
+        &a,
+        &["--frames", "0..7", "--jobs", "1", "--quiet", "--bundle"],
+    );
+    export(
+        &scene,
+        &b,
+        &["--frames", "0..7", "--jobs", "2", "--quiet", "--bundle"],
+    );
     let mut names: Vec<_> = std::fs::read_dir(&a)
         .unwrap()
         .map(|e| e.unwrap().file_name())
         .collect();
     names.sort();
-    assert_eq!(names.len(), 9);
+    assert_eq!(names.len(), 10, "8 frames, the bundle and the manifest");
     for n in names {
         assert_eq!(
             std::fs::read(a.join(&n)).unwrap(),

@@ -605,3 +605,26 @@ fn mesh_pipeline_agrees_with_the_tracer_on_an_accelerating_rocket() {
         assert!(a.luminance_error_p99 < 0.02, "frame {k}: {a:?}");
     }
 }
+
+#[test]
+fn traced_images_do_not_depend_on_the_thread_count() {
+    let loaded =
+        relexport_exporters::export::load_scene(&repo().join("examples/plate6_board.toml"))
+            .unwrap();
+    let opts = TraceOptions {
+        size: Some([160, 90]),
+        ..TraceOptions::default()
+    };
+    let tracer = Tracer::new(&loaded.plan, &opts).unwrap();
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let two = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let a = one.install(|| tracer.trace(60, &|| {}));
+    let b = two.install(|| tracer.trace(60, &|| {}));
+    assert_eq!(a, b);
+}
