@@ -407,13 +407,21 @@ fn agreement_at(
 
 #[test]
 fn mesh_pipeline_agrees_with_the_tracer_on_every_bundled_scene() {
-    for (name, k) in [
-        ("plate2_two_ships.toml", 220),
-        ("plate4_city.toml", 80),
-        ("plate6_board.toml", 60),
-        ("terrell_cube.toml", 40),
-        ("penrose_sphere.toml", 30),
-        ("lamp_row.toml", 80),
+    // The clock scenes' hands are lit per vertex by the mesh pipeline and per pixel by the
+    // tracer, so their edge pixels differ in colour by design: for them colour is compared
+    // through the hand's shape (`tracer_and_mesh_pipeline_see_the_same_bent_clock_hand`) and
+    // here only coverage; the rocket's colour without its hand is compared in
+    // `mesh_pipeline_agrees_with_the_tracer_on_an_accelerating_rocket`.
+    for (name, k, clock) in [
+        ("plate2_two_ships.toml", 220, false),
+        ("plate4_city.toml", 80, false),
+        ("plate6_board.toml", 60, false),
+        ("terrell_cube.toml", 40, false),
+        ("penrose_sphere.toml", 30, false),
+        ("lamp_row.toml", 80, false),
+        ("rocket.toml", 40, true),
+        ("clock_flyby.toml", 62, true),
+        ("betts_rotating_clock.toml", 40, true),
     ] {
         // Fine: 0.1 px, D within 3 % along every edge.
         let a = agreement_at(name, k, (0.1, 0.03), [640, 360]);
@@ -422,7 +430,9 @@ fn mesh_pipeline_agrees_with_the_tracer_on_every_bundled_scene() {
             "{name}: {a:?}"
         );
         assert!(a.coverage_mismatch < 0.005, "{name}: coverage {a:?}");
-        assert!(a.luminance_error_p99 < 0.02, "{name}: colour {a:?}");
+        if !clock {
+            assert!(a.luminance_error_p99 < 0.02, "{name}: colour {a:?}");
+        }
     }
 }
 
