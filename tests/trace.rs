@@ -321,6 +321,28 @@ fn trace_command_writes_an_image_and_compares() {
     assert_eq!((img.width(), img.height()), (96, 54));
     assert!(img.pixels().any(|p| p.0.iter().any(|&c| c > 50)));
     assert!(String::from_utf8_lossy(&o.stdout).contains("coverage mismatch"));
+    // A range into a folder.
+    let seq = dir.join("seq");
+    let o = relexport()
+        .arg("trace")
+        .arg(repo().join("examples/terrell_cube.toml"))
+        .args([
+            "--frames",
+            "39..41",
+            "--size",
+            "48x27",
+            "--samples",
+            "1",
+            "--quiet",
+            "-o",
+        ])
+        .arg(&seq)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for k in 39..=41 {
+        assert!(seq.join(format!("trace_{k:05}.png")).exists());
+    }
     // Bad input: named, exit 1, nothing written.
     for (args, word) in [
         (vec!["--frame", "999"], "--frame 999"),

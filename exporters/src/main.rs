@@ -5,7 +5,7 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use relexport_exporters::export::{export, load_scene, parse_frame_range, LoadedScene};
 use relexport_exporters::preview::{save, PreviewOptions};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -112,12 +112,19 @@ enum Command {
     Trace {
         /// The scene file (TOML).
         scene: PathBuf,
-        /// Output image: .png (8-bit sRGB) or .exr (linear float).
-        #[arg(short, long, value_name = "FILE")]
+        /// Output: an image (.png 8-bit sRGB, .exr linear float) with --frame, a folder of
+        /// trace_NNNNN.png (or .exr with --exr) with --frames.
+        #[arg(short, long, value_name = "PATH")]
         output: PathBuf,
         /// The frame to render.
-        #[arg(long, value_name = "K", default_value_t = 0)]
+        #[arg(long, value_name = "K", default_value_t = 0, conflicts_with = "frames")]
         frame: u32,
+        /// Frames to render into the folder -o: A..B (inclusive) or a single K.
+        #[arg(long, value_name = "A..B")]
+        frames: Option<String>,
+        /// Linear EXR instead of PNG for a folder of frames.
+        #[arg(long, requires = "frames")]
+        exr: bool,
         /// Image size WxH instead of the scene's resolution (same field of view).
         #[arg(long, value_name = "WxH")]
         size: Option<String>,
@@ -345,94 +352,144 @@ fn preview(
     Ok(())
 }
 
-#[allow(clippy::too_many_arguments)]
-fn trace(
-    scene: &Path,
-    output: &Path,
+/// What `relexport trace` was asked.
+struct TraceArgs {
+    scene: PathBuf,
+    output: PathBuf,
     frame: u32,
+    frames: Option<String>,
+    exr: bool,
     size: Option<String>,
     samples: u32,
-    (analytic, vertex_shading): (bool, bool),
+    analytic: bool,
+    vertex_shading: bool,
     exposure: f64,
     compare: bool,
     quiet: bool,
-) -> anyhow::Result<()> {
-    let size = size.as_deref().map(parse_size).transpose()?;
-    if !(exposure.is_finite() && exposure > 0.0) {
-        anyhow::bail!("--exposure must be a positive number, got {exposure}");
+}
+
+fn trace(a: TraceArgs) -> anyhow::Result<()> {
+    let size = a.size.as_deref().map(parse_size).transpose()?;
+    if !(a.exposure.is_finite() && a.exposure > 0.0) {
+        anyhow::bail!("--exposure must be a positive number, got {}", a.exposure);
     }
-    if samples == 0 || samples > 64 {
-        anyhow::bail!("--samples {samples}: must be in 1..=64 (N×N samples per pixel)");
-    }
-    if !output
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("png") || e.eq_ignore_ascii_case("exr"))
-    {
+    if a.samples == 0 || a.samples > 64 {
         anyhow::bail!(
-            "-o {}: the output must be a .png or .exr file",
-            output.display()
+            "--samples {}: must be in 1..=64 (N×N samples per pixel)",
+            a.samples
         );
     }
-    let loaded = load_scene(scene)?;
+    let is_image = a
+        .output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png") || e.eq_ignore_ascii_case("exr"));
+    match (&a.frames, is_image) {
+        (None, false) => anyhow::bail!(
+            "-o {}: the output must be a .png or .exr file (or a folder, with --frames)",
+            a.output.display()
+        ),
+        (Some(_), true) => anyhow::bail!(
+            "-o {}: with --frames the output is a folder (frames are written as trace_NNNNN.png)",
+            a.output.display()
+        ),
+        _ => {}
+    }
+    let loaded = load_scene(&a.scene)?;
     warn_all(&loaded);
     let plan = &loaded.plan;
     let total = plan.scene.time.frames;
-    if frame >= total {
-        anyhow::bail!("--frame {frame}: the scene has frames 0..{}", total - 1);
-    }
+    let range = match &a.frames {
+        Some(f) => parse_frame_range(f, total)?,
+        None => {
+            if a.frame >= total {
+                anyhow::bail!("--frame {}: the scene has frames 0..{}", a.frame, total - 1);
+            }
+            (a.frame, a.frame)
+        }
+    };
     let options = relexport::trace::TraceOptions {
-        samples,
+        samples: a.samples,
         size,
-        geometry: if analytic {
+        geometry: if a.analytic {
             relexport::trace::Geometry::Analytic
         } else {
             relexport::trace::Geometry::Mesh
         },
-        shading: if vertex_shading {
+        shading: if a.vertex_shading {
             relexport::trace::Shading::Vertex
         } else {
             relexport::trace::Shading::Smooth
         },
     };
     let tracer = relexport::trace::Tracer::new(plan, &options)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", scene.display()))?;
+        .map_err(|e| anyhow::anyhow!("{}: {e}", a.scene.display()))?;
     let camera = *tracer.camera();
-    let bar = progress(quiet, u64::from(camera.height), "rows");
+    if a.frames.is_some() {
+        std::fs::create_dir_all(&a.output)
+            .with_context(|| format!("cannot create {}", a.output.display()))?;
+    }
+    let count = u64::from(range.1 - range.0 + 1);
+    let bar = progress(a.quiet, count * u64::from(camera.height), "rows");
     let start = std::time::Instant::now();
-    let traced = tracer.trace(frame, &|| bar.inc(1));
-    let seconds = start.elapsed().as_secs_f64();
+    for k in range.0..=range.1 {
+        let traced = tracer.trace(k, &|| bar.inc(1));
+        let path = if a.frames.is_some() {
+            a.output.join(format!(
+                "trace_{k:05}.{}",
+                if a.exr { "exr" } else { "png" }
+            ))
+        } else {
+            a.output.clone()
+        };
+        relexport_exporters::preview::save(&path, &traced.to_image(), a.exposure)?;
+        if a.compare {
+            let raster = relexport_exporters::preview::render(
+                plan,
+                None,
+                k,
+                &PreviewOptions {
+                    size: Some([camera.width, camera.height]),
+                    ..Default::default()
+                },
+            );
+            let g = relexport::trace::agreement(&traced, &raster);
+            bar.suspend(|| {
+                println!(
+                    "mesh pipeline vs trace, frame {k}: coverage mismatch {:.3} % of {} object pixels; \
+                     relative luminance error over {} interior pixels: mean {:.3} %, 99th percentile {:.3} %",
+                    100.0 * g.coverage_mismatch,
+                    g.object_pixels,
+                    g.compared_pixels,
+                    100.0 * g.luminance_error_mean,
+                    100.0 * g.luminance_error_p99
+                )
+            });
+        }
+        if !a.quiet && a.frames.is_none() {
+            let covered = traced.coverage.iter().filter(|&&c| c >= 0.5).count();
+            bar.suspend(|| {
+                eprintln!(
+                    "wrote {} (frame {k}, {}×{}, {}×{} samples per pixel, {covered} pixels covered, {:.2} s)",
+                    path.display(),
+                    camera.width,
+                    camera.height,
+                    a.samples,
+                    a.samples,
+                    start.elapsed().as_secs_f64()
+                )
+            });
+        }
+    }
     bar.finish_and_clear();
-    relexport_exporters::preview::save(output, &traced.to_image(), exposure)?;
-    if !quiet {
-        let covered = traced.coverage.iter().filter(|&&c| c >= 0.5).count();
+    if !a.quiet && a.frames.is_some() {
         eprintln!(
-            "wrote {} (frame {frame}, {}×{}, {}×{} samples per pixel, {covered} pixels covered, {seconds:.2} s)",
-            output.display(),
+            "wrote {count} frame(s) to {} ({}×{}, {}×{} samples per pixel, {:.2} s)",
+            a.output.display(),
             camera.width,
             camera.height,
-            samples,
-            samples
-        );
-    }
-    if compare {
-        let raster = relexport_exporters::preview::render(
-            plan,
-            None,
-            frame,
-            &PreviewOptions {
-                size: Some([camera.width, camera.height]),
-                ..Default::default()
-            },
-        );
-        let a = relexport::trace::agreement(&traced, &raster);
-        println!(
-            "mesh pipeline vs trace, frame {frame}: coverage mismatch {:.3} % of {} object pixels; \
-             relative luminance error over {} interior pixels: mean {:.3} %, 99th percentile {:.3} %",
-            100.0 * a.coverage_mismatch,
-            a.object_pixels,
-            a.compared_pixels,
-            100.0 * a.luminance_error_mean,
-            100.0 * a.luminance_error_p99
+            a.samples,
+            a.samples,
+            start.elapsed().as_secs_f64()
         );
     }
     Ok(())
@@ -444,6 +501,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             scene,
             output,
             frame,
+            frames,
+            exr,
             size,
             samples,
             analytic,
@@ -453,17 +512,20 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             jobs,
             quiet,
         } => pool(jobs)?.install(|| {
-            trace(
-                &scene,
-                &output,
+            trace(TraceArgs {
+                scene,
+                output,
                 frame,
+                frames,
+                exr,
                 size,
                 samples,
-                (analytic, vertex_shading),
+                analytic,
+                vertex_shading,
                 exposure,
                 compare,
                 quiet,
-            )
+            })
         }),
         Command::Bench {
             sections,
