@@ -404,27 +404,7 @@ fn agreement_at(
     desc.accuracy.tolerance = relexport::scene::ToleranceSpec::Pixels(tol_px);
     desc.accuracy.doppler_tolerance = doppler;
     let plan = relexport::Plan::new(desc, loaded.plan.meshes());
-    let tracer = Tracer::new(
-        &plan,
-        &TraceOptions {
-            samples: 1,
-            size: Some(size),
-            geometry: Geometry::Mesh,
-            shading: Shading::Vertex,
-        },
-    )
-    .unwrap();
-    let traced = tracer.trace(k, &|| {});
-    let raster = relexport_exporters::preview::render(
-        &plan,
-        None,
-        k,
-        &relexport_exporters::preview::PreviewOptions {
-            size: Some(size),
-            ..Default::default()
-        },
-    );
-    agreement(&traced, &raster)
+    trace_and_preview(&plan, k, size)
 }
 
 #[test]

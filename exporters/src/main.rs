@@ -109,51 +109,7 @@ enum Command {
     /// carried into each object's rest frame and intersected there; colour comes from the same
     /// spectral model with the exact Doppler factor. `--compare` also rasterizes the frame with
     /// the mesh pipeline at the same size and prints how the two differ.
-    Trace {
-        /// The scene file (TOML).
-        scene: PathBuf,
-        /// Output: an image (.png 8-bit sRGB, .exr linear float) with --frame, a folder of
-        /// trace_NNNNN.png (or .exr with --exr) with --frames.
-        #[arg(short, long, value_name = "PATH")]
-        output: PathBuf,
-        /// The frame to render.
-        #[arg(long, value_name = "K", default_value_t = 0, conflicts_with = "frames")]
-        frame: u32,
-        /// Frames to render into the folder -o: A..B (inclusive) or a single K.
-        #[arg(long, value_name = "A..B")]
-        frames: Option<String>,
-        /// Linear EXR instead of PNG for a folder of frames.
-        #[arg(long, requires = "frames")]
-        exr: bool,
-        /// Image size WxH instead of the scene's resolution (same field of view).
-        #[arg(long, value_name = "WxH")]
-        size: Option<String>,
-        /// N×N samples per pixel on a regular grid (1: the pixel centre).
-        #[arg(long, value_name = "N", default_value_t = 2)]
-        samples: u32,
-        /// Builtin spheres and cubes as exact surfaces instead of their triangle meshes.
-        #[arg(long)]
-        analytic: bool,
-        /// Shade mesh hits by interpolating the rest-frame shading of the triangle's corners (as
-        /// the mesh pipeline does) instead of shading with the interpolated normal; the exact D
-        /// is applied either way. With --compare this isolates what relativity costs the mesh
-        /// pipeline from ordinary Gouraud shading.
-        #[arg(long)]
-        vertex_shading: bool,
-        /// Multiplies radiance before display encoding (PNG).
-        #[arg(long, default_value_t = 1.0)]
-        exposure: f64,
-        /// Also rasterize the frame (mesh pipeline, same size) and print the silhouette mismatch
-        /// and colour error against the trace.
-        #[arg(long)]
-        compare: bool,
-        /// Worker threads. Default: one per core.
-        #[arg(long, value_name = "N")]
-        jobs: Option<usize>,
-        /// No progress bar and no summary.
-        #[arg(short, long)]
-        quiet: bool,
-    },
+    Trace(TraceArgs),
     /// Measure what stages and effects cost (medians, side-by-side ratios, CSV into --out).
     Bench {
         /// Sections to run, comma-separated: kernel, colour, effects, accuracy, raster, scale, motion.
@@ -353,18 +309,50 @@ fn preview(
 }
 
 /// What `relexport trace` was asked.
+#[derive(clap::Args)]
 struct TraceArgs {
+    /// The scene file (TOML).
     scene: PathBuf,
+    /// Output: an image (.png 8-bit sRGB, .exr linear float) with --frame, a folder of
+    /// trace_NNNNN.png (or .exr with --exr) with --frames.
+    #[arg(short, long, value_name = "PATH")]
     output: PathBuf,
+    /// The frame to render.
+    #[arg(long, value_name = "K", default_value_t = 0, conflicts_with = "frames")]
     frame: u32,
+    /// Frames to render into the folder -o: A..B (inclusive) or a single K.
+    #[arg(long, value_name = "A..B")]
     frames: Option<String>,
+    /// Linear EXR instead of PNG for a folder of frames.
+    #[arg(long, requires = "frames")]
     exr: bool,
+    /// Image size WxH instead of the scene's resolution (same field of view).
+    #[arg(long, value_name = "WxH")]
     size: Option<String>,
+    /// N×N samples per pixel on a regular grid (1: the pixel centre).
+    #[arg(long, value_name = "N", default_value_t = 2)]
     samples: u32,
+    /// Builtin spheres and cubes as exact surfaces instead of their triangle meshes.
+    #[arg(long)]
     analytic: bool,
+    /// Shade mesh hits by interpolating the rest-frame shading of the triangle's corners (as
+    /// the mesh pipeline does) instead of shading with the interpolated normal; the exact D
+    /// is applied either way. With --compare this isolates what relativity costs the mesh
+    /// pipeline from ordinary Gouraud shading.
+    #[arg(long)]
     vertex_shading: bool,
+    /// Multiplies radiance before display encoding (PNG).
+    #[arg(long, default_value_t = 1.0)]
     exposure: f64,
+    /// Also rasterize the frame (mesh pipeline, same size) and print the silhouette mismatch
+    /// and colour error against the trace.
+    #[arg(long)]
     compare: bool,
+    /// Worker threads. Default: one per core.
+    #[arg(long, value_name = "N")]
+    jobs: Option<usize>,
+    /// No progress bar and no summary.
+    #[arg(short, long)]
     quiet: bool,
 }
 
@@ -497,36 +485,7 @@ fn trace(a: TraceArgs) -> anyhow::Result<()> {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Trace {
-            scene,
-            output,
-            frame,
-            frames,
-            exr,
-            size,
-            samples,
-            analytic,
-            vertex_shading,
-            exposure,
-            compare,
-            jobs,
-            quiet,
-        } => pool(jobs)?.install(|| {
-            trace(TraceArgs {
-                scene,
-                output,
-                frame,
-                frames,
-                exr,
-                size,
-                samples,
-                analytic,
-                vertex_shading,
-                exposure,
-                compare,
-                quiet,
-            })
-        }),
+        Command::Trace(args) => pool(args.jobs)?.install(|| trace(args)),
         Command::Bench {
             sections,
             repeats,
