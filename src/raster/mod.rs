@@ -105,92 +105,119 @@ fn clip_polygon(poly: &[ClipVertex], d: impl Fn(DVec4) -> f64) -> Vec<ClipVertex
     out
 }
 
+/// Triangles per parallel work item of the set-up pass.
+const SETUP_CHUNK: usize = 8192;
+
 fn setup_triangles(camera: &Camera, meshes: &[DrawMesh<'_>]) -> Vec<Setup> {
-    let (w, h) = (f64::from(camera.width), f64::from(camera.height));
     let mut out = Vec::new();
     for (mi, m) in meshes.iter().enumerate() {
-        let clip: Vec<DVec4> = m.positions.iter().map(|p| camera.clip(*p)).collect();
-        for t in m.triangles {
-            let tri = t.map(|i| ClipVertex {
-                p: clip[i as usize],
-                c: m.colors[i as usize],
-            });
-            if tri.iter().any(|v| !v.p.is_finite() || !v.c.is_finite()) {
-                continue;
-            }
-            let inside = |v: &ClipVertex| {
-                v.p.w >= camera.near && v.p.x.abs() <= GUARD * v.p.w && v.p.y.abs() <= GUARD * v.p.w
-            };
-            let poly: Vec<ClipVertex> = if tri.iter().all(inside) {
-                tri.to_vec()
-            } else {
-                let mut p = clip_polygon(&tri, |v| v.w - camera.near);
-                for (sx, sy) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
-                    if p.len() < 3 {
-                        break;
-                    }
-                    p = clip_polygon(&p, |v| GUARD * v.w - sx * v.x - sy * v.y);
+        let clip: Vec<DVec4> = m.positions.par_iter().map(|p| camera.clip(*p)).collect();
+        // In parallel chunks, concatenated in triangle order (the image does not depend on the
+        // thread count).
+        let parts: Vec<Vec<Setup>> = m
+            .triangles
+            .par_chunks(SETUP_CHUNK)
+            .map(|chunk| {
+                let mut part = Vec::with_capacity(chunk.len());
+                for t in chunk {
+                    let tri = t.map(|i| ClipVertex {
+                        p: clip[i as usize],
+                        c: m.colors[i as usize],
+                    });
+                    setup_triangle(camera, &tri, mi as u32, &mut part);
                 }
-                p
-            };
-            if poly.len() < 3 {
-                continue;
-            }
-            let screen: Vec<(i64, i64, f32, [f32; 3])> = poly
-                .iter()
-                .map(|v| {
-                    let iw = 1.0 / v.p.w;
-                    let sx = (0.5 + 0.5 * v.p.x * iw) * w;
-                    let sy = (0.5 - 0.5 * v.p.y * iw) * h;
-                    (
-                        (sx * SUBPIXEL).round() as i64,
-                        (sy * SUBPIXEL).round() as i64,
-                        iw as f32,
-                        (v.c * iw).to_array().map(|x| x as f32),
-                    )
-                })
-                .collect();
-            for k in 1..screen.len() - 1 {
-                let mut v = [screen[0], screen[k], screen[k + 1]];
-                let area =
-                    (v[1].0 - v[0].0) * (v[2].1 - v[0].1) - (v[1].1 - v[0].1) * (v[2].0 - v[0].0);
-                if area == 0 {
-                    continue;
-                }
-                if area < 0 {
-                    v.swap(1, 2);
-                }
-                let px = |a: i64| a as f64 / SUBPIXEL;
-                let ys = v.map(|q| px(q.1));
-                let xs = v.map(|q| px(q.0));
-                let row_lo = (ys.iter().cloned().fold(f64::INFINITY, f64::min) - 0.5)
-                    .ceil()
-                    .max(0.0);
-                let row_hi = (ys.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - 0.5)
-                    .floor()
-                    .min(h - 1.0);
-                let col_lo = (xs.iter().cloned().fold(f64::INFINITY, f64::min) - 0.5)
-                    .ceil()
-                    .max(0.0);
-                let col_hi = (xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - 0.5)
-                    .floor()
-                    .min(w - 1.0);
-                if row_lo > row_hi || col_lo > col_hi {
-                    continue;
-                }
-                out.push(Setup {
-                    x: v.map(|q| q.0),
-                    y: v.map(|q| q.1),
-                    inv_w: v.map(|q| q.2),
-                    color_w: v.map(|q| q.3),
-                    rows: (row_lo as usize, row_hi as usize),
-                    cols: (col_lo as usize, col_hi as usize),
-                    mesh: mi as u32,
-                });
-            }
+                part
+            })
+            .collect();
+        out.reserve(parts.iter().map(Vec::len).sum());
+        for p in parts {
+            out.extend(p);
         }
     }
     out
+}
+
+/// One triangle: clipped when it leaves the guard band or crosses the near plane, then fanned
+/// into screen triangles.
+fn setup_triangle(camera: &Camera, tri: &[ClipVertex; 3], mi: u32, out: &mut Vec<Setup>) {
+    if tri.iter().any(|v| !v.p.is_finite() || !v.c.is_finite()) {
+        return;
+    }
+    let inside = |v: &ClipVertex| {
+        v.p.w >= camera.near && v.p.x.abs() <= GUARD * v.p.w && v.p.y.abs() <= GUARD * v.p.w
+    };
+    if tri.iter().all(inside) {
+        emit_fan(camera, tri, mi, out);
+        return;
+    }
+    let mut p = clip_polygon(tri, |v| v.w - camera.near);
+    for (sx, sy) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
+        if p.len() < 3 {
+            break;
+        }
+        p = clip_polygon(&p, |v| GUARD * v.w - sx * v.x - sy * v.y);
+    }
+    if p.len() >= 3 {
+        emit_fan(camera, &p, mi, out);
+    }
+}
+
+/// A convex polygon in clip space as a fan of screen triangles (no allocation).
+fn emit_fan(camera: &Camera, poly: &[ClipVertex], mi: u32, out: &mut Vec<Setup>) {
+    let (w, h) = (f64::from(camera.width), f64::from(camera.height));
+    let screen_of = |v: &ClipVertex| {
+        let iw = 1.0 / v.p.w;
+        let sx = (0.5 + 0.5 * v.p.x * iw) * w;
+        let sy = (0.5 - 0.5 * v.p.y * iw) * h;
+        (
+            (sx * SUBPIXEL).round() as i64,
+            (sy * SUBPIXEL).round() as i64,
+            iw as f32,
+            (v.c * iw).to_array().map(|x| x as f32),
+        )
+    };
+    let first = screen_of(&poly[0]);
+    let mut prev = screen_of(&poly[1]);
+    for next_v in &poly[2..] {
+        let next = screen_of(next_v);
+        let screen = [first, prev, next];
+        prev = next;
+        let mut v = screen;
+        let area = (v[1].0 - v[0].0) * (v[2].1 - v[0].1) - (v[1].1 - v[0].1) * (v[2].0 - v[0].0);
+        if area == 0 {
+            continue;
+        }
+        if area < 0 {
+            v.swap(1, 2);
+        }
+        let px = |a: i64| a as f64 / SUBPIXEL;
+        let ys = v.map(|q| px(q.1));
+        let xs = v.map(|q| px(q.0));
+        let row_lo = (ys.iter().cloned().fold(f64::INFINITY, f64::min) - 0.5)
+            .ceil()
+            .max(0.0);
+        let row_hi = (ys.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - 0.5)
+            .floor()
+            .min(h - 1.0);
+        let col_lo = (xs.iter().cloned().fold(f64::INFINITY, f64::min) - 0.5)
+            .ceil()
+            .max(0.0);
+        let col_hi = (xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - 0.5)
+            .floor()
+            .min(w - 1.0);
+        if row_lo > row_hi || col_lo > col_hi {
+            continue;
+        }
+        out.push(Setup {
+            x: v.map(|q| q.0),
+            y: v.map(|q| q.1),
+            inv_w: v.map(|q| q.2),
+            color_w: v.map(|q| q.3),
+            rows: (row_lo as usize, row_hi as usize),
+            cols: (col_lo as usize, col_hi as usize),
+            mesh: mi,
+        });
+    }
 }
 
 /// Renders meshes into a new image over `background` (linear RGB).
