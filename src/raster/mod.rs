@@ -111,24 +111,29 @@ const SETUP_CHUNK: usize = 8192;
 fn setup_triangles(camera: &Camera, meshes: &[DrawMesh<'_>]) -> Vec<Setup> {
     let mut out = Vec::new();
     for (mi, m) in meshes.iter().enumerate() {
-        let clip: Vec<DVec4> = m.positions.par_iter().map(|p| camera.clip(*p)).collect();
-        // In parallel chunks, concatenated in triangle order (the image does not depend on the
-        // thread count).
-        let parts: Vec<Vec<Setup>> = m
-            .triangles
-            .par_chunks(SETUP_CHUNK)
-            .map(|chunk| {
-                let mut part = Vec::with_capacity(chunk.len());
-                for t in chunk {
-                    let tri = t.map(|i| ClipVertex {
-                        p: clip[i as usize],
-                        c: m.colors[i as usize],
-                    });
-                    setup_triangle(camera, &tri, mi as u32, &mut part);
-                }
-                part
-            })
-            .collect();
+        let clip: Vec<DVec4> = if m.positions.len() > SETUP_CHUNK {
+            m.positions.par_iter().map(|p| camera.clip(*p)).collect()
+        } else {
+            m.positions.iter().map(|p| camera.clip(*p)).collect()
+        };
+        let set_up = |chunk: &[[u32; 3]]| {
+            let mut part = Vec::with_capacity(chunk.len());
+            for t in chunk {
+                let tri = t.map(|i| ClipVertex {
+                    p: clip[i as usize],
+                    c: m.colors[i as usize],
+                });
+                setup_triangle(camera, &tri, mi as u32, &mut part);
+            }
+            part
+        };
+        // Large meshes in parallel chunks, concatenated in triangle order (the image does not
+        // depend on the thread count).
+        let parts: Vec<Vec<Setup>> = if m.triangles.len() > SETUP_CHUNK {
+            m.triangles.par_chunks(SETUP_CHUNK).map(set_up).collect()
+        } else {
+            vec![set_up(m.triangles)]
+        };
         out.reserve(parts.iter().map(Vec::len).sum());
         for p in parts {
             out.extend(p);
