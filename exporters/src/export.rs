@@ -131,10 +131,27 @@ pub fn parse_frame_range(text: &str, frames: u32) -> Result<(u32, u32), ExportEr
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so that
 /// `path` is either absent, the old file, or complete.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ExportError> {
+    write_atomic_with(path, |w| std::io::Write::write_all(w, bytes))
+}
+
+/// [`write_atomic`] for content streamed by `write` into a buffered writer.
+pub fn write_atomic_with(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> Result<(), ExportError> {
+    use std::io::Write;
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
     let tmp = PathBuf::from(tmp);
-    std::fs::write(&tmp, bytes).map_err(|e| ExportError::io(&tmp, e))?;
+    let result = std::fs::File::create(&tmp).and_then(|f| {
+        let mut w = std::io::BufWriter::with_capacity(1 << 16, f);
+        write(&mut w)?;
+        w.flush()
+    });
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(ExportError::io(&tmp, e));
+    }
     std::fs::rename(&tmp, path).map_err(|e| ExportError::io(path, e))
 }
 
@@ -201,7 +218,7 @@ struct Bundler<'a> {
 }
 
 impl Bundler<'_> {
-    fn push(&mut self, plan: &Plan, frame: &gltf_writer::EncodedFrame) -> Result<(), ExportError> {
+    fn push(&mut self, plan: &Plan, frame: gltf_writer::EncodedFrame) -> Result<(), ExportError> {
         if self.current.range().is_some()
             && self.current.byte_size() + frame.byte_size() > self.max_bytes
         {
@@ -219,7 +236,7 @@ impl Bundler<'_> {
         let path = self
             .out
             .join(format!(".sequence_part_{:03}.glb", self.written.len()));
-        write_atomic(&path, &bundle.finish(plan))?;
+        write_atomic_with(&path, |w| bundle.write(plan, w))?;
         self.written.push((path, [a, b]));
         Ok(())
     }
@@ -288,23 +305,23 @@ pub fn export(
             .into_par_iter()
             .map_init(relexport::Frame::default, |frame, k| {
                 plan.frame_into(k, frame);
-                let (bytes, file, encoded) = match options.format {
+                let (file, encoded) = match options.format {
                     Format::Gltf => {
+                        // Streamed from the frame's f32 buffers: no copy of the file in memory.
                         let encoded = gltf_writer::encode(plan, frame)?;
-                        let bytes = gltf_writer::encoded_frame_glb(plan, &encoded);
-                        (
-                            bytes,
-                            manifest::frame_file_name(k),
-                            options.bundle.then_some(encoded),
-                        )
+                        let file = manifest::frame_file_name(k);
+                        write_atomic_with(&out.join(&file), |w| {
+                            gltf_writer::write_encoded_frame(plan, &encoded, w)
+                        })?;
+                        (file, options.bundle.then_some(encoded))
                     }
-                    Format::Pov => (
-                        crate::pov_writer::frame_pov(plan, frame)?.into_bytes(),
-                        manifest::frame_file_name(k).replace(".glb", ".pov"),
-                        None,
-                    ),
+                    Format::Pov => {
+                        let file = manifest::frame_file_name(k).replace(".glb", ".pov");
+                        let text = crate::pov_writer::frame_pov(plan, frame)?;
+                        write_atomic(&out.join(&file), text.as_bytes())?;
+                        (file, None)
+                    }
                 };
-                write_atomic(&out.join(&file), &bytes)?;
                 on_frame();
                 let entry = FrameEntry {
                     index: k,
@@ -323,7 +340,7 @@ pub fn export(
             .collect::<Result<_, ExportError>>()?;
         for (entry, encoded) in done {
             if let (Some(bundler), Some(encoded)) = (bundler.as_mut(), encoded) {
-                bundler.push(plan, &encoded)?;
+                bundler.push(plan, encoded)?;
             }
             entries.push(entry);
         }

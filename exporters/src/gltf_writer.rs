@@ -36,22 +36,58 @@ pub const GENERATOR: &str = concat!("relexport ", env!("CARGO_PKG_VERSION"));
 /// Near clipping distance of the exported camera, in scene length units.
 pub const CAMERA_ZNEAR: f32 = 0.01;
 
-struct Builder {
+/// A piece of the binary chunk: borrowed from the frame's buffers, or small owned data.
+enum Piece<'a> {
+    F32(&'a [f32]),
+    U32(&'a [u32]),
+}
+
+impl Piece<'_> {
+    fn byte_len(&self) -> usize {
+        match self {
+            Piece::F32(v) => 4 * v.len(),
+            Piece::U32(v) => 4 * v.len(),
+        }
+    }
+
+    /// Writes the values little-endian, through a small buffer.
+    fn write(&self, w: &mut impl std::io::Write) -> std::io::Result<()> {
+        match self {
+            Piece::F32(v) => write_words(w, v.iter().map(|x| x.to_le_bytes())),
+            Piece::U32(v) => write_words(w, v.iter().map(|x| x.to_le_bytes())),
+        }
+    }
+}
+
+fn write_words(
+    w: &mut impl std::io::Write,
+    mut words: impl Iterator<Item = [u8; 4]>,
+) -> std::io::Result<()> {
+    let mut buf = [0u8; 4096];
+    loop {
+        let mut n = 0;
+        for word in words.by_ref().take(buf.len() / 4) {
+            buf[n..n + 4].copy_from_slice(&word);
+            n += 4;
+        }
+        if n == 0 {
+            return Ok(());
+        }
+        w.write_all(&buf[..n])?;
+    }
+}
+
+/// The glTF JSON and the pieces of its binary chunk, in order; encoded by [`Builder::finish`].
+struct Builder<'a> {
     root: json::Root,
-    bin: Vec<u8>,
+    pieces: Vec<Piece<'a>>,
+    /// Bytes of the binary chunk so far.
+    len: usize,
     material: json::Index<json::Material>,
 }
 
-fn bytes_of(values: &[[f32; 3]]) -> Vec<u8> {
-    values
-        .iter()
-        .flatten()
-        .flat_map(|x| x.to_le_bytes())
-        .collect()
-}
-
-impl Builder {
-    fn new() -> Builder {
+impl<'a> Builder<'a> {
+    fn new() -> Builder<'a> {
         let mut root = json::Root {
             asset: json::Asset {
                 generator: Some(GENERATOR.to_string()),
@@ -77,22 +113,24 @@ impl Builder {
         });
         Builder {
             root,
-            bin: Vec::new(),
+            pieces: Vec::new(),
+            len: 0,
             material,
         }
     }
 
     fn view(
         &mut self,
-        bytes: &[u8],
+        piece: Piece<'a>,
         target: Option<json::buffer::Target>,
     ) -> json::Index<json::buffer::View> {
-        debug_assert_eq!(self.bin.len() % 4, 0);
-        let offset = self.bin.len();
-        self.bin.extend_from_slice(bytes);
+        let offset = self.len;
+        let length = piece.byte_len();
+        self.len += length;
+        self.pieces.push(piece);
         self.root.push(json::buffer::View {
             buffer: json::Index::new(0),
-            byte_length: USize64::from(bytes.len()),
+            byte_length: USize64::from(length),
             byte_offset: Some(USize64::from(offset)),
             byte_stride: None,
             name: None,
@@ -105,7 +143,7 @@ impl Builder {
     #[allow(clippy::too_many_arguments)]
     fn accessor(
         &mut self,
-        data: &[u8],
+        data: Piece<'a>,
         count: usize,
         component: json::accessor::ComponentType,
         type_: json::accessor::Type,
@@ -133,7 +171,7 @@ impl Builder {
         })
     }
 
-    fn vec3(&mut self, values: &[[f32; 3]], bounds: bool) -> json::Index<json::Accessor> {
+    fn vec3(&mut self, values: &'a [[f32; 3]], bounds: bool) -> json::Index<json::Accessor> {
         let b = bounds.then(|| {
             let mut lo = [f32::INFINITY; 3];
             let mut hi = [f32::NEG_INFINITY; 3];
@@ -146,7 +184,7 @@ impl Builder {
             (lo.to_vec(), hi.to_vec())
         });
         self.accessor(
-            &bytes_of(values),
+            Piece::F32(values.as_flattened()),
             values.len(),
             json::accessor::ComponentType::F32,
             json::accessor::Type::Vec3,
@@ -158,14 +196,13 @@ impl Builder {
     /// Animation data: a SCALAR time input (with its required min/max) or VEC3 output.
     fn animation_data(
         &mut self,
-        times: &[f32],
-        scales: &[[f32; 3]],
+        times: &'a [f32],
+        scales: &'a [[f32; 3]],
     ) -> [json::Index<json::Accessor>; 2] {
-        let t_bytes: Vec<u8> = times.iter().flat_map(|x| x.to_le_bytes()).collect();
         let lo = times.iter().copied().fold(f32::INFINITY, f32::min);
         let hi = times.iter().copied().fold(f32::NEG_INFINITY, f32::max);
         let input = self.accessor(
-            &t_bytes,
+            Piece::F32(times),
             times.len(),
             json::accessor::ComponentType::F32,
             json::accessor::Type::Scalar,
@@ -173,7 +210,7 @@ impl Builder {
             Some((vec![lo], vec![hi])),
         );
         let output = self.accessor(
-            &bytes_of(scales),
+            Piece::F32(scales.as_flattened()),
             scales.len(),
             json::accessor::ComponentType::F32,
             json::accessor::Type::Vec3,
@@ -184,7 +221,7 @@ impl Builder {
     }
 
     /// One object's mesh and node.
-    fn object_node(&mut self, obj: &EncodedObject, name: String) -> json::Index<json::Node> {
+    fn object_node(&mut self, obj: &'a EncodedObject, name: String) -> json::Index<json::Node> {
         let mut attributes = BTreeMap::new();
         attributes.insert(
             Valid(json::mesh::Semantic::Positions),
@@ -202,9 +239,8 @@ impl Builder {
             Valid(json::mesh::Semantic::Extras("RELATIVITY".to_string())),
             self.vec3(&obj.relativity, false),
         );
-        let idx: Vec<u8> = obj.indices.iter().flat_map(|i| i.to_le_bytes()).collect();
         let indices = self.accessor(
-            &idx,
+            Piece::U32(&obj.indices),
             obj.indices.len(),
             json::accessor::ComponentType::U32,
             json::accessor::Type::Scalar,
@@ -268,13 +304,15 @@ impl Builder {
         })
     }
 
-    /// Adds the scene and the buffer, and encodes the .glb.
+    /// Adds the scene and the buffer, and writes the .glb: header, JSON chunk (padded with
+    /// spaces), binary chunk (every piece a multiple of 4 bytes), streamed from the pieces.
     fn finish(
         mut self,
         name: &str,
         nodes: Vec<json::Index<json::Node>>,
         extras: serde_json::Value,
-    ) -> Vec<u8> {
+        w: &mut impl std::io::Write,
+    ) -> std::io::Result<()> {
         let scene = self.root.push(json::Scene {
             name: Some(name.to_string()),
             nodes,
@@ -283,23 +321,32 @@ impl Builder {
         });
         self.root.scene = Some(scene);
         self.root.push(json::Buffer {
-            byte_length: USize64::from(self.bin.len()),
+            byte_length: USize64::from(self.len),
             name: None,
             uri: None,
             extensions: None,
             extras: None,
         });
-        let json_bytes = json::serialize::to_vec(&self.root).expect("glTF JSON serialises");
-        let glb = gltf::binary::Glb {
-            header: gltf::binary::Header {
-                magic: *b"glTF",
-                version: 2,
-                length: 0,
-            },
-            json: std::borrow::Cow::Owned(json_bytes),
-            bin: Some(std::borrow::Cow::Owned(self.bin)),
-        };
-        glb.to_vec().expect("glb encodes")
+        let mut json_bytes = json::serialize::to_vec(&self.root).expect("glTF JSON serialises");
+        while !json_bytes.len().is_multiple_of(4) {
+            json_bytes.push(b' ');
+        }
+        let total = 12 + 8 + json_bytes.len() + 8 + self.len;
+        let total = u32::try_from(total).map_err(|_| {
+            std::io::Error::other(format!("{total} bytes do not fit a .glb (4 GiB at most)"))
+        })?;
+        w.write_all(b"glTF")?;
+        w.write_all(&2u32.to_le_bytes())?;
+        w.write_all(&total.to_le_bytes())?;
+        w.write_all(&(json_bytes.len() as u32).to_le_bytes())?;
+        w.write_all(b"JSON")?;
+        w.write_all(&json_bytes)?;
+        w.write_all(&(self.len as u32).to_le_bytes())?;
+        w.write_all(b"BIN\0")?;
+        for piece in &self.pieces {
+            piece.write(w)?;
+        }
+        Ok(())
     }
 }
 
@@ -424,11 +471,17 @@ pub fn encode(plan: &Plan, frame: &Frame) -> Result<EncodedFrame, ExportError> {
 /// # Errors
 /// [`ExportError::NonFinite`] when a value would not be finite in f32 (nothing is written).
 pub fn frame_glb(plan: &Plan, frame: &Frame) -> Result<Vec<u8>, ExportError> {
-    Ok(encoded_frame_glb(plan, &encode(plan, frame)?))
+    let mut out = Vec::new();
+    write_encoded_frame(plan, &encode(plan, frame)?, &mut out).expect("writing to memory");
+    Ok(out)
 }
 
-/// Encodes an already converted frame as .glb bytes.
-pub fn encoded_frame_glb(plan: &Plan, frame: &EncodedFrame) -> Vec<u8> {
+/// Writes an already converted frame as a .glb, streamed from its buffers.
+pub fn write_encoded_frame(
+    plan: &Plan,
+    frame: &EncodedFrame,
+    w: &mut impl std::io::Write,
+) -> std::io::Result<()> {
     let mut b = Builder::new();
     let mut nodes: Vec<_> = frame
         .objects
@@ -451,6 +504,7 @@ pub fn encoded_frame_glb(plan: &Plan, frame: &EncodedFrame) -> Vec<u8> {
             "frame": frame.index,
             "observer_time": frame.observer_time,
         }),
+        w,
     )
 }
 
@@ -461,89 +515,93 @@ pub fn bundle_node_name(k: u32) -> String {
 
 /// Many frames in one .glb, shown one at a time by a STEP animation of node scale (see the
 /// module docs). Push frames in increasing index order, then [`BundleWriter::finish`].
+#[derive(Default)]
 pub struct BundleWriter {
-    builder: Builder,
-    frames: Vec<(u32, json::Index<json::Node>)>,
-}
-
-impl Default for BundleWriter {
-    fn default() -> Self {
-        BundleWriter::new()
-    }
+    frames: Vec<EncodedFrame>,
+    bytes: usize,
 }
 
 impl BundleWriter {
     /// An empty bundle.
     pub fn new() -> BundleWriter {
-        BundleWriter {
-            builder: Builder::new(),
-            frames: Vec::new(),
-        }
+        BundleWriter::default()
     }
 
     /// Bytes of the binary chunk so far.
     pub fn byte_size(&self) -> usize {
-        self.builder.bin.len()
+        self.bytes
     }
 
     /// Frames pushed so far (first, last), if any.
     pub fn range(&self) -> Option<(u32, u32)> {
-        Some((self.frames.first()?.0, self.frames.last()?.0))
+        Some((self.frames.first()?.index, self.frames.last()?.index))
     }
 
-    /// Adds a frame: a node `frame_NNNNN` whose children are the frame's objects.
-    pub fn push(&mut self, frame: &EncodedFrame) {
+    /// Adds a frame: it becomes a node `frame_NNNNN` whose children are its objects.
+    pub fn push(&mut self, frame: EncodedFrame) {
         assert!(
-            self.frames.last().is_none_or(|&(k, _)| k < frame.index),
+            self.frames.last().is_none_or(|f| f.index < frame.index),
             "bundle frames must be pushed in increasing order"
         );
-        let children: Vec<_> = frame
-            .objects
-            .iter()
-            .map(|obj| {
-                self.builder
-                    .object_node(obj, format!("{}_{:05}", obj.name, frame.index))
-            })
-            .collect();
-        // Only the first frame shows in a viewer that does not play the animation.
-        let scale = (!self.frames.is_empty()).then_some([0.0; 3]);
-        let node = self.builder.root.push(json::Node {
-            name: Some(bundle_node_name(frame.index)),
-            children: Some(children),
-            scale,
-            extras: raw(serde_json::json!({
-                "frame": frame.index,
-                "observer_time": frame.observer_time,
-            })),
-            ..Default::default()
-        });
-        self.frames.push((frame.index, node));
+        self.bytes += frame.byte_size();
+        self.frames.push(frame);
     }
 
-    /// Adds the camera and the animation and encodes the .glb.
+    /// Writes the .glb: the frame nodes, the camera and the animation.
     ///
     /// Frame k is visible from (k − ½)/fps (from 0 for the first frame of the bundle) until
     /// (k + ½)/fps (forever for the last frame of the scene).
-    pub fn finish(mut self, plan: &Plan) -> Vec<u8> {
+    ///
+    /// # Panics
+    /// If no frame was pushed (a caller bug).
+    pub fn write(&self, plan: &Plan, w: &mut impl std::io::Write) -> std::io::Result<()> {
+        let (first, last) = self.range().expect("a bundle holds at least one frame");
         let fps = plan.scene.time.fps;
         let last_of_scene = plan.scene.time.frames - 1;
-        let b = &mut self.builder;
+        let (show, hide) = ([1.0f32; 3], [0.0f32; 3]);
+        // The key times and values of every frame node, kept alive for the borrowed pieces.
+        let keys: Vec<(Vec<f32>, Vec<[f32; 3]>)> = self
+            .frames
+            .iter()
+            .map(|f| {
+                let k = f.index;
+                let on = ((f64::from(k) - 0.5) / fps) as f32;
+                let off = ((f64::from(k) + 0.5) / fps) as f32;
+                let (mut times, mut scales) = if k == 0 {
+                    (vec![0.0], vec![show])
+                } else {
+                    (vec![0.0, on], vec![hide, show])
+                };
+                if k < last_of_scene {
+                    times.push(off);
+                    scales.push(hide);
+                }
+                (times, scales)
+            })
+            .collect();
+        let mut b = Builder::new();
+        let mut nodes = Vec::with_capacity(self.frames.len() + 1);
         let mut channels = Vec::new();
         let mut samplers = Vec::new();
-        let (show, hide) = ([1.0f32; 3], [0.0f32; 3]);
-        for &(k, node) in &self.frames {
-            let on = ((f64::from(k) - 0.5) / fps) as f32;
-            let off = ((f64::from(k) + 0.5) / fps) as f32;
-            let (mut times, mut scales) = if k == 0 {
-                (vec![0.0], vec![show])
-            } else {
-                (vec![0.0, on], vec![hide, show])
-            };
-            if k < last_of_scene {
-                times.push(off);
-                scales.push(hide);
-            }
-            let [input, output] = b.animation_data(&times, &scales);
+        for (i, (frame, (times, scales))) in self.frames.iter().zip(&keys).enumerate() {
+            let children: Vec<_> = frame
+                .objects
+                .iter()
+                .map(|obj| b.object_node(obj, format!("{}_{:05}", obj.name, frame.index)))
+                .collect();
+            // Only the first frame shows in a viewer that does not play the animation.
+            let node = b.root.push(json::Node {
+                name: Some(bundle_node_name(frame.index)),
+                children: Some(children),
+                scale: (i > 0).then_some([0.0; 3]),
+                extras: raw(serde_json::json!({
+                    "frame": frame.index,
+                    "observer_time": frame.observer_time,
+                })),
+                ..Default::default()
+            });
+            nodes.push(node);
+            let [input, output] = b.animation_data(times, scales);
             let sampler = json::Index::new(samplers.len() as u32);
             samplers.push(json::animation::Sampler {
                 input,
@@ -571,10 +629,7 @@ impl BundleWriter {
             extensions: None,
             extras: None,
         });
-        let (first, last) = self.range().expect("a bundle holds at least one frame");
         let o = &plan.scene.observer;
-        let mut nodes: Vec<_> = self.frames.iter().map(|&(_, n)| n).collect();
-        let b = &mut self.builder;
         nodes.push(b.camera_node(
             plan,
             serde_json::json!({
@@ -582,10 +637,11 @@ impl BundleWriter {
                 "gamma": o.beta.lorentz_factor(),
             }),
         ));
-        self.builder.finish(
+        b.finish(
             &plan.scene.name,
             nodes,
             serde_json::json!({ "frames": [first, last], "fps": fps }),
+            w,
         )
     }
 }
