@@ -1,6 +1,6 @@
 //! The Blender path (exporters/blender) with the real Blender, as the PyPI `bpy` 4.5 LTS module:
 //! imports checked against the .glb files and the manifest under several Python hash seeds,
-//! frame k on Blender frame k at 24, 25 and 30 fps, a Cycles render against the preview, and
+//! frame k on Blender frame k at 24, 25, 29.97 and 30 fps, a Cycles render against the preview, and
 //! the extension zip installed and used.
 
 use crate::common::*;
@@ -204,10 +204,12 @@ fn blender_imports_both_forms_with_the_values_of_the_glb_files() {
 }
 
 #[test]
-fn frame_k_shows_mesh_k_at_24_25_and_30_fps() {
+fn frame_k_shows_mesh_k_at_24_25_29_97_and_30_fps() {
     for (fps, extra) in [
         (24.0, &[][..]),
         (25.0, &[][..]),
+        // NTSC: Blender plays 30/1.001 and its importer needs the rate set its own way.
+        (30000.0 / 1001.0, &[][..]),
         // Large enough frames that the bundle splits into several files.
         (30.0, &["--bundle-max-mb", "1"][..]),
     ] {
@@ -220,7 +222,12 @@ fn frame_k_shows_mesh_k_at_24_25_and_30_fps() {
             assert_valid_gltf(&files);
         }
         let r = inspect(&out, "bundle", 0);
-        assert_eq!(r["fps"].as_f64(), Some(fps));
+        // Blender keeps fps_base in single precision.
+        assert!(
+            (r["fps"].as_f64().unwrap() / fps - 1.0).abs() < 1e-6,
+            "{fps} fps: {}",
+            r["fps"]
+        );
         let visible = r["visible"].as_array().unwrap();
         assert_eq!(visible.len(), 48);
         for v in visible {
