@@ -387,6 +387,15 @@ fn bundle_splits_above_the_size_limit_and_refuses_pov() {
     }
     assert_eq!(next, 12);
     assert!(!out.join("sequence.glb").exists());
+    // Re-exported unsplit into the same folder: the split files go, nothing stale is left.
+    export(
+        &example("penrose_sphere.toml"),
+        &out,
+        &["--frames", "0..11", "--bundle", "--quiet"],
+    );
+    assert_eq!(manifest(&out).bundle.len(), 1);
+    assert!(out.join("sequence.glb").exists());
+    assert!(!out.join("sequence_000.glb").exists());
     let pov_out = scratch("bundle-pov").join("out");
     let o = relexport()
         .arg("export")

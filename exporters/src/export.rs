@@ -244,7 +244,8 @@ impl Bundler<'_> {
     fn finish(mut self, plan: &Plan) -> Result<Vec<manifest::BundleFile>, ExportError> {
         self.flush(plan)?;
         let n = self.written.len();
-        self.written
+        let files: Vec<manifest::BundleFile> = self
+            .written
             .into_iter()
             .enumerate()
             .map(|(i, (tmp, frames))| {
@@ -253,7 +254,18 @@ impl Bundler<'_> {
                 std::fs::rename(&tmp, &path).map_err(|e| ExportError::io(&path, e))?;
                 Ok(manifest::BundleFile { file, frames })
             })
-            .collect()
+            .collect::<Result<_, ExportError>>()?;
+        // Bundle files of an earlier export that this one did not write would be stale.
+        if let Ok(dir) = std::fs::read_dir(self.out) {
+            for entry in dir.flatten() {
+                let name = entry.file_name().to_string_lossy().into_owned();
+                if manifest::is_bundle_file_name(&name) && !files.iter().any(|f| f.file == name) {
+                    let path = entry.path();
+                    std::fs::remove_file(&path).map_err(|e| ExportError::io(&path, e))?;
+                }
+            }
+        }
+        Ok(files)
     }
 }
 

@@ -196,6 +196,15 @@ pub fn bundle_file_name(i: usize, n: usize) -> String {
     }
 }
 
+/// Whether `name` is one of the names [`bundle_file_name`] gives.
+pub fn is_bundle_file_name(name: &str) -> bool {
+    name == "sequence.glb"
+        || name
+            .strip_prefix("sequence_")
+            .and_then(|r| r.strip_suffix(".glb"))
+            .is_some_and(|d| d.len() >= 3 && d.bytes().all(|b| b.is_ascii_digit()))
+}
+
 /// File name of frame `k`: `frame_00000.glb` (zero-padded to five digits, more when needed).
 pub fn frame_file_name(k: u32) -> String {
     format!("frame_{k:05}.glb")
