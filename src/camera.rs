@@ -72,9 +72,17 @@ impl Camera {
 
     /// Homogeneous clip coordinates (x, y, unused, w) of an observer-frame point.
     pub fn clip(&self, p: DVec3) -> DVec4 {
-        let v = self.rotation.inverse() * p;
+        self.clipper()(p)
+    }
+
+    /// [`Camera::clip`] with its constants computed once, for many points.
+    pub fn clipper(&self) -> impl Fn(DVec3) -> DVec4 {
+        let inverse = self.rotation.inverse();
         let f = 1.0 / (self.fov_y / 2.0).tan();
         let aspect = f64::from(self.width) / f64::from(self.height);
-        DVec4::new(f * v.x / aspect, f * v.y, 0.0, -v.z)
+        move |p| {
+            let v = inverse * p;
+            DVec4::new(f * v.x / aspect, f * v.y, 0.0, -v.z)
+        }
     }
 }

@@ -105,16 +105,30 @@ fn clip_polygon(poly: &[ClipVertex], d: impl Fn(DVec4) -> f64) -> Vec<ClipVertex
     out
 }
 
+/// `x` rounded half away from zero, as `f64::round`, without a libm call (|x| < 2⁶²).
+fn round_i64(x: f64) -> i64 {
+    let t = x as i64;
+    let frac = x - t as f64;
+    if frac >= 0.5 {
+        t + 1
+    } else if frac <= -0.5 {
+        t - 1
+    } else {
+        t
+    }
+}
+
 /// Triangles per parallel work item of the set-up pass.
 const SETUP_CHUNK: usize = 8192;
 
 fn setup_triangles(camera: &Camera, meshes: &[DrawMesh<'_>]) -> Vec<Setup> {
     let mut out = Vec::new();
     for (mi, m) in meshes.iter().enumerate() {
+        let clip_of = camera.clipper();
         let clip: Vec<DVec4> = if m.positions.len() > SETUP_CHUNK {
-            m.positions.par_iter().map(|p| camera.clip(*p)).collect()
+            m.positions.par_iter().map(|p| clip_of(*p)).collect()
         } else {
-            m.positions.iter().map(|p| camera.clip(*p)).collect()
+            m.positions.iter().map(|p| clip_of(*p)).collect()
         };
         let set_up = |chunk: &[[u32; 3]]| {
             let mut part = Vec::with_capacity(chunk.len());
@@ -175,8 +189,8 @@ fn emit_fan(camera: &Camera, poly: &[ClipVertex], mi: u32, out: &mut Vec<Setup>)
         let sx = (0.5 + 0.5 * v.p.x * iw) * w;
         let sy = (0.5 - 0.5 * v.p.y * iw) * h;
         (
-            (sx * SUBPIXEL).round() as i64,
-            (sy * SUBPIXEL).round() as i64,
+            round_i64(sx * SUBPIXEL),
+            round_i64(sy * SUBPIXEL),
             iw as f32,
             (v.c * iw).to_array().map(|x| x as f32),
         )
@@ -195,21 +209,17 @@ fn emit_fan(camera: &Camera, poly: &[ClipVertex], mi: u32, out: &mut Vec<Setup>)
         if area < 0 {
             v.swap(1, 2);
         }
-        let px = |a: i64| a as f64 / SUBPIXEL;
-        let ys = v.map(|q| px(q.1));
-        let xs = v.map(|q| px(q.0));
-        let row_lo = (ys.iter().cloned().fold(f64::INFINITY, f64::min) - 0.5)
-            .ceil()
-            .max(0.0);
-        let row_hi = (ys.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - 0.5)
-            .floor()
-            .min(h - 1.0);
-        let col_lo = (xs.iter().cloned().fold(f64::INFINITY, f64::min) - 0.5)
-            .ceil()
-            .max(0.0);
-        let col_hi = (xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - 0.5)
-            .floor()
-            .min(w - 1.0);
+        // Pixel rows and columns whose centres (k + ½) the triangle's bounds can reach, in
+        // fixed point: ⌈(min − ½)⌉ and ⌊(max − ½)⌋ with ½ pixel = SUBPIXEL/2.
+        let half = 1i64 << (SUBPIXEL_BITS - 1);
+        let one = 1i64 << SUBPIXEL_BITS;
+        let ceil_px = |a: i64| -(half - a).div_euclid(one);
+        let floor_px = |a: i64| (a - half).div_euclid(one);
+        let (ys, xs) = (v.map(|q| q.1), v.map(|q| q.0));
+        let row_lo = ceil_px(ys[0].min(ys[1]).min(ys[2])).max(0);
+        let row_hi = floor_px(ys[0].max(ys[1]).max(ys[2])).min(h as i64 - 1);
+        let col_lo = ceil_px(xs[0].min(xs[1]).min(xs[2])).max(0);
+        let col_hi = floor_px(xs[0].max(xs[1]).max(xs[2])).min(w as i64 - 1);
         if row_lo > row_hi || col_lo > col_hi {
             continue;
         }
@@ -359,6 +369,33 @@ impl Image {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fast_rounding_is_f64_round() {
+        let mut x = -1234.567_f64;
+        let special = [
+            0.5,
+            -0.5,
+            1.5,
+            2.5,
+            -2.5,
+            0.499_999_999_999_999_94,
+            -0.499_999_999_999_999_94,
+            4_503_599_627_370_495.5,
+            1e15 + 0.5,
+            0.0,
+            -0.0,
+        ];
+        for v in special {
+            assert_eq!(round_i64(v), v.round() as i64, "{v}");
+        }
+        for _ in 0..100_000 {
+            x = (x * 1.000_37 + 0.618_033_988_7) % 5000.0;
+            for v in [x, -x, x * 256.0, x.floor() + 0.5] {
+                assert_eq!(round_i64(v), v.round() as i64, "{v}");
+            }
+        }
+    }
 
     use glam::DQuat;
 
