@@ -274,9 +274,17 @@ impl<'a> Builder<'a> {
         })
     }
 
-    /// The `observer` camera node, oriented by look/up, with `extras`.
-    fn camera_node(&mut self, plan: &Plan, extras: serde_json::Value) -> json::Index<json::Node> {
+    /// The `observer` camera node, oriented by look/up; its extras carry the observer's β and
+    /// γ and, for a single frame, its proper time.
+    fn camera_node(&mut self, plan: &Plan, observer_time: Option<f64>) -> json::Index<json::Node> {
         let o = &plan.scene.observer;
+        let mut extras = serde_json::json!({
+            "beta": o.beta.vector().to_array(),
+            "gamma": o.beta.lorentz_factor(),
+        });
+        if let Some(t) = observer_time {
+            extras["observer_time"] = serde_json::json!(t);
+        }
         let camera = self.root.push(json::Camera {
             name: Some("observer".to_string()),
             orthographic: None,
@@ -488,15 +496,7 @@ pub fn write_encoded_frame(
         .iter()
         .map(|obj| b.object_node(obj, obj.name.clone()))
         .collect();
-    let o = &plan.scene.observer;
-    nodes.push(b.camera_node(
-        plan,
-        serde_json::json!({
-            "beta": o.beta.vector().to_array(),
-            "gamma": o.beta.lorentz_factor(),
-            "observer_time": frame.observer_time,
-        }),
-    ));
+    nodes.push(b.camera_node(plan, Some(frame.observer_time)));
     b.finish(
         &plan.scene.name,
         nodes,
@@ -629,14 +629,7 @@ impl BundleWriter {
             extensions: None,
             extras: None,
         });
-        let o = &plan.scene.observer;
-        nodes.push(b.camera_node(
-            plan,
-            serde_json::json!({
-                "beta": o.beta.vector().to_array(),
-                "gamma": o.beta.lorentz_factor(),
-            }),
-        ));
+        nodes.push(b.camera_node(plan, None));
         b.finish(
             &plan.scene.name,
             nodes,
