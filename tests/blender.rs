@@ -233,11 +233,14 @@ fn frame_k_shows_mesh_k_at_24_25_29_97_and_30_fps() {
         for v in visible {
             let f = v["blender_frame"].as_u64().unwrap();
             let entry = &m.frames[f as usize];
+            let expected = serde_json::json!([[entry.index, entry.vertices]]);
             assert_eq!(
-                v["shown"],
-                serde_json::json!([[entry.index, entry.vertices]]),
+                v["shown"], expected,
                 "{fps} fps: Blender frame {f} must show frame {f} alone"
             );
+            // From k − ½ to k + ½: exact keys at k/fps would fail the first of these.
+            assert_eq!(v["before"], expected, "{fps} fps: at frame {f} − 0.4");
+            assert_eq!(v["after"], expected, "{fps} fps: at frame {f} + 0.4");
         }
     }
 }

@@ -19,8 +19,9 @@
 //! (`frame_NNNNN`, its objects as children) and one animation of the frame nodes' scale with
 //! STEP keys, frame k shown (scale 1) from time (k − ½)/fps to (k + ½)/fps and hidden (scale 0)
 //! otherwise. The keys sit half a frame early because Blender's importer maps time t to frame
-//! t·fps in floating point, and a key that lands a hair after an integer frame shows the
-//! previous mesh on that frame (seen at 25 and 30 fps). No extension is required to read it.
+//! t·fps in floating point (f32 times put many keys a hair after their frame): half a frame of
+//! margin keeps every frame and every motion-blur subframe on the right mesh. No extension is
+//! required to read it.
 
 use crate::ExportError;
 use gltf_json as json;

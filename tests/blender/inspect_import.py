@@ -5,7 +5,9 @@ built as JSON, for tests/blender.rs to compare with the .glb files and the manif
 
 Per frame: its empty's custom properties, and per mesh object its name, vertex count, material
 and the float _RGB_HDR / _RELATIVITY attributes as Blender holds them. Per Blender frame in the
-scene's range: which frame empties are visible (scale > 0) and their meshes' vertex counts.
+scene's range: which frame empties are visible (scale > 0) and their meshes' vertex counts, at
+the frame itself and 0.4 of a frame before and after it (frame k is meant to show from k − ½
+to k + ½, which also keeps motion-blur subframes right).
 """
 import argparse
 import json
@@ -54,12 +56,19 @@ def main():
             "observer_time": float(empty["observer_time"]),
             "objects": objects,
         })
+    def shown():
+        return [(k, sum(len(c.data.vertices) for c in e.children))
+                for k, e in r.frames if e.matrix_world.to_scale()[0] > 0.5]
+
     visible = []
     for f in range(scene.frame_start, scene.frame_end + 1):
         scene.frame_set(f)
-        shown = [(k, sum(len(c.data.vertices) for c in e.children))
-                 for k, e in r.frames if e.matrix_world.to_scale()[0] > 0.5]
-        visible.append({"blender_frame": f, "shown": shown})
+        at = shown()
+        scene.frame_set(f - 1, subframe=0.6)
+        before = shown()
+        scene.frame_set(f, subframe=0.4)
+        after = shown()
+        visible.append({"blender_frame": f, "shown": at, "before": before, "after": after})
     report = {
         "source": r.source,
         "fps": scene.render.fps / scene.render.fps_base,
