@@ -37,10 +37,13 @@ use crate::mesh::Mesh;
 use crate::scene::{Effects, ObjectSpec, PatternSpec, SceneDescription};
 use crate::scene::{ToleranceSpec, Topology};
 use crate::shading::{ColourPlan, SurfaceInput, TableCache};
-use crate::subdivision::{build, decide, Decisions, InteriorCheck, SubdivisionOptions, Tolerance};
+use crate::subdivision::{
+    build, decide, Decisions, InteriorCheck, MeshEdges, RestMesh, SubdivisionOptions, Tolerance,
+};
 use glam::{DMat3, DQuat, DVec3};
 use rayon::prelude::*;
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 /// Meshes larger than this are processed in parallel chunks of this many vertices.
 const PARALLEL_CHUNK: usize = 4096;
@@ -82,6 +85,8 @@ pub struct ObjectPlan {
     /// −β·r per vertex (rest-frame clock offset), internal units.
     clock_offsets: Vec<f64>,
     triangles: Vec<[u32; 3]>,
+    /// The edges of `triangles`, numbered once, when the object can be subdivided (else empty).
+    edges: MeshEdges,
     /// Per-vertex colour from the Doppler factor.
     colour: ColourPlan,
     /// Colours (HDR, display) when they cannot change between frames.
@@ -137,6 +142,16 @@ impl ObjectPlan {
     /// How the object moves.
     pub fn motion(&self) -> &crate::kinematics::Motion {
         &self.motion
+    }
+
+    /// The rest-frame mesh with its edge table, as subdivision sees it (the edge table is empty
+    /// when the object is never subdivided).
+    pub fn rest_mesh(&self) -> RestMesh<'_> {
+        RestMesh {
+            positions: &self.rest,
+            triangles: &self.triangles,
+            edges: &self.edges,
+        }
     }
 
     /// Whether the object carries clock patterns.
@@ -208,6 +223,30 @@ pub struct SubdivisionReport {
     /// Factor by which the tolerance had to be loosened to stay within `max_triangles`
     /// (1 when it was not).
     pub coarsened: f64,
+}
+
+/// Time spent in each per-frame stage of [`Plan::frame_timed`] (wall time of the calling
+/// worker; summed over objects, and by callers over frames).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StageTimes {
+    /// Light-cone solve, boost, D, clock and light time of the original vertices.
+    pub solve: Duration,
+    /// Colour of the original vertices.
+    pub colour: Duration,
+    /// Subdivision decisions: where the mesh needs points.
+    pub decisions: Duration,
+    /// Re-triangulation of the faces that gained points, and the solve and colour of the
+    /// vertices added.
+    pub refinement: Duration,
+}
+
+impl std::ops::AddAssign for StageTimes {
+    fn add_assign(&mut self, o: StageTimes) {
+        self.solve += o.solve;
+        self.colour += o.colour;
+        self.decisions += o.decisions;
+        self.refinement += o.refinement;
+    }
 }
 
 /// All objects of one frame.
@@ -381,7 +420,16 @@ impl Plan {
         for obj in &mut objects {
             if obj.stages.static_relative {
                 let mut f = ObjectFrame::default();
-                compute_object(obj, &observer, &scene.effects, scene.c, reference, &mut f);
+                let times = &mut StageTimes::default();
+                compute_object(
+                    obj,
+                    &observer,
+                    &scene.effects,
+                    scene.c,
+                    reference,
+                    &mut f,
+                    times,
+                );
                 obj.cached = Some((reference, f));
             }
         }
@@ -410,14 +458,14 @@ impl Plan {
             let mut union: Vec<Option<Decisions>> = vec![None; self.objects.len()];
             let mut complete = true;
             for k in 0..self.scene.time.frames {
-                self.originals_into(k, &mut frame);
+                self.originals_into(k, &mut frame, &mut StageTimes::default());
                 let Some(d) = self.decisions(frame.observer_time, factor, &frame, &options) else {
                     complete = false;
                     break;
                 };
-                for (u, d) in union.iter_mut().zip(d) {
+                for ((u, d), o) in union.iter_mut().zip(d).zip(&self.objects) {
                     if let Some(d) = d {
-                        u.get_or_insert_with(Decisions::default).merge(&d);
+                        u.get_or_insert_with(Decisions::default).merge(&d, &o.edges);
                     }
                 }
             }
@@ -467,12 +515,19 @@ impl Plan {
     /// them: the streaming form, one `Frame` per worker, so that steady-state frames allocate
     /// nothing.
     pub fn frame_into(&self, k: u32, frame: &mut Frame) {
-        self.originals_into(k, frame);
-        frame.subdivision = self.refine(frame.observer_time, frame);
+        self.frame_timed(k, frame);
+    }
+
+    /// [`Plan::frame_into`], and how long each stage took.
+    pub fn frame_timed(&self, k: u32, frame: &mut Frame) -> StageTimes {
+        let mut times = StageTimes::default();
+        self.originals_into(k, frame, &mut times);
+        frame.subdivision = self.refine(frame.observer_time, frame, &mut times);
+        times
     }
 
     /// Frame `k` before subdivision: every original vertex.
-    fn originals_into(&self, k: u32, frame: &mut Frame) {
+    fn originals_into(&self, k: u32, frame: &mut Frame, times: &mut StageTimes) {
         let tau = self.scene.time.observer_time(k);
         frame.index = k;
         frame.observer_time = tau;
@@ -501,6 +556,7 @@ impl Plan {
                         self.scene.c,
                         tau,
                         out,
+                        times,
                     )
                 }
             }
@@ -539,9 +595,8 @@ impl Plan {
             .iter()
             .zip(decisions)
             .map(|(o, d)| {
-                d.as_ref().map_or(o.triangles.len(), |d| {
-                    d.triangle_count(&o.rest, &o.triangles)
-                })
+                d.as_ref()
+                    .map_or(o.triangles.len(), |d| d.triangle_count(&o.edges))
             })
             .sum()
     }
@@ -562,6 +617,16 @@ impl Plan {
             obj,
             observer: &self.observer,
             light_delay: self.scene.effects.light_delay,
+            delay_coefficient: self
+                .observer
+                .boost
+                .apply(Event::new(1.0, obj.beta.vector()))
+                .x
+                .length(),
+            inv_gamma_sq: {
+                let speed = obj.beta.vector().length();
+                (1.0 - speed) * (1.0 + speed)
+            },
         }
     }
 
@@ -596,10 +661,9 @@ impl Plan {
                 // Colours that cannot change need no Doppler criterion.
                 let doppler = (!obj.colour.is_constant()).then(|| &f.doppler[..obj.rest.len()]);
                 decide(
-                    &obj.rest,
+                    obj.rest_mesh(),
                     &f.positions[..obj.rest.len()],
                     doppler,
-                    &obj.triangles,
                     &map,
                     &options,
                     &mut budget,
@@ -611,13 +675,14 @@ impl Plan {
     }
 
     /// Refines every moving object of a computed frame (see [`crate::subdivision`]).
-    fn refine(&self, tau: f64, frame: &mut Frame) -> SubdivisionReport {
+    fn refine(&self, tau: f64, frame: &mut Frame, times: &mut StageTimes) -> SubdivisionReport {
         let Some(options) = self.subdivision_options() else {
             return SubdivisionReport {
                 added_vertices: 0,
                 coarsened: 1.0,
             };
         };
+        let started = Instant::now();
         let mut factor = 1.0;
         let decisions = loop {
             if let Some(d) = self.decisions(tau, factor, frame, &options) {
@@ -636,6 +701,8 @@ impl Plan {
         if self.objects.iter().any(|o| o.fixed.is_some()) {
             factor = self.fixed_coarsening;
         }
+        let decided = Instant::now();
+        times.decisions += decided - started;
         let mut added = 0;
         let mut unconverged = 0;
         let light_delay = self.scene.effects.light_delay;
@@ -653,7 +720,7 @@ impl Plan {
             };
             // Fixed topology keeps every frame's connectivity: no per-frame interior check.
             let check = obj.fixed.is_none().then_some(&check);
-            let refined = build(&obj.rest, &obj.triangles, &d, check);
+            let refined = build(obj.rest_mesh(), &d, check);
             added += refined.vertices.len();
             let ctx = FrameContext::new(obj, &self.observer, tau * self.scene.c);
             let c = self.scene.c;
@@ -698,6 +765,7 @@ impl Plan {
             out.triangles = Some(Arc::new(refined.triangles));
         }
         frame.unconverged += unconverged;
+        times.refinement += decided.elapsed();
         SubdivisionReport {
             added_vertices: added,
             coarsened: factor,
@@ -820,6 +888,11 @@ struct ApparentMapping<'a> {
     obj: &'a ObjectPlan,
     observer: &'a ObserverPlan,
     light_delay: bool,
+    /// |w|, w the observer-frame displacement per unit of emission-time offset Δt: the spatial
+    /// part of the boosted event (1, β).
+    delay_coefficient: f64,
+    /// 1/γ² = (1 − |β|)(1 + |β|) of the object.
+    inv_gamma_sq: f64,
 }
 
 impl crate::subdivision::Mapping for ApparentMapping<'_> {
@@ -832,6 +905,28 @@ impl crate::subdivision::Mapping for ApparentMapping<'_> {
             .ctx
             .apparent(self.obj, self.observer, rest, self.light_delay);
         (x, d)
+    }
+
+    /// For inertial motion the apparent position is f(r) = A P + w Δt(P), P = base + Q r the
+    /// contracted world offset from the observer (‖Q‖ ≤ 1) and A, w from the observer's boost.
+    /// Without light delay Δt is linear in P and f is affine (C = 0). With it,
+    /// Δt = γ²(β·P − N(P)), N(P) = √((β·P)² + |P|²/γ²) a norm whose Hessian is at most 1/N in
+    /// operator norm (the largest eigenvalue of ββᵀ + I/γ² is 1), so ‖D²f(r)‖ ≤ |w| γ² / N(P(r)):
+    /// C = |w| γ², ρ(r) = N(P(r)), 1-Lipschitz since N(v) ≤ |v| and ‖Q‖ ≤ 1.
+    fn bending_scale(&self) -> Option<f64> {
+        if !self.obj.motion.is_inertial() || self.observer.galilean {
+            return None;
+        }
+        if !self.light_delay {
+            return Some(0.0);
+        }
+        Some(self.delay_coefficient / self.inv_gamma_sq)
+    }
+
+    fn bending_reach(&self, rest: DVec3) -> f64 {
+        let (dir, k) = self.obj.contraction_axis;
+        let p = self.ctx.base + (rest - dir * (rest.dot(dir) * k));
+        (self.obj.beta.vector().dot(p).powi(2) + p.length_squared() * self.inv_gamma_sq).sqrt()
     }
 }
 
@@ -962,6 +1057,18 @@ fn plan_object(
         let display = rgb.iter().map(|c| display_color(*c)).collect();
         (Arc::new(rgb), Arc::new(display))
     });
+    let static_relative = beta.vector() == observer.world_line.beta.vector()
+        && !observer.galilean
+        && spec.motion.is_inertial()
+        && spec.patterns.is_empty();
+    let accuracy = &scene.accuracy;
+    let subdivided =
+        accuracy.subdivide && accuracy.max_depth > 0 && !observer.galilean && !static_relative;
+    let edges = if subdivided {
+        MeshEdges::new(&rest, &triangles)
+    } else {
+        MeshEdges::default()
+    };
     ObjectPlan {
         name: spec.name.clone(),
         beta,
@@ -969,10 +1076,7 @@ fn plan_object(
         stages: ObjectStages {
             contraction,
             light_delay: effects.light_delay,
-            static_relative: beta.vector() == observer.world_line.beta.vector()
-                && !observer.galilean
-                && spec.motion.is_inertial()
-                && spec.patterns.is_empty(),
+            static_relative,
         },
         origin: spec.position,
         rest,
@@ -981,6 +1085,7 @@ fn plan_object(
         offsets,
         clock_offsets,
         triangles,
+        edges,
         colour,
         constant,
         cached: None,
@@ -1035,7 +1140,9 @@ fn compute_object(
     c: f64,
     tau: f64,
     out: &mut ObjectFrame,
+    times: &mut StageTimes,
 ) -> usize {
+    let started = Instant::now();
     let t_o = observer.world_line.world_time_at_proper_time(tau * c);
     let x_o = observer.world_line.position(t_o);
     // Offset of the object origin from the observer at the observation time.
@@ -1095,6 +1202,8 @@ fn compute_object(
             .map(|(k, (((pos, dop), clk), lt))| fill(k * PARALLEL_CHUNK, pos, dop, clk, lt))
             .sum()
     };
+    let solved = Instant::now();
+    times.solve += solved - started;
     match &obj.constant {
         Some((rgb, display)) => {
             out.rgb_hdr = rgb.clone();
@@ -1125,6 +1234,7 @@ fn compute_object(
             }
         }
     }
+    times.colour += solved.elapsed();
     failed
 }
 

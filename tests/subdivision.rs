@@ -9,7 +9,7 @@ use relexport::kinematics::{Beta, Boost, Event};
 use relexport::lightcone::retarded_offset_rest_frame;
 use relexport::mesh::{Builtin, Mesh};
 use relexport::subdivision::{
-    build, decide, Decisions, InteriorCheck, SubdivisionOptions, Tolerance,
+    build, decide, Decisions, InteriorCheck, MeshEdges, RestMesh, SubdivisionOptions, Tolerance,
 };
 use relexport::Plan;
 use std::collections::HashMap;
@@ -184,7 +184,7 @@ fn camera() -> Camera {
 /// Refines and measures: the refined mesh and its largest edge error (pixels).
 fn refine_measured(
     mesh: &Mesh,
-    map: &dyn Fn(DVec3) -> DVec3,
+    map: &(dyn Fn(DVec3) -> DVec3 + Sync),
     tol_px: f64,
 ) -> (relexport::subdivision::Refined, f64) {
     let (refined, _) = refine(mesh, map, tol_px);
@@ -200,10 +200,16 @@ fn refine_measured(
 
 fn refine(
     mesh: &Mesh,
-    map: &dyn Fn(DVec3) -> DVec3,
+    map: &(dyn Fn(DVec3) -> DVec3 + Sync),
     tol_px: f64,
 ) -> (relexport::subdivision::Refined, Decisions) {
     let seen: Vec<DVec3> = mesh.positions.iter().map(|p| map(*p)).collect();
+    let edges = MeshEdges::new(&mesh.positions, &mesh.triangles);
+    let rest = RestMesh {
+        positions: &mesh.positions,
+        triangles: &mesh.triangles,
+        edges: &edges,
+    };
     let options = SubdivisionOptions {
         tolerance: Tolerance::Pixels {
             px: tol_px,
@@ -213,22 +219,13 @@ fn refine(
         max_triangles: 10_000_000,
         doppler: None,
     };
-    let d = decide(
-        &mesh.positions,
-        &seen,
-        None,
-        &mesh.triangles,
-        &map,
-        &options,
-        &mut 5_000_000,
-    )
-    .unwrap();
+    let d = decide(rest, &seen, None, &map, &options, &mut 5_000_000).unwrap();
     let check = InteriorCheck {
         map: &map,
         tolerance: options.tolerance,
         rounds: 8,
     };
-    (build(&mesh.positions, &mesh.triangles, &d, Some(&check)), d)
+    (build(rest, &d, Some(&check)), d)
 }
 
 #[test]
@@ -318,33 +315,21 @@ fn static_scene_is_never_subdivided() {
 }
 
 /// Uniform refinement: every edge in m equal parts, every face a barycentric grid.
-fn uniform(mesh: &Mesh, m: usize) -> Decisions {
-    let mut d = Decisions {
-        interior: vec![Vec::new(); mesh.triangles.len()],
-        ..Default::default()
-    };
-    for (f, t) in mesh.triangles.iter().enumerate() {
-        for k in 0..3 {
-            let (a, b) = (
-                mesh.positions[t[k] as usize],
-                mesh.positions[t[(k + 1) % 3] as usize],
-            );
-            let (ka, kb) = (
-                a.to_array().map(f64::to_bits),
-                b.to_array().map(f64::to_bits),
-            );
-            let key = if ka <= kb { (ka, kb) } else { (kb, ka) };
-            d.edges
-                .insert(key, (1..m).map(|i| i as f64 / m as f64).collect());
-        }
-        for i in 1..m {
-            for j in 1..m - i {
-                let (u, v) = (i as f64 / m as f64, j as f64 / m as f64);
-                d.interior[f].push([1.0 - u - v, u, v]);
+fn uniform(edges: &MeshEdges, m: usize) -> Decisions {
+    Decisions::from_fn(
+        edges,
+        |_| (1..m).map(|i| i as f64 / m as f64).collect(),
+        |_| {
+            let mut interior = Vec::new();
+            for i in 1..m {
+                for j in 1..m - i {
+                    let (u, v) = (i as f64 / m as f64, j as f64 / m as f64);
+                    interior.push([1.0 - u - v, u, v]);
+                }
             }
-        }
-    }
-    d
+            interior
+        },
+    )
 }
 
 #[test]
@@ -366,6 +351,12 @@ fn adaptive_needs_far_fewer_triangles_than_uniform_at_the_same_error() {
     ];
     for (name, mesh, position, velocity) in cases {
         let map = independent_map(position, velocity);
+        let edges = MeshEdges::new(&mesh.positions, &mesh.triangles);
+        let rest = RestMesh {
+            positions: &mesh.positions,
+            triangles: &mesh.triangles,
+            edges: &edges,
+        };
         let (adaptive, _) = refine(&mesh, &map, 0.5);
         let err = max_edge_error(
             &mesh.positions,
@@ -376,12 +367,7 @@ fn adaptive_needs_far_fewer_triangles_than_uniform_at_the_same_error() {
         );
         let mut m = 1;
         let uniform_tris = loop {
-            let r = build::<fn(DVec3) -> DVec3>(
-                &mesh.positions,
-                &mesh.triangles,
-                &uniform(&mesh, m),
-                None,
-            );
+            let r = build::<fn(DVec3) -> DVec3>(rest, &uniform(&edges, m), None);
             let e = max_edge_error(&mesh.positions, &r.triangles, &r.vertices, &map, &camera());
             if e <= err || m >= 256 {
                 break r.triangles.len();
@@ -414,22 +400,13 @@ fn adaptive_needs_far_fewer_triangles_than_uniform_at_the_same_error() {
         let mut err: f64 = 0.0;
         for (o, map) in moving.iter().zip(&maps) {
             let seen: Vec<DVec3> = o.rest_positions().iter().map(|r| map(*r)).collect();
-            let d = decide(
-                o.rest_positions(),
-                &seen,
-                None,
-                o.triangles(),
-                map,
-                &options,
-                &mut 10_000_000,
-            )
-            .unwrap();
+            let d = decide(o.rest_mesh(), &seen, None, map, &options, &mut 10_000_000).unwrap();
             let check = InteriorCheck {
                 map,
                 tolerance: options.tolerance,
                 rounds: 6,
             };
-            let r = build(o.rest_positions(), o.triangles(), &d, Some(&check));
+            let r = build(o.rest_mesh(), &d, Some(&check));
             adaptive_tris += r.triangles.len();
             err = err.max(max_edge_error(
                 o.rest_positions(),
@@ -444,21 +421,14 @@ fn adaptive_needs_far_fewer_triangles_than_uniform_at_the_same_error() {
             let mut tris = 0;
             let mut e: f64 = 0.0;
             for (o, map) in moving.iter().zip(&maps) {
-                let mesh = Mesh {
-                    positions: o.rest_positions().to_vec(),
-                    colors: None,
-                    normals: None,
-                    triangles: o.triangles().to_vec(),
-                };
                 let r = build::<fn(DVec3) -> DVec3>(
-                    &mesh.positions,
-                    &mesh.triangles,
-                    &uniform(&mesh, m),
+                    o.rest_mesh(),
+                    &uniform(o.rest_mesh().edges, m),
                     None,
                 );
                 tris += r.triangles.len();
                 e = e.max(max_edge_error(
-                    &mesh.positions,
+                    o.rest_positions(),
                     &r.triangles,
                     &r.vertices,
                     map,

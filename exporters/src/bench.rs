@@ -538,13 +538,14 @@ fn accuracy(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
                 let (rest, tri) = (obj.rest_positions(), obj.triangles());
                 if let Some(options) = plan.subdivision_options() {
                     let seen: Vec<_> = rest.iter().map(|r| map(*r)).collect();
-                    if let Ok(d) = decide(rest, &seen, None, tri, &map, &options, &mut 10_000_000) {
+                    let mesh = obj.rest_mesh();
+                    if let Ok(d) = decide(mesh, &seen, None, &map, &options, &mut 10_000_000) {
                         let check = InteriorCheck {
                             map: &map,
                             tolerance: options.tolerance,
                             rounds: 6,
                         };
-                        let r = build(rest, tri, &d, Some(&check));
+                        let r = build(mesh, &d, Some(&check));
                         err = err.max(max_edge_error(rest, &r.triangles, &r.vertices, &map, &px));
                     }
                 } else {

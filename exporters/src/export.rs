@@ -21,6 +21,10 @@ pub struct LoadedScene {
     pub plan: Plan,
     /// Things fixed on the way in (degenerate triangles dropped, fans), one line each.
     pub warnings: Vec<String>,
+    /// Time spent reading, parsing and validating the scene and building its meshes.
+    pub load_time: std::time::Duration,
+    /// Time spent planning (per object, once).
+    pub plan_time: std::time::Duration,
 }
 
 /// Reads and validates a scene file and every mesh it names.
@@ -28,6 +32,7 @@ pub struct LoadedScene {
 /// # Errors
 /// The first problem found, naming the file, line, object or mesh path.
 pub fn load_scene(path: &Path) -> Result<LoadedScene, ExportError> {
+    let started = std::time::Instant::now();
     let text = std::fs::read_to_string(path).map_err(|e| ExportError::io(path, e))?;
     let desc = scene::parse(&text, &path.display().to_string())?;
     let dir = path.parent().unwrap_or(Path::new("."));
@@ -99,10 +104,14 @@ pub fn load_scene(path: &Path) -> Result<LoadedScene, ExportError> {
         // Flat faces where surfaces meet at more than 45°, smooth elsewhere (for shading).
         meshes.push(mesh.with_crease_normals(CREASE_DEG));
     }
+    let loaded = std::time::Instant::now();
+    let plan = Plan::new(desc, meshes);
     Ok(LoadedScene {
         path: path.to_path_buf(),
-        plan: Plan::new(desc, meshes),
+        plan,
         warnings,
+        load_time: loaded - started,
+        plan_time: loaded.elapsed(),
     })
 }
 
@@ -167,6 +176,20 @@ pub struct ExportSummary {
     /// Frames whose subdivision tolerance had to be loosened to fit `max_triangles`, with the
     /// largest factor.
     pub coarsened: (usize, f64),
+    /// Where the time of the frames went.
+    pub timings: ExportTimings,
+}
+
+/// Time per stage of an export, summed over its frames (wall time of each worker: with several
+/// workers the sum exceeds the elapsed time).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ExportTimings {
+    /// The core's stages.
+    pub stages: relexport::frame::StageTimes,
+    /// Conversion to the written buffers (f32, bounds, finiteness checks).
+    pub encode: std::time::Duration,
+    /// Writing the files (frames, bundle, manifest).
+    pub write: std::time::Duration,
 }
 
 /// What `export` writes per frame.
@@ -310,17 +333,24 @@ pub fn export(
     // Frames go in batches so that a bundle receives them in order without holding them all.
     let batch = 2 * rayon::current_num_threads() as u32;
     let mut entries: Vec<FrameEntry> = Vec::with_capacity((range.1 - range.0 + 1) as usize);
+    let mut timings = ExportTimings::default();
     let mut start = range.0;
     while start <= range.1 {
         let end = range.1.min(start.saturating_add(batch - 1));
-        let done: Vec<(FrameEntry, Option<gltf_writer::EncodedFrame>)> = (start..=end)
+        let done: Vec<(FrameEntry, Option<gltf_writer::EncodedFrame>, ExportTimings)> = (start
+            ..=end)
             .into_par_iter()
             .map_init(relexport::Frame::default, |frame, k| {
-                plan.frame_into(k, frame);
+                let mut times = ExportTimings {
+                    stages: plan.frame_timed(k, frame),
+                    ..Default::default()
+                };
+                let started = std::time::Instant::now();
                 let (file, encoded) = match options.format {
                     Format::Gltf => {
                         // Streamed from the frame's f32 buffers: no copy of the file in memory.
                         let encoded = gltf_writer::encode(plan, frame)?;
+                        times.encode = started.elapsed();
                         let file = manifest::frame_file_name(k);
                         write_atomic_with(&out.join(&file), |w| {
                             gltf_writer::write_encoded_frame(plan, &encoded, w)
@@ -330,10 +360,12 @@ pub fn export(
                     Format::Pov => {
                         let file = manifest::frame_file_name(k).replace(".glb", ".pov");
                         let text = crate::pov_writer::frame_pov(plan, frame)?;
+                        times.encode = started.elapsed();
                         write_atomic(&out.join(&file), text.as_bytes())?;
                         (file, None)
                     }
                 };
+                times.write = started.elapsed() - times.encode;
                 on_frame();
                 let entry = FrameEntry {
                     index: k,
@@ -347,13 +379,18 @@ pub fn export(
                     },
                     unconverged: frame.unconverged,
                 };
-                Ok((entry, encoded))
+                Ok((entry, encoded, times))
             })
             .collect::<Result<_, ExportError>>()?;
-        for (entry, encoded) in done {
+        for (entry, encoded, times) in done {
             if let (Some(bundler), Some(encoded)) = (bundler.as_mut(), encoded) {
+                let started = std::time::Instant::now();
                 bundler.push(plan, encoded)?;
+                timings.write += started.elapsed();
             }
+            timings.stages += times.stages;
+            timings.encode += times.encode;
+            timings.write += times.write;
             entries.push(entry);
         }
         if end == range.1 {
@@ -361,6 +398,7 @@ pub fn export(
         }
         start = end + 1;
     }
+    let started = std::time::Instant::now();
     let bundle = match bundler {
         Some(b) => b.finish(plan)?,
         None => Vec::new(),
@@ -385,10 +423,12 @@ pub fn export(
     let mut text = serde_json::to_string_pretty(&m).expect("manifest serialises");
     text.push('\n');
     write_atomic(&mpath, text.as_bytes())?;
+    timings.write += started.elapsed();
     Ok(ExportSummary {
         manifest: m,
         written,
         merged,
         coarsened,
+        timings,
     })
 }

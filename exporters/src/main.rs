@@ -59,6 +59,10 @@ enum Command {
         /// Largest bundle file, in MiB.
         #[arg(long, value_name = "MIB", default_value_t = 1024, requires = "bundle")]
         bundle_max_mb: usize,
+        /// Print where the time went: load and plan once, then per frame solve, colour,
+        /// subdivision decisions, refinement, encode and write, next to the whole run.
+        #[arg(long)]
+        timings: bool,
     },
     /// Render preview images of what `export` writes, with the built-in rasterizer.
     ///
@@ -552,7 +556,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             format,
             bundle,
             bundle_max_mb,
+            timings,
         } => {
+            let started = std::time::Instant::now();
             if bundle_max_mb == 0 {
                 anyhow::bail!("--bundle-max-mb must be at least 1");
             }
@@ -600,6 +606,17 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     first.index
                 );
             }
+            if timings {
+                eprint!(
+                    "{}",
+                    timings_table(
+                        &loaded,
+                        &summary,
+                        pool.current_num_threads(),
+                        started.elapsed()
+                    )
+                );
+            }
             if !quiet {
                 let tris: usize = summary.manifest.frames.iter().map(|f| f.triangles).sum();
                 eprintln!(
@@ -619,6 +636,61 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
     }
+}
+
+/// The `export --timings` table: the stages' times (summed over frames, per frame and as a
+/// share of the frames' total) under the whole command's elapsed time.
+fn timings_table(
+    loaded: &LoadedScene,
+    summary: &relexport_exporters::export::ExportSummary,
+    threads: usize,
+    whole: std::time::Duration,
+) -> String {
+    use std::fmt::Write;
+    let t = &summary.timings;
+    let s = &t.stages;
+    let frames = summary.written.max(1) as f64;
+    let rows = [
+        ("solve", s.solve),
+        ("colour", s.colour),
+        ("subdivision decisions", s.decisions),
+        ("refinement", s.refinement),
+        ("encode", t.encode),
+        ("write", t.write),
+    ];
+    let sum: f64 = rows.iter().map(|(_, d)| d.as_secs_f64()).sum();
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "timings: whole command {:.3} s ({} frame(s), {threads} worker thread(s))",
+        whole.as_secs_f64(),
+        summary.written
+    );
+    let _ = writeln!(
+        out,
+        "  load scene and meshes   {:9.3} s",
+        loaded.load_time.as_secs_f64()
+    );
+    let _ = writeln!(
+        out,
+        "  plan                    {:9.3} s",
+        loaded.plan_time.as_secs_f64()
+    );
+    let _ = writeln!(
+        out,
+        "  per frame (worker time summed over frames; {:.3} s in all):",
+        sum
+    );
+    for (name, d) in rows {
+        let d = d.as_secs_f64();
+        let _ = writeln!(
+            out,
+            "    {name:<22}{d:9.3} s {:9.2} ms/frame {:5.1} %",
+            1e3 * d / frames,
+            if sum > 0.0 { 100.0 * d / sum } else { 0.0 }
+        );
+    }
+    out
 }
 
 fn on_off(b: bool) -> &'static str {

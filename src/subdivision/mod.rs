@@ -47,7 +47,9 @@
 
 use crate::camera::Camera;
 use glam::DVec3;
+use rayon::prelude::*;
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// What an error of "1" means.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -131,11 +133,100 @@ impl Tolerance {
         self.angle_units(rendered.angle_between(truth))
     }
 
+    /// An upper bound, in units of the tolerance, on [`Tolerance::edge_error`] and
+    /// [`Tolerance::point_error`] when the true image lies within `deviation` (apparent length)
+    /// of `chord`, the point of the rendered edge or face it is compared with (for an edge, a
+    /// point of the segment between its mapped ends); `None` when no finite bound holds.
+    ///
+    /// On the sky the deviation subtends at most δ/(|x| − δ) radians. On the image plane the
+    /// projection's derivative at a point x with view depth w is at most f|x|/w² pixels per
+    /// length (f the focal length in pixels), so over the ball of radius δ about the chord point
+    /// the image moves at most δ f (|x| + δ)/(w − δ)² pixels; where the chord point is behind
+    /// the camera only the angular measure can apply.
+    pub fn deviation_bound(&self, chord: DVec3, deviation: f64) -> Option<f64> {
+        let b = Bounder::new(self);
+        b.bound(b.view(chord), deviation)
+    }
+
     fn angle_units(&self, angle: f64) -> f64 {
         match self {
             Tolerance::Pixels { px, camera } => angle * camera.focal_px() / px,
             Tolerance::Angle { radians } => angle / radians,
         }
+    }
+}
+
+/// [`Tolerance::deviation_bound`] with its constants computed once, on points already in view
+/// coordinates (camera axes for [`Tolerance::Pixels`]; the observer's for [`Tolerance::Angle`]).
+struct Bounder {
+    inverse: glam::DQuat,
+    /// Tolerance units per radian.
+    per_radian: f64,
+    /// Tolerance units per pixel; `None` for angles.
+    per_pixel: Option<(f64, f64)>,
+    near: f64,
+}
+
+impl Bounder {
+    fn new(tolerance: &Tolerance) -> Bounder {
+        match *tolerance {
+            Tolerance::Angle { radians } => Bounder {
+                inverse: glam::DQuat::IDENTITY,
+                per_radian: 1.0 / radians,
+                per_pixel: None,
+                near: 0.0,
+            },
+            Tolerance::Pixels { px, camera } => Bounder {
+                inverse: camera.rotation.inverse(),
+                per_radian: camera.focal_px() / px,
+                per_pixel: Some((camera.focal_px(), 1.0 / px)),
+                near: camera.near,
+            },
+        }
+    }
+
+    fn view(&self, x: DVec3) -> DVec3 {
+        if self.per_pixel.is_some() {
+            self.inverse * x
+        } else {
+            x
+        }
+    }
+
+    /// [`Bounder::bound`] for every chord point of a region whose points have view depth at
+    /// least `depth` and distance from the observer between `near` and `far`.
+    fn bound_region(&self, depth: f64, near: f64, far: f64, deviation: f64) -> Option<f64> {
+        let Some((focal, per_pixel)) = self.per_pixel else {
+            return (deviation >= 0.0 && near - deviation > 1e-12)
+                .then(|| deviation / (near - deviation) * self.per_radian);
+        };
+        // In front of the camera every point is at least its depth away.
+        if !(deviation >= 0.0 && depth - deviation > self.near.max(1e-12)) {
+            return None;
+        }
+        let angle_units = deviation / (depth - deviation) * self.per_radian;
+        let on_image = deviation * focal * (far + deviation) / (depth - deviation).powi(2);
+        Some((on_image * per_pixel).max(angle_units))
+    }
+
+    fn bound(&self, chord: DVec3, deviation: f64) -> Option<f64> {
+        let distance = chord.length();
+        if !(deviation >= 0.0 && distance - deviation > 1e-12) {
+            return None;
+        }
+        let angle_units = deviation / (distance - deviation) * self.per_radian;
+        let Some((focal, per_pixel)) = self.per_pixel else {
+            return Some(angle_units);
+        };
+        let depth = -chord.z;
+        if depth <= self.near {
+            return Some(angle_units);
+        }
+        if depth - deviation <= self.near {
+            return None;
+        }
+        let on_image = deviation * focal * (distance + deviation) / (depth - deviation).powi(2);
+        Some((on_image * per_pixel).max(angle_units))
     }
 }
 
@@ -174,6 +265,25 @@ pub trait Mapping {
     fn map_doppler(&self, rest: DVec3) -> (DVec3, f64) {
         (self.map(rest), 1.0)
     }
+
+    /// A bound on the bending of the mapping of the form ‖D²f(r)‖ ≤ C / ρ(r) (the operator norm
+    /// of its second derivative, apparent length per rest length squared), with ρ
+    /// ([`Mapping::bending_reach`]) 1-Lipschitz in r: returns C, or `None` when no such bound is
+    /// known. Default: `None`.
+    ///
+    /// Over a convex hull of points rᵢ, ρ ≥ ρ(rᵢ) − |r − rᵢ|, so ‖D²f‖ ≤ K = C / min ρ there, and
+    /// the image of any point p = Σ λᵢ rᵢ lies within ½ K Σ λᵢ |rᵢ − p|² of Σ λᵢ f(rᵢ)
+    /// (Taylor's theorem with remainder about p, the linear terms cancelling): [`decide`] can
+    /// tell without mapping p that an edge or face is within tolerance.
+    fn bending_scale(&self) -> Option<f64> {
+        None
+    }
+
+    /// ρ(r) of [`Mapping::bending_scale`]; called only when that gives a bound. Default: ∞.
+    fn bending_reach(&self, rest: DVec3) -> f64 {
+        let _ = rest;
+        f64::INFINITY
+    }
 }
 
 /// Whether Doppler factors `d` (all of one edge or face) spread by more than `delta` in ln D.
@@ -193,75 +303,291 @@ impl<F: Fn(DVec3) -> DVec3> Mapping for F {
     }
 }
 
-/// Canonical key of an edge: the bit patterns of its rest endpoints, smaller first.
-type EdgeKey = ([u64; 3], [u64; 3]);
-
+/// The bit pattern of a rest position (−0.0 read as 0.0): edges are keyed by these, so that the
+/// copies of an edge along a crease, whose vertices are duplicated for their normals, are one.
 fn key(p: DVec3) -> [u64; 3] {
     (p + DVec3::ZERO).to_array().map(f64::to_bits)
 }
 
-fn edge_key(a: DVec3, b: DVec3) -> (EdgeKey, bool) {
-    let (ka, kb) = (key(a), key(b));
-    if ka <= kb {
-        ((ka, kb), false)
-    } else {
-        ((kb, ka), true)
+/// The undirected edges of a triangle mesh, keyed by the rest positions of their end points and
+/// numbered once per mesh (not per frame), with each face's three sides as edge numbers.
+///
+/// An edge's canonical direction runs from the end whose position has the smaller bit pattern;
+/// split parameters are measured from that end, so both faces of an edge, and both copies of an
+/// edge along a crease, see bit-identical points.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MeshEdges {
+    /// Per edge: a representative pair of vertex indices, canonical first end first.
+    ends: Vec<[u32; 2]>,
+    /// Per face, side k (corner k to corner k + 1): edge number · 2, plus 1 where the side runs
+    /// against the edge's canonical direction.
+    sides: Vec<[u32; 3]>,
+    /// The longest edge's squared rest length.
+    longest_sq: f64,
+    /// The largest ⅓ Σ |rᵢ − c|² of a face (c its centroid), rest frame.
+    widest_spread: f64,
+}
+
+impl MeshEdges {
+    /// Numbers the edges of `triangles` over vertex positions `rest` (a sort of every side by
+    /// its end points' ranks; no hashing).
+    ///
+    /// # Panics
+    /// If the mesh has 2³¹ edges or more, or a triangle indexes past `rest` (a caller bug:
+    /// meshes are validated before they are planned).
+    pub fn new(rest: &[DVec3], triangles: &[[u32; 3]]) -> MeshEdges {
+        // Rank the vertices by position: equal positions share a rank, and rank order is the
+        // order of the positions' bit patterns.
+        let keys: Vec<[u64; 3]> = rest.iter().map(|p| key(*p)).collect();
+        let mut order: Vec<u32> = (0..rest.len() as u32).collect();
+        order.par_sort_unstable_by(|&a, &b| keys[a as usize].cmp(&keys[b as usize]));
+        let mut rank = vec![0u32; rest.len()];
+        let mut r = 0u32;
+        for (n, &i) in order.iter().enumerate() {
+            if n > 0 && keys[i as usize] != keys[order[n - 1] as usize] {
+                r += 1;
+            }
+            rank[i as usize] = r;
+        }
+        // Every side, keyed by its end points' ranks (smaller first), then numbered in key order.
+        let mut keyed: Vec<(u64, u32)> = triangles
+            .iter()
+            .enumerate()
+            .flat_map(|(f, t)| {
+                let rank = &rank;
+                (0..3).map(move |k| {
+                    let (ri, rj) = (rank[t[k] as usize], rank[t[(k + 1) % 3] as usize]);
+                    let side = u32::try_from(3 * f + k).expect("fewer than 2³² triangle sides");
+                    ((u64::from(ri.min(rj)) << 32) | u64::from(ri.max(rj)), side)
+                })
+            })
+            .collect();
+        keyed.par_sort_unstable();
+        // Edges are numbered in the order faces first reach them (so that deciding them in
+        // order walks the vertex arrays as the faces do, not in position order).
+        let mut group = vec![0u32; keyed.len()];
+        let mut groups = 0u32;
+        for n in 0..keyed.len() {
+            if n > 0 && keyed[n].0 != keyed[n - 1].0 {
+                groups += 1;
+            }
+            group[keyed[n].1 as usize] = groups;
+        }
+        let mut number = vec![u32::MAX; keyed.len().min(groups as usize + 1)];
+        let mut ends = Vec::new();
+        let mut sides = vec![[0u32; 3]; triangles.len()];
+        for (f, t) in triangles.iter().enumerate() {
+            for k in 0..3 {
+                let (i, j) = (t[k], t[(k + 1) % 3]);
+                let flipped = rank[i as usize] > rank[j as usize];
+                let g = group[3 * f + k] as usize;
+                if number[g] == u32::MAX {
+                    number[g] = u32::try_from(ends.len())
+                        .ok()
+                        .filter(|e| *e < 1 << 31)
+                        .expect("fewer than 2³¹ edges");
+                    ends.push(if flipped { [j, i] } else { [i, j] });
+                }
+                sides[f][k] = 2 * number[g] + u32::from(flipped);
+            }
+        }
+        let (longest_sq, widest_spread) = triangles
+            .par_iter()
+            .with_min_len(CHUNK)
+            .map(|t| {
+                let r = t.map(|i| rest[i as usize]);
+                let e2 = [
+                    r[0].distance_squared(r[1]),
+                    r[1].distance_squared(r[2]),
+                    r[2].distance_squared(r[0]),
+                ];
+                (e2[0].max(e2[1]).max(e2[2]), face_spread(e2))
+            })
+            .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
+        MeshEdges {
+            ends,
+            sides,
+            longest_sq,
+            widest_spread,
+        }
+    }
+
+    /// Number of edges.
+    pub fn len(&self) -> usize {
+        self.ends.len()
+    }
+
+    /// Whether the mesh has no edge.
+    pub fn is_empty(&self) -> bool {
+        self.ends.is_empty()
+    }
+
+    /// Number of faces.
+    pub fn face_count(&self) -> usize {
+        self.sides.len()
+    }
+
+    /// Edge `e`'s representative vertex indices, canonical first end first.
+    pub fn ends(&self, e: usize) -> [u32; 2] {
+        self.ends[e]
+    }
+
+    /// Face `f`'s side `k` (corner k to corner k + 1): its edge number, and whether the side
+    /// runs against the edge's canonical direction.
+    pub fn side(&self, f: usize, k: usize) -> (usize, bool) {
+        let s = self.sides[f][k];
+        ((s / 2) as usize, s % 2 == 1)
+    }
+}
+
+/// A triangle mesh as subdivision sees it: rest positions, triangles and their edge table
+/// ([`MeshEdges::new`] of the same positions and triangles).
+#[derive(Debug, Clone, Copy)]
+pub struct RestMesh<'a> {
+    /// Rest-frame vertex positions.
+    pub positions: &'a [DVec3],
+    /// Triangles.
+    pub triangles: &'a [[u32; 3]],
+    /// Their edges.
+    pub edges: &'a MeshEdges,
+}
+
+/// Compressed rows: row r's items are `items[start[r]..start[r + 1]]`; no rows at all (empty
+/// `start`) means every row is empty.
+#[derive(Debug, Clone, PartialEq)]
+struct Rows<T> {
+    start: Vec<u32>,
+    items: Vec<T>,
+}
+
+impl<T> Default for Rows<T> {
+    fn default() -> Self {
+        Rows {
+            start: Vec::new(),
+            items: Vec::new(),
+        }
+    }
+}
+
+impl<T: Copy> Rows<T> {
+    fn get(&self, r: usize) -> &[T] {
+        if self.start.is_empty() {
+            return &[];
+        }
+        &self.items[self.start[r] as usize..self.start[r + 1] as usize]
+    }
+
+    /// `rows` rows from sparse (row, count) runs in increasing row order and their items.
+    fn from_sparse(rows: usize, runs: &[(u32, u32)], items: Vec<T>) -> Rows<T> {
+        if items.is_empty() {
+            return Rows::default();
+        }
+        let mut start = vec![0u32; rows + 1];
+        for &(r, n) in runs {
+            start[r as usize + 1] = n;
+        }
+        for r in 0..rows {
+            start[r + 1] += start[r];
+        }
+        Rows { start, items }
+    }
+
+    fn from_fn(rows: usize, mut row: impl FnMut(usize) -> Vec<T>) -> Rows<T> {
+        let mut runs = Vec::new();
+        let mut items = Vec::new();
+        for r in 0..rows {
+            let v = row(r);
+            if !v.is_empty() {
+                runs.push((r as u32, v.len() as u32));
+                items.extend(v);
+            }
+        }
+        Rows::from_sparse(rows, &runs, items)
     }
 }
 
 /// Where one object's mesh needs points in one frame (or, for fixed topology, in any frame).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Decisions {
-    /// Per edge: split parameters t in (0, 1), from the canonical first endpoint, sorted.
-    pub edges: HashMap<EdgeKey, Vec<f64>>,
+    /// Per edge ([`MeshEdges`] numbering): split parameters t in (0, 1) from the canonical first
+    /// end, sorted.
+    edges: Rows<f64>,
     /// Per face: interior barycentric points.
-    pub interior: Vec<Vec<[f64; 3]>>,
+    interior: Rows<[f64; 3]>,
 }
 
 impl Decisions {
+    /// Decisions given per edge (in [`MeshEdges`] numbering: split parameters from the canonical
+    /// first end, sorted) and per face (interior barycentric points).
+    pub fn from_fn(
+        edges: &MeshEdges,
+        edge_points: impl FnMut(usize) -> Vec<f64>,
+        face_points: impl FnMut(usize) -> Vec<[f64; 3]>,
+    ) -> Decisions {
+        Decisions {
+            edges: Rows::from_fn(edges.len(), edge_points),
+            interior: Rows::from_fn(edges.face_count(), face_points),
+        }
+    }
+
+    /// Split parameters of edge `e`, from its canonical first end, sorted.
+    pub fn edge_points(&self, e: usize) -> &[f64] {
+        self.edges.get(e)
+    }
+
+    /// Interior barycentric points of face `f`.
+    pub fn face_points(&self, f: usize) -> &[[f64; 3]] {
+        self.interior.get(f)
+    }
+
     /// New points these decisions add (edge points counted once).
     pub fn new_points(&self) -> usize {
-        self.edges.values().map(Vec::len).sum::<usize>()
-            + self.interior.iter().map(Vec::len).sum::<usize>()
+        self.edges.items.len() + self.interior.items.len()
     }
 
     /// Triangles the refined mesh will have: per face, B + 2I − 2 for B boundary and I interior
     /// points.
-    pub fn triangle_count(&self, rest: &[DVec3], triangles: &[[u32; 3]]) -> usize {
-        triangles
-            .iter()
-            .enumerate()
-            .map(|(f, t)| {
+    pub fn triangle_count(&self, edges: &MeshEdges) -> usize {
+        if self.new_points() == 0 {
+            return edges.face_count();
+        }
+        (0..edges.face_count())
+            .map(|f| {
                 let boundary: usize = (0..3)
-                    .map(|k| {
-                        let (a, b) = (rest[t[k] as usize], rest[t[(k + 1) % 3] as usize]);
-                        1 + self.edges.get(&edge_key(a, b).0).map_or(0, Vec::len)
-                    })
+                    .map(|k| 1 + self.edge_points(edges.side(f, k).0).len())
                     .sum();
-                boundary + 2 * self.interior.get(f).map_or(0, Vec::len) - 2
+                boundary + 2 * self.face_points(f).len() - 2
             })
             .sum()
     }
 
-    /// Adds every point of `other` (the union, for fixed topology).
-    pub fn merge(&mut self, other: &Decisions) {
-        for (k, ts) in &other.edges {
-            let e = self.edges.entry(*k).or_default();
-            e.extend_from_slice(ts);
-            e.sort_by(f64::total_cmp);
-            e.dedup();
+    /// Adds every point of `other` (the union, for fixed topology); both are of the mesh
+    /// `edges`.
+    pub fn merge(&mut self, other: &Decisions, edges: &MeshEdges) {
+        if other.new_points() == 0 {
+            return;
         }
-        if self.interior.len() < other.interior.len() {
-            self.interior.resize(other.interior.len(), Vec::new());
-        }
-        for (f, pts) in other.interior.iter().enumerate() {
-            let mine = &mut self.interior[f];
-            for p in pts {
-                if !mine.contains(p) {
-                    mine.push(*p);
+        let (mine, theirs) = (&*self, other);
+        let merged = Decisions::from_fn(
+            edges,
+            |e| {
+                let mut v = mine.edge_points(e).to_vec();
+                v.extend_from_slice(theirs.edge_points(e));
+                v.sort_by(f64::total_cmp);
+                v.dedup();
+                v
+            },
+            |f| {
+                let mut v = mine.face_points(f).to_vec();
+                for p in theirs.face_points(f) {
+                    if !v.contains(p) {
+                        v.push(*p);
+                    }
                 }
-            }
-        }
+                v
+            },
+        );
+        *self = merged;
     }
 }
 
@@ -269,94 +595,256 @@ impl Decisions {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct BudgetExceeded;
 
-/// Decides where the mesh needs points: `rest` are rest-frame vertex positions (object frame
-/// after scale and rotation), `seen` their apparent positions, `doppler` their Doppler factors
-/// (`None`: no Doppler criterion), `map` the apparent mapping.
+/// Edges or faces decided per parallel task.
+const CHUNK: usize = 8192;
+
+/// A bound (in tolerance units) at or below which the exact test is skipped: it cannot fail.
+/// Below 1 by a margin far larger than the rounding of either computation.
+const SKIP_BOUND: f64 = 0.9;
+
+/// Decides where the mesh needs points: `seen` are the apparent positions of `mesh`'s vertices,
+/// `doppler` their Doppler factors (`None`: no Doppler criterion), `map` the apparent mapping.
 /// At most `budget` points are added (the count left is written back); when they run out the
 /// work stops at once with [`BudgetExceeded`], so a pathological mapping costs bounded time.
-pub fn decide(
-    rest: &[DVec3],
+///
+/// Edges, then faces, are decided in parallel; each decision depends only on its own edge or
+/// face, so the result does not depend on the thread count, and the budget runs out exactly when
+/// the points needed exceed it. Where the mapping bounds its bending
+/// ([`Mapping::bending_scale`]) and no Doppler criterion applies, an edge or face whose bound on
+/// the deviation is well inside the tolerance is not mapped at all. With `max_depth = 0` nothing
+/// is evaluated.
+pub fn decide<M: Mapping + Sync>(
+    mesh: RestMesh<'_>,
     seen: &[DVec3],
     doppler: Option<&[f64]>,
-    triangles: &[[u32; 3]],
-    map: &impl Mapping,
+    map: &M,
     options: &SubdivisionOptions,
     budget: &mut usize,
 ) -> Result<Decisions, BudgetExceeded> {
-    let tol = &options.tolerance;
-    let delta = doppler.and(options.doppler);
-    let d_of = |i: usize| doppler.map_or(1.0, |d| d[i]);
-    let mut d = Decisions {
-        edges: HashMap::new(),
-        interior: vec![Vec::new(); triangles.len()],
+    if options.max_depth == 0 {
+        return Ok(Decisions::default());
+    }
+    let left = AtomicUsize::new(*budget);
+    let out_of_points = AtomicBool::new(false);
+    let work = Work {
+        budget: &left,
+        exhausted: &out_of_points,
+        max_depth: options.max_depth,
+        delta: doppler.and(options.doppler),
     };
-    for t in triangles {
-        for k in 0..3 {
-            let (i, j) = (t[k] as usize, t[(k + 1) % 3] as usize);
-            let (key, flipped) = edge_key(rest[i], rest[j]);
-            if d.edges.contains_key(&key) {
-                continue;
-            }
-            let (a, b) = if flipped { (j, i) } else { (i, j) };
-            let mut ts = Vec::new();
-            let mut work = Work {
-                budget,
-                max_depth: options.max_depth,
-                delta,
-            };
-            bisect(
-                (rest[a], rest[b]),
-                (seen[a], seen[b]),
-                (d_of(a), d_of(b)),
-                (0.0, 1.0),
-                0,
-                map,
-                tol,
-                &mut work,
-                &mut ts,
-            )?;
-            d.edges.insert(key, ts);
+    let tol = &options.tolerance;
+    let rest = mesh.positions;
+    let d_of = |i: usize| doppler.map_or(1.0, |d| d[i]);
+    // Where the mapping bounds its bending and only geometry decides, edges and faces whose
+    // bound lies well inside the tolerance need no mapped point: per vertex once, the bending
+    // reach ρ and the apparent position in view coordinates.
+    let bending = map.bending_scale().filter(|_| work.delta.is_none());
+    let bounder = Bounder::new(tol);
+    if let Some(c) = bending {
+        if whole_mesh_within(mesh, seen, map, c, &bounder) {
+            return Ok(Decisions::default());
         }
     }
-    for (f, t) in triangles.iter().enumerate() {
+    let (reach, view): (Vec<f64>, Vec<DVec3>) = match bending {
+        Some(_) => rest
+            .par_iter()
+            .zip(seen)
+            .with_min_len(CHUNK)
+            .map(|(r, x)| (map.bending_reach(*r), bounder.view(*x)))
+            .unzip(),
+        None => (Vec::new(), Vec::new()),
+    };
+    let edges = decide_rows(mesh.edges.len(), &work, |e, ts| {
+        let [a, b] = mesh.edges.ends(e).map(|v| v as usize);
+        let (ra, rb) = (rest[a], rest[b]);
+        if let Some(c) = bending {
+            // ρ ≥ (ρ_a + ρ_b − |b − a|)/2 along the edge; chord error at the midpoint of a C²
+            // curve: |f(m) − (f(a) + f(b))/2| ≤ K|b − a|²/8.
+            let l2 = ra.distance_squared(rb);
+            let nearest = 0.5 * (reach[a] + reach[b] - l2.sqrt());
+            let bound = (nearest > 0.0)
+                .then(|| bounder.bound(0.5 * (view[a] + view[b]), c / nearest * l2 / 8.0))
+                .flatten();
+            if bound.is_some_and(|u| u <= SKIP_BOUND) {
+                return Ok(());
+            }
+        }
+        bisect(
+            (ra, rb),
+            (seen[a], seen[b]),
+            (d_of(a), d_of(b)),
+            (0.0, 1.0),
+            0,
+            map,
+            tol,
+            &work,
+            ts,
+        )
+    })?;
+    let interior = decide_rows(mesh.triangles.len(), &work, |f, pts| {
+        let t = mesh.triangles[f];
         let r = t.map(|i| rest[i as usize]);
         let x = t.map(|i| seen[i as usize]);
+        if let Some(c) = bending {
+            // Every point of the face lies within its longest edge of each corner, so
+            // ρ ≥ min ρᵢ − (longest edge); interpolation error at the centroid
+            // ≤ ½ K Σ ⅓|rᵢ − c|² = ½ K Σ|edge|²/9.
+            let [i, j, k] = t.map(|v| v as usize);
+            let e2 = [
+                r[0].distance_squared(r[1]),
+                r[1].distance_squared(r[2]),
+                r[2].distance_squared(r[0]),
+            ];
+            let longest = e2[0].max(e2[1]).max(e2[2]).sqrt();
+            let nearest = reach[i].min(reach[j]).min(reach[k]) - longest;
+            let bound = (nearest > 0.0)
+                .then(|| {
+                    let chord = (view[i] + view[j] + view[k]) / 3.0;
+                    bounder.bound(chord, 0.5 * c / nearest * face_spread(e2))
+                })
+                .flatten();
+            if bound.is_some_and(|u| u <= SKIP_BOUND) {
+                return Ok(());
+            }
+        }
         let dc = t.map(|i| d_of(i as usize));
-        let mut pts = Vec::new();
         let corners = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-        let mut work = Work {
-            budget,
-            max_depth: options.max_depth,
-            delta,
-        };
-        split_face(&r, corners, x, dc, 0, map, tol, &mut work, &mut pts)?;
+        split_face(&r, corners, x, dc, 0, map, tol, &work, pts)?;
         pts.sort_by(|a, b| {
             a.iter()
-                .zip(b)
+                .zip(b.iter())
                 .map(|(x, y)| x.total_cmp(y))
                 .find(|o| o.is_ne())
                 .unwrap_or(std::cmp::Ordering::Equal)
         });
         pts.dedup();
-        d.interior[f] = pts;
-    }
-    Ok(d)
+        Ok(())
+    })?;
+    *budget = left.into_inner();
+    Ok(Decisions { edges, interior })
 }
 
-/// The recursion's limits (points left, depth) and the Doppler tolerance.
+/// Σ|edge|²/9 = ⅓ Σ |rᵢ − c|² of a face with squared edge lengths `e2`, c its centroid.
+fn face_spread(e2: [f64; 3]) -> f64 {
+    (e2[0] + e2[1] + e2[2]) / 9.0
+}
+
+/// Whether one bound for the whole mesh shows every edge and face within tolerance: with
+/// ρ ≥ min ρᵢ − L over the mesh (L its longest edge) and the largest edge and face of the
+/// mesh, the deviation is at most δ everywhere; every chord point lies in the hull of its
+/// corners, so its view depth is at least the least vertex depth and its distance at most the
+/// greatest (and at least the least less L).
+fn whole_mesh_within(
+    mesh: RestMesh<'_>,
+    seen: &[DVec3],
+    map: &(impl Mapping + Sync),
+    scale: f64,
+    bounder: &Bounder,
+) -> bool {
+    let (longest_sq, spread) = (mesh.edges.longest_sq, mesh.edges.widest_spread);
+    if mesh.positions.is_empty() || !longest_sq.is_finite() {
+        return false;
+    }
+    let far = [
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ];
+    let [reach, depth, near, distance] = mesh
+        .positions
+        .par_iter()
+        .zip(seen)
+        .with_min_len(CHUNK)
+        .map(|(r, x)| {
+            let v = bounder.view(*x);
+            let d = v.length();
+            [map.bending_reach(*r), -v.z, d, d]
+        })
+        .reduce(
+            || far,
+            |a, b| {
+                [
+                    a[0].min(b[0]),
+                    a[1].min(b[1]),
+                    a[2].min(b[2]),
+                    a[3].max(b[3]),
+                ]
+            },
+        );
+    let longest = longest_sq.sqrt();
+    let nearest = reach - longest;
+    if !(nearest > 0.0) {
+        return false;
+    }
+    let k = scale / nearest;
+    let deviation = (k * longest_sq / 8.0).max(0.5 * k * spread);
+    bounder
+        .bound_region(depth, near - longest, distance, deviation)
+        .is_some_and(|u| u <= SKIP_BOUND)
+}
+
+/// Runs `decide(row, items)` for every row in parallel chunks and gathers the rows that gained
+/// items, in row order.
+fn decide_rows<T: Send + Copy>(
+    rows: usize,
+    work: &Work<'_>,
+    decide: impl Fn(usize, &mut Vec<T>) -> Result<(), BudgetExceeded> + Sync,
+) -> Result<Rows<T>, BudgetExceeded> {
+    let chunk = |c: usize| -> Result<(Vec<(u32, u32)>, Vec<T>), BudgetExceeded> {
+        let mut runs = Vec::new();
+        let mut items = Vec::new();
+        let mut row_items = Vec::new();
+        for r in c * CHUNK..rows.min((c + 1) * CHUNK) {
+            if work.exhausted.load(Ordering::Relaxed) {
+                return Err(BudgetExceeded);
+            }
+            row_items.clear();
+            decide(r, &mut row_items)?;
+            if !row_items.is_empty() {
+                runs.push((r as u32, row_items.len() as u32));
+                items.extend_from_slice(&row_items);
+            }
+        }
+        Ok((runs, items))
+    };
+    let chunks = rows.div_ceil(CHUNK);
+    let parts: Vec<(Vec<(u32, u32)>, Vec<T>)> = if chunks <= 1 {
+        (0..chunks).map(chunk).collect::<Result<_, _>>()?
+    } else {
+        (0..chunks)
+            .into_par_iter()
+            .map(chunk)
+            .collect::<Result<_, _>>()?
+    };
+    let (mut runs, mut items) = (Vec::new(), Vec::new());
+    for (r, i) in parts {
+        runs.extend(r);
+        items.extend(i);
+    }
+    Ok(Rows::from_sparse(rows, &runs, items))
+}
+
+/// The recursion's limits (points left, shared by every task; depth) and the Doppler tolerance.
 struct Work<'a> {
-    budget: &'a mut usize,
+    budget: &'a AtomicUsize,
+    exhausted: &'a AtomicBool,
     max_depth: u32,
     delta: Option<f64>,
 }
 
 impl Work<'_> {
-    fn take(&mut self, points: usize) -> Result<(), BudgetExceeded> {
-        if *self.budget < points {
-            return Err(BudgetExceeded);
-        }
-        *self.budget -= points;
-        Ok(())
+    /// Takes `points` from the budget; every task's takes succeed exactly when their sum fits.
+    fn take(&self, points: usize) -> Result<(), BudgetExceeded> {
+        self.budget
+            .fetch_update(Ordering::Relaxed, Ordering::Relaxed, |b| {
+                b.checked_sub(points)
+            })
+            .map(|_| ())
+            .map_err(|_| {
+                self.exhausted.store(true, Ordering::Relaxed);
+                BudgetExceeded
+            })
     }
 }
 
@@ -369,7 +857,7 @@ fn bisect(
     depth: u32,
     map: &impl Mapping,
     tol: &Tolerance,
-    work: &mut Work<'_>,
+    work: &Work<'_>,
     out: &mut Vec<f64>,
 ) -> Result<(), BudgetExceeded> {
     if depth >= work.max_depth {
@@ -422,7 +910,7 @@ fn split_face(
     depth: u32,
     map: &impl Mapping,
     tol: &Tolerance,
-    work: &mut Work<'_>,
+    work: &Work<'_>,
     out: &mut Vec<[f64; 3]>,
 ) -> Result<(), BudgetExceeded> {
     if depth >= work.max_depth {
@@ -509,58 +997,79 @@ pub struct InteriorCheck<'a, M: Mapping> {
 /// boundary and interior points in the face's own plane. With `check`, every edge such a
 /// triangulation creates inside a face is tested like an original edge, and the midpoints of
 /// those out of tolerance are added (interior edges belong to one face, so this adds no cracks).
+///
+/// New vertices on an edge are shared by the faces that share the edge's vertex indices; they
+/// are numbered in the order faces first reach them.
 pub fn build<M: Mapping>(
-    rest: &[DVec3],
-    triangles: &[[u32; 3]],
+    mesh: RestMesh<'_>,
     decisions: &Decisions,
     check: Option<&InteriorCheck<'_, M>>,
 ) -> Refined {
+    let (rest, triangles) = (mesh.positions, mesh.triangles);
     let n = rest.len() as u32;
-    let mut out = Refined::default();
-    let mut edge_vertices: HashMap<(u32, u32, u64), u32> = HashMap::new();
+    let mut out = Refined {
+        vertices: Vec::with_capacity(decisions.new_points()),
+        triangles: Vec::with_capacity(decisions.triangle_count(mesh.edges)),
+    };
+    // Per (first, second) vertex pair of a split edge: the number of its first new vertex, and
+    // whether its points were numbered against the canonical direction.
+    let mut edge_vertices: HashMap<(u32, u32), (u32, bool)> = HashMap::new();
+    let mut boundary: Vec<(u32, [f64; 3])> = Vec::new();
     for (f, t) in triangles.iter().enumerate() {
+        let interior = decisions.face_points(f);
+        let gained = (0..3).any(|k| !decisions.edge_points(mesh.edges.side(f, k).0).is_empty());
+        if !gained && interior.is_empty() {
+            out.triangles.push(*t);
+            continue;
+        }
         // Boundary loop: corner, its edge's points in order, next corner, ...
-        let mut boundary: Vec<(u32, [f64; 3])> = Vec::new();
-        let mut gained = false;
+        boundary.clear();
         for k in 0..3 {
             let (i, j) = (t[k], t[(k + 1) % 3]);
             let mut corner = [0.0; 3];
             corner[k] = 1.0;
             boundary.push((i, corner));
-            let (ek, flipped) = edge_key(rest[i as usize], rest[j as usize]);
-            let Some(ts) = decisions.edges.get(&ek) else {
+            let (e, flipped) = mesh.edges.side(f, k);
+            let ts = decisions.edge_points(e);
+            if ts.is_empty() {
                 continue;
-            };
-            gained |= !ts.is_empty();
+            }
             // Parameters run from the edge's canonical (geometric) first end, so every copy of
             // the edge — both faces, and both sides of a crease — computes bit-identical points.
             let (first, second) = if flipped { (j, i) } else { (i, j) };
-            let ordered: Vec<f64> = if flipped {
-                ts.iter().rev().copied().collect()
-            } else {
-                ts.clone()
+            let (base, reversed) = *edge_vertices.entry((first, second)).or_insert_with(|| {
+                let base = n + out.vertices.len() as u32;
+                let mut push = |u: f64| {
+                    out.vertices.push(NewVertex {
+                        corners: [first, second, second],
+                        weights: [1.0 - u, u, 0.0],
+                    })
+                };
+                if flipped {
+                    ts.iter().rev().for_each(|&u| push(u));
+                } else {
+                    ts.iter().for_each(|&u| push(u));
+                }
+                (base, flipped)
+            });
+            let last = ts.len() as u32 - 1;
+            let id = |p: usize| {
+                let p = p as u32;
+                base + if reversed { last - p } else { p }
             };
-            for u in ordered {
-                let id = *edge_vertices
-                    .entry((first, second, u.to_bits()))
-                    .or_insert_with(|| {
-                        out.vertices.push(NewVertex {
-                            corners: [first, second, second],
-                            weights: [1.0 - u, u, 0.0],
-                        });
-                        n + out.vertices.len() as u32 - 1
-                    });
+            let mut along = |p: usize| {
+                let u = ts[p];
                 let s = if flipped { 1.0 - u } else { u };
                 let mut b = [0.0; 3];
                 b[k] = 1.0 - s;
                 b[(k + 1) % 3] = s;
-                boundary.push((id, b));
+                boundary.push((id(p), b));
+            };
+            if flipped {
+                (0..ts.len()).rev().for_each(&mut along);
+            } else {
+                (0..ts.len()).for_each(&mut along);
             }
-        }
-        let interior = decisions.interior.get(f).map_or(&[][..], |v| v.as_slice());
-        if !gained && interior.is_empty() {
-            out.triangles.push(*t);
-            continue;
         }
         let mut points = boundary.clone();
         for b in interior {
@@ -723,10 +1232,71 @@ mod tests {
             max_triangles: 1000,
             doppler: None,
         };
-        let d = decide(&m.positions, &seen, None, &m.triangles, &map, &o, &mut 1000).unwrap();
+        let edges = MeshEdges::new(&m.positions, &m.triangles);
+        let mesh = RestMesh {
+            positions: &m.positions,
+            triangles: &m.triangles,
+            edges: &edges,
+        };
+        let d = decide(mesh, &seen, None, &map, &o, &mut 1000).unwrap();
         // Angles of an affine image still bend under perspective only in depth, never on the
         // sky: no edge point deviates from its chord's great circle.
-        assert_eq!(d.edges.values().map(Vec::len).sum::<usize>(), 0);
+        assert_eq!(d.new_points(), 0);
+    }
+
+    #[test]
+    fn edges_are_numbered_once_across_faces_and_creases() {
+        // Two triangles sharing the diagonal of a square, the second with its own copies of the
+        // diagonal's vertices (a crease): 5 distinct edges, the diagonal shared.
+        let rest = [
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::ZERO,
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::Y,
+        ];
+        let tris = [[0, 1, 2], [3, 4, 5]];
+        let edges = MeshEdges::new(&rest, &tris);
+        assert_eq!(edges.len(), 5);
+        let (a, fa) = edges.side(0, 2); // 2 → 0
+        let (b, fb) = edges.side(1, 0); // 3 → 4
+        assert_eq!(a, b);
+        assert_ne!(
+            fa, fb,
+            "the two faces run the diagonal in opposite directions"
+        );
+        // The canonical first end is the one with the smaller bit pattern: the origin.
+        assert_eq!(rest[edges.ends(a)[0] as usize], DVec3::ZERO);
+    }
+
+    #[test]
+    fn deviation_bound_covers_the_exact_error() {
+        let camera = Camera {
+            rotation: glam::DQuat::IDENTITY,
+            fov_y: 1.2,
+            width: 640,
+            height: 480,
+            near: 1e-3,
+        };
+        let tol = Tolerance::Pixels { px: 0.5, camera };
+        let (a, b) = (DVec3::new(-1.0, 0.3, -4.0), DVec3::new(2.0, -0.5, -6.0));
+        let chord = 0.5 * (a + b);
+        for (k, dir) in [DVec3::X, DVec3::Y, DVec3::Z, DVec3::ONE.normalize()]
+            .iter()
+            .enumerate()
+        {
+            let dev = 1e-3 * (k + 1) as f64;
+            let m = chord + *dir * dev;
+            let bound = tol.deviation_bound(chord, dev).unwrap();
+            assert!(tol.edge_error(a, b, m) <= bound, "{dir}");
+            assert!(tol.point_error(chord, m) <= bound, "{dir}");
+        }
+        // Behind the camera only the angle counts; at the observer nothing is bounded.
+        let behind = DVec3::new(0.0, 0.0, 5.0);
+        let bound = tol.deviation_bound(behind, 1e-3).unwrap();
+        assert!(tol.point_error(behind, behind + DVec3::X * 1e-3) <= bound);
+        assert_eq!(tol.deviation_bound(DVec3::new(0.0, 0.0, -1e-3), 1e-2), None);
     }
 
     /// A flat segment far away whose D grows as e^(3x) along it.
@@ -746,23 +1316,22 @@ mod tests {
         let rest = [DVec3::ZERO, DVec3::X, DVec3::new(0.0, 1e-3, 0.0)];
         let seen = rest.map(|r| Ramp.map(r));
         let doppler = rest.map(|r| Ramp.map_doppler(r).1);
+        let tris = [[0, 1, 2]];
+        let edges = MeshEdges::new(&rest, &tris);
+        let mesh = RestMesh {
+            positions: &rest,
+            triangles: &tris,
+            edges: &edges,
+        };
         let o = SubdivisionOptions {
             tolerance: Tolerance::Angle { radians: 1.0 },
             max_depth: 12,
             max_triangles: 100_000,
             doppler: Some(0.03),
         };
-        let d = decide(
-            &rest,
-            &seen,
-            Some(&doppler),
-            &[[0, 1, 2]],
-            &Ramp,
-            &o,
-            &mut 100_000,
-        )
-        .unwrap();
-        let ts = &d.edges[&edge_key(rest[0], rest[1]).0];
+        let d = decide(mesh, &seen, Some(&doppler), &Ramp, &o, &mut 100_000).unwrap();
+        let (e, _) = edges.side(0, 0);
+        let ts = d.edge_points(e);
         // ln D changes by 3 along the edge: at least 3/0.03 = 100 pieces, a power of two.
         assert_eq!(ts.len() + 1, 128);
         let mut points = vec![0.0];
@@ -773,16 +1342,7 @@ mod tests {
         }
         // Without the criterion the flat edge is not split at all.
         let off = SubdivisionOptions { doppler: None, ..o };
-        let d = decide(
-            &rest,
-            &seen,
-            Some(&doppler),
-            &[[0, 1, 2]],
-            &Ramp,
-            &off,
-            &mut 100_000,
-        )
-        .unwrap();
-        assert!(d.edges.values().all(Vec::is_empty));
+        let d = decide(mesh, &seen, Some(&doppler), &Ramp, &off, &mut 100_000).unwrap();
+        assert_eq!(d.new_points(), 0);
     }
 }
