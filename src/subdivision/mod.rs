@@ -774,7 +774,7 @@ fn whole_mesh_within(
         );
     let longest = longest_sq.sqrt();
     let nearest = reach - longest;
-    if !(nearest > 0.0) {
+    if nearest.is_nan() || nearest <= 0.0 {
         return false;
     }
     let k = scale / nearest;
@@ -784,6 +784,9 @@ fn whole_mesh_within(
         .is_some_and(|u| u <= SKIP_BOUND)
 }
 
+/// Rows that gained items, as (row, count) runs in row order, and their items.
+type SparseRows<T> = (Vec<(u32, u32)>, Vec<T>);
+
 /// Runs `decide(row, items)` for every row in parallel chunks and gathers the rows that gained
 /// items, in row order.
 fn decide_rows<T: Send + Copy>(
@@ -791,7 +794,7 @@ fn decide_rows<T: Send + Copy>(
     work: &Work<'_>,
     decide: impl Fn(usize, &mut Vec<T>) -> Result<(), BudgetExceeded> + Sync,
 ) -> Result<Rows<T>, BudgetExceeded> {
-    let chunk = |c: usize| -> Result<(Vec<(u32, u32)>, Vec<T>), BudgetExceeded> {
+    let chunk = |c: usize| -> Result<SparseRows<T>, BudgetExceeded> {
         let mut runs = Vec::new();
         let mut items = Vec::new();
         let mut row_items = Vec::new();
@@ -809,7 +812,7 @@ fn decide_rows<T: Send + Copy>(
         Ok((runs, items))
     };
     let chunks = rows.div_ceil(CHUNK);
-    let parts: Vec<(Vec<(u32, u32)>, Vec<T>)> = if chunks <= 1 {
+    let parts: Vec<SparseRows<T>> = if chunks <= 1 {
         (0..chunks).map(chunk).collect::<Result<_, _>>()?
     } else {
         (0..chunks)
