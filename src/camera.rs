@@ -52,37 +52,77 @@ impl Camera {
     /// Pixel coordinates of an observer-frame point, or `None` when it is not in front of the
     /// near plane.
     pub fn project(&self, p: DVec3) -> Option<DVec2> {
-        let c = self.clip(p);
-        (c.w > self.near).then(|| {
-            DVec2::new(
-                f64::from(self.width) * 0.5 * (1.0 + c.x / c.w),
-                f64::from(self.height) * 0.5 * (1.0 - c.y / c.w),
-            )
-        })
+        self.projector().project(p)
     }
 
     /// Pixel coordinates of a point that projects within one image size of the image (a guard
     /// band around it), else `None`: beyond that, pixel distances on the image plane grow
     /// without bound towards the camera plane and mean nothing for the picture.
     pub fn project_near_view(&self, p: DVec3) -> Option<DVec2> {
-        let (w, h) = (f64::from(self.width), f64::from(self.height));
-        self.project(p)
-            .filter(|q| q.x >= -w && q.x <= 2.0 * w && q.y >= -h && q.y <= 2.0 * h)
+        self.projector().project_near_view(p)
     }
 
     /// Homogeneous clip coordinates (x, y, unused, w) of an observer-frame point.
     pub fn clip(&self, p: DVec3) -> DVec4 {
-        self.clipper()(p)
+        self.projector().clip(p)
     }
 
     /// [`Camera::clip`] with its constants computed once, for many points.
     pub fn clipper(&self) -> impl Fn(DVec3) -> DVec4 {
-        let inverse = self.rotation.inverse();
-        let f = 1.0 / (self.fov_y / 2.0).tan();
-        let aspect = f64::from(self.width) / f64::from(self.height);
-        move |p| {
-            let v = inverse * p;
-            DVec4::new(f * v.x / aspect, f * v.y, 0.0, -v.z)
+        let projector = self.projector();
+        move |p| projector.clip(p)
+    }
+
+    /// The projection with its constants (inverse rotation, 1/tan(φ/2), aspect) computed once,
+    /// for many points; it gives exactly what [`Camera::project`] gives.
+    pub fn projector(&self) -> Projector {
+        Projector {
+            inverse: self.rotation.inverse(),
+            f: 1.0 / (self.fov_y / 2.0).tan(),
+            aspect: f64::from(self.width) / f64::from(self.height),
+            width: f64::from(self.width),
+            height: f64::from(self.height),
+            near: self.near,
         }
+    }
+}
+
+/// A [`Camera`]'s projection, prepared ([`Camera::projector`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Projector {
+    inverse: DQuat,
+    f: f64,
+    aspect: f64,
+    width: f64,
+    height: f64,
+    near: f64,
+}
+
+impl Projector {
+    /// [`Camera::clip`].
+    #[inline]
+    pub fn clip(&self, p: DVec3) -> DVec4 {
+        let v = self.inverse * p;
+        DVec4::new(self.f * v.x / self.aspect, self.f * v.y, 0.0, -v.z)
+    }
+
+    /// [`Camera::project`].
+    #[inline]
+    pub fn project(&self, p: DVec3) -> Option<DVec2> {
+        let c = self.clip(p);
+        (c.w > self.near).then(|| {
+            DVec2::new(
+                self.width * 0.5 * (1.0 + c.x / c.w),
+                self.height * 0.5 * (1.0 - c.y / c.w),
+            )
+        })
+    }
+
+    /// [`Camera::project_near_view`].
+    #[inline]
+    pub fn project_near_view(&self, p: DVec3) -> Option<DVec2> {
+        let (w, h) = (self.width, self.height);
+        self.project(p)
+            .filter(|q| q.x >= -w && q.x <= 2.0 * w && q.y >= -h && q.y <= 2.0 * h)
     }
 }

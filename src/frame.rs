@@ -38,10 +38,12 @@ use crate::scene::{Effects, ObjectSpec, PatternSpec, SceneDescription};
 use crate::scene::{ToleranceSpec, Topology};
 use crate::shading::{ColourPlan, SurfaceInput, TableCache};
 use crate::subdivision::{
-    build, decide, Decisions, InteriorCheck, MeshEdges, RestMesh, SubdivisionOptions, Tolerance,
+    build, decide_shared, Decisions, InteriorCheck, MeshEdges, RestMesh, SubdivisionOptions,
+    Tolerance,
 };
 use glam::{DMat3, DQuat, DVec3};
 use rayon::prelude::*;
+use std::sync::atomic::AtomicUsize;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -646,9 +648,11 @@ impl Plan {
             ..*options
         };
         let original: usize = self.objects.iter().map(|o| o.triangles.len()).sum();
-        let mut budget = options.max_triangles.saturating_sub(original) / 2;
+        // One budget for all objects, decided in parallel: it runs out exactly when their points
+        // together exceed it, whatever the order.
+        let budget = AtomicUsize::new(options.max_triangles.saturating_sub(original) / 2);
         self.objects
-            .iter()
+            .par_iter()
             .zip(&frame.objects)
             .map(|(obj, f)| {
                 if obj.stages.static_relative {
@@ -660,17 +664,19 @@ impl Plan {
                 let map = self.apparent_mapping(obj, tau);
                 // Colours that cannot change need no Doppler criterion.
                 let doppler = (!obj.colour.is_constant()).then(|| &f.doppler[..obj.rest.len()]);
-                decide(
+                decide_shared(
                     obj.rest_mesh(),
                     &f.positions[..obj.rest.len()],
                     doppler,
                     &map,
                     &options,
-                    &mut budget,
+                    &budget,
                 )
                 .ok()
                 .map(Some)
             })
+            .collect::<Vec<_>>()
+            .into_iter()
             .collect()
     }
 
@@ -703,25 +709,52 @@ impl Plan {
         }
         let decided = Instant::now();
         times.decisions += decided - started;
-        let mut added = 0;
-        let mut unconverged = 0;
         let light_delay = self.scene.effects.light_delay;
-        for ((obj, out), d) in self.objects.iter().zip(&mut frame.objects).zip(decisions) {
-            let Some(d) = d else { continue };
+        let tolerance = options.tolerance.scaled(factor);
+        // Objects are refined in parallel; each numbers its own new vertices.
+        let (added, unconverged) = self
+            .objects
+            .par_iter()
+            .zip(&mut frame.objects)
+            .zip(decisions)
+            .map(|((obj, out), d)| self.refine_object(obj, out, d, tau, tolerance, light_delay))
+            .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+        frame.unconverged += unconverged;
+        times.refinement += decided.elapsed();
+        SubdivisionReport {
+            added_vertices: added,
+            coarsened: factor,
+        }
+    }
+
+    /// Builds one object's refined mesh from its decisions and computes the vertices it added;
+    /// returns (vertices added, light-cone solves that did not converge).
+    fn refine_object(
+        &self,
+        obj: &ObjectPlan,
+        out: &mut ObjectFrame,
+        d: Option<Decisions>,
+        tau: f64,
+        tolerance: Tolerance,
+        light_delay: bool,
+    ) -> (usize, usize) {
+        let mut unconverged = 0;
+        {
+            let Some(d) = d else { return (0, 0) };
             if d.new_points() == 0 {
                 out.triangles = None;
-                continue;
+                return (0, 0);
             }
             let map = self.mapper(obj, tau);
             let check = InteriorCheck {
                 map: &map,
-                tolerance: options.tolerance.scaled(factor),
+                tolerance,
                 rounds: 6,
             };
             // Fixed topology keeps every frame's connectivity: no per-frame interior check.
             let check = obj.fixed.is_none().then_some(&check);
             let refined = build(obj.rest_mesh(), &d, check);
-            added += refined.vertices.len();
+            let added = refined.vertices.len();
             let ctx = FrameContext::new(obj, &self.observer, tau * self.scene.c);
             let c = self.scene.c;
             let n = obj.rest.len();
@@ -763,12 +796,7 @@ impl Plan {
                 display.push(display_color(colour));
             }
             out.triangles = Some(Arc::new(refined.triangles));
-        }
-        frame.unconverged += unconverged;
-        times.refinement += decided.elapsed();
-        SubdivisionReport {
-            added_vertices: added,
-            coarsened: factor,
+            (added, unconverged)
         }
     }
 }

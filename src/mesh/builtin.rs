@@ -5,7 +5,6 @@
 
 use super::Mesh;
 use glam::DVec3;
-use std::collections::HashMap;
 use std::f64::consts::PI;
 
 /// The builtin shapes, named in scene files as `builtin:<name>`.
@@ -111,7 +110,7 @@ impl Builtin {
 #[derive(Default)]
 struct Welder {
     mesh: Mesh,
-    index: HashMap<[u64; 3], u32>,
+    index: rustc_hash::FxHashMap<[u64; 3], u32>,
 }
 
 impl Welder {

@@ -185,25 +185,39 @@ impl Mesh {
                 (b - a).cross(c - a)
             })
             .collect();
-        let mut faces_of = vec![Vec::new(); self.positions.len()];
-        for (f, t) in self.triangles.iter().enumerate() {
+        let unit_normal: Vec<DVec3> = face_normal.iter().map(|n| n.normalize_or_zero()).collect();
+        // The faces round each vertex, in face order (compressed rows).
+        let mut start = vec![0usize; self.positions.len() + 1];
+        for t in &self.triangles {
             for &v in t {
-                faces_of[v as usize].push(f);
+                start[v as usize + 1] += 1;
             }
         }
+        for v in 0..self.positions.len() {
+            start[v + 1] += start[v];
+        }
+        let mut fill = start.clone();
+        let mut faces = vec![0usize; start[self.positions.len()]];
+        for (f, t) in self.triangles.iter().enumerate() {
+            for &v in t {
+                faces[fill[v as usize]] = f;
+                fill[v as usize] += 1;
+            }
+        }
+        let faces_of = |v: usize| &faces[start[v]..start[v + 1]];
         let mut out = Mesh {
             positions: Vec::new(),
             colors: self.colors.as_ref().map(|_| Vec::new()),
             normals: Some(Vec::new()),
             triangles: Vec::with_capacity(self.triangles.len()),
         };
-        let mut index: std::collections::HashMap<(u32, [u64; 3]), u32> = Default::default();
+        let mut index: rustc_hash::FxHashMap<(u32, [u64; 3]), u32> = Default::default();
         for (f, t) in self.triangles.iter().enumerate() {
-            let own = face_normal[f].normalize_or_zero();
+            let own = unit_normal[f];
             let corner = t.map(|v| {
-                let n = faces_of[v as usize]
+                let n = faces_of(v as usize)
                     .iter()
-                    .filter(|&&g| face_normal[g].normalize_or_zero().dot(own) >= cos_crease)
+                    .filter(|&&g| unit_normal[g].dot(own) >= cos_crease)
                     .map(|&g| face_normal[g])
                     .sum::<DVec3>()
                     .try_normalize()

@@ -45,10 +45,10 @@
 //! stops at once when they run out, and the caller ([`crate::frame`]) then loosens the tolerance
 //! uniformly (×4 per attempt) until the frame fits its triangle budget, and reports the factor.
 
-use crate::camera::Camera;
+use crate::camera::{Camera, Projector};
 use glam::DVec3;
 use rayon::prelude::*;
-use std::collections::HashMap;
+use rustc_hash::{FxHashMap, FxHashSet};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// What an error of "1" means.
@@ -86,10 +86,62 @@ impl Tolerance {
     /// Deviation of `m` from the segment `a`–`b` as seen from the origin, in units of the
     /// tolerance (≤ 1 is within tolerance). Zero when a point is at the observer.
     pub fn edge_error(&self, a: DVec3, b: DVec3, m: DVec3) -> f64 {
+        self.prepared().edge_error(a, b, m)
+    }
+
+    /// Deviation between two points as seen from the origin (the true image of a surface point
+    /// and where the flat rendering puts it), in units of the tolerance.
+    pub fn point_error(&self, rendered: DVec3, truth: DVec3) -> f64 {
+        self.prepared().point_error(rendered, truth)
+    }
+
+    /// The tolerance with the camera's constants computed once, for many measurements.
+    pub fn prepared(&self) -> PreparedTolerance {
+        match *self {
+            Tolerance::Pixels { px, camera } => PreparedTolerance {
+                pixels: Some((camera.projector(), px, camera.focal_px())),
+                radians: 0.0,
+            },
+            Tolerance::Angle { radians } => PreparedTolerance {
+                pixels: None,
+                radians,
+            },
+        }
+    }
+
+    /// An upper bound, in units of the tolerance, on [`Tolerance::edge_error`] and
+    /// [`Tolerance::point_error`] when the true image lies within `deviation` (apparent length)
+    /// of `chord`, the point of the rendered edge or face it is compared with (for an edge, a
+    /// point of the segment between its mapped ends); `None` when no finite bound holds.
+    ///
+    /// On the sky the deviation subtends at most δ/(|x| − δ) radians. On the image plane the
+    /// projection's derivative at a point x with view depth w is at most f|x|/w² pixels per
+    /// length (f the focal length in pixels), so over the ball of radius δ about the chord point
+    /// the image moves at most δ f (|x| + δ)/(w − δ)² pixels; where the chord point is behind
+    /// the camera only the angular measure can apply.
+    pub fn deviation_bound(&self, chord: DVec3, deviation: f64) -> Option<f64> {
+        let b = Bounder::new(self);
+        b.bound(b.view(chord), deviation)
+    }
+}
+
+/// A [`Tolerance`] with the camera's constants computed once ([`Tolerance::prepared`]); it
+/// measures exactly as the tolerance does.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreparedTolerance {
+    /// The projection, the tolerance in pixels and the focal length in pixels.
+    pixels: Option<(Projector, f64, f64)>,
+    /// The angular tolerance (without pixels).
+    radians: f64,
+}
+
+impl PreparedTolerance {
+    /// [`Tolerance::edge_error`].
+    pub fn edge_error(&self, a: DVec3, b: DVec3, m: DVec3) -> f64 {
         if !(a.length() > 1e-12 && b.length() > 1e-12 && m.length() > 1e-12) {
             return 0.0;
         }
-        if let Tolerance::Pixels { px, camera } = self {
+        if let Some((camera, px, _)) = &self.pixels {
             if let (Some(pa), Some(pb), Some(pm)) = (
                 camera.project_near_view(a),
                 camera.project_near_view(b),
@@ -116,13 +168,12 @@ impl Tolerance {
         self.angle_units(angle)
     }
 
-    /// Deviation between two points as seen from the origin (the true image of a surface point
-    /// and where the flat rendering puts it), in units of the tolerance.
+    /// [`Tolerance::point_error`].
     pub fn point_error(&self, rendered: DVec3, truth: DVec3) -> f64 {
         if !(rendered.length() > 1e-12 && truth.length() > 1e-12) {
             return 0.0;
         }
-        if let Tolerance::Pixels { px, camera } = self {
+        if let Some((camera, px, _)) = &self.pixels {
             if let (Some(a), Some(b)) = (
                 camera.project_near_view(rendered),
                 camera.project_near_view(truth),
@@ -133,25 +184,10 @@ impl Tolerance {
         self.angle_units(rendered.angle_between(truth))
     }
 
-    /// An upper bound, in units of the tolerance, on [`Tolerance::edge_error`] and
-    /// [`Tolerance::point_error`] when the true image lies within `deviation` (apparent length)
-    /// of `chord`, the point of the rendered edge or face it is compared with (for an edge, a
-    /// point of the segment between its mapped ends); `None` when no finite bound holds.
-    ///
-    /// On the sky the deviation subtends at most δ/(|x| − δ) radians. On the image plane the
-    /// projection's derivative at a point x with view depth w is at most f|x|/w² pixels per
-    /// length (f the focal length in pixels), so over the ball of radius δ about the chord point
-    /// the image moves at most δ f (|x| + δ)/(w − δ)² pixels; where the chord point is behind
-    /// the camera only the angular measure can apply.
-    pub fn deviation_bound(&self, chord: DVec3, deviation: f64) -> Option<f64> {
-        let b = Bounder::new(self);
-        b.bound(b.view(chord), deviation)
-    }
-
     fn angle_units(&self, angle: f64) -> f64 {
-        match self {
-            Tolerance::Pixels { px, camera } => angle * camera.focal_px() / px,
-            Tolerance::Angle { radians } => angle / radians,
+        match self.pixels {
+            Some((_, px, focal)) => angle * focal / px,
+            None => angle / self.radians,
         }
     }
 }
@@ -621,25 +657,40 @@ pub fn decide<M: Mapping + Sync>(
     options: &SubdivisionOptions,
     budget: &mut usize,
 ) -> Result<Decisions, BudgetExceeded> {
+    let left = AtomicUsize::new(*budget);
+    let d = decide_shared(mesh, seen, doppler, map, options, &left)?;
+    *budget = left.into_inner();
+    Ok(d)
+}
+
+/// [`decide`] with a budget shared by several calls running at once (objects decided in
+/// parallel): all of them succeed exactly when their points together fit it.
+pub fn decide_shared<M: Mapping + Sync>(
+    mesh: RestMesh<'_>,
+    seen: &[DVec3],
+    doppler: Option<&[f64]>,
+    map: &M,
+    options: &SubdivisionOptions,
+    budget: &AtomicUsize,
+) -> Result<Decisions, BudgetExceeded> {
     if options.max_depth == 0 {
         return Ok(Decisions::default());
     }
-    let left = AtomicUsize::new(*budget);
     let out_of_points = AtomicBool::new(false);
     let work = Work {
-        budget: &left,
+        budget,
         exhausted: &out_of_points,
         max_depth: options.max_depth,
         delta: doppler.and(options.doppler),
     };
-    let tol = &options.tolerance;
+    let tol = &options.tolerance.prepared();
     let rest = mesh.positions;
     let d_of = |i: usize| doppler.map_or(1.0, |d| d[i]);
     // Where the mapping bounds its bending and only geometry decides, edges and faces whose
     // bound lies well inside the tolerance need no mapped point: per vertex once, the bending
     // reach ρ and the apparent position in view coordinates.
     let bending = map.bending_scale().filter(|_| work.delta.is_none());
-    let bounder = Bounder::new(tol);
+    let bounder = Bounder::new(&options.tolerance);
     if let Some(c) = bending {
         if whole_mesh_within(mesh, seen, map, c, &bounder) {
             return Ok(Decisions::default());
@@ -720,7 +771,6 @@ pub fn decide<M: Mapping + Sync>(
         pts.dedup();
         Ok(())
     })?;
-    *budget = left.into_inner();
     Ok(Decisions { edges, interior })
 }
 
@@ -859,7 +909,7 @@ fn bisect(
     (t0, t1): (f64, f64),
     depth: u32,
     map: &impl Mapping,
-    tol: &Tolerance,
+    tol: &PreparedTolerance,
     work: &Work<'_>,
     out: &mut Vec<f64>,
 ) -> Result<(), BudgetExceeded> {
@@ -912,7 +962,7 @@ fn split_face(
     d: [f64; 3],
     depth: u32,
     map: &impl Mapping,
-    tol: &Tolerance,
+    tol: &PreparedTolerance,
     work: &Work<'_>,
     out: &mut Vec<[f64; 3]>,
 ) -> Result<(), BudgetExceeded> {
@@ -1016,7 +1066,7 @@ pub fn build<M: Mapping>(
     };
     // Per (first, second) vertex pair of a split edge: the number of its first new vertex, and
     // whether its points were numbered against the canonical direction.
-    let mut edge_vertices: HashMap<(u32, u32), (u32, bool)> = HashMap::new();
+    let mut edge_vertices: FxHashMap<(u32, u32), (u32, bool)> = FxHashMap::default();
     let mut boundary: Vec<(u32, [f64; 3])> = Vec::new();
     for (f, t) in triangles.iter().enumerate() {
         let interior = decisions.face_points(f);
@@ -1084,6 +1134,7 @@ pub fn build<M: Mapping>(
         }
         let r = t.map(|i| rest[i as usize]);
         let mut rounds = check.map_or(0, |c| c.rounds);
+        let mut checked = InteriorChecked::default();
         loop {
             let Some(tris) = triangulate_face(&r, &points, boundary.len()) else {
                 // Degenerate face: a fan over the boundary keeps the mesh closed.
@@ -1094,7 +1145,7 @@ pub fn build<M: Mapping>(
                 break;
             };
             let added = match (check, rounds) {
-                (Some(c), 1..) => interior_midpoints(&r, &points, &tris, c),
+                (Some(c), 1..) => interior_midpoints(&r, &points, &tris, c, &mut checked),
                 _ => Vec::new(),
             };
             if added.is_empty() {
@@ -1115,24 +1166,36 @@ pub fn build<M: Mapping>(
     out
 }
 
+/// What the interior check of one face already knows, kept between its rounds: the images of
+/// its points so far, and the edges found within tolerance (an edge keeps its two points, so it
+/// stays within tolerance in every later triangulation that has it).
+#[derive(Default)]
+struct InteriorChecked {
+    seen: Vec<DVec3>,
+    within: FxHashSet<(usize, usize)>,
+    tested: FxHashSet<(usize, usize)>,
+}
+
 /// Midpoints (barycentric) of the interior edges of a face's triangulation whose image deviates
-/// from their chord by more than the tolerance.
+/// from their chord by more than the tolerance, in the order the triangles reach them.
 fn interior_midpoints<M: Mapping>(
     r: &[DVec3; 3],
     points: &[(u32, [f64; 3])],
     tris: &[[usize; 3]],
     check: &InteriorCheck<'_, M>,
+    known: &mut InteriorChecked,
 ) -> Vec<[f64; 3]> {
-    let seen: Vec<DVec3> = points
-        .iter()
-        .map(|(_, b)| check.map.map(at(r, *b)))
-        .collect();
+    let new = &points[known.seen.len()..];
+    known
+        .seen
+        .extend(new.iter().map(|(_, b)| check.map.map(at(r, *b))));
+    let tol = check.tolerance.prepared();
+    known.tested.clear();
     let mut out: Vec<[f64; 3]> = Vec::new();
-    let mut done = std::collections::HashSet::new();
     for tri in tris {
         for k in 0..3 {
             let (i, j) = (tri[k].min(tri[(k + 1) % 3]), tri[k].max(tri[(k + 1) % 3]));
-            if !done.insert((i, j)) {
+            if known.within.contains(&(i, j)) || !known.tested.insert((i, j)) {
                 continue;
             }
             let (bi, bj) = (points[i].1, points[j].1);
@@ -1142,8 +1205,10 @@ fn interior_midpoints<M: Mapping>(
             }
             let m = [0, 1, 2].map(|c| 0.5 * (bi[c] + bj[c]));
             let xm = check.map.map(at(r, m));
-            if xm.is_finite() && check.tolerance.edge_error(seen[i], seen[j], xm) > 1.0 {
+            if xm.is_finite() && tol.edge_error(known.seen[i], known.seen[j], xm) > 1.0 {
                 out.push(m);
+            } else {
+                known.within.insert((i, j));
             }
         }
     }
@@ -1167,11 +1232,12 @@ fn triangulate_face(
         return None;
     }
     let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
-    let mut index_of = HashMap::new();
     let mut handles = Vec::with_capacity(points.len());
     for (k, (_, b)) in points.iter().enumerate() {
+        // Vertices are numbered in insertion order; a point at the place of an earlier one
+        // returns the earlier one's handle.
         let h = cdt.insert(Point2::new(b[1], b[2])).ok()?;
-        if index_of.insert(h.index(), k).is_some() {
+        if h.index() != k {
             return None; // two points at one place
         }
         handles.push(h);
@@ -1185,7 +1251,7 @@ fn triangulate_face(
     }
     let tris: Vec<[usize; 3]> = cdt
         .inner_faces()
-        .map(|f| f.vertices().map(|h| index_of[&h.fix().index()]))
+        .map(|f| f.vertices().map(|h| h.fix().index()))
         .collect();
     (!tris.is_empty()).then_some(tris)
 }
@@ -1207,6 +1273,7 @@ pub fn max_edge_error(
             .sum::<DVec3>()
     }));
     let seen: Vec<DVec3> = all.iter().map(|r| map.map(*r)).collect();
+    let tolerance = tolerance.prepared();
     let mut worst: f64 = 0.0;
     for t in triangles {
         for k in 0..3 {
