@@ -86,7 +86,7 @@ pub struct ObjectPlan {
     offsets: Vec<DVec3>,
     /// −β·r per vertex (rest-frame clock offset), internal units.
     clock_offsets: Vec<f64>,
-    triangles: Vec<[u32; 3]>,
+    triangles: Arc<Vec<[u32; 3]>>,
     /// The edges of `triangles`, numbered once, when the object can be subdivided (else empty).
     edges: MeshEdges,
     /// Per-vertex colour from the Doppler factor.
@@ -214,6 +214,13 @@ impl ObjectFrame {
         self.triangles
             .as_deref()
             .map_or(plan.triangles(), |t| t.as_slice())
+    }
+
+    /// [`ObjectFrame::triangles`], shared rather than borrowed (for writers that keep a frame).
+    pub fn shared_triangles(&self, plan: &ObjectPlan) -> Arc<Vec<[u32; 3]>> {
+        self.triangles
+            .clone()
+            .unwrap_or_else(|| plan.triangles.clone())
     }
 }
 
@@ -1112,7 +1119,7 @@ fn plan_object(
         contraction_axis: (dir, if contraction { 1.0 - 1.0 / gamma } else { 0.0 }),
         offsets,
         clock_offsets,
-        triangles,
+        triangles: Arc::new(triangles),
         edges,
         colour,
         constant,

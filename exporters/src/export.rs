@@ -340,47 +340,52 @@ pub fn export(
         let done: Vec<(FrameEntry, Option<gltf_writer::EncodedFrame>, ExportTimings)> = (start
             ..=end)
             .into_par_iter()
-            .map_init(relexport::Frame::default, |frame, k| {
-                let mut times = ExportTimings {
-                    stages: plan.frame_timed(k, frame),
-                    ..Default::default()
-                };
-                let started = std::time::Instant::now();
-                let (file, encoded) = match options.format {
-                    Format::Gltf => {
-                        // Streamed from the frame's f32 buffers: no copy of the file in memory.
-                        let encoded = gltf_writer::encode(plan, frame)?;
-                        times.encode = started.elapsed();
-                        let file = manifest::frame_file_name(k);
-                        write_atomic_with(&out.join(&file), |w| {
-                            gltf_writer::write_encoded_frame(plan, &encoded, w)
-                        })?;
-                        (file, options.bundle.then_some(encoded))
-                    }
-                    Format::Pov => {
-                        let file = manifest::frame_file_name(k).replace(".glb", ".pov");
-                        let text = crate::pov_writer::frame_pov(plan, frame)?;
-                        times.encode = started.elapsed();
-                        write_atomic(&out.join(&file), text.as_bytes())?;
-                        (file, None)
-                    }
-                };
-                times.write = started.elapsed() - times.encode;
-                on_frame();
-                let entry = FrameEntry {
-                    index: k,
-                    observer_time: frame.observer_time,
-                    file,
-                    vertices: frame.vertex_count(),
-                    triangles: frame.triangle_count(plan),
-                    subdivision: manifest::Subdivision {
-                        added_vertices: frame.subdivision.added_vertices,
-                        coarsened: frame.subdivision.coarsened,
-                    },
-                    unconverged: frame.unconverged,
-                };
-                Ok((entry, encoded, times))
-            })
+            .map_init(
+                // Per worker: a frame and its converted buffers, reused frame after frame.
+                <(relexport::Frame, gltf_writer::EncodedFrame)>::default,
+                |(frame, buffers), k| {
+                    let mut times = ExportTimings {
+                        stages: plan.frame_timed(k, frame),
+                        ..Default::default()
+                    };
+                    let started = std::time::Instant::now();
+                    let (file, encoded) = match options.format {
+                        Format::Gltf => {
+                            // Streamed from the frame's f32 buffers: no copy of the file in memory.
+                            gltf_writer::encode_into(plan, frame, buffers)?;
+                            times.encode = started.elapsed();
+                            let file = manifest::frame_file_name(k);
+                            write_atomic_with(&out.join(&file), |w| {
+                                gltf_writer::write_encoded_frame(plan, buffers, w)
+                            })?;
+                            // A bundle keeps the frame's buffers; the worker starts new ones.
+                            (file, options.bundle.then(|| std::mem::take(buffers)))
+                        }
+                        Format::Pov => {
+                            let file = manifest::frame_file_name(k).replace(".glb", ".pov");
+                            let text = crate::pov_writer::frame_pov(plan, frame)?;
+                            times.encode = started.elapsed();
+                            write_atomic(&out.join(&file), text.as_bytes())?;
+                            (file, None)
+                        }
+                    };
+                    times.write = started.elapsed() - times.encode;
+                    on_frame();
+                    let entry = FrameEntry {
+                        index: k,
+                        observer_time: frame.observer_time,
+                        file,
+                        vertices: frame.vertex_count(),
+                        triangles: frame.triangle_count(plan),
+                        subdivision: manifest::Subdivision {
+                            added_vertices: frame.subdivision.added_vertices,
+                            coarsened: frame.subdivision.coarsened,
+                        },
+                        unconverged: frame.unconverged,
+                    };
+                    Ok((entry, encoded, times))
+                },
+            )
             .collect::<Result<_, ExportError>>()?;
         for (entry, encoded, times) in done {
             if let (Some(bundler), Some(encoded)) = (bundler.as_mut(), encoded) {

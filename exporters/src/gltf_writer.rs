@@ -51,8 +51,25 @@ impl Piece<'_> {
         }
     }
 
-    /// Writes the values little-endian, through a small buffer.
+    /// Writes the values little-endian: on a little-endian machine their memory as it is, else
+    /// through a small buffer.
     fn write(&self, w: &mut impl std::io::Write) -> std::io::Result<()> {
+        #[cfg(target_endian = "little")]
+        {
+            let bytes: &[u8] = match self {
+                // SAFETY: f32 and u32 have no padding and every bit pattern of their bytes is a
+                // valid u8; the slice covers exactly the values' memory, borrowed from `self`.
+                Piece::F32(v) => unsafe {
+                    std::slice::from_raw_parts(v.as_ptr().cast::<u8>(), 4 * v.len())
+                },
+                // SAFETY: as above.
+                Piece::U32(v) => unsafe {
+                    std::slice::from_raw_parts(v.as_ptr().cast::<u8>(), 4 * v.len())
+                },
+            };
+            w.write_all(bytes)
+        }
+        #[cfg(not(target_endian = "little"))]
         match self {
             Piece::F32(v) => write_words(w, v.iter().map(|x| x.to_le_bytes())),
             Piece::U32(v) => write_words(w, v.iter().map(|x| x.to_le_bytes())),
@@ -60,6 +77,7 @@ impl Piece<'_> {
     }
 }
 
+#[cfg(not(target_endian = "little"))]
 fn write_words(
     w: &mut impl std::io::Write,
     mut words: impl Iterator<Item = [u8; 4]>,
@@ -172,18 +190,12 @@ impl<'a> Builder<'a> {
         })
     }
 
-    fn vec3(&mut self, values: &'a [[f32; 3]], bounds: bool) -> json::Index<json::Accessor> {
-        let b = bounds.then(|| {
-            let mut lo = [f32::INFINITY; 3];
-            let mut hi = [f32::NEG_INFINITY; 3];
-            for v in values {
-                for k in 0..3 {
-                    lo[k] = lo[k].min(v[k]);
-                    hi[k] = hi[k].max(v[k]);
-                }
-            }
-            (lo.to_vec(), hi.to_vec())
-        });
+    fn vec3(
+        &mut self,
+        values: &'a [[f32; 3]],
+        bounds: Option<([f32; 3], [f32; 3])>,
+    ) -> json::Index<json::Accessor> {
+        let b = bounds.map(|(lo, hi)| (lo.to_vec(), hi.to_vec()));
         self.accessor(
             Piece::F32(values.as_flattened()),
             values.len(),
@@ -226,23 +238,23 @@ impl<'a> Builder<'a> {
         let mut attributes = BTreeMap::new();
         attributes.insert(
             Valid(json::mesh::Semantic::Positions),
-            self.vec3(&obj.position, true),
+            self.vec3(&obj.position, Some(obj.position_bounds)),
         );
         attributes.insert(
             Valid(json::mesh::Semantic::Colors(0)),
-            self.vec3(&obj.color, false),
+            self.vec3(&obj.color, None),
         );
         attributes.insert(
             Valid(json::mesh::Semantic::Extras("RGB_HDR".to_string())),
-            self.vec3(&obj.rgb_hdr, false),
+            self.vec3(&obj.rgb_hdr, None),
         );
         attributes.insert(
             Valid(json::mesh::Semantic::Extras("RELATIVITY".to_string())),
-            self.vec3(&obj.relativity, false),
+            self.vec3(&obj.relativity, None),
         );
         let indices = self.accessor(
-            Piece::U32(&obj.indices),
-            obj.indices.len(),
+            Piece::U32(obj.indices.as_flattened()),
+            3 * obj.indices.len(),
             json::accessor::ComponentType::U32,
             json::accessor::Type::Scalar,
             Some(json::buffer::Target::ElementArrayBuffer),
@@ -363,31 +375,69 @@ fn raw(value: serde_json::Value) -> Option<Box<RawValue>> {
     RawValue::from_string(value.to_string()).ok()
 }
 
-fn vec3_f32(
+/// Values converted per parallel task.
+const CONVERT_CHUNK: usize = 16384;
+
+/// Converts `n` values `value(i)` to f32 into `out` (reused), in parallel chunks, with their
+/// bounds when `bounds`; the first value (lowest index) that is not finite in f32 is an error.
+fn convert_vec3(
     frame: u32,
     object: &str,
     what: &'static str,
-    v: impl Iterator<Item = [f64; 3]>,
-) -> Result<Vec<[f32; 3]>, ExportError> {
-    v.enumerate()
-        .map(|(i, p)| {
-            let q = p.map(|x| x as f32);
-            match p.iter().zip(&q).find(|(_, y)| !y.is_finite()) {
-                None => Ok(q),
-                Some((&x, _)) => Err(ExportError::NonFinite {
-                    frame,
-                    object: object.to_string(),
-                    vertex: i,
-                    what,
-                    value: x,
-                }),
+    n: usize,
+    value: impl Fn(usize) -> [f64; 3] + Sync,
+    out: &mut Vec<[f32; 3]>,
+) -> Result<([f32; 3], [f32; 3]), ExportError> {
+    use rayon::prelude::*;
+    out.resize(n, [0.0; 3]);
+    let empty = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+    let chunk = |(c, slice): (usize, &mut [[f32; 3]])| {
+        let (mut lo, mut hi) = empty;
+        for (j, q) in slice.iter_mut().enumerate() {
+            let i = c * CONVERT_CHUNK + j;
+            let p = value(i);
+            *q = p.map(|x| x as f32);
+            if let Some((&x, _)) = p.iter().zip(q.iter()).find(|(_, y)| !y.is_finite()) {
+                return Err((i, x));
             }
+            for k in 0..3 {
+                lo[k] = lo[k].min(q[k]);
+                hi[k] = hi[k].max(q[k]);
+            }
+        }
+        Ok((lo, hi))
+    };
+    let merge = |a: ([f32; 3], [f32; 3]), b: ([f32; 3], [f32; 3])| {
+        (
+            [0, 1, 2].map(|k| a.0[k].min(b.0[k])),
+            [0, 1, 2].map(|k| a.1[k].max(b.1[k])),
+        )
+    };
+    let parts: Vec<Result<_, (usize, f64)>> = if n <= CONVERT_CHUNK {
+        out.chunks_mut(CONVERT_CHUNK)
+            .enumerate()
+            .map(chunk)
+            .collect()
+    } else {
+        out.par_chunks_mut(CONVERT_CHUNK)
+            .enumerate()
+            .map(chunk)
+            .collect()
+    };
+    parts
+        .into_iter()
+        .try_fold(empty, |acc, part| part.map(|b| merge(acc, b)))
+        .map_err(|(vertex, value)| ExportError::NonFinite {
+            frame,
+            object: object.to_string(),
+            vertex,
+            what,
+            value,
         })
-        .collect()
 }
 
 /// One object of a frame as written: f32 buffers, every value checked finite.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct EncodedObject {
     /// Object name.
     pub name: String,
@@ -397,18 +447,20 @@ pub struct EncodedObject {
     pub gamma: f64,
     /// `POSITION`.
     pub position: Vec<[f32; 3]>,
+    /// Its exact bounds (min, max).
+    pub position_bounds: ([f32; 3], [f32; 3]),
     /// `COLOR_0`.
     pub color: Vec<[f32; 3]>,
     /// `_RGB_HDR`.
     pub rgb_hdr: Vec<[f32; 3]>,
     /// `_RELATIVITY`.
     pub relativity: Vec<[f32; 3]>,
-    /// Triangle indices, three per triangle.
-    pub indices: Vec<u32>,
+    /// Triangles, shared with the frame or the plan.
+    pub indices: std::sync::Arc<Vec<[u32; 3]>>,
 }
 
 /// A computed frame converted to what the glTF files hold.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct EncodedFrame {
     /// Frame index.
     pub index: u32,
@@ -423,7 +475,7 @@ impl EncodedFrame {
     pub fn byte_size(&self) -> usize {
         self.objects
             .iter()
-            .map(|o| 48 * o.position.len() + 4 * o.indices.len())
+            .map(|o| 48 * o.position.len() + 12 * o.indices.len())
             .sum()
     }
 }
@@ -433,46 +485,64 @@ impl EncodedFrame {
 /// # Errors
 /// [`ExportError::NonFinite`] when a value would not be finite in f32.
 pub fn encode(plan: &Plan, frame: &Frame) -> Result<EncodedFrame, ExportError> {
+    let mut out = EncodedFrame::default();
+    encode_into(plan, frame, &mut out)?;
+    Ok(out)
+}
+
+/// [`encode`] into `out`, reusing its buffers (one per worker: steady-state frames allocate
+/// nothing for their vertices).
+///
+/// # Errors
+/// [`ExportError::NonFinite`] when a value would not be finite in f32.
+pub fn encode_into(plan: &Plan, frame: &Frame, out: &mut EncodedFrame) -> Result<(), ExportError> {
     let k = frame.index;
-    let objects = plan
-        .objects
-        .iter()
-        .zip(&frame.objects)
-        .map(|(obj, data)| {
-            let name = obj.name.as_str();
-            let n = data.positions.len();
-            Ok(EncodedObject {
-                name: obj.name.clone(),
-                beta: obj.beta.vector().to_array(),
-                gamma: obj.gamma,
-                position: vec3_f32(
-                    k,
-                    name,
-                    "position",
-                    data.positions.iter().map(|p| p.to_array()),
-                )?,
-                color: vec3_f32(k, name, "COLOR_0", data.color.iter().map(|p| p.to_array()))?,
-                rgb_hdr: vec3_f32(
-                    k,
-                    name,
-                    "_RGB_HDR",
-                    data.rgb_hdr.iter().map(|p| p.to_array()),
-                )?,
-                relativity: vec3_f32(
-                    k,
-                    name,
-                    "_RELATIVITY",
-                    (0..n).map(|i| [data.doppler[i], data.clock[i], data.light_time[i]]),
-                )?,
-                indices: data.triangles(obj).iter().flatten().copied().collect(),
-            })
-        })
-        .collect::<Result<_, ExportError>>()?;
-    Ok(EncodedFrame {
-        index: k,
-        observer_time: frame.observer_time,
-        objects,
-    })
+    out.index = k;
+    out.observer_time = frame.observer_time;
+    out.objects.truncate(plan.objects.len());
+    for (i, (obj, data)) in plan.objects.iter().zip(&frame.objects).enumerate() {
+        if out.objects.len() == i {
+            out.objects.push(EncodedObject::default());
+        }
+        let e = &mut out.objects[i];
+        let name = obj.name.as_str();
+        let n = data.positions.len();
+        e.name.clone_from(&obj.name);
+        e.beta = obj.beta.vector().to_array();
+        e.gamma = obj.gamma;
+        let positions: &[glam::DVec3] = &data.positions;
+        e.position_bounds = convert_vec3(
+            k,
+            name,
+            "position",
+            n,
+            |i| positions[i].to_array(),
+            &mut e.position,
+        )?;
+        let color: &[glam::DVec3] = &data.color;
+        convert_vec3(k, name, "COLOR_0", n, |i| color[i].to_array(), &mut e.color)?;
+        let rgb: &[glam::DVec3] = &data.rgb_hdr;
+        convert_vec3(
+            k,
+            name,
+            "_RGB_HDR",
+            n,
+            |i| rgb[i].to_array(),
+            &mut e.rgb_hdr,
+        )?;
+        let (doppler, clock, light): (&[f64], &[f64], &[f64]) =
+            (&data.doppler, &data.clock, &data.light_time);
+        convert_vec3(
+            k,
+            name,
+            "_RELATIVITY",
+            n,
+            |i| [doppler[i], clock[i], light[i]],
+            &mut e.relativity,
+        )?;
+        e.indices = data.shared_triangles(obj);
+    }
+    Ok(())
 }
 
 /// Encodes a computed frame as .glb bytes.
