@@ -1276,6 +1276,147 @@ fn compute_object(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::subdivision::{decide, Mapping};
+
+    /// A plan of one builtin object (doppler colour off, so only geometry decides).
+    fn one_object(
+        mesh: &str,
+        segments: u32,
+        position: DVec3,
+        velocity: DVec3,
+        observer: DVec3,
+    ) -> Plan {
+        let text = format!(
+            "[time]\nframes = 3\nend = 4.0\n[observer]\nvelocity = {:?}\nfov_deg = 70.0\n\
+             [effects]\ndoppler = false\nsearchlight = false\n\
+             [accuracy]\ntolerance_px = 0.25\n\
+             [[object]]\nname = \"o\"\nmesh = \"builtin:{mesh}\"\nsegments = {segments}\nscale = 2.0\n\
+             position = {:?}\nvelocity = {:?}\n",
+            observer.to_array(),
+            position.to_array(),
+            velocity.to_array()
+        );
+        let desc = crate::scene::parse(&text, "test.toml").unwrap();
+        let shape = crate::mesh::Builtin::from_name(mesh).unwrap();
+        Plan::new(desc, vec![shape.mesh(segments).unwrap()])
+    }
+
+    /// The same mapping without its bending bound: every edge and face is tested exactly.
+    struct Unbounded<'a>(ApparentMapping<'a>);
+
+    impl Mapping for Unbounded<'_> {
+        fn map(&self, rest: DVec3) -> DVec3 {
+            self.0.map(rest)
+        }
+        fn map_doppler(&self, rest: DVec3) -> (DVec3, f64) {
+            self.0.map_doppler(rest)
+        }
+    }
+
+    const CASES: [(&str, u32, [f64; 3], [f64; 3], [f64; 3]); 4] = [
+        ("cube", 3, [2.0, 0.0, -6.0], [0.9, 0.0, 0.0], [0.0; 3]),
+        (
+            "sphere",
+            24,
+            [-3.0, 1.0, -5.0],
+            [0.6, 0.0, 0.7],
+            [0.0, 0.0, -0.5],
+        ),
+        (
+            "plane",
+            8,
+            [0.0, -1.5, -4.0],
+            [0.0, 0.0, 0.99],
+            [0.3, 0.0, 0.0],
+        ),
+        (
+            "cylinder",
+            16,
+            [1.0, 0.0, -3.0],
+            [-0.999, 0.0, 0.0],
+            [0.0; 3],
+        ),
+    ];
+
+    #[test]
+    fn bending_bound_covers_every_edge_midpoint() {
+        for (mesh, segments, position, velocity, observer) in CASES {
+            let plan = one_object(
+                mesh,
+                segments,
+                DVec3::from(position),
+                DVec3::from(velocity),
+                DVec3::from(observer),
+            );
+            let obj = &plan.objects[0];
+            for k in 0..3 {
+                let tau = plan.scene.time.observer_time(k);
+                let map = plan.apparent_mapping(obj, tau);
+                let c = map.bending_scale().unwrap();
+                let rest = obj.rest_positions();
+                for t in obj.triangles() {
+                    for s in 0..3 {
+                        let (a, b) = (rest[t[s] as usize], rest[t[(s + 1) % 3] as usize]);
+                        let reach =
+                            0.5 * (map.bending_reach(a) + map.bending_reach(b) - a.distance(b));
+                        if reach <= 0.0 {
+                            continue;
+                        }
+                        let bound = c / reach * a.distance_squared(b) / 8.0;
+                        let chord = 0.5 * (map.map(a) + map.map(b));
+                        let deviation = map.map(0.5 * (a + b)).distance(chord);
+                        assert!(
+                            deviation <= bound * (1.0 + 1e-9) + 1e-12,
+                            "{mesh}: deviation {deviation} > bound {bound}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn decisions_with_the_bound_equal_the_exact_decisions() {
+        let mut split = 0;
+        for (mesh, segments, position, velocity, observer) in CASES {
+            let plan = one_object(
+                mesh,
+                segments,
+                DVec3::from(position),
+                DVec3::from(velocity),
+                DVec3::from(observer),
+            );
+            let obj = &plan.objects[0];
+            let options = plan.subdivision_options().unwrap();
+            for k in 0..3 {
+                let tau = plan.scene.time.observer_time(k);
+                let frame = plan.frame(k);
+                let seen = &frame.objects[0].positions[..obj.vertex_count()];
+                let bounded = plan.apparent_mapping(obj, tau);
+                let exact = Unbounded(plan.apparent_mapping(obj, tau));
+                let a = decide(
+                    obj.rest_mesh(),
+                    seen,
+                    None,
+                    &bounded,
+                    &options,
+                    &mut (1 << 24),
+                );
+                let b = decide(
+                    obj.rest_mesh(),
+                    seen,
+                    None,
+                    &exact,
+                    &options,
+                    &mut (1 << 24),
+                );
+                assert_eq!(a, b, "{mesh}, frame {k}");
+                split += b.map_or(0, |d| d.new_points());
+            }
+        }
+        // The cases do need points: a bound that skipped them would fail above.
+        assert!(split > 50, "{split}");
+    }
 
     #[test]
     fn camera_rotation_maps_axes() {

@@ -409,3 +409,83 @@ fn bundle_splits_above_the_size_limit_and_refuses_pov() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("--bundle"));
     assert!(!pov_out.exists(), "no output folder on a usage error");
 }
+
+#[test]
+fn reused_encoder_buffers_give_the_bytes_of_a_fresh_encoding() {
+    use relexport_exporters::gltf_writer::{encode, encode_into, write_encoded_frame};
+    // The city plate: many objects, subdivided frames of different sizes, so buffers shrink and
+    // grow between frames.
+    let loaded = load_scene(&example("plate4_city.toml")).unwrap();
+    let plan = &loaded.plan;
+    let mut buffers = Default::default();
+    for k in [80, 0, 120, 80] {
+        let frame = plan.frame(k);
+        let mut fresh = Vec::new();
+        write_encoded_frame(plan, &encode(plan, &frame).unwrap(), &mut fresh).unwrap();
+        encode_into(plan, &frame, &mut buffers).unwrap();
+        let mut reused = Vec::new();
+        write_encoded_frame(plan, &buffers, &mut reused).unwrap();
+        assert!(
+            fresh == reused,
+            "frame {k}: reused buffers wrote other bytes"
+        );
+        // The POSITION bounds fused into the conversion are the exact f32 extremes.
+        for (obj, data) in buffers.objects.iter().zip(&frame.objects) {
+            let (lo, hi) = obj.position_bounds;
+            for k in 0..3 {
+                let v = data.positions.iter().map(|p| p[k] as f32);
+                assert_eq!(lo[k], v.clone().fold(f32::INFINITY, f32::min));
+                assert_eq!(hi[k], v.fold(f32::NEG_INFINITY, f32::max));
+            }
+        }
+    }
+}
+
+#[test]
+fn timings_show_every_stage_next_to_the_whole_command() {
+    let out = scratch("timings");
+    let o = relexport()
+        .args(["export", "--quiet", "--timings", "--frames", "60..63", "-o"])
+        .arg(&out)
+        .arg(example("plate4_city.toml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stderr);
+    let secs = |label: &str| -> f64 {
+        let line = text
+            .lines()
+            .find(|l| l.trim_start().starts_with(label))
+            .unwrap_or_else(|| panic!("no {label} line in:\n{text}"));
+        line.trim_start()[label.len()..]
+            .split_whitespace()
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let whole = secs("timings: whole command");
+    let stages: f64 = [
+        "solve",
+        "colour",
+        "subdivision decisions",
+        "refinement",
+        "encode",
+        "write",
+    ]
+    .iter()
+    .map(|s| secs(s))
+    .sum();
+    assert!(text.contains("4 frame(s)"), "{text}");
+    // The city subdivides: its decisions and refinement take measurable time.
+    assert!(
+        secs("subdivision decisions") > 0.0 && secs("refinement") > 0.0,
+        "{text}"
+    );
+    // Stage times are worker times: at most the whole command times the workers.
+    assert!(stages > 0.0 && stages <= whole * 2.0 + 0.05, "{text}");
+    assert!(
+        secs("load scene and meshes") + secs("plan") <= whole,
+        "{text}"
+    );
+}
