@@ -1313,7 +1313,10 @@ mod tests {
         }
     }
 
-    const CASES: [(&str, u32, [f64; 3], [f64; 3], [f64; 3]); 4] = [
+    /// Builtin, segments, position, velocity, observer velocity.
+    type Case = (&'static str, u32, [f64; 3], [f64; 3], [f64; 3]);
+
+    const CASES: [Case; 4] = [
         ("cube", 3, [2.0, 0.0, -6.0], [0.9, 0.0, 0.0], [0.0; 3]),
         (
             "sphere",
