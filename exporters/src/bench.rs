@@ -79,7 +79,12 @@ fn sphere_scene(vertices: usize, effects: &str, colour: &str) -> String {
 
 const NO_COLOUR: &str = "doppler = false\nsearchlight = false";
 
-fn write_csv(out: &Path, name: &str, header: &str, rows: &[String]) -> anyhow::Result<()> {
+pub(crate) fn write_csv(
+    out: &Path,
+    name: &str,
+    header: &str,
+    rows: &[String],
+) -> anyhow::Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let mut text = String::from(header);
     text.push('\n');
@@ -796,7 +801,7 @@ fn raster(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
 
 /// Runs `relexport export` on `scene` into a scratch folder and returns (wall seconds, peak
 /// resident memory in bytes), the peak read from the child's VmHWM while it runs.
-fn export_peak(scene: &Path, out: &Path) -> anyhow::Result<(f64, u64)> {
+pub(crate) fn export_peak(scene: &Path, out: &Path) -> anyhow::Result<(f64, u64)> {
     let exe = std::env::current_exe()?;
     let _ = std::fs::remove_dir_all(out);
     let start = Instant::now();
@@ -1006,8 +1011,10 @@ pub fn run(o: &BenchOptions) -> anyhow::Result<String> {
             "raster" => raster(o, &mut report)?,
             "scale" => scale(o, &mut report)?,
             "motion" => motion(o, &mut report)?,
+            "process" => crate::bench_process::process(o, &mut report)?,
+            "preview" => crate::bench_process::preview(o, &mut report)?,
             other => anyhow::bail!(
-                "unknown bench section \"{other}\" (kernel, colour, effects, accuracy, raster, scale, motion)"
+                "unknown bench section \"{other}\" (kernel, colour, effects, accuracy, raster, scale, motion, process, preview)"
             ),
         }
     }

@@ -6,6 +6,7 @@
 //! half-written output.
 
 pub mod bench;
+pub mod bench_process;
 pub mod error;
 pub mod export;
 pub mod gltf_writer;

@@ -116,10 +116,11 @@ enum Command {
     Trace(TraceArgs),
     /// Measure what stages and effects cost (medians, side-by-side ratios, CSV into --out).
     Bench {
-        /// Sections to run, comma-separated: kernel, colour, effects, accuracy, raster, scale, motion.
+        /// Sections to run, comma-separated: kernel, colour, effects, accuracy, raster, scale,
+        /// motion, process (whole export commands), preview (time-to-image against pyvista).
         #[arg(
             long,
-            default_value = "kernel,colour,effects,accuracy,raster,scale,motion",
+            default_value = "kernel,colour,effects,accuracy,raster,scale,motion,process,preview",
             value_delimiter = ','
         )]
         sections: Vec<String>,
