@@ -211,7 +211,10 @@ impl Mesh {
             normals: Some(Vec::new()),
             triangles: Vec::with_capacity(self.triangles.len()),
         };
-        let mut index: rustc_hash::FxHashMap<(u32, [u64; 3]), u32> = Default::default();
+        // Per vertex, the first (normal, new vertex) it got; further normals of the same vertex
+        // (along creases) in a map.
+        let mut first: Vec<Option<([u64; 3], u32)>> = vec![None; self.positions.len()];
+        let mut more: rustc_hash::FxHashMap<(u32, [u64; 3]), u32> = Default::default();
         for (f, t) in self.triangles.iter().enumerate() {
             let own = unit_normal[f];
             let corner = t.map(|v| {
@@ -222,16 +225,24 @@ impl Mesh {
                     .sum::<DVec3>()
                     .try_normalize()
                     .unwrap_or(own);
-                let key = (v, n.to_array().map(f64::to_bits));
+                let bits = n.to_array().map(f64::to_bits);
                 let next = out.positions.len() as u32;
-                *index.entry(key).or_insert_with(|| {
+                let mut add = || {
                     out.positions.push(self.positions[v as usize]);
                     if let (Some(c), Some(src)) = (&mut out.colors, &self.colors) {
                         c.push(src[v as usize]);
                     }
                     out.normals.as_mut().unwrap().push(n);
                     next
-                })
+                };
+                match first[v as usize] {
+                    None => {
+                        first[v as usize] = Some((bits, next));
+                        add()
+                    }
+                    Some((b, id)) if b == bits => id,
+                    Some(_) => *more.entry((v, bits)).or_insert_with(add),
+                }
             });
             out.triangles.push(corner);
         }
