@@ -672,26 +672,6 @@ fn accuracy(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// pyvista's median off-screen render time of a .glb at 1280×720 (scripts/peer_pyvista.py).
-fn pyvista_time(py: &Path, glb: &Path, fov_deg: f64, repeats: usize) -> anyhow::Result<f64> {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/peer_pyvista.py");
-    let out = std::process::Command::new(py)
-        .arg(&script)
-        .arg(glb)
-        .args(["1280", "720", &fov_deg.to_string(), &repeats.to_string()])
-        .output()
-        .with_context(|| format!("cannot run {}", py.display()))?;
-    let text = String::from_utf8_lossy(&out.stdout);
-    let v: serde_json::Value = serde_json::from_str(text.trim().lines().last().unwrap_or(""))
-        .with_context(|| {
-            format!(
-                "pyvista peer said: {text}{}",
-                String::from_utf8_lossy(&out.stderr)
-            )
-        })?;
-    v["median_s"].as_f64().context("pyvista peer gave no time")
-}
-
 fn raster(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     let _ = writeln!(
         report,
@@ -700,12 +680,11 @@ fn raster(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     );
     let _ = writeln!(
         report,
-        "| frame | triangles | preview raster | triangles/s | pyvista off-screen, same .glb | export (solve + colour + .glb) | shaded triangles/s |"
+        "| frame | triangles | preview raster | triangles/s | export (solve + colour + .glb in memory) | shaded triangles/s |"
     );
-    let _ = writeln!(report, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(report, "|---|---|---|---|---|---|");
     let mut rows = Vec::new();
-    let peer_dir = o.out.join("raster-peer");
-    let mut curves: [Vec<(f64, f64)>; 3] = Default::default();
+    let mut curves: [Vec<(f64, f64)>; 2] = Default::default();
     for target in [10_000usize, 100_000, 1_000_000] {
         // A sphere of about `target` triangles passing at 0.8c, subdivision off.
         let text = sphere_scene(target / 2, "", "");
@@ -725,46 +704,23 @@ fn raster(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
             plan.frame_into(3, &mut f);
             std::hint::black_box(crate::gltf_writer::frame_glb(&plan, &f).expect("finite"));
         });
-        // pyvista's render of the frame as written, measured in the same run.
-        let peer = match &o.python {
-            Some(py) => {
-                std::fs::create_dir_all(&peer_dir)?;
-                let glb = peer_dir.join("frame.glb");
-                std::fs::write(&glb, crate::gltf_writer::frame_glb(&plan, &frame)?)?;
-                Some(pyvista_time(
-                    py,
-                    &glb,
-                    plan.scene.observer.fov_deg,
-                    repeats,
-                )?)
-            }
-            None => None,
-        };
         curves[0].push((tris as f64, t_raster * 1e3));
         curves[1].push((tris as f64, t_export * 1e3));
-        if let Some(p) = peer {
-            curves[2].push((tris as f64, p * 1e3));
-        }
         rows.push(format!(
-            "{tris},{t_raster:.6},{:.0},{t_export:.6},{:.0},{}",
+            "{tris},{t_raster:.6},{:.0},{t_export:.6},{:.0}",
             tris as f64 / t_raster,
             tris as f64 / t_export,
-            peer.map_or(String::new(), |p| format!("{p:.6}"))
         ));
-        let peer_text = peer.map_or("not measured".to_string(), |p| {
-            format!("{:.2} ms (preview {:.1}× faster)", p * 1e3, p / t_raster)
-        });
         let _ = writeln!(
             report,
-            "| sphere | {tris} | {:.2} ms | {:.3e} | {peer_text} | {:.2} ms | {:.3e} |",
+            "| sphere | {tris} | {:.2} ms | {:.3e} | {:.2} ms | {:.3e} |",
             t_raster * 1e3,
             tris as f64 / t_raster,
             t_export * 1e3,
             tris as f64 / t_export
         );
     }
-    let _ = std::fs::remove_dir_all(&peer_dir);
-    let [preview, export, pyvista] = curves;
+    let [preview, export] = curves;
     let series = vec![
         crate::plot::Series {
             label: "preview raster".into(),
@@ -774,10 +730,6 @@ fn raster(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
             label: "export with glb".into(),
             points: export,
         },
-        crate::plot::Series {
-            label: "pyvista render".into(),
-            points: pyvista,
-        },
     ];
     save_panels(
         o,
@@ -785,16 +737,15 @@ fn raster(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         "RASTERIZER AND EXPORT AT 1280X720",
         &[("MILLISECONDS PER FRAME", "TRIANGLES", series)],
     )?;
-    if o.python.is_none() {
-        let _ = writeln!(
-            report,
-            "\n(pyvista not measured: run scripts/setup.sh --bench and pass --python.)"
-        );
-    }
+    let _ = writeln!(
+        report,
+        "\n(This sphere's image is mostly outside the view; the comparison with pyvista is the \
+         `preview` section, on a frame both renderers are checked to draw.)"
+    );
     write_csv(
         &o.out,
         "raster.csv",
-        "triangles,raster_median_s,raster_triangles_per_s,export_median_s,export_triangles_per_s,pyvista_median_s",
+        "triangles,raster_median_s,raster_triangles_per_s,export_median_s,export_triangles_per_s",
         &rows,
     )
 }
