@@ -82,10 +82,6 @@ pub struct ObjectPlan {
     rest_normals: Vec<DVec3>,
     /// Direction of motion and the contraction 1 − 1/γ applied along it (0 without contraction).
     contraction_axis: (DVec3, f64),
-    /// World-frame offsets from the origin at fixed world time (contracted if contraction runs).
-    offsets: Vec<DVec3>,
-    /// −β·r per vertex (rest-frame clock offset), internal units.
-    clock_offsets: Vec<f64>,
     triangles: Arc<Vec<[u32; 3]>>,
     /// The edges of `triangles`, numbered once, when the object can be subdivided (else empty).
     edges: MeshEdges,
@@ -108,7 +104,7 @@ pub struct ObjectPlan {
 impl ObjectPlan {
     /// Vertex count.
     pub fn vertex_count(&self) -> usize {
-        self.offsets.len()
+        self.rest.len()
     }
 
     /// Triangle count.
@@ -423,7 +419,7 @@ impl Plan {
             .objects
             .iter()
             .zip(&meshes)
-            .map(|(spec, mesh)| plan_object(spec, mesh.clone(), &scene, &observer, &mut cache))
+            .map(|(spec, mesh)| plan_object(spec, mesh, &scene, &observer, &mut cache))
             .collect();
         let reference = scene.time.observer_time(0);
         for obj in &mut objects {
@@ -1026,7 +1022,7 @@ impl Plan {
 
 fn plan_object(
     spec: &ObjectSpec,
-    mesh: Mesh,
+    mesh: &Mesh,
     scene: &SceneDescription,
     observer: &ObserverPlan,
     cache: &mut TableCache,
@@ -1042,9 +1038,6 @@ fn plan_object(
         .iter()
         .map(|p| rotation * (*p * spec.scale))
         .collect();
-    let k = if contraction { 1.0 - 1.0 / gamma } else { 0.0 };
-    let offsets = rest.iter().map(|r| *r - dir * (r.dot(dir) * k)).collect();
-    let clock_offsets = rest.iter().map(|r| -beta.vector().dot(*r)).collect();
     let mut triangles = mesh.triangles.clone();
     if spec.scale.x * spec.scale.y * spec.scale.z < 0.0 {
         // A mirroring scale turns the winding inside out; restore counter-clockwise.
@@ -1062,7 +1055,7 @@ fn plan_object(
                 .unwrap_or(DVec3::Y)
         })
         .collect();
-    let surface = surface_input(spec, &mesh, &normals);
+    let surface = surface_input(spec, mesh, &normals);
     let colour = ColourPlan::new(&surface, &scene.lighting, &scene.colour, effects, cache);
     // Each pattern's emission, seen like any emitter (lights do not light it).
     let dark = crate::scene::Lighting {
@@ -1117,8 +1110,6 @@ fn plan_object(
         rest,
         rest_normals: normals,
         contraction_axis: (dir, if contraction { 1.0 - 1.0 / gamma } else { 0.0 }),
-        offsets,
-        clock_offsets,
         triangles: Arc::new(triangles),
         edges,
         colour,
@@ -1182,7 +1173,8 @@ fn compute_object(
     let x_o = observer.world_line.position(t_o);
     // Offset of the object origin from the observer at the observation time.
     let base = obj.origin + obj.beta.vector() * t_o - x_o;
-    let n = obj.offsets.len();
+    let n = obj.rest.len();
+    let (dir, k) = obj.contraction_axis;
     let light_delay = effects.light_delay;
     let general = !obj.motion.is_inertial();
     let e_o = Event::new(t_o, x_o);
@@ -1209,8 +1201,9 @@ fn compute_object(
                 v
             } else {
                 apparent_vertex(
-                    base + obj.offsets[i],
-                    obj.clock_offsets[i],
+                    // The contracted world-frame offset r⊥ + r∥/γ and the clock offset −β·r.
+                    base + (obj.rest[i] - dir * (obj.rest[i].dot(dir) * k)),
+                    -obj.beta.vector().dot(obj.rest[i]),
                     t_o,
                     obj.beta,
                     obj.gamma,
