@@ -1081,9 +1081,9 @@ fn plan_object(
         })
         .collect();
     let constant = (colour.is_constant() && patterns.is_empty()).then(|| {
-        let rgb = colour.rest_colors().to_vec();
+        let rgb = colour.shared_rest_colors();
         let display = rgb.iter().map(|c| display_color(*c)).collect();
-        (Arc::new(rgb), Arc::new(display))
+        (rgb, Arc::new(display))
     });
     let static_relative = beta.vector() == observer.world_line.beta.vector()
         && !observer.galilean

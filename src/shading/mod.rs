@@ -282,8 +282,9 @@ pub struct ColourPlan {
     compress: f64,
     /// Per-channel factor on linear sRGB: exposure × white balance.
     exposure: DVec3,
-    /// Colour at D = 1 (linear sRGB × exposure), per vertex.
-    rest: Vec<DVec3>,
+    /// Colour at D = 1 (linear sRGB × exposure), per vertex (shared with frames when colours
+    /// cannot change).
+    rest: Arc<Vec<DVec3>>,
 }
 
 /// Shared Doppler tables, keyed by the exact bits of their spectrum.
@@ -373,7 +374,7 @@ impl ColourPlan {
         plan.law = law;
         plan.exposure = exposure;
         plan.compress = colour.shift_compress;
-        plan.rest = (0..n).map(|v| plan.shifted(v, 1.0)).collect();
+        plan.rest = Arc::new((0..n).map(|v| plan.shifted(v, 1.0)).collect());
         plan.constant = !varies;
         plan
     }
@@ -386,6 +387,11 @@ impl ColourPlan {
     /// The colour of every vertex at D = 1.
     pub fn rest_colors(&self) -> &[DVec3] {
         &self.rest
+    }
+
+    /// [`ColourPlan::rest_colors`], shared rather than borrowed.
+    pub fn shared_rest_colors(&self) -> Arc<Vec<DVec3>> {
+        self.rest.clone()
     }
 
     /// Linear sRGB × exposure of vertex `v` for the spectrum shifted by `dc` (no power of D).
@@ -583,7 +589,7 @@ fn spectral(
         law: Law::Shift { power: 5 },
         compress: 1.0,
         exposure: DVec3::ONE,
-        rest: Vec::new(),
+        rest: Arc::default(),
     }
 }
 
@@ -644,7 +650,7 @@ fn bands(surface: &SurfaceInput<'_>, lighting: &Lighting, lit: &Lit, _n: usize) 
         law: Law::Shift { power: 3 },
         compress: 1.0,
         exposure: DVec3::ONE,
-        rest: Vec::new(),
+        rest: Arc::default(),
     }
 }
 
