@@ -379,13 +379,15 @@ fn raw(value: serde_json::Value) -> Option<Box<RawValue>> {
 const CONVERT_CHUNK: usize = 16384;
 
 /// Converts `n` values `value(i)` to f32 into `out` (reused), in parallel chunks, with their
-/// bounds when `bounds`; the first value (lowest index) that is not finite in f32 is an error.
+/// bounds when `bounds` (else the bounds returned are empty); the first value (lowest index)
+/// that is not finite in f32 is an error.
 fn convert_vec3(
     frame: u32,
     object: &str,
     what: &'static str,
     n: usize,
     value: impl Fn(usize) -> [f64; 3] + Sync,
+    bounds: bool,
     out: &mut Vec<[f32; 3]>,
 ) -> Result<([f32; 3], [f32; 3]), ExportError> {
     use rayon::prelude::*;
@@ -397,12 +399,15 @@ fn convert_vec3(
             let i = c * CONVERT_CHUNK + j;
             let p = value(i);
             *q = p.map(|x| x as f32);
-            if let Some((&x, _)) = p.iter().zip(q.iter()).find(|(_, y)| !y.is_finite()) {
-                return Err((i, x));
+            if !(q[0].is_finite() && q[1].is_finite() && q[2].is_finite()) {
+                let k = (0..3).find(|&k| !q[k].is_finite()).unwrap_or(0);
+                return Err((i, p[k]));
             }
-            for k in 0..3 {
-                lo[k] = lo[k].min(q[k]);
-                hi[k] = hi[k].max(q[k]);
+            if bounds {
+                for k in 0..3 {
+                    lo[k] = lo[k].min(q[k]);
+                    hi[k] = hi[k].max(q[k]);
+                }
             }
         }
         Ok((lo, hi))
@@ -517,10 +522,19 @@ pub fn encode_into(plan: &Plan, frame: &Frame, out: &mut EncodedFrame) -> Result
             "position",
             n,
             |i| positions[i].to_array(),
+            true,
             &mut e.position,
         )?;
         let color: &[glam::DVec3] = &data.color;
-        convert_vec3(k, name, "COLOR_0", n, |i| color[i].to_array(), &mut e.color)?;
+        convert_vec3(
+            k,
+            name,
+            "COLOR_0",
+            n,
+            |i| color[i].to_array(),
+            false,
+            &mut e.color,
+        )?;
         let rgb: &[glam::DVec3] = &data.rgb_hdr;
         convert_vec3(
             k,
@@ -528,6 +542,7 @@ pub fn encode_into(plan: &Plan, frame: &Frame, out: &mut EncodedFrame) -> Result
             "_RGB_HDR",
             n,
             |i| rgb[i].to_array(),
+            false,
             &mut e.rgb_hdr,
         )?;
         let (doppler, clock, light): (&[f64], &[f64], &[f64]) =
@@ -538,6 +553,7 @@ pub fn encode_into(plan: &Plan, frame: &Frame, out: &mut EncodedFrame) -> Result
             "_RELATIVITY",
             n,
             |i| [doppler[i], clock[i], light[i]],
+            false,
             &mut e.relativity,
         )?;
         e.indices = data.shared_triangles(obj);
