@@ -161,14 +161,15 @@ fn sphere(w: &mut Welder, segments: usize) {
             -theta.sin() * phi.sin(),
         )
     };
+    // Every grid point once (each is a corner of four quads).
+    let grid: Vec<DVec3> = (0..=rings)
+        .flat_map(|i| (0..segments).map(move |j| (i, j)))
+        .map(|(i, j)| point(i, j))
+        .collect();
+    let at = |i: usize, j: usize| grid[i * segments + j % segments];
     for i in 0..rings {
         for j in 0..segments {
-            let q = [
-                point(i, j),
-                point(i + 1, j),
-                point(i + 1, j + 1),
-                point(i, j + 1),
-            ];
+            let q = [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)];
             let centre = (q[0] + q[1] + q[2] + q[3]) / 4.0;
             w.quad(q, centre);
         }
