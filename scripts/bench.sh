@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs every benchmark: `relexport bench` (kernel against numpy, colour cost, effect cost,
-# accuracy sweep against the reference tracer, rasterizer, scale, general world lines) in a release build, then the criterion micro-benchmarks. Results (CSV, report.md) go to target/bench; copy the report into
+# accuracy sweep against the reference tracer, rasterizer, scale, general world lines, whole
+# export processes against writing the bytes and numpy, preview time-to-image against pyvista) in a release build, then the criterion micro-benchmarks. Results (CSV, report.md) go to target/bench; copy the report into
 # tests/bench/RESULTS.md when recording a run.
 #
 #   scripts/bench.sh [extra relexport bench options, e.g. --repeats 3]

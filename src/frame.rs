@@ -1334,16 +1334,21 @@ mod tests {
         ),
     ];
 
+    fn case_plan((mesh, segments, position, velocity, observer): Case) -> (&'static str, Plan) {
+        let plan = one_object(
+            mesh,
+            segments,
+            DVec3::from(position),
+            DVec3::from(velocity),
+            DVec3::from(observer),
+        );
+        (mesh, plan)
+    }
+
     #[test]
     fn bending_bound_covers_every_edge_midpoint() {
-        for (mesh, segments, position, velocity, observer) in CASES {
-            let plan = one_object(
-                mesh,
-                segments,
-                DVec3::from(position),
-                DVec3::from(velocity),
-                DVec3::from(observer),
-            );
+        for case in CASES {
+            let (mesh, plan) = case_plan(case);
             let obj = &plan.objects[0];
             for k in 0..3 {
                 let tau = plan.scene.time.observer_time(k);
@@ -1374,14 +1379,8 @@ mod tests {
     #[test]
     fn decisions_with_the_bound_equal_the_exact_decisions() {
         let mut split = 0;
-        for (mesh, segments, position, velocity, observer) in CASES {
-            let plan = one_object(
-                mesh,
-                segments,
-                DVec3::from(position),
-                DVec3::from(velocity),
-                DVec3::from(observer),
-            );
+        for case in CASES {
+            let (mesh, plan) = case_plan(case);
             let obj = &plan.objects[0];
             let options = plan.subdivision_options().unwrap();
             for k in 0..3 {

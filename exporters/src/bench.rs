@@ -929,6 +929,8 @@ fn motion(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
 
 /// Runs the chosen sections; returns the Markdown report.
 pub fn run(o: &BenchOptions) -> anyhow::Result<String> {
+    std::fs::create_dir_all(&o.out)
+        .with_context(|| format!("cannot create {}", o.out.display()))?;
     let mut report = String::new();
     let commit = std::process::Command::new("git")
         .args(["rev-parse", "--short", "HEAD"])
