@@ -394,16 +394,23 @@ fn convert_vec3(
     out.resize(n, [0.0; 3]);
     let empty = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
     let chunk = |(c, slice): (usize, &mut [[f32; 3]])| {
-        let (mut lo, mut hi) = empty;
+        let start = c * CONVERT_CHUNK;
+        let mut finite = true;
         for (j, q) in slice.iter_mut().enumerate() {
-            let i = c * CONVERT_CHUNK + j;
-            let p = value(i);
-            *q = p.map(|x| x as f32);
-            if !(q[0].is_finite() && q[1].is_finite() && q[2].is_finite()) {
-                let k = (0..3).find(|&k| !q[k].is_finite()).unwrap_or(0);
-                return Err((i, p[k]));
-            }
-            if bounds {
+            *q = value(start + j).map(|x| x as f32);
+            finite &= q[0].is_finite() & q[1].is_finite() & q[2].is_finite();
+        }
+        if !finite {
+            let (j, k) = slice
+                .iter()
+                .enumerate()
+                .find_map(|(j, q)| (0..3).find(|&k| !q[k].is_finite()).map(|k| (j, k)))
+                .expect("a value that is not finite");
+            return Err((start + j, value(start + j)[k]));
+        }
+        let (mut lo, mut hi) = empty;
+        if bounds {
+            for q in slice.iter() {
                 for k in 0..3 {
                     lo[k] = lo[k].min(q[k]);
                     hi[k] = hi[k].max(q[k]);
