@@ -489,3 +489,30 @@ fn timings_show_every_stage_next_to_the_whole_command() {
         "{text}"
     );
 }
+
+#[test]
+fn a_value_not_finite_in_f32_is_refused_with_the_first_vertex_it_reaches() {
+    use relexport_exporters::gltf_writer::encode;
+    use relexport_exporters::ExportError;
+    let loaded = load_scene(&example("plate2_two_ships.toml")).unwrap();
+    let plan = &loaded.plan;
+    let mut frame = plan.frame(3);
+    // Finite in f64, infinite in f32, at two vertices: the lower one is reported.
+    let rgb = std::sync::Arc::make_mut(&mut frame.objects[1].rgb_hdr);
+    let last = rgb.len() - 1;
+    rgb[last].y = 1e39;
+    rgb[2].z = -3e38 * 10.0;
+    match encode(plan, &frame) {
+        Err(ExportError::NonFinite {
+            frame: 3,
+            object,
+            vertex: 2,
+            what: "_RGB_HDR",
+            value,
+        }) => {
+            assert_eq!(object, "rear ship");
+            assert_eq!(value, -3e39);
+        }
+        other => panic!("expected the non-finite error of vertex 2, got {other:?}"),
+    }
+}
