@@ -127,6 +127,11 @@ impl Welder {
 
     fn triangle(&mut self, a: DVec3, b: DVec3, c: DVec3, outward: DVec3) {
         let ids = [self.vertex(a), self.vertex(b), self.vertex(c)];
+        self.welded_triangle(ids, [a, b, c], outward);
+    }
+
+    /// A triangle of corners already welded to `ids`.
+    fn welded_triangle(&mut self, ids: [u32; 3], [a, b, c]: [DVec3; 3], outward: DVec3) {
         if ids[0] == ids[1] || ids[1] == ids[2] || ids[0] == ids[2] {
             return;
         }
@@ -138,9 +143,11 @@ impl Welder {
         }
     }
 
+    /// Two triangles (q0, q1, q2) and (q0, q2, q3); each corner is welded once, in that order.
     fn quad(&mut self, q: [DVec3; 4], outward: DVec3) {
-        self.triangle(q[0], q[1], q[2], outward);
-        self.triangle(q[0], q[2], q[3], outward);
+        let ids = q.map(|p| self.vertex(p));
+        self.welded_triangle([ids[0], ids[1], ids[2]], [q[0], q[1], q[2]], outward);
+        self.welded_triangle([ids[0], ids[2], ids[3]], [q[0], q[2], q[3]], outward);
     }
 }
 
