@@ -130,9 +130,23 @@ fn setup_triangles(camera: &Camera, meshes: &[DrawMesh<'_>]) -> Vec<Setup> {
         } else {
             m.positions.iter().map(|p| clip_of(*p)).collect()
         };
+        // Vertices inside the guard band, projected once (most triangles have all three there).
+        let project = |(p, c): (&DVec4, &DVec3)| {
+            let v = ClipVertex { p: *p, c: *c };
+            (p.is_finite() && c.is_finite() && inside(camera, &v)).then(|| screen_of(camera, &v))
+        };
+        let screen: Vec<Option<ScreenVertex>> = if clip.len() > SETUP_CHUNK {
+            clip.par_iter().zip(m.colors).map(project).collect()
+        } else {
+            clip.iter().zip(m.colors).map(project).collect()
+        };
         let set_up = |chunk: &[[u32; 3]]| {
             let mut part = Vec::with_capacity(chunk.len());
             for t in chunk {
+                if let [Some(a), Some(b), Some(c)] = t.map(|i| screen[i as usize]) {
+                    emit_screen_triangle(camera, [a, b, c], mi as u32, &mut part);
+                    continue;
+                }
                 let tri = t.map(|i| ClipVertex {
                     p: clip[i as usize],
                     c: m.colors[i as usize],
@@ -156,16 +170,18 @@ fn setup_triangles(camera: &Camera, meshes: &[DrawMesh<'_>]) -> Vec<Setup> {
     out
 }
 
+/// Whether a clip-space vertex is in front of the near plane and inside the guard band.
+fn inside(camera: &Camera, v: &ClipVertex) -> bool {
+    v.p.w >= camera.near && v.p.x.abs() <= GUARD * v.p.w && v.p.y.abs() <= GUARD * v.p.w
+}
+
 /// One triangle: clipped when it leaves the guard band or crosses the near plane, then fanned
 /// into screen triangles.
 fn setup_triangle(camera: &Camera, tri: &[ClipVertex; 3], mi: u32, out: &mut Vec<Setup>) {
     if tri.iter().any(|v| !v.p.is_finite() || !v.c.is_finite()) {
         return;
     }
-    let inside = |v: &ClipVertex| {
-        v.p.w >= camera.near && v.p.x.abs() <= GUARD * v.p.w && v.p.y.abs() <= GUARD * v.p.w
-    };
-    if tri.iter().all(inside) {
+    if tri.iter().all(|v| inside(camera, v)) {
         emit_fan(camera, tri, mi, out);
         return;
     }
@@ -181,30 +197,42 @@ fn setup_triangle(camera: &Camera, tri: &[ClipVertex; 3], mi: u32, out: &mut Vec
     }
 }
 
+/// A vertex on the screen: fixed-point x and y, 1/w, colour/w.
+type ScreenVertex = (i64, i64, f32, [f32; 3]);
+
+/// A clip-space vertex projected to the screen.
+fn screen_of(camera: &Camera, v: &ClipVertex) -> ScreenVertex {
+    let (w, h) = (f64::from(camera.width), f64::from(camera.height));
+    let iw = 1.0 / v.p.w;
+    let sx = (0.5 + 0.5 * v.p.x * iw) * w;
+    let sy = (0.5 - 0.5 * v.p.y * iw) * h;
+    (
+        round_i64(sx * SUBPIXEL),
+        round_i64(sy * SUBPIXEL),
+        iw as f32,
+        (v.c * iw).to_array().map(|x| x as f32),
+    )
+}
+
 /// A convex polygon in clip space as a fan of screen triangles (no allocation).
 fn emit_fan(camera: &Camera, poly: &[ClipVertex], mi: u32, out: &mut Vec<Setup>) {
-    let (w, h) = (f64::from(camera.width), f64::from(camera.height));
-    let screen_of = |v: &ClipVertex| {
-        let iw = 1.0 / v.p.w;
-        let sx = (0.5 + 0.5 * v.p.x * iw) * w;
-        let sy = (0.5 - 0.5 * v.p.y * iw) * h;
-        (
-            round_i64(sx * SUBPIXEL),
-            round_i64(sy * SUBPIXEL),
-            iw as f32,
-            (v.c * iw).to_array().map(|x| x as f32),
-        )
-    };
-    let first = screen_of(&poly[0]);
-    let mut prev = screen_of(&poly[1]);
+    let first = screen_of(camera, &poly[0]);
+    let mut prev = screen_of(camera, &poly[1]);
     for next_v in &poly[2..] {
-        let next = screen_of(next_v);
-        let screen = [first, prev, next];
+        let next = screen_of(camera, next_v);
+        emit_screen_triangle(camera, [first, prev, next], mi, out);
         prev = next;
+    }
+}
+
+/// One screen triangle, unless it has no area or covers no pixel centre.
+fn emit_screen_triangle(camera: &Camera, screen: [ScreenVertex; 3], mi: u32, out: &mut Vec<Setup>) {
+    let (w, h) = (f64::from(camera.width), f64::from(camera.height));
+    {
         let mut v = screen;
         let area = (v[1].0 - v[0].0) * (v[2].1 - v[0].1) - (v[1].1 - v[0].1) * (v[2].0 - v[0].0);
         if area == 0 {
-            continue;
+            return;
         }
         if area < 0 {
             v.swap(1, 2);
@@ -221,7 +249,7 @@ fn emit_fan(camera: &Camera, poly: &[ClipVertex], mi: u32, out: &mut Vec<Setup>)
         let col_lo = ceil_px(xs[0].min(xs[1]).min(xs[2])).max(0);
         let col_hi = floor_px(xs[0].max(xs[1]).max(xs[2])).min(w as i64 - 1);
         if row_lo > row_hi || col_lo > col_hi {
-            continue;
+            return;
         }
         out.push(Setup {
             x: v.map(|q| q.0),
