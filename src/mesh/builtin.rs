@@ -146,6 +146,11 @@ impl Welder {
     /// Two triangles (q0, q1, q2) and (q0, q2, q3); each corner is welded once, in that order.
     fn quad(&mut self, q: [DVec3; 4], outward: DVec3) {
         let ids = q.map(|p| self.vertex(p));
+        self.welded_quad(ids, q, outward);
+    }
+
+    /// [`Welder::quad`] of corners already welded to `ids`.
+    fn welded_quad(&mut self, ids: [u32; 4], q: [DVec3; 4], outward: DVec3) {
         self.welded_triangle([ids[0], ids[1], ids[2]], [q[0], q[1], q[2]], outward);
         self.welded_triangle([ids[0], ids[2], ids[3]], [q[0], q[2], q[3]], outward);
     }
@@ -173,12 +178,27 @@ fn sphere(w: &mut Welder, segments: usize) {
         .flat_map(|i| (0..segments).map(move |j| (i, j)))
         .map(|(i, j)| point(i, j))
         .collect();
-    let at = |i: usize, j: usize| grid[i * segments + j % segments];
+    // Each grid point is welded the first time a quad reaches it; later quads reuse its id
+    // (the same position would weld to the same id).
+    let mut welded = vec![u32::MAX; grid.len()];
+    let index = |i: usize, j: usize| i * segments + j % segments;
     for i in 0..rings {
         for j in 0..segments {
-            let q = [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)];
+            let k = [
+                index(i, j),
+                index(i + 1, j),
+                index(i + 1, j + 1),
+                index(i, j + 1),
+            ];
+            let q = k.map(|k| grid[k]);
+            let ids = k.map(|k| {
+                if welded[k] == u32::MAX {
+                    welded[k] = w.vertex(grid[k]);
+                }
+                welded[k]
+            });
             let centre = (q[0] + q[1] + q[2] + q[3]) / 4.0;
-            w.quad(q, centre);
+            w.welded_quad(ids, q, centre);
         }
     }
 }
