@@ -412,13 +412,33 @@ fn bundle_splits_above_the_size_limit_and_refuses_pov() {
 
 #[test]
 fn reused_encoder_buffers_give_the_bytes_of_a_fresh_encoding() {
-    use relexport_exporters::gltf_writer::{encode, encode_into, write_encoded_frame};
     // The city plate: many objects, subdivided frames of different sizes, so buffers shrink and
-    // grow between frames.
-    let loaded = load_scene(&example("plate4_city.toml")).unwrap();
+    // grow between frames; and a scene whose colours cannot change and whose second object is
+    // static relative to the observer, so its shared buffers are converted once and reused.
+    let dir = scratch("reused-encoder");
+    let constant = dir.join("constant.toml");
+    std::fs::write(
+        &constant,
+        "[time]\nframes = 4\nend = 3.0\n[effects]\ndoppler = false\nsearchlight = false\n\
+         [[object]]\nname = \"moving\"\nmesh = \"builtin:sphere\"\nposition = [-3.0, 0.0, -9.0]\n\
+         velocity = [0.7, 0.0, 0.0]\n\
+         [[object]]\nname = \"static\"\nmesh = \"builtin:cube\"\nposition = [2.0, 0.0, -6.0]\n",
+    )
+    .unwrap();
+    for (scene, frames) in [
+        (example("plate4_city.toml"), vec![80, 0, 120, 80]),
+        (constant, vec![0, 1, 3, 2]),
+    ] {
+        check_reused_buffers(&scene, &frames);
+    }
+}
+
+fn check_reused_buffers(scene: &Path, frames: &[u32]) {
+    use relexport_exporters::gltf_writer::{encode, encode_into, write_encoded_frame};
+    let loaded = load_scene(scene).unwrap();
     let plan = &loaded.plan;
     let mut buffers = Default::default();
-    for k in [80, 0, 120, 80] {
+    for &k in frames {
         let frame = plan.frame(k);
         let mut fresh = Vec::new();
         write_encoded_frame(plan, &encode(plan, &frame).unwrap(), &mut fresh).unwrap();

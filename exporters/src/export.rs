@@ -334,16 +334,25 @@ pub fn export(
     let batch = 2 * rayon::current_num_threads() as u32;
     let mut entries: Vec<FrameEntry> = Vec::with_capacity((range.1 - range.0 + 1) as usize);
     let mut timings = ExportTimings::default();
+    let pool: std::sync::Mutex<Vec<(relexport::Frame, gltf_writer::EncodedFrame)>> =
+        std::sync::Mutex::new(Vec::new());
     let mut start = range.0;
     while start <= range.1 {
         let end = range.1.min(start.saturating_add(batch - 1));
         let done: Vec<(FrameEntry, Option<gltf_writer::EncodedFrame>, ExportTimings)> = (start
             ..=end)
             .into_par_iter()
-            .map_init(
-                // Per worker: a frame and its converted buffers, reused frame after frame.
-                <(relexport::Frame, gltf_writer::EncodedFrame)>::default,
-                |(frame, buffers), k| {
+            .map(|k| {
+                // A frame and its converted buffers from the pool, reused frame after frame
+                // (rayon's own per-split state would last one batch at most).
+                let mut state = pool
+                    .lock()
+                    .map(|mut p| p.pop())
+                    .ok()
+                    .flatten()
+                    .unwrap_or_default();
+                let result = (|| {
+                    let (frame, buffers) = (&mut state.0, &mut state.1);
                     let mut times = ExportTimings {
                         stages: plan.frame_timed(k, frame),
                         ..Default::default()
@@ -384,8 +393,12 @@ pub fn export(
                         unconverged: frame.unconverged,
                     };
                     Ok((entry, encoded, times))
-                },
-            )
+                })();
+                if let Ok(mut p) = pool.lock() {
+                    p.push(state);
+                }
+                result
+            })
             .collect::<Result<_, ExportError>>()?;
         for (entry, encoded, times) in done {
             if let (Some(bundler), Some(encoded)) = (bundler.as_mut(), encoded) {

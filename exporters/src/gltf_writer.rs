@@ -469,6 +469,45 @@ pub struct EncodedObject {
     pub relativity: Vec<[f32; 3]>,
     /// Triangles, shared with the frame or the plan.
     pub indices: std::sync::Arc<Vec<[u32; 3]>>,
+    /// The shared (unchangeable) frame buffers `position`, `color` and `rgb_hdr` were last
+    /// converted from, if they were shared: the same buffer again needs no conversion.
+    sources: [Option<SharedVec3>; 3],
+}
+
+type SharedVec3 = std::sync::Arc<Vec<glam::DVec3>>;
+
+/// Converts a frame buffer with [`convert_vec3`] unless it is the very buffer `source` holds
+/// (shared buffers cannot change while held); holds it when it is shared (the plan's constant
+/// colours, a static object's geometry), never a frame's own buffer, which frames reuse.
+#[allow(clippy::too_many_arguments)]
+fn convert_shared(
+    frame: u32,
+    object: &str,
+    what: &'static str,
+    data: &SharedVec3,
+    bounds: bool,
+    out: &mut Vec<[f32; 3]>,
+    source: &mut Option<SharedVec3>,
+    last_bounds: ([f32; 3], [f32; 3]),
+) -> Result<([f32; 3], [f32; 3]), ExportError> {
+    if source
+        .as_ref()
+        .is_some_and(|s| std::sync::Arc::ptr_eq(s, data))
+    {
+        return Ok(last_bounds);
+    }
+    let values: &[glam::DVec3] = data;
+    let b = convert_vec3(
+        frame,
+        object,
+        what,
+        values.len(),
+        |i| values[i].to_array(),
+        bounds,
+        out,
+    );
+    *source = (b.is_ok() && std::sync::Arc::strong_count(data) > 1).then(|| data.clone());
+    b
 }
 
 /// A computed frame converted to what the glTF files hold.
@@ -522,35 +561,37 @@ pub fn encode_into(plan: &Plan, frame: &Frame, out: &mut EncodedFrame) -> Result
         e.name.clone_from(&obj.name);
         e.beta = obj.beta.vector().to_array();
         e.gamma = obj.gamma;
-        let positions: &[glam::DVec3] = &data.positions;
-        e.position_bounds = convert_vec3(
+        let [sp, sc, sr] = &mut e.sources;
+        e.position_bounds = convert_shared(
             k,
             name,
             "position",
-            n,
-            |i| positions[i].to_array(),
+            &data.positions,
             true,
             &mut e.position,
+            sp,
+            e.position_bounds,
         )?;
-        let color: &[glam::DVec3] = &data.color;
-        convert_vec3(
+        let none = ([0.0; 3], [0.0; 3]);
+        convert_shared(
             k,
             name,
             "COLOR_0",
-            n,
-            |i| color[i].to_array(),
+            &data.color,
             false,
             &mut e.color,
+            sc,
+            none,
         )?;
-        let rgb: &[glam::DVec3] = &data.rgb_hdr;
-        convert_vec3(
+        convert_shared(
             k,
             name,
             "_RGB_HDR",
-            n,
-            |i| rgb[i].to_array(),
+            &data.rgb_hdr,
             false,
             &mut e.rgb_hdr,
+            sr,
+            none,
         )?;
         let (doppler, clock, light): (&[f64], &[f64], &[f64]) =
             (&data.doppler, &data.clock, &data.light_time);
