@@ -365,66 +365,46 @@ pub struct MeshEdges {
 }
 
 impl MeshEdges {
-    /// Numbers the edges of `triangles` over vertex positions `rest` (a sort of every side by
-    /// its end points' ranks; no hashing).
+    /// Numbers the edges of `triangles` over vertex positions `rest`: equal positions are one
+    /// end, and an edge is numbered when a face first reaches it (once per plan; frames never
+    /// look an edge up).
     ///
     /// # Panics
     /// If the mesh has 2³¹ edges or more, or a triangle indexes past `rest` (a caller bug:
     /// meshes are validated before they are planned).
     pub fn new(rest: &[DVec3], triangles: &[[u32; 3]]) -> MeshEdges {
-        // Rank the vertices by position: equal positions share a rank, and rank order is the
-        // order of the positions' bit patterns.
+        // One number per distinct position (first reached first).
         let keys: Vec<[u64; 3]> = rest.iter().map(|p| key(*p)).collect();
-        let mut order: Vec<u32> = (0..rest.len() as u32).collect();
-        order.par_sort_unstable_by(|&a, &b| keys[a as usize].cmp(&keys[b as usize]));
-        let mut rank = vec![0u32; rest.len()];
-        let mut r = 0u32;
-        for (n, &i) in order.iter().enumerate() {
-            if n > 0 && keys[i as usize] != keys[order[n - 1] as usize] {
-                r += 1;
-            }
-            rank[i as usize] = r;
-        }
-        // Every side, keyed by its end points' ranks (smaller first), then numbered in key order.
-        let mut keyed: Vec<(u64, u32)> = triangles
+        let mut place: FxHashMap<[u64; 3], u32> = FxHashMap::default();
+        place.reserve(rest.len());
+        let position: Vec<u32> = keys
             .iter()
-            .enumerate()
-            .flat_map(|(f, t)| {
-                let rank = &rank;
-                (0..3).map(move |k| {
-                    let (ri, rj) = (rank[t[k] as usize], rank[t[(k + 1) % 3] as usize]);
-                    let side = u32::try_from(3 * f + k).expect("fewer than 2³² triangle sides");
-                    ((u64::from(ri.min(rj)) << 32) | u64::from(ri.max(rj)), side)
-                })
+            .map(|k| {
+                let next = place.len() as u32;
+                *place.entry(*k).or_insert(next)
             })
             .collect();
-        keyed.par_sort_unstable();
+        drop(place);
         // Edges are numbered in the order faces first reach them (so that deciding them in
-        // order walks the vertex arrays as the faces do, not in position order).
-        let mut group = vec![0u32; keyed.len()];
-        let mut groups = 0u32;
-        for n in 0..keyed.len() {
-            if n > 0 && keyed[n].0 != keyed[n - 1].0 {
-                groups += 1;
-            }
-            group[keyed[n].1 as usize] = groups;
-        }
-        let mut number = vec![u32::MAX; keyed.len().min(groups as usize + 1)];
+        // order walks the vertex arrays as the faces do).
+        let mut number: FxHashMap<u64, u32> = FxHashMap::default();
+        number.reserve(triangles.len() * 3 / 2);
         let mut ends = Vec::new();
         let mut sides = vec![[0u32; 3]; triangles.len()];
         for (f, t) in triangles.iter().enumerate() {
             for k in 0..3 {
                 let (i, j) = (t[k], t[(k + 1) % 3]);
-                let flipped = rank[i as usize] > rank[j as usize];
-                let g = group[3 * f + k] as usize;
-                if number[g] == u32::MAX {
-                    number[g] = u32::try_from(ends.len())
+                let flipped = keys[i as usize] > keys[j as usize];
+                let (pi, pj) = (position[i as usize], position[j as usize]);
+                let edge = (u64::from(pi.min(pj)) << 32) | u64::from(pi.max(pj));
+                let e = *number.entry(edge).or_insert_with(|| {
+                    ends.push(if flipped { [j, i] } else { [i, j] });
+                    u32::try_from(ends.len() - 1)
                         .ok()
                         .filter(|e| *e < 1 << 31)
-                        .expect("fewer than 2³¹ edges");
-                    ends.push(if flipped { [j, i] } else { [i, j] });
-                }
-                sides[f][k] = 2 * number[g] + u32::from(flipped);
+                        .expect("fewer than 2³¹ edges")
+                });
+                sides[f][k] = 2 * e + u32::from(flipped);
             }
         }
         let (longest_sq, widest_spread) = triangles
