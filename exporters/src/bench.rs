@@ -46,9 +46,9 @@ fn plan_from(text: &str) -> anyhow::Result<Plan> {
         .objects
         .iter()
         .map(|o| match &o.mesh {
-            MeshSource::Builtin { shape, segments } => {
-                Ok(shape.mesh(*segments)?.with_crease_normals(45.0))
-            }
+            MeshSource::Builtin { shape, segments } => Ok(shape
+                .mesh(*segments)?
+                .with_crease_normals(crate::export::CREASE_DEG)),
             MeshSource::File(f) => anyhow::bail!("bench scenes use builtins, not {f}"),
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
