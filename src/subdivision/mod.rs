@@ -38,6 +38,18 @@
 //! points is re-triangulated by a constrained Delaunay triangulation (spade) in its own plane,
 //! with its boundary as constraints, so there are no T-junctions.
 //!
+//! ## Skipping what cannot fail
+//!
+//! Edges are numbered once per plan ([`MeshEdges`]); per frame the criteria run per edge and per
+//! face in parallel. Where the mapping bounds its bending as ‖D²f(r)‖ ≤ C/ρ(r) with ρ
+//! 1-Lipschitz ([`Mapping::bending_scale`]), Taylor's theorem bounds the deviation of an edge's
+//! midpoint image from its chord by K|b − a|²/8 and of a face's centroid image by
+//! ½K Σ|edge|²/9, K = C / min ρ; [`Tolerance::deviation_bound`] turns that into pixels or
+//! radians. An edge or face whose bound is below 0.9 of the tolerance is not mapped, and when one
+//! bound for the whole mesh (its longest edge and face, least depth and reach) holds, the pass
+//! ends after one sweep over the vertices. The bound only skips tests that would pass, so the
+//! decisions are exactly those of the full test.
+//!
 //! ## Bounded work
 //!
 //! Recursion stops at `max_depth`; a mapped point at (or within 10⁻¹² of) the observer ends the
