@@ -6,7 +6,16 @@
 //! u = W/2 · (1 + f x/(a w)), v = H/2 · (1 − f y/w), w = −z, f = 1/tan(φ/2), a = W/H, φ the
 //! vertical field of view.
 
-use glam::{DQuat, DVec2, DVec3, DVec4};
+use glam::{DMat3, DQuat, DVec2, DVec3, DVec4};
+
+/// The camera orientation in the observer frame: the rotation taking the camera's local axes
+/// (looking along −Z, +Y up — the glTF convention) to `look` and `up`.
+pub fn camera_rotation(look: DVec3, up: DVec3) -> DQuat {
+    let back = -look.normalize();
+    let right = up.cross(back).normalize();
+    let up = back.cross(right);
+    DQuat::from_mat3(&DMat3::from_cols(right, up, back)).normalize()
+}
 
 /// A pinhole camera at the observer frame's origin.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -27,7 +36,7 @@ impl Camera {
     /// The camera of a scene's observer, at its resolution.
     pub fn from_observer(o: &crate::scene::ObserverSpec) -> Camera {
         Camera {
-            rotation: crate::frame::camera_rotation(o.look, o.up),
+            rotation: camera_rotation(o.look, o.up),
             fov_y: o.fov_deg.to_radians(),
             width: o.resolution[0],
             height: o.resolution[1],
@@ -124,5 +133,18 @@ impl Projector {
         let (w, h) = (self.width, self.height);
         self.project(p)
             .filter(|q| q.x >= -w && q.x <= 2.0 * w && q.y >= -h && q.y <= 2.0 * h)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn camera_rotation_maps_axes() {
+        let look = DVec3::new(1.0, 0.0, -1.0).normalize();
+        let q = camera_rotation(look, DVec3::Y);
+        assert!((q * DVec3::NEG_Z - look).length() < 1e-12);
+        assert!((q * DVec3::Y - DVec3::Y).length() < 1e-12);
     }
 }

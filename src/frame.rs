@@ -1,6 +1,6 @@
 //! Per-object planning and per-frame apparent geometry.
 //!
-//! [`Plan::new`] does the once-per-object work: rest-frame offsets r (scale, then XYZ-Euler
+//! [`Plan::try_new`] validates the meshes against the scene and does the once-per-object work: rest-frame offsets r (scale, then XYZ-Euler
 //! rotation), the Lorentz-contracted world-frame offsets r⊥ + r∥/γ, the clock offsets −β·r, and
 //! the decision of which stages run. [`Plan::frame`] then produces, for frame k observed at
 //! observer proper time τ_k, every vertex's apparent position in the observer frame together
@@ -33,7 +33,7 @@
 use crate::camera::Camera;
 use crate::kinematics::{Beta, Boost, Event, Inertial};
 use crate::lightcone::{retarded_offset, simultaneous_offset};
-use crate::mesh::Mesh;
+use crate::mesh::{Mesh, MeshReport};
 use crate::scene::{Effects, ObjectSpec, PatternSpec, SceneDescription};
 use crate::scene::{ToleranceSpec, Topology};
 use crate::shading::{ColourPlan, SurfaceInput, TableCache};
@@ -41,7 +41,7 @@ use crate::subdivision::{
     build, decide_shared, Decisions, InteriorCheck, MeshEdges, RestMesh, SubdivisionOptions,
     Tolerance,
 };
-use glam::{DMat3, DQuat, DVec3};
+use glam::DVec3;
 use rayon::prelude::*;
 use std::sync::atomic::AtomicUsize;
 use std::sync::Arc;
@@ -162,8 +162,8 @@ impl ObjectPlan {
     pub fn pattern_colour(&self, r: DVec3, clock: f64, d: f64) -> DVec3 {
         self.patterns
             .iter()
-            .filter(|(p, _)| pattern_lit(p, r, clock))
-            .map(|(_, plan)| plan.observed_at(DVec3::Y, DEFAULT_ALBEDO, d))
+            .filter(|(p, _)| p.covers(r, clock))
+            .map(|(_, plan)| plan.observed_at(DVec3::Y, crate::shading::DEFAULT_ALBEDO, d))
             .sum()
     }
 }
@@ -286,76 +286,104 @@ impl Frame {
     }
 }
 
-/// Why an object's mesh cannot follow its motion, if it cannot: a Born-rigid body under uniform
-/// proper acceleration α must lie wholly ahead of its Rindler horizon, a distance 1/α behind
-/// its reference point along the acceleration (c = 1).
-pub fn motion_problem(spec: &ObjectSpec, mesh: &Mesh) -> Option<String> {
+/// How far a Born-rigid accelerated object's mesh reaches behind its Rindler horizon, if it does:
+/// a body under uniform proper acceleration α must lie wholly ahead of the horizon, a distance
+/// 1/α behind its reference point along the acceleration (c = 1). Returns (depth, horizon), both
+/// as distances behind the origin.
+fn beyond_horizon(spec: &ObjectSpec, mesh: &Mesh) -> Option<(f64, f64)> {
     let crate::kinematics::Motion::Accelerated(h) = &spec.motion else {
         return None;
     };
-    let rotation = euler_xyz_deg(spec.rotation_deg);
+    let rotation = spec.rotation();
     let deepest = mesh
         .positions
         .iter()
         .map(|p| (rotation * (*p * spec.scale)).dot(h.direction))
         .fold(f64::INFINITY, f64::min);
-    (deepest <= h.horizon_offset()).then(|| {
-        format!(
-            "the mesh reaches {:.6} behind its origin along the acceleration, beyond the Rindler \
-             horizon at {:.6} (c²/a): no rigid body that long can accelerate this hard",
-            -deepest,
-            -h.horizon_offset()
-        )
-    })
+    (deepest <= h.horizon_offset()).then_some((-deepest, -h.horizon_offset()))
 }
 
-/// Whether a clock hand covers rest point `r` at proper time `clock` (scene time units): see
-/// [`PatternSpec`]. Each point is judged at its own clock reading at emission, so a rotating
-/// hand seen across a light-travel difference appears bent, and one whose image sweeps faster
-/// than light is seen in several places at once.
-pub fn pattern_lit(p: &PatternSpec, r: DVec3, clock: f64) -> bool {
-    let axis = p.axis;
-    let e1 = axis
-        .cross(DVec3::Z)
-        .try_normalize()
-        .unwrap_or_else(|| axis.cross(DVec3::X).normalize());
-    let e2 = axis.cross(e1);
-    let angle = p.phase + std::f64::consts::TAU * clock / p.period;
-    let u = e1 * angle.cos() + e2 * angle.sin();
-    let q = r - axis * r.dot(axis);
-    let along = q.dot(u);
-    let across = (q - u * along).length();
-    (0.0..=p.length).contains(&along) && across <= 0.5 * p.width
+/// Why [`Plan::try_new`] refused a scene and its meshes.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlanError {
+    /// The number of meshes differs from the number of objects.
+    #[error("the scene has {objects} object(s) but {meshes} mesh(es) were given (one per object)")]
+    MeshCount {
+        /// Objects in the scene.
+        objects: usize,
+        /// Meshes given.
+        meshes: usize,
+    },
+    /// An object's mesh failed [`Mesh::validate`].
+    #[error("object \"{name}\": {error}")]
+    Mesh {
+        /// Index of the object in the scene.
+        object: usize,
+        /// Its name.
+        name: String,
+        /// What is wrong with the mesh.
+        error: crate::mesh::MeshError,
+    },
+    /// An accelerated object's mesh reaches beyond its Rindler horizon.
+    #[error(
+        "object \"{name}\": the mesh reaches {depth:.6} behind its origin along the acceleration, \
+         beyond the Rindler horizon at {horizon:.6} (c²/a): no rigid body that long can \
+         accelerate this hard"
+    )]
+    BeyondHorizon {
+        /// Index of the object in the scene.
+        object: usize,
+        /// Its name.
+        name: String,
+        /// How far the mesh reaches behind the origin, along the acceleration (internal units).
+        depth: f64,
+        /// How far the horizon lies behind the origin (c²/α).
+        horizon: f64,
+    },
 }
 
-/// The default albedo of an object whose scene entry and mesh give none.
-pub const DEFAULT_ALBEDO: DVec3 = DVec3::new(0.8, 0.8, 0.8);
+impl PlanError {
+    /// The object at fault (its index in the scene and its name), if one is.
+    pub fn object(&self) -> Option<(usize, &str)> {
+        match self {
+            PlanError::MeshCount { .. } => None,
+            PlanError::Mesh { object, name, .. }
+            | PlanError::BeyondHorizon { object, name, .. } => Some((*object, name)),
+        }
+    }
 
-/// Maps a linear HDR colour to a display colour in [0, 1]: negative components become 0, then if
-/// any component exceeds 1 the colour is scaled down as a whole, which keeps its hue.
-pub fn display_color(rgb: DVec3) -> DVec3 {
-    let c = rgb.max(DVec3::ZERO);
-    let m = c.max_element();
-    if m > 1.0 {
-        c / m
-    } else {
-        c
+    /// The message without the object's name (for callers that name the object themselves).
+    pub fn detail(&self) -> String {
+        let full = self.to_string();
+        match self {
+            PlanError::MeshCount { .. } => full,
+            PlanError::Mesh { name, .. } | PlanError::BeyondHorizon { name, .. } => full
+                .strip_prefix(&format!("object \"{name}\": "))
+                .map_or(full.clone(), str::to_string),
+        }
     }
 }
 
-/// Rest-frame orientation from XYZ Euler angles in degrees: rotate about X, then Y, then Z.
-pub fn euler_xyz_deg(angles: DVec3) -> DMat3 {
-    let r = angles * (std::f64::consts::PI / 180.0);
-    DMat3::from_rotation_z(r.z) * DMat3::from_rotation_y(r.y) * DMat3::from_rotation_x(r.x)
+/// Options for [`Plan::try_with`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanOptions {
+    /// Give meshes without normals crease normals at this angle in degrees
+    /// ([`Mesh::with_crease_normals`]); `None` leaves them without, and shading then uses
+    /// [`Mesh::smooth_normals`]. Default value: `Some(`[`crate::mesh::CREASE_DEG`]`)`.
+    pub crease_deg: Option<f64>,
 }
 
-/// The camera orientation in the observer frame: the rotation taking the camera's local axes
-/// (looking along −Z, +Y up — the glTF convention) to `look` and `up`.
-pub fn camera_rotation(look: DVec3, up: DVec3) -> DQuat {
-    let back = -look.normalize();
-    let right = up.cross(back).normalize();
-    let up = back.cross(right);
-    DQuat::from_mat3(&DMat3::from_cols(right, up, back)).normalize()
+impl PlanOptions {
+    /// The defaults.
+    pub const DEFAULT: PlanOptions = PlanOptions {
+        crease_deg: Some(crate::mesh::CREASE_DEG),
+    };
+}
+
+impl Default for PlanOptions {
+    fn default() -> Self {
+        PlanOptions::DEFAULT
+    }
 }
 
 /// Everything needed to produce any frame of a scene.
@@ -371,15 +399,69 @@ pub struct Plan {
     meshes: Vec<Mesh>,
     /// With fixed topology: how much the tolerance was loosened to fit the budget.
     fixed_coarsening: f64,
+    /// What validation changed in each mesh.
+    reports: Vec<MeshReport>,
 }
 
 impl Plan {
-    /// Prepares a scene whose meshes (one per object, in order, validated) are given.
+    /// Validates a scene's meshes (one per object, in scene order) against it and prepares it,
+    /// with [`PlanOptions::DEFAULT`]: see [`Plan::try_with`].
     ///
-    /// # Panics
-    /// If `meshes.len()` differs from the number of objects (a caller bug).
-    pub fn new(scene: SceneDescription, meshes: Vec<Mesh>) -> Plan {
-        Plan::build(scene, meshes, false)
+    /// # Errors
+    /// See [`Plan::try_with`].
+    pub fn try_new(scene: SceneDescription, meshes: Vec<Mesh>) -> Result<Plan, PlanError> {
+        Plan::try_with(scene, meshes, &PlanOptions::DEFAULT)
+    }
+
+    /// Validates a scene's meshes (one per object, in scene order) against it and prepares it:
+    /// each mesh goes through [`Mesh::validate`] (degenerate triangles are dropped and counted in
+    /// [`Plan::mesh_reports`]), gets normals as `options` says, and must fit its object's
+    /// motion (an accelerated body must lie ahead of its Rindler horizon).
+    ///
+    /// # Errors
+    /// [`PlanError`]: the wrong number of meshes, an invalid mesh, or a mesh its motion cannot
+    /// carry, naming the object.
+    pub fn try_with(
+        scene: SceneDescription,
+        meshes: Vec<Mesh>,
+        options: &PlanOptions,
+    ) -> Result<Plan, PlanError> {
+        if meshes.len() != scene.objects.len() {
+            return Err(PlanError::MeshCount {
+                objects: scene.objects.len(),
+                meshes: meshes.len(),
+            });
+        }
+        let mut reports = Vec::with_capacity(meshes.len());
+        let mut ready = Vec::with_capacity(meshes.len());
+        for (object, (spec, mut mesh)) in scene.objects.iter().zip(meshes).enumerate() {
+            let report = mesh.validate().map_err(|error| PlanError::Mesh {
+                object,
+                name: spec.name.clone(),
+                error,
+            })?;
+            if let Some((depth, horizon)) = beyond_horizon(spec, &mesh) {
+                return Err(PlanError::BeyondHorizon {
+                    object,
+                    name: spec.name.clone(),
+                    depth,
+                    horizon,
+                });
+            }
+            reports.push(report);
+            ready.push(match options.crease_deg {
+                Some(angle) => mesh.with_crease_normals(angle),
+                None => mesh,
+            });
+        }
+        let mut plan = Plan::build(scene, ready, false);
+        plan.reports = reports;
+        Ok(plan)
+    }
+
+    /// What validation changed in each object's mesh, in scene order.
+    pub fn mesh_reports(&self) -> &[MeshReport] {
+        &self.reports
     }
 
     /// The rest view of the same scene: what a non-relativistic observer would see — every
@@ -400,7 +482,7 @@ impl Plan {
     }
 
     fn build(scene: SceneDescription, meshes: Vec<Mesh>, galilean: bool) -> Plan {
-        assert_eq!(meshes.len(), scene.objects.len(), "one mesh per object");
+        debug_assert_eq!(meshes.len(), scene.objects.len(), "one mesh per object");
         let o = &scene.observer;
         let observer = ObserverPlan {
             world_line: Inertial {
@@ -442,6 +524,7 @@ impl Plan {
             scene,
             observer,
             objects,
+            reports: vec![MeshReport::default(); meshes.len()],
             meshes,
             fixed_coarsening: 1.0,
         };
@@ -796,7 +879,7 @@ impl Plan {
                     colour += obj.pattern_colour(r, clock / c, dop);
                 }
                 rgb.push(colour);
-                display.push(display_color(colour));
+                display.push(crate::spectrum::display_color(colour));
             }
             out.triangles = Some(Arc::new(refined.triangles));
             (added, unconverged)
@@ -972,13 +1055,13 @@ fn reuse<T: Clone + Default>(buffer: &mut Arc<Vec<T>>, n: usize) -> &mut Vec<T> 
 }
 
 /// The colour plan's inputs for an object: its own albedo, bands or emission, else the mesh's
-/// per-vertex colours, else [`DEFAULT_ALBEDO`].
+/// per-vertex colours, else [`crate::shading::DEFAULT_ALBEDO`].
 fn surface_input<'a>(spec: &ObjectSpec, mesh: &'a Mesh, normals: &'a [DVec3]) -> SurfaceInput<'a> {
     let uniform = spec.albedo.is_some() || spec.bands.is_some() || mesh.colors.is_none();
     SurfaceInput {
         normals,
         albedo: if uniform && spec.bands.is_none() {
-            Some(spec.albedo.unwrap_or(DEFAULT_ALBEDO))
+            Some(spec.albedo.unwrap_or(crate::shading::DEFAULT_ALBEDO))
         } else {
             None
         },
@@ -1028,7 +1111,7 @@ fn plan_object(
     cache: &mut TableCache,
 ) -> ObjectPlan {
     let effects = &scene.effects;
-    let rotation = euler_xyz_deg(spec.rotation_deg);
+    let rotation = spec.rotation();
     let beta = spec.beta;
     let gamma = beta.lorentz_factor();
     let contraction = effects.contraction && !beta.is_zero();
@@ -1082,7 +1165,10 @@ fn plan_object(
         .collect();
     let constant = (colour.is_constant() && patterns.is_empty()).then(|| {
         let rgb = colour.shared_rest_colors();
-        let display = rgb.iter().map(|c| display_color(*c)).collect();
+        let display = rgb
+            .iter()
+            .map(|c| crate::spectrum::display_color(*c))
+            .collect();
         (rgb, Arc::new(display))
     });
     let static_relative = beta.vector() == observer.world_line.beta.vector()
@@ -1249,7 +1335,7 @@ fn compute_object(
                         c += obj.pattern_colour(obj.rest[v], clock[v], doppler[v]);
                     }
                     rgb[j] = c;
-                    display[j] = display_color(c);
+                    display[j] = crate::spectrum::display_color(c);
                 }
             };
             if n <= PARALLEL_CHUNK {
@@ -1271,6 +1357,9 @@ mod tests {
     use super::*;
     use crate::subdivision::{decide, Mapping};
 
+    /// Meshes keep smooth normals.
+    const SMOOTH: PlanOptions = PlanOptions { crease_deg: None };
+
     /// A plan of one builtin object (doppler colour off, so only geometry decides).
     fn one_object(
         mesh: &str,
@@ -1291,7 +1380,7 @@ mod tests {
         );
         let desc = crate::scene::parse(&text, "test.toml").unwrap();
         let shape = crate::mesh::Builtin::from_name(mesh).unwrap();
-        Plan::new(desc, vec![shape.mesh(segments).unwrap()])
+        Plan::try_with(desc, vec![shape.mesh(segments).unwrap()], &SMOOTH).unwrap()
     }
 
     /// The same mapping without its bending bound: every edge and face is tested exactly.
@@ -1413,17 +1502,78 @@ mod tests {
         assert!(split > 50, "{split}");
     }
 
-    #[test]
-    fn camera_rotation_maps_axes() {
-        let look = DVec3::new(1.0, 0.0, -1.0).normalize();
-        let q = camera_rotation(look, DVec3::Y);
-        assert!((q * DVec3::NEG_Z - look).length() < 1e-12);
-        assert!((q * DVec3::Y - DVec3::Y).length() < 1e-12);
+    fn parsed(body: &str) -> SceneDescription {
+        crate::scene::parse(body, "test.toml").unwrap()
     }
 
     #[test]
-    fn display_color_keeps_hue() {
-        let c = display_color(DVec3::new(4.0, 2.0, -1.0));
-        assert_eq!(c, DVec3::new(1.0, 0.5, 0.0));
+    fn try_new_refuses_a_wrong_mesh_count() {
+        let desc = parsed("[[object]]\nname = \"a\"\nmesh = \"builtin:cube\"\n");
+        let e = Plan::try_new(desc, Vec::new()).unwrap_err();
+        assert_eq!(
+            e,
+            PlanError::MeshCount {
+                objects: 1,
+                meshes: 0
+            }
+        );
+        assert_eq!(e.object(), None);
+    }
+
+    #[test]
+    fn try_new_names_the_object_whose_mesh_is_invalid() {
+        let desc = parsed(
+            "[[object]]\nname = \"a\"\nmesh = \"builtin:cube\"\n\
+             [[object]]\nname = \"b\"\nmesh = \"builtin:cube\"\n",
+        );
+        let cube = crate::mesh::Builtin::Cube.mesh(1).unwrap();
+        let mut bad = cube.clone();
+        bad.positions[3].y = f64::NAN;
+        let e = Plan::try_new(desc, vec![cube, bad]).unwrap_err();
+        assert_eq!(e.object(), Some((1, "b")));
+        assert!(matches!(
+            e,
+            PlanError::Mesh {
+                error: crate::mesh::MeshError::NonFiniteVertex { index: 3, .. },
+                ..
+            }
+        ));
+        assert!(e.to_string().starts_with("object \"b\": vertex 3"), "{e}");
+        assert!(e.detail().starts_with("vertex 3"), "{}", e.detail());
+    }
+
+    #[test]
+    fn try_new_refuses_a_body_longer_than_its_rindler_distance() {
+        // Proper acceleration 0.5 (c = 1): the horizon lies 2 behind the origin; a cube of side
+        // 2 scaled by 3 reaches 3 behind it.
+        let desc = parsed(
+            "[[object]]\nname = \"train\"\nmesh = \"builtin:cube\"\nscale = 3.0\n\
+             motion = { kind = \"accelerated\", acceleration = [0.0, 0.0, -0.5] }\n",
+        );
+        let cube = crate::mesh::Builtin::Cube.mesh(1).unwrap();
+        match Plan::try_new(desc.clone(), vec![cube.clone()]).unwrap_err() {
+            PlanError::BeyondHorizon { depth, horizon, .. } => {
+                assert!((depth - 3.0).abs() < 1e-12, "{depth}");
+                assert!((horizon - 2.0).abs() < 1e-12, "{horizon}");
+            }
+            other => panic!("{other}"),
+        }
+        let mut short = desc;
+        short.objects[0].scale = DVec3::splat(0.5);
+        assert!(Plan::try_new(short, vec![cube]).is_ok());
+    }
+
+    #[test]
+    fn try_new_reports_dropped_triangles_and_creases_by_default() {
+        let desc = parsed("[[object]]\nname = \"a\"\nmesh = \"builtin:cube\"\n");
+        let mut cube = crate::mesh::Builtin::Cube.mesh(1).unwrap();
+        cube.triangles.push([0, 0, 1]);
+        let plan = Plan::try_new(desc.clone(), vec![cube.clone()]).unwrap();
+        assert_eq!(plan.mesh_reports()[0].dropped_degenerate, 1);
+        // Flat faces: 6 faces × 4 corners.
+        assert_eq!(plan.mesh(0).vertex_count(), 24);
+        let smooth = Plan::try_with(desc, vec![cube], &SMOOTH).unwrap();
+        assert_eq!(smooth.mesh(0).vertex_count(), 8);
+        assert!(smooth.mesh(0).normals.is_none());
     }
 }

@@ -480,7 +480,7 @@ fn zero_velocity_reproduces_the_static_positions() {
                 rotation_deg = [10.0, 20.0, 30.0]\nscale = [1.0, 2.0, 3.0]\n";
     let p = plan(text);
     let f = p.frame(0);
-    let rot = relexport::frame::euler_xyz_deg(DVec3::new(10.0, 20.0, 30.0));
+    let rot = relexport::scene::euler_xyz_deg(DVec3::new(10.0, 20.0, 30.0));
     for (rest, seen) in cube().positions.iter().zip(f.objects[0].positions.iter()) {
         let world = DVec3::new(1.0, 2.0, -3.0) + rot * (*rest * DVec3::new(1.0, 2.0, 3.0));
         assert_eq!(*seen, world - DVec3::new(0.5, 0.0, 0.25));
@@ -543,7 +543,7 @@ fn closed_form_agrees_with_the_rest_frame_route_over_random_scenes() {
             beta_o.lorentz_factor() * tau,
             po + vo * beta_o.lorentz_factor() * tau,
         );
-        let rotation = relexport::frame::euler_xyz_deg(rot);
+        let rotation = relexport::scene::euler_xyz_deg(rot);
         for (i, rest) in cube().positions.iter().enumerate() {
             let r = rotation * *rest;
             let e = retarded_offset_rest_frame(e_o, Event::new(0.0, p), Boost::new(beta), r);

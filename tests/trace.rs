@@ -283,7 +283,7 @@ fn colour_at_a_vertex_is_the_colour_plan_of_that_vertex() {
         for v in (0..obj.vertex_count()).step_by(7) {
             let albedo = match &plan.mesh(i).colors {
                 Some(c) if plan.colours_per_vertex(i) => c[v],
-                _ => relexport::frame::DEFAULT_ALBEDO,
+                _ => relexport::shading::DEFAULT_ALBEDO,
             };
             for d in [0.5, 1.0, 1.7] {
                 let a = obj.colour().observed(v, d);
@@ -403,7 +403,7 @@ fn agreement_at(
     let mut desc = loaded.plan.scene.clone();
     desc.accuracy.tolerance = relexport::scene::ToleranceSpec::Pixels(tol_px);
     desc.accuracy.doppler_tolerance = doppler;
-    let plan = relexport::Plan::new(desc, loaded.plan.meshes());
+    let plan = relexport::Plan::try_new(desc, loaded.plan.meshes()).unwrap();
     trace_and_preview(&plan, k, size)
 }
 

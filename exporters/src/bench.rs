@@ -46,13 +46,11 @@ fn plan_from(text: &str) -> anyhow::Result<Plan> {
         .objects
         .iter()
         .map(|o| match &o.mesh {
-            MeshSource::Builtin { shape, segments } => Ok(shape
-                .mesh(*segments)?
-                .with_crease_normals(crate::export::CREASE_DEG)),
+            MeshSource::Builtin { shape, segments } => Ok(shape.mesh(*segments)?),
             MeshSource::File(f) => anyhow::bail!("bench scenes use builtins, not {f}"),
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
-    Ok(Plan::new(desc, meshes))
+    Ok(Plan::try_new(desc, meshes)?)
 }
 
 fn pool(threads: usize) -> anyhow::Result<rayon::ThreadPool> {
@@ -529,7 +527,7 @@ fn accuracy(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
             } else {
                 scene.accuracy.subdivide = false;
             }
-            let plan = Plan::new(scene, base.plan.meshes());
+            let plan = Plan::try_new(scene, base.plan.meshes())?;
             let mut f = plan.frame(k);
             let t = median_secs(o.repeats.min(5), || plan.frame_into(k, &mut f));
             let tris = f.triangle_count(&plan);

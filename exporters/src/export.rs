@@ -8,10 +8,6 @@ use relexport::Plan;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-/// Faces meeting at more than this angle (degrees) are shaded flat; see
-/// [`relexport::mesh::Mesh::with_crease_normals`].
-pub const CREASE_DEG: f64 = 45.0;
-
 /// A scene read from disk, meshes loaded and validated, ready to export.
 #[derive(Debug)]
 pub struct LoadedScene {
@@ -39,8 +35,9 @@ pub fn load_scene(path: &Path) -> Result<LoadedScene, ExportError> {
     let mut warnings = Vec::new();
     let mut cache: HashMap<PathBuf, Mesh> = HashMap::new();
     let mut meshes = Vec::with_capacity(desc.objects.len());
+    let mut sources = Vec::with_capacity(desc.objects.len());
     for obj in &desc.objects {
-        let (mut mesh, source) = match &obj.mesh {
+        let (mesh, source) = match &obj.mesh {
             MeshSource::Builtin { shape, segments } => (
                 shape.mesh(*segments).map_err(|e| ExportError::Mesh {
                     object: obj.name.clone(),
@@ -81,31 +78,36 @@ pub fn load_scene(path: &Path) -> Result<LoadedScene, ExportError> {
                 (mesh, p)
             }
         };
-        let report = mesh.validate().map_err(|e| ExportError::Mesh {
-            object: obj.name.clone(),
-            path: source.clone(),
-            message: e.to_string(),
-        })?;
+        meshes.push(mesh);
+        sources.push(source);
+    }
+    let loaded = std::time::Instant::now();
+    // Validation, crease normals (faces meeting at more than 45° flat, smooth elsewhere) and the
+    // motion checks happen in the core; here they only gain the mesh's file.
+    let plan = Plan::try_new(desc, meshes).map_err(|e| match e.object() {
+        Some((i, name)) => ExportError::Mesh {
+            object: name.to_string(),
+            path: sources[i].clone(),
+            message: e.detail(),
+        },
+        None => ExportError::Usage(e.to_string()),
+    })?;
+    for ((spec, report), source) in plan
+        .scene
+        .objects
+        .iter()
+        .zip(plan.mesh_reports())
+        .zip(&sources)
+    {
         if report.dropped_degenerate > 0 {
             warnings.push(format!(
                 "object \"{}\": dropped {} degenerate triangle(s) of {}",
-                obj.name,
+                spec.name,
                 report.dropped_degenerate,
                 source.display()
             ));
         }
-        if let Some(message) = relexport::frame::motion_problem(obj, &mesh) {
-            return Err(ExportError::Mesh {
-                object: obj.name.clone(),
-                path: source.clone(),
-                message,
-            });
-        }
-        // Flat faces where surfaces meet at more than 45°, smooth elsewhere (for shading).
-        meshes.push(mesh.with_crease_normals(CREASE_DEG));
     }
-    let loaded = std::time::Instant::now();
-    let plan = Plan::new(desc, meshes);
     Ok(LoadedScene {
         path: path.to_path_buf(),
         plan,

@@ -26,7 +26,7 @@
 use crate::ExportError;
 use gltf_json as json;
 use json::validation::{Checked::Valid, USize64};
-use relexport::frame::camera_rotation;
+use relexport::camera::camera_rotation;
 use relexport::{Frame, Plan};
 use serde_json::value::RawValue;
 use std::collections::BTreeMap;

@@ -116,7 +116,7 @@ fn load_obj(bytes: &[u8], path: &Path) -> Result<(Mesh, ImportReport), String> {
         mesh.colors = Some(
             colors
                 .into_iter()
-                .map(|c| c.unwrap_or(relexport::frame::DEFAULT_ALBEDO))
+                .map(|c| c.unwrap_or(relexport::shading::DEFAULT_ALBEDO))
                 .collect(),
         );
     }
@@ -221,7 +221,7 @@ fn load_gltf(bytes: &[u8], path: &Path) -> Result<(Mesh, ImportReport), String> 
         }
     }
     if any_color {
-        colors.resize(mesh.positions.len(), relexport::frame::DEFAULT_ALBEDO);
+        colors.resize(mesh.positions.len(), relexport::shading::DEFAULT_ALBEDO);
         mesh.colors = Some(colors);
     }
     Ok((mesh, report))

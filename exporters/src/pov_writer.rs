@@ -10,7 +10,7 @@
 //! `povray -D sequence.ini`.
 
 use crate::ExportError;
-use relexport::frame::camera_rotation;
+use relexport::camera::camera_rotation;
 use relexport::{Frame, Plan};
 use std::fmt::Write;
 

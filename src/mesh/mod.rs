@@ -17,6 +17,10 @@ pub use builtin::{Builtin, BuiltinError};
 
 use glam::DVec3;
 
+/// The crease angle (degrees) of the meshes relexport plans: faces meeting at more than this
+/// are shaded flat, smoother joins are shaded smooth ([`Mesh::with_crease_normals`]).
+pub const CREASE_DEG: f64 = 45.0;
+
 /// Index of a vertex in a [`Mesh`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct VertexId(pub u32);

@@ -5,7 +5,7 @@
 //! ## Projection
 //!
 //! A pinhole camera at the observer (the origin of the observer frame), oriented by `look`/`up`
-//! ([`crate::frame::camera_rotation`]), with vertical field of view φ. A point with camera
+//! ([`crate::camera::camera_rotation`]), with vertical field of view φ. A point with camera
 //! coordinates (x, y, z) (camera looking along −z) lands at
 //!
 //! ```text
@@ -372,9 +372,9 @@ pub fn srgb_encode(x: f64) -> f64 {
 }
 
 /// Display encoding of a linear HDR colour: × `exposure`, hue-preserving clamp
-/// ([`crate::frame::display_color`]), sRGB transfer, 8 bits.
+/// ([`crate::spectrum::display_color`]), sRGB transfer, 8 bits.
 pub fn display_srgb8(rgb: [f32; 3], exposure: f64) -> [u8; 3] {
-    let c = crate::frame::display_color(DVec3::from_array(rgb.map(f64::from)) * exposure);
+    let c = crate::spectrum::display_color(DVec3::from_array(rgb.map(f64::from)) * exposure);
     c.to_array()
         .map(|x| (srgb_encode(x) * 255.0).round().clamp(0.0, 255.0) as u8)
 }

@@ -11,7 +11,7 @@
 
 use crate::kinematics::{Beta, BetaError, Motion};
 use crate::mesh::Builtin;
-use glam::DVec3;
+use glam::{DMat3, DVec3};
 use serde::Deserialize;
 use std::fmt;
 use toml::Spanned;
@@ -162,6 +162,12 @@ pub enum MeshSource {
     File(String),
 }
 
+/// Rest-frame orientation from XYZ Euler angles in degrees: rotate about X, then Y, then Z.
+pub fn euler_xyz_deg(angles: DVec3) -> DMat3 {
+    let r = angles * (std::f64::consts::PI / 180.0);
+    DMat3::from_rotation_z(r.z) * DMat3::from_rotation_y(r.y) * DMat3::from_rotation_x(r.x)
+}
+
 /// One object of the scene.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObjectSpec {
@@ -192,6 +198,13 @@ pub struct ObjectSpec {
     pub location: FileLoc,
 }
 
+impl ObjectSpec {
+    /// The rest-frame orientation: [`euler_xyz_deg`] of `rotation_deg`.
+    pub fn rotation(&self) -> DMat3 {
+        euler_xyz_deg(self.rotation_deg)
+    }
+}
+
 /// A clock hand on an object's surface: the surface points within a strip of `length` ×
 /// `width` from the object's origin, in the plane perpendicular to `axis`, pointing at angle
 /// `phase + 2π τ / period` (counter-clockwise about `axis`, from the in-plane direction
@@ -211,6 +224,28 @@ pub struct PatternSpec {
     pub axis: DVec3,
     /// What a lit point emits.
     pub emission: EmissionSpec,
+}
+
+impl PatternSpec {
+    /// Whether a clock hand covers rest point `r` at proper time `clock` (scene time units): see
+    /// the type's docs. Each point is judged at its own clock reading at emission, so a rotating
+    /// hand seen across a light-travel difference appears bent, and one whose image sweeps faster
+    /// than light is seen in several places at once.
+    pub fn covers(&self, r: DVec3, clock: f64) -> bool {
+        let p = self;
+        let axis = p.axis;
+        let e1 = axis
+            .cross(DVec3::Z)
+            .try_normalize()
+            .unwrap_or_else(|| axis.cross(DVec3::X).normalize());
+        let e2 = axis.cross(e1);
+        let angle = p.phase + std::f64::consts::TAU * clock / p.period;
+        let u = e1 * angle.cos() + e2 * angle.sin();
+        let q = r - axis * r.dot(axis);
+        let along = q.dot(u);
+        let across = (q - u * along).length();
+        (0.0..=p.length).contains(&along) && across <= 0.5 * p.width
+    }
 }
 
 /// The spectrum of a light, as given in the world frame.

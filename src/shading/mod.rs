@@ -40,6 +40,9 @@ use crate::spectrum::{
 use glam::DVec3;
 use std::sync::{Arc, OnceLock};
 
+/// The default albedo of an object whose scene entry and mesh give none.
+pub const DEFAULT_ALBEDO: DVec3 = DVec3::new(0.8, 0.8, 0.8);
+
 /// Frequencies of Betts' five bands (infrared, red, green, blue, ultraviolet), THz: equally
 /// spaced ≈ 130 THz apart around the eye's red, green and blue (697, 545, 434 nm), with one band
 /// each side so that shifted light can move in from outside the visible range.
@@ -487,7 +490,7 @@ impl ColourPlan {
 
 /// Per vertex: normal and albedo (the object's, or the vertex's own).
 fn vertex_points<'a>(surface: &'a SurfaceInput<'_>) -> impl Iterator<Item = (DVec3, DVec3)> + 'a {
-    let uniform = surface.albedo.unwrap_or(crate::frame::DEFAULT_ALBEDO);
+    let uniform = surface.albedo.unwrap_or(DEFAULT_ALBEDO);
     surface.normals.iter().enumerate().map(move |(v, n)| {
         let a = match (surface.bands, surface.albedo, surface.vertex_albedo) {
             (None, None, Some(c)) => c[v],
@@ -518,9 +521,7 @@ fn spectral(
                 Reflectance::Smits,
             ),
             (None, None, None) => (
-                vec![crate::spectrum::uplift_reflectance(
-                    crate::frame::DEFAULT_ALBEDO,
-                )],
+                vec![crate::spectrum::uplift_reflectance(DEFAULT_ALBEDO)],
                 Reflectance::Uniform,
             ),
         };
@@ -632,7 +633,7 @@ fn bands(surface: &SurfaceInput<'_>, lighting: &Lighting, lit: &Lit, _n: usize) 
             (Some(b), _, _) => Some(b),
             (None, Some(a), _) => Some(albedo_bands(a)),
             (None, None, Some(_)) => None,
-            (None, None, None) => Some(albedo_bands(crate::frame::DEFAULT_ALBEDO)),
+            (None, None, None) => Some(albedo_bands(DEFAULT_ALBEDO)),
         },
         ambient: lighting.ambient,
         lights: lit

@@ -436,6 +436,18 @@ impl DopplerTable {
     }
 }
 
+/// Maps a linear HDR colour to a display colour in [0, 1]: negative components become 0, then if
+/// any component exceeds 1 the colour is scaled down as a whole, which keeps its hue.
+pub fn display_color(rgb: DVec3) -> DVec3 {
+    let c = rgb.max(DVec3::ZERO);
+    let m = c.max_element();
+    if m > 1.0 {
+        c / m
+    } else {
+        c
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -466,5 +478,11 @@ mod tests {
         assert_eq!(t.eval(0.05), DVec3::ZERO);
         assert_eq!(t.eval(20.0), DVec3::ZERO);
         assert_eq!(t.eval(f64::NAN), DVec3::ZERO);
+    }
+
+    #[test]
+    fn display_color_keeps_hue() {
+        let c = display_color(DVec3::new(4.0, 2.0, -1.0));
+        assert_eq!(c, DVec3::new(1.0, 0.5, 0.0));
     }
 }

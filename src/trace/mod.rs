@@ -252,7 +252,7 @@ impl<'a> Tracer<'a> {
                     Some(shape) => Surface::Exact {
                         shape,
                         scale: spec.scale,
-                        rotation: crate::frame::euler_xyz_deg(spec.rotation_deg),
+                        rotation: spec.rotation(),
                     },
                     None => Surface::Mesh(Bvh::new(obj.rest_positions(), obj.triangles())),
                 };
@@ -343,7 +343,7 @@ impl<'a> Tracer<'a> {
         let albedo_of = |v: u32| {
             obj.albedo
                 .as_ref()
-                .map_or(crate::frame::DEFAULT_ALBEDO, |c| c[v as usize])
+                .map_or(crate::shading::DEFAULT_ALBEDO, |c| c[v as usize])
         };
         let color = match (self.shading, hit.corners) {
             (Shading::Vertex, Some((t, w))) => (0..3)
@@ -359,7 +359,7 @@ impl<'a> Tracer<'a> {
                     (Some(colors), Some((t, w))) => {
                         (0..3).map(|k| colors[t[k] as usize] * w[k]).sum()
                     }
-                    _ => crate::frame::DEFAULT_ALBEDO,
+                    _ => crate::shading::DEFAULT_ALBEDO,
                 };
                 obj.colour.observed_at(normal, albedo, doppler)
             }

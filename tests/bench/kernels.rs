@@ -23,7 +23,7 @@ fn plan(colour: bool) -> Plan {
          [[object]]\nname = \"ball\"\nmesh = \"builtin:sphere\"\nsegments = 256\nposition = [-8.0, 0.0, -20.0]\nvelocity = [0.8, 0.0, 0.0]\n"
     );
     let desc = scene::parse(&text, "bench").unwrap();
-    Plan::new(desc, vec![Builtin::Sphere.mesh(256).unwrap()])
+    Plan::try_new(desc, vec![Builtin::Sphere.mesh(256).unwrap()]).unwrap()
 }
 
 fn kernels(c: &mut Criterion) {

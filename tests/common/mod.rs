@@ -1,6 +1,7 @@
 //! Helpers shared by the test modules.
 
 use glam::DVec3;
+use relexport::frame::PlanOptions;
 use relexport::mesh::{Builtin, Mesh};
 use relexport::scene::{self, MeshSource};
 use relexport::Plan;
@@ -18,12 +19,19 @@ pub fn plan(text: &str) -> Plan {
             MeshSource::File(f) => panic!("test scenes use builtins, not {f}"),
         })
         .collect();
-    Plan::new(desc, meshes)
+    plan_meshes(desc, meshes)
+}
+
+/// Plans a parsed scene with its meshes as given (smooth normals where a mesh has none), through
+/// the validating constructor every caller uses.
+pub fn plan_meshes(desc: scene::SceneDescription, meshes: Vec<Mesh>) -> Plan {
+    Plan::try_with(desc, meshes, &PlanOptions { crease_deg: None })
+        .unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Builds a plan from scene text and explicit meshes.
 pub fn plan_with(text: &str, meshes: Vec<Mesh>) -> Plan {
-    Plan::new(
+    plan_meshes(
         scene::parse(text, "test.toml").unwrap_or_else(|e| panic!("{e}")),
         meshes,
     )
