@@ -371,3 +371,94 @@ fn bad_command_line_arguments() {
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("absent.toml"));
 }
+
+/// A scene built in code equals the same scene read from TOML (apart from the file location).
+#[test]
+fn scene_built_in_code_equals_the_same_scene_read_from_toml() {
+    use glam::DVec3;
+    use relexport::mesh::Builtin;
+    use relexport::scene::{self, LightSpec, Lighting, MeshSource, ObjectSpec, SceneDescription};
+    let text = "[time]\nend = 4.0\nframes = 5\n[observer]\nlook = [0.0, 0.0, -2.0]\n\
+                up = [0.0, 1.0, 1.0]\n[[light]]\ndirection = [0.0, 2.0, 0.0]\n\
+                [[object]]\nname = \" ball \"\nmesh = \"builtin:sphere\"\n\
+                position = [-4.0, 0.0, -10.0]\nvelocity = [0.9, 0.0, 0.0]\nalbedo = [0.2, 0.4, 0.6]\n";
+    let mut read = scene::parse(text, "s.toml").unwrap();
+    assert!(read.objects[0].location.is_some());
+    read.objects[0].location = None;
+
+    let mut ball = ObjectSpec::new(" ball ", MeshSource::builtin(Builtin::Sphere)).moving(
+        DVec3::new(-4.0, 0.0, -10.0),
+        relexport::Beta::new(DVec3::new(0.9, 0.0, 0.0)).unwrap(),
+    );
+    ball.albedo = Some(DVec3::new(0.2, 0.4, 0.6));
+    let mut built = SceneDescription::new(vec![ball]);
+    built.time = scene::TimeSpec::new(0.0, 4.0, 5);
+    built.observer.look = DVec3::new(0.0, 0.0, -2.0);
+    built.observer.up = DVec3::new(0.0, 1.0, 1.0);
+    built.lighting = Lighting::new(vec![LightSpec {
+        direction: DVec3::new(0.0, 2.0, 0.0),
+        ..LightSpec::DEFAULT
+    }]);
+    assert_eq!(built.clone().checked().unwrap(), read);
+}
+
+/// The programmatic checks and the TOML reader apply the same rules with the same messages.
+#[test]
+fn scene_built_in_code_is_refused_with_the_readers_message() {
+    use glam::DVec3;
+    use relexport::scene::{self, SceneDescription, ToleranceSpec};
+    type Edit = fn(&mut SceneDescription);
+    let cases: [(&str, Edit); 10] = [
+        ("c = 0.0\n", |s| s.c = 0.0),
+        ("[time]\nstart = 2.0\nend = 1.0\n", |s| {
+            s.time.start = 2.0;
+            s.time.end = 1.0
+        }),
+        ("[time]\nfps = -1.0\n", |s| s.time.fps = -1.0),
+        ("[observer]\nfov_deg = 200.0\n", |s| {
+            s.observer.fov_deg = 200.0
+        }),
+        ("[observer]\nup = [0.0, 0.0, -1.0]\n", |s| {
+            s.observer.up = DVec3::NEG_Z
+        }),
+        ("[observer]\nresolution = [0, 10]\n", |s| {
+            s.observer.resolution = [0, 10]
+        }),
+        ("[ambient]\nintensity = -1.0\n", |s| {
+            s.lighting.ambient = -1.0
+        }),
+        ("[colour]\nexposure = 0.0\n", |s| s.colour.exposure = 0.0),
+        ("[accuracy]\ntolerance_px = -0.5\n", |s| {
+            s.accuracy.tolerance = ToleranceSpec::Pixels(-0.5)
+        }),
+        ("[accuracy]\nmax_depth = 30\n", |s| {
+            s.accuracy.max_depth = 30
+        }),
+    ];
+    for (toml, edit) in cases {
+        let text = format!("{toml}{GOOD_OBJECT}");
+        let read = scene::parse(&text, "s.toml").unwrap_err();
+        let mut built = scene::parse(GOOD_OBJECT, "s.toml").unwrap();
+        edit(&mut built);
+        let checked = built.checked().unwrap_err();
+        assert_eq!(checked.message, read.message, "{toml}");
+        assert_eq!(checked.kind, read.kind, "{toml}");
+        assert!(
+            checked.location.is_none() && read.location.is_some(),
+            "{toml}"
+        );
+    }
+    // Object rules: scale, albedo, duplicate names.
+    let two = format!("{GOOD_OBJECT}{GOOD_OBJECT}");
+    let read = scene::parse(&two, "s.toml").unwrap_err();
+    let mut built = scene::parse(GOOD_OBJECT, "s.toml").unwrap();
+    built.objects.push(built.objects[0].clone());
+    assert_eq!(built.clone().checked().unwrap_err().message, read.message);
+    built.objects.pop();
+    built.objects[0].scale = DVec3::new(1.0, 0.0, 1.0);
+    let read = scene::parse(&format!("{GOOD_OBJECT}scale = [1.0, 0.0, 1.0]\n"), "s.toml");
+    assert_eq!(
+        built.checked().unwrap_err().message,
+        read.unwrap_err().message
+    );
+}

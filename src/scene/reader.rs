@@ -1,0 +1,766 @@
+//! The TOML reader: scene text → [`SceneDescription`], every error located in the file.
+//!
+//! Serde reads the text into `Raw*` mirrors that keep each value's span; each value then goes
+//! through its rule in [`super::rules`] (the same rules the programmatic constructors apply), and
+//! a broken rule becomes a [`SceneError`] with the [`FileLoc`] of the value at fault.
+
+use super::rules::{self, Checked};
+use super::*;
+use crate::kinematics::{Beta, Motion};
+use crate::mesh::Builtin;
+use glam::DVec3;
+use serde::Deserialize;
+use toml::Spanned;
+
+// Raw (as written) structures.
+
+type F = Spanned<f64>;
+type V3 = Spanned<[f64; 3]>;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScene {
+    name: Option<String>,
+    c: Option<F>,
+    time: Option<RawTime>,
+    observer: Option<RawObserver>,
+    effects: Option<Effects>,
+    #[serde(rename = "light", default)]
+    lights: Vec<Spanned<RawLight>>,
+    ambient: Option<RawAmbient>,
+    colour: Option<RawColour>,
+    accuracy: Option<RawAccuracy>,
+    #[serde(rename = "object", default)]
+    objects: Vec<Spanned<RawObject>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBlackbody {
+    blackbody_k: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum RawSpectrum {
+    Named(String),
+    Blackbody(RawBlackbody),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLight {
+    direction: V3,
+    spectrum: Option<Spanned<RawSpectrum>>,
+    intensity: Option<F>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAmbient {
+    intensity: F,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawColour {
+    model: Option<Spanned<String>>,
+    exposure: Option<F>,
+    shift_compress: Option<F>,
+    white_balance: Option<Spanned<String>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAccuracy {
+    subdivide: Option<bool>,
+    tolerance_px: Option<F>,
+    tolerance_arcmin: Option<F>,
+    max_depth: Option<Spanned<i64>>,
+    max_triangles: Option<Spanned<i64>>,
+    doppler_tolerance: Option<F>,
+    topology: Option<Spanned<String>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawEmission {
+    blackbody_k: f64,
+    radiance: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTime {
+    start: Option<F>,
+    end: Option<F>,
+    frames: Option<Spanned<i64>>,
+    fps: Option<F>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawObserver {
+    position: Option<V3>,
+    velocity: Option<V3>,
+    look: Option<V3>,
+    up: Option<V3>,
+    fov_deg: Option<F>,
+    resolution: Option<Spanned<[i64; 2]>>,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum RawScale {
+    Uniform(f64),
+    PerAxis([f64; 3]),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawObject {
+    name: Spanned<String>,
+    mesh: Spanned<String>,
+    segments: Option<Spanned<i64>>,
+    scale: Option<Spanned<RawScale>>,
+    rotation_deg: Option<V3>,
+    position: Option<V3>,
+    velocity: Option<V3>,
+    albedo: Option<V3>,
+    bands: Option<Spanned<[f64; 5]>>,
+    emission: Option<Spanned<RawEmission>>,
+    motion: Option<Spanned<RawMotion>>,
+    pattern: Option<Vec<Spanned<RawPattern>>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMotion {
+    kind: Spanned<String>,
+    acceleration: Option<V3>,
+    start_velocity: Option<V3>,
+    keys: Option<Spanned<Vec<[f64; 4]>>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPattern {
+    kind: Option<Spanned<String>>,
+    length: F,
+    width: F,
+    period: F,
+    phase_deg: Option<F>,
+    axis: Option<V3>,
+    emission: Spanned<RawEmission>,
+}
+
+struct Ctx<'a> {
+    text: &'a str,
+    file: &'a str,
+}
+
+impl Ctx<'_> {
+    fn loc(&self, offset: usize) -> FileLoc {
+        let offset = offset.min(self.text.len());
+        let before = &self.text[..offset];
+        let line = before.matches('\n').count() + 1;
+        let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+        FileLoc {
+            file: self.file.to_string(),
+            line,
+            column: before[line_start..].chars().count() + 1,
+        }
+    }
+
+    fn err<T>(
+        &self,
+        kind: SceneErrorKind,
+        offset: usize,
+        message: String,
+    ) -> Result<T, SceneError> {
+        Err(SceneError {
+            kind,
+            location: Some(self.loc(offset)),
+            message,
+        })
+    }
+
+    /// A rule's verdict on the value at `offset`.
+    fn at<T>(&self, offset: usize, checked: Checked<T>) -> Result<T, SceneError> {
+        checked.or_else(|r| self.err(r.kind, offset, r.message))
+    }
+
+    fn finite(&self, v: &F, what: &str) -> Result<f64, SceneError> {
+        self.at(v.span().start, rules::finite(*v.get_ref(), what))
+    }
+
+    fn positive(&self, v: &F, what: &str) -> Result<f64, SceneError> {
+        self.at(v.span().start, rules::positive(*v.get_ref(), what))
+    }
+
+    fn non_negative(&self, v: &F, what: &str) -> Result<f64, SceneError> {
+        self.at(v.span().start, rules::non_negative(*v.get_ref(), what))
+    }
+
+    fn vec3(&self, v: &V3, what: &str) -> Result<DVec3, SceneError> {
+        self.at(
+            v.span().start,
+            rules::vec3(DVec3::from_array(*v.get_ref()), what),
+        )
+    }
+
+    fn opt_vec3(&self, v: &Option<V3>, what: &str, default: DVec3) -> Result<DVec3, SceneError> {
+        v.as_ref().map_or(Ok(default), |v| self.vec3(v, what))
+    }
+
+    fn beta(&self, v: &Option<V3>, owner: &str) -> Result<Beta, SceneError> {
+        let Some(v) = v else { return Ok(Beta::ZERO) };
+        self.at(
+            v.span().start,
+            rules::beta(DVec3::from_array(*v.get_ref()), owner),
+        )
+    }
+}
+
+/// Parses and validates scene text. `file` is the name used in error locations.
+///
+/// # Errors
+/// The first problem found, with its location.
+pub fn parse(text: &str, file: &str) -> Result<SceneDescription, SceneError> {
+    let ctx = Ctx { text, file };
+    let raw: RawScene = toml::from_str(text).map_err(|e| SceneError {
+        kind: SceneErrorKind::Syntax,
+        location: e.span().map(|s| ctx.loc(s.start)),
+        message: e.message().trim_end().to_string(),
+    })?;
+
+    let c = match &raw.c {
+        Some(c) => ctx.at(c.span().start, rules::speed_of_light(*c.get_ref()))?,
+        None => SceneDescription::DEFAULT_C,
+    };
+
+    let time = parse_time(&ctx, raw.time.as_ref())?;
+    let observer = parse_observer(&ctx, raw.observer.as_ref())?;
+
+    let mut objects: Vec<ObjectSpec> = Vec::with_capacity(raw.objects.len());
+    for o in &raw.objects {
+        let spec = parse_object(&ctx, o, c)?;
+        ctx.at(
+            o.get_ref().name.span().start,
+            rules::unique_name(objects.iter().map(|p| p.name.as_str()), &spec.name),
+        )?;
+        objects.push(spec);
+    }
+    if objects.is_empty() {
+        return Err(SceneError::no_objects(file));
+    }
+
+    let lighting = parse_lighting(&ctx, &raw.lights, raw.ambient.as_ref())?;
+    let colour = parse_colour(&ctx, raw.colour.as_ref())?;
+    let accuracy = parse_accuracy(&ctx, raw.accuracy.as_ref())?;
+
+    Ok(SceneDescription {
+        name: raw
+            .name
+            .unwrap_or_else(|| SceneDescription::DEFAULT_NAME.to_string()),
+        c,
+        time,
+        observer,
+        effects: raw.effects.unwrap_or_default(),
+        lighting,
+        colour,
+        accuracy,
+        objects,
+    })
+}
+
+fn parse_accuracy(ctx: &Ctx<'_>, raw: Option<&RawAccuracy>) -> Result<AccuracySpec, SceneError> {
+    let mut a = AccuracySpec::DEFAULT;
+    let Some(r) = raw else {
+        return Ok(a);
+    };
+    if let Some(s) = r.subdivide {
+        a.subdivide = s;
+    }
+    match (&r.tolerance_px, &r.tolerance_arcmin) {
+        (Some(_), Some(am)) => {
+            return ctx.err(
+                SceneErrorKind::OutOfRange,
+                am.span().start,
+                "accuracy: give tolerance_px or tolerance_arcmin, not both".to_string(),
+            )
+        }
+        (Some(px), None) => {
+            a.tolerance = ToleranceSpec::Pixels(ctx.positive(px, "accuracy.tolerance_px")?)
+        }
+        (None, Some(am)) => {
+            a.tolerance = ToleranceSpec::Arcmin(ctx.positive(am, "accuracy.tolerance_arcmin")?)
+        }
+        (None, None) => {}
+    }
+    if let Some(d) = &r.doppler_tolerance {
+        a.doppler_tolerance = ctx.at(d.span().start, rules::doppler_tolerance(*d.get_ref()))?;
+    }
+    if let Some(d) = &r.max_depth {
+        a.max_depth = ctx.at(d.span().start, rules::max_depth(*d.get_ref()))?;
+    }
+    if let Some(m) = &r.max_triangles {
+        a.max_triangles = ctx.at(m.span().start, rules::max_triangles(*m.get_ref()))?;
+    }
+    if let Some(t) = &r.topology {
+        a.topology = match t.get_ref().as_str() {
+            "adaptive" => Topology::Adaptive,
+            "fixed" => Topology::Fixed,
+            other => {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    t.span().start,
+                    format!("accuracy.topology must be \"adaptive\" or \"fixed\", got \"{other}\""),
+                )
+            }
+        };
+    }
+    Ok(a)
+}
+
+fn parse_lighting(
+    ctx: &Ctx<'_>,
+    raw: &[Spanned<RawLight>],
+    ambient: Option<&RawAmbient>,
+) -> Result<Lighting, SceneError> {
+    let mut lights = Vec::with_capacity(raw.len());
+    for (i, l) in raw.iter().enumerate() {
+        let l = l.get_ref();
+        let what = LightSpec::label(i);
+        let direction = ctx.at(
+            l.direction.span().start,
+            rules::light_direction(DVec3::from_array(*l.direction.get_ref()), &what),
+        )?;
+        let spectrum = match &l.spectrum {
+            None => LightSpec::DEFAULT.spectrum,
+            Some(sp) => match sp.get_ref() {
+                RawSpectrum::Named(n) if n == "rayleigh-jeans" => LightSpectrum::RayleighJeans,
+                RawSpectrum::Named(n) if n == "flat" => LightSpectrum::Flat,
+                RawSpectrum::Named(n) => {
+                    return ctx.err(
+                        SceneErrorKind::OutOfRange,
+                        sp.span().start,
+                        format!(
+                            "{what}: unknown spectrum \"{n}\" (use \"rayleigh-jeans\", \"flat\" or \
+                             {{ blackbody_k = 5800 }})"
+                        ),
+                    )
+                }
+                RawSpectrum::Blackbody(b) => LightSpectrum::Blackbody {
+                    temperature_k: ctx.at(
+                        sp.span().start,
+                        rules::temperature(b.blackbody_k, &format!("{what}: blackbody_k")),
+                    )?,
+                },
+            },
+        };
+        let intensity = match &l.intensity {
+            Some(v) => ctx.non_negative(v, &format!("{what}: intensity"))?,
+            None => LightSpec::DEFAULT.intensity,
+        };
+        lights.push(LightSpec {
+            direction,
+            spectrum,
+            intensity,
+        });
+    }
+    let ambient = match ambient {
+        Some(a) => ctx.non_negative(&a.intensity, "ambient.intensity")?,
+        None => Lighting::default_ambient(&lights),
+    };
+    Ok(Lighting { lights, ambient })
+}
+
+fn parse_colour(ctx: &Ctx<'_>, raw: Option<&RawColour>) -> Result<ColourSpec, SceneError> {
+    let d = ColourSpec::DEFAULT;
+    let Some(r) = raw else {
+        return Ok(d);
+    };
+    let model = match &r.model {
+        None => d.model,
+        Some(m) => match m.get_ref().as_str() {
+            "spectral" => ColourModel::Spectral,
+            "bands" => ColourModel::Bands,
+            other => {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    m.span().start,
+                    format!("colour.model must be \"spectral\" or \"bands\", got \"{other}\""),
+                )
+            }
+        },
+    };
+    Ok(ColourSpec {
+        model,
+        exposure: r
+            .exposure
+            .as_ref()
+            .map_or(Ok(d.exposure), |v| ctx.positive(v, "colour.exposure"))?,
+        shift_compress: r
+            .shift_compress
+            .as_ref()
+            .map_or(Ok(d.shift_compress), |v| {
+                ctx.positive(v, "colour.shift_compress")
+            })?,
+        white_balance: match &r.white_balance {
+            None => d.white_balance,
+            Some(w) => match w.get_ref().as_str() {
+                "none" => false,
+                "lights" => true,
+                other => {
+                    return ctx.err(
+                        SceneErrorKind::OutOfRange,
+                        w.span().start,
+                        format!(
+                            "colour.white_balance must be \"none\" or \"lights\", got \"{other}\""
+                        ),
+                    )
+                }
+            },
+        },
+    })
+}
+
+fn parse_time(ctx: &Ctx<'_>, t: Option<&RawTime>) -> Result<TimeSpec, SceneError> {
+    let d = TimeSpec::DEFAULT;
+    let Some(t) = t else {
+        return Ok(d);
+    };
+    let start = t
+        .start
+        .as_ref()
+        .map_or(Ok(d.start), |v| ctx.finite(v, "time.start"))?;
+    let end = t
+        .end
+        .as_ref()
+        .map_or(Ok(start), |v| ctx.finite(v, "time.end"))?;
+    let end_at = t.end.as_ref().map_or(0, |v| v.span().start);
+    ctx.at(end_at, rules::time_order(start, end))?;
+    let frames = match &t.frames {
+        Some(f) => ctx.at(f.span().start, rules::frames(*f.get_ref()))?,
+        None => d.frames,
+    };
+    let fps = match &t.fps {
+        Some(f) => ctx.positive(f, "time.fps")?,
+        None => d.fps,
+    };
+    Ok(TimeSpec {
+        start,
+        end,
+        frames,
+        fps,
+    })
+}
+
+fn parse_observer(ctx: &Ctx<'_>, o: Option<&RawObserver>) -> Result<ObserverSpec, SceneError> {
+    let d = ObserverSpec::DEFAULT;
+    let Some(o) = o else { return Ok(d) };
+    let position = ctx.opt_vec3(&o.position, "observer.position", d.position)?;
+    let beta = ctx.beta(&o.velocity, "observer")?;
+    let look = ctx.opt_vec3(&o.look, "observer.look", d.look)?;
+    let up = ctx.opt_vec3(&o.up, "observer.up", d.up)?;
+    let look_at = o.look.as_ref().map_or(0, |v| v.span().start);
+    let look = ctx.at(look_at, rules::look(look))?;
+    let up_at = o.up.as_ref().map_or(look_at, |v| v.span().start);
+    let up = ctx.at(up_at, rules::up(up, look))?;
+    let fov_deg = match &o.fov_deg {
+        Some(f) => ctx.at(f.span().start, rules::fov_deg(*f.get_ref()))?,
+        None => d.fov_deg,
+    };
+    let resolution = match &o.resolution {
+        Some(r) => ctx.at(r.span().start, rules::resolution(*r.get_ref()))?,
+        None => d.resolution,
+    };
+    Ok(ObserverSpec {
+        position,
+        beta,
+        look,
+        up,
+        fov_deg,
+        resolution,
+    })
+}
+
+fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>, c: f64) -> Result<ObjectSpec, SceneError> {
+    let location = ctx.loc(o.span().start);
+    let o = o.get_ref();
+    let name = ctx.at(o.name.span().start, rules::object_name(o.name.get_ref()))?;
+    let owner = ObjectSpec::label(&name);
+    let mesh_text = o.mesh.get_ref().trim();
+    let mesh = if let Some(b) = mesh_text.strip_prefix("builtin:") {
+        let Some(shape) = Builtin::from_name(b) else {
+            let names: Vec<&str> = Builtin::ALL.iter().map(|(n, _)| *n).collect();
+            return ctx.err(
+                SceneErrorKind::BadMesh,
+                o.mesh.span().start,
+                format!(
+                    "{owner}: unknown builtin mesh \"{mesh_text}\" (builtins: {})",
+                    names.join(", ")
+                ),
+            );
+        };
+        let segments = match &o.segments {
+            Some(s) => ctx.at(s.span().start, rules::segments(shape, *s.get_ref(), &owner))?,
+            None => shape.default_segments(),
+        };
+        MeshSource::Builtin { shape, segments }
+    } else {
+        ctx.at(o.mesh.span().start, rules::mesh_file(mesh_text, &owner))?;
+        if let Some(s) = &o.segments {
+            return ctx.err(
+                SceneErrorKind::BadMesh,
+                s.span().start,
+                format!("{owner}: segments applies only to builtin meshes"),
+            );
+        }
+        MeshSource::File(mesh_text.to_string())
+    };
+    let d = ObjectSpec::new(name.clone(), mesh.clone());
+    let scale = match &o.scale {
+        Some(s) => {
+            let v = match s.get_ref() {
+                RawScale::Uniform(x) => DVec3::splat(*x),
+                RawScale::PerAxis(a) => DVec3::from_array(*a),
+            };
+            ctx.at(s.span().start, rules::scale(v, &owner))?
+        }
+        None => d.scale,
+    };
+    let rotation_deg = ctx.opt_vec3(
+        &o.rotation_deg,
+        &format!("{owner}: rotation_deg"),
+        d.rotation_deg,
+    )?;
+    let position = ctx.opt_vec3(&o.position, &format!("{owner}: position"), d.position)?;
+    let beta = ctx.beta(&o.velocity, &owner)?;
+    let albedo = match &o.albedo {
+        Some(a) => Some(ctx.at(
+            a.span().start,
+            rules::albedo(DVec3::from_array(*a.get_ref()), &owner),
+        )?),
+        None => None,
+    };
+    let bands = match &o.bands {
+        Some(b) => Some(ctx.at(
+            b.span().start,
+            rules::bands(*b.get_ref(), &owner, albedo.is_some()),
+        )?),
+        None => None,
+    };
+    let emission = match &o.emission {
+        Some(e) => Some(ctx.at(
+            e.span().start,
+            raw_emission(e.get_ref(), &format!("{owner}: emission")),
+        )?),
+        None => None,
+    };
+    let (motion, position, beta) = parse_motion(ctx, o, &owner, position, beta, c)?;
+    let mut patterns = Vec::new();
+    for p in o.pattern.iter().flatten() {
+        patterns.push(parse_pattern(ctx, p, &owner)?);
+    }
+    Ok(ObjectSpec {
+        name,
+        mesh,
+        scale,
+        rotation_deg,
+        position,
+        beta,
+        albedo,
+        bands,
+        emission,
+        motion,
+        patterns,
+        location: Some(location),
+    })
+}
+
+fn raw_emission(e: &RawEmission, what: &str) -> Checked<EmissionSpec> {
+    rules::emission(
+        e.blackbody_k,
+        e.radiance.unwrap_or(EmissionSpec::DEFAULT_RADIANCE),
+        what,
+    )
+}
+
+/// `[object.motion]`: the motion, and the reference point's position and velocity at world
+/// time 0. `c` converts scene time to internal units.
+fn parse_motion(
+    ctx: &Ctx<'_>,
+    o: &RawObject,
+    owner: &str,
+    position: DVec3,
+    beta: Beta,
+    c: f64,
+) -> Result<(Motion, DVec3, Beta), SceneError> {
+    let inertial = |position, beta| {
+        Motion::Inertial(crate::kinematics::Inertial {
+            origin: position,
+            beta,
+        })
+    };
+    let Some(m) = &o.motion else {
+        return Ok((inertial(position, beta), position, beta));
+    };
+    let at = m.span().start;
+    let m = m.get_ref();
+    let kind = m.kind.get_ref().trim();
+    let conflict = |what: &str, field: &str| {
+        ctx.err::<(Motion, DVec3, Beta)>(
+            SceneErrorKind::OutOfRange,
+            at,
+            format!("{owner}: {field} does not apply to motion kind \"{what}\""),
+        )
+    };
+    match kind {
+        "inertial" => {
+            if m.acceleration.is_some() || m.start_velocity.is_some() || m.keys.is_some() {
+                return conflict(kind, "acceleration, start_velocity or keys");
+            }
+            Ok((inertial(position, beta), position, beta))
+        }
+        "accelerated" => {
+            if m.keys.is_some() {
+                return conflict(kind, "keys");
+            }
+            if o.velocity.is_some() {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    at,
+                    format!(
+                        "{owner}: an accelerated object takes motion.start_velocity, not velocity"
+                    ),
+                );
+            }
+            let Some(a) = &m.acceleration else {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    at,
+                    format!(
+                        "{owner}: motion kind \"accelerated\" needs acceleration = [ax, ay, az]"
+                    ),
+                );
+            };
+            let acc = ctx.vec3(a, &format!("{owner}: motion.acceleration"))?;
+            let start = ctx.beta(
+                &m.start_velocity,
+                &format!("{owner}: motion.start_velocity"),
+            )?;
+            // Proper acceleration in c per scene time unit: per internal time unit, divide by c.
+            match crate::kinematics::Hyperbolic::new(position, acc / c, start) {
+                Ok(h) => Ok((Motion::Accelerated(h), position, start)),
+                Err(e) => ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    a.span().start,
+                    format!("{owner}: motion: {e}"),
+                ),
+            }
+        }
+        "keyframes" => {
+            if m.acceleration.is_some() || m.start_velocity.is_some() {
+                return conflict(kind, "acceleration or start_velocity");
+            }
+            if o.velocity.is_some() || o.position.is_some() {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    at,
+                    format!("{owner}: a keyframed object takes its positions from motion.keys, not position or velocity"),
+                );
+            }
+            let Some(keys) = &m.keys else {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    at,
+                    format!("{owner}: motion kind \"keyframes\" needs keys = [[t, x, y, z], ...]"),
+                );
+            };
+            let kat = keys.span().start;
+            let mut list = Vec::new();
+            for k in keys.get_ref() {
+                if k.iter().any(|x| !x.is_finite()) {
+                    return ctx.err(
+                        SceneErrorKind::NonFinite,
+                        kat,
+                        format!("{owner}: motion.keys must be finite, got {k:?}"),
+                    );
+                }
+                list.push((k[0] * c, DVec3::new(k[1], k[2], k[3])));
+            }
+            let path = crate::kinematics::Keyframed::new(&list).or_else(|e| {
+                let e = match e {
+                    crate::kinematics::MotionError::Superluminal { time, speed } => format!(
+                        "the path reaches speed {speed:.6} c (not below c) at t = {:.6}",
+                        time / c
+                    ),
+                    crate::kinematics::MotionError::BadKeys(t) => format!(
+                        "keys need at least two entries with strictly increasing times (at t = {})",
+                        t / c
+                    ),
+                    other => other.to_string(),
+                };
+                ctx.err(
+                    SceneErrorKind::NotSubluminal,
+                    kat,
+                    format!("{owner}: motion.keys: {e}"),
+                )
+            })?;
+            let start = Beta::new(path.velocity(0.0)).unwrap_or(Beta::ZERO);
+            Ok((Motion::Keyframes(path.clone()), path.position(0.0), start))
+        }
+        other => ctx.err(
+            SceneErrorKind::OutOfRange,
+            m.kind.span().start,
+            format!(
+                "{owner}: motion kind \"{other}\" is not one of inertial, accelerated, keyframes"
+            ),
+        ),
+    }
+}
+
+fn parse_pattern(
+    ctx: &Ctx<'_>,
+    p: &Spanned<RawPattern>,
+    owner: &str,
+) -> Result<PatternSpec, SceneError> {
+    let at = p.span().start;
+    let p = p.get_ref();
+    if let Some(k) = &p.kind {
+        if k.get_ref().trim() != "hand" {
+            return ctx.err(
+                SceneErrorKind::OutOfRange,
+                k.span().start,
+                format!("{owner}: pattern kind \"{}\" is not \"hand\"", k.get_ref()),
+            );
+        }
+    }
+    let length = ctx.positive(&p.length, &format!("{owner}: pattern.length"))?;
+    let width = ctx.positive(&p.width, &format!("{owner}: pattern.width"))?;
+    let period = ctx.at(
+        p.period.span().start,
+        rules::pattern_period(*p.period.get_ref(), owner),
+    )?;
+    let phase_deg = p.phase_deg.as_ref().map_or(0.0, |x| *x.get_ref());
+    let phase_deg = ctx.at(at, rules::pattern_phase(phase_deg, owner))?;
+    let axis = match &p.axis {
+        Some(v) => ctx.vec3(v, &format!("{owner}: pattern.axis"))?,
+        None => PatternSpec::DEFAULT_AXIS,
+    };
+    let axis = ctx.at(at, rules::pattern_axis(axis, owner))?;
+    let emission = ctx.at(
+        p.emission.span().start,
+        raw_emission(p.emission.get_ref(), &format!("{owner}: pattern.emission")),
+    )?;
+    Ok(PatternSpec {
+        length,
+        width,
+        period,
+        phase: phase_deg.to_radians(),
+        axis,
+        emission,
+    })
+}

@@ -1,0 +1,322 @@
+//! Every range rule of a scene, each once, with the message a user sees when it is broken.
+//!
+//! The TOML reader ([`super::parse`]) applies them value by value and attaches the value's file
+//! location; the programmatic constructors ([`super::SceneDescription::checked`] and the
+//! `checked` methods of the specs) apply the same functions to values built in code. A rule
+//! returns the accepted value (normalised where the scene stores it normalised) or a [`Rule`]
+//! without a location.
+
+use super::{EmissionSpec, SceneErrorKind};
+use crate::kinematics::{Beta, BetaError};
+use crate::mesh::Builtin;
+use glam::DVec3;
+
+/// A broken rule: what kind, and the message naming the key, object and value at fault.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Rule {
+    pub kind: SceneErrorKind,
+    pub message: String,
+}
+
+pub(crate) type Checked<T> = Result<T, Rule>;
+
+fn broken<T>(kind: SceneErrorKind, message: String) -> Checked<T> {
+    Err(Rule { kind, message })
+}
+
+fn out_of_range<T>(message: String) -> Checked<T> {
+    broken(SceneErrorKind::OutOfRange, message)
+}
+
+/// Largest number of frames of a scene.
+pub(crate) const MAX_FRAMES: i64 = 10_000_000;
+/// Largest image side, pixels.
+pub(crate) const MAX_RESOLUTION: i64 = 65_536;
+/// Blackbody temperatures a scene may give, kelvin.
+pub(crate) const TEMPERATURE_K: std::ops::RangeInclusive<f64> = 1.0..=1e6;
+
+pub(crate) fn finite(x: f64, what: &str) -> Checked<f64> {
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        broken(
+            SceneErrorKind::NonFinite,
+            format!("{what} must be a finite number, got {x}"),
+        )
+    }
+}
+
+pub(crate) fn vec3(v: DVec3, what: &str) -> Checked<DVec3> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        broken(
+            SceneErrorKind::NonFinite,
+            format!("{what} must be finite, got {:?}", v.to_array()),
+        )
+    }
+}
+
+pub(crate) fn positive(x: f64, what: &str) -> Checked<f64> {
+    let x = finite(x, what)?;
+    if x > 0.0 {
+        Ok(x)
+    } else {
+        out_of_range(format!("{what} must be positive, got {x}"))
+    }
+}
+
+pub(crate) fn non_negative(x: f64, what: &str) -> Checked<f64> {
+    let x = finite(x, what)?;
+    if x < 0.0 {
+        return out_of_range(format!("{what} must not be negative, got {x}"));
+    }
+    Ok(x)
+}
+
+pub(crate) fn temperature(t: f64, what: &str) -> Checked<f64> {
+    if t.is_finite() && TEMPERATURE_K.contains(&t) {
+        Ok(t)
+    } else {
+        out_of_range(format!(
+            "{what} must be a temperature between 1 and 1e6 K, got {t}"
+        ))
+    }
+}
+
+/// A velocity of `owner` ("observer", "object \"a\"", …), as a fraction of c.
+pub(crate) fn beta(v: DVec3, owner: &str) -> Checked<Beta> {
+    let b = vec3(v, &format!("{owner}: velocity"))?;
+    Beta::new(b).or_else(|e| match e {
+        BetaError::NotSubluminal { speed } => broken(
+            SceneErrorKind::NotSubluminal,
+            format!(
+                "{owner}: velocity {:?} has speed |β| = {speed}, which is not below the speed \
+                 of light (velocities are fractions of c and need |β| < 1)",
+                b.to_array()
+            ),
+        ),
+        BetaError::NotFinite(a) => broken(
+            SceneErrorKind::NonFinite,
+            format!("{owner}: velocity must be finite, got {a:?}"),
+        ),
+    })
+}
+
+pub(crate) fn speed_of_light(c: f64) -> Checked<f64> {
+    positive(c, "c (the speed of light)")
+}
+
+pub(crate) fn time_order(start: f64, end: f64) -> Checked<()> {
+    if end < start {
+        return out_of_range(format!("time.end = {end} is before time.start = {start}"));
+    }
+    Ok(())
+}
+
+pub(crate) fn frames(n: i64) -> Checked<u32> {
+    if !(1..=MAX_FRAMES).contains(&n) {
+        return out_of_range(format!(
+            "time.frames must be between 1 and {MAX_FRAMES}, got {n}"
+        ));
+    }
+    Ok(n as u32)
+}
+
+/// The viewing direction, normalised.
+pub(crate) fn look(look: DVec3) -> Checked<DVec3> {
+    if look.length() == 0.0 {
+        return out_of_range("observer.look must be a non-zero vector".to_string());
+    }
+    Ok(look.normalize())
+}
+
+/// The up direction made orthogonal to the (unit) viewing direction, normalised.
+pub(crate) fn up(up: DVec3, look: DVec3) -> Checked<DVec3> {
+    let up_ortho = up - look * up.dot(look);
+    if up.length() == 0.0 || up_ortho.length() <= 1e-9 * up.length() {
+        return out_of_range(format!(
+            "observer.up {:?} must be non-zero and not parallel to observer.look {:?}",
+            up.to_array(),
+            look.to_array()
+        ));
+    }
+    Ok(up_ortho.normalize())
+}
+
+pub(crate) fn fov_deg(v: f64) -> Checked<f64> {
+    let v = finite(v, "observer.fov_deg")?;
+    if !(v > 0.0 && v < 180.0) {
+        return out_of_range(format!(
+            "observer.fov_deg must be in (0, 180) degrees, got {v}"
+        ));
+    }
+    Ok(v)
+}
+
+pub(crate) fn resolution([w, h]: [i64; 2]) -> Checked<[u32; 2]> {
+    if !(1..=MAX_RESOLUTION).contains(&w) || !(1..=MAX_RESOLUTION).contains(&h) {
+        return out_of_range(format!(
+            "observer.resolution must be two sizes in 1..={MAX_RESOLUTION} pixels, got [{w}, {h}]"
+        ));
+    }
+    Ok([w as u32, h as u32])
+}
+
+/// An object's name, trimmed.
+pub(crate) fn object_name(name: &str) -> Checked<String> {
+    let name = name.trim();
+    if name.is_empty() {
+        return out_of_range("object name must not be empty".to_string());
+    }
+    Ok(name.to_string())
+}
+
+pub(crate) fn unique_name<'a>(
+    mut earlier: impl Iterator<Item = &'a str>,
+    name: &str,
+) -> Checked<()> {
+    if earlier.any(|p| p == name) {
+        return broken(
+            SceneErrorKind::DuplicateName,
+            format!(
+                "duplicate object name \"{name}\" (object names must be unique: they become glTF \
+                 node names)"
+            ),
+        );
+    }
+    Ok(())
+}
+
+pub(crate) fn segments(shape: Builtin, n: i64, owner: &str) -> Checked<u32> {
+    let n = u32::try_from(n).unwrap_or(0);
+    if let Err(e) = shape.mesh_check(n) {
+        return out_of_range(format!("{owner}: {e}"));
+    }
+    Ok(n)
+}
+
+pub(crate) fn mesh_file(path: &str, owner: &str) -> Checked<()> {
+    let lower = path.to_ascii_lowercase();
+    if !(lower.ends_with(".obj") || lower.ends_with(".gltf") || lower.ends_with(".glb")) {
+        return broken(
+            SceneErrorKind::BadMesh,
+            format!(
+                "{owner}: mesh \"{path}\" is neither builtin:<shape> nor an .obj, .gltf or .glb \
+                 file"
+            ),
+        );
+    }
+    Ok(())
+}
+
+pub(crate) fn scale(v: DVec3, owner: &str) -> Checked<DVec3> {
+    if !v.is_finite() || v.x == 0.0 || v.y == 0.0 || v.z == 0.0 {
+        return out_of_range(format!(
+            "{owner}: scale must be finite and non-zero, got {:?}",
+            v.to_array()
+        ));
+    }
+    Ok(v)
+}
+
+pub(crate) fn albedo(v: DVec3, owner: &str) -> Checked<DVec3> {
+    let v = vec3(v, &format!("{owner}: albedo"))?;
+    if v.min_element() < 0.0 {
+        return out_of_range(format!(
+            "{owner}: albedo must not be negative, got {:?}",
+            v.to_array()
+        ));
+    }
+    Ok(v)
+}
+
+pub(crate) fn bands(v: [f64; 5], owner: &str, with_albedo: bool) -> Checked<[f64; 5]> {
+    if v.iter().any(|x| !x.is_finite() || *x < 0.0) {
+        return out_of_range(format!(
+            "{owner}: bands must be five finite, non-negative values, got {v:?}"
+        ));
+    }
+    if with_albedo {
+        return out_of_range(format!("{owner}: give either albedo or bands, not both"));
+    }
+    Ok(v)
+}
+
+/// A blackbody emission; `what` names it ("object \"a\": emission").
+pub(crate) fn emission(temperature_k: f64, radiance: f64, what: &str) -> Checked<EmissionSpec> {
+    let temperature_k = temperature(temperature_k, &format!("{what}.blackbody_k"))?;
+    if !(radiance.is_finite() && radiance >= 0.0) {
+        return out_of_range(format!(
+            "{what}.radiance must be finite and non-negative, got {radiance}"
+        ));
+    }
+    Ok(EmissionSpec {
+        temperature_k,
+        radiance,
+    })
+}
+
+pub(crate) fn pattern_period(period: f64, owner: &str) -> Checked<f64> {
+    if !(period.is_finite() && period != 0.0) {
+        return out_of_range(format!(
+            "{owner}: pattern.period must be finite and non-zero, got {period}"
+        ));
+    }
+    Ok(period)
+}
+
+pub(crate) fn pattern_phase(phase_deg: f64, owner: &str) -> Checked<f64> {
+    if !phase_deg.is_finite() {
+        return broken(
+            SceneErrorKind::NonFinite,
+            format!("{owner}: pattern.phase_deg must be finite"),
+        );
+    }
+    Ok(phase_deg)
+}
+
+/// A pattern's rotation axis, normalised.
+pub(crate) fn pattern_axis(axis: DVec3, owner: &str) -> Checked<DVec3> {
+    let axis = vec3(axis, &format!("{owner}: pattern.axis"))?;
+    match axis.try_normalize() {
+        Some(a) => Ok(a),
+        None => out_of_range(format!("{owner}: pattern.axis must not be zero")),
+    }
+}
+
+/// The direction towards a light, normalised; `what` is "light N".
+pub(crate) fn light_direction(d: DVec3, what: &str) -> Checked<DVec3> {
+    let d = vec3(d, &format!("{what}: direction"))?;
+    if d.length() == 0.0 {
+        return out_of_range(format!(
+            "{what}: direction must be a non-zero vector (towards the light)"
+        ));
+    }
+    Ok(d.normalize())
+}
+
+pub(crate) fn doppler_tolerance(v: f64) -> Checked<f64> {
+    if !(v.is_finite() && (0.0..=10.0).contains(&v)) {
+        return out_of_range(format!(
+            "accuracy.doppler_tolerance must be in 0..=10 (0: off), got {v}"
+        ));
+    }
+    Ok(v)
+}
+
+pub(crate) fn max_depth(v: i64) -> Checked<u32> {
+    if !(0..=24).contains(&v) {
+        return out_of_range(format!("accuracy.max_depth must be in 0..=24, got {v}"));
+    }
+    Ok(v as u32)
+}
+
+pub(crate) fn max_triangles(v: i64) -> Checked<usize> {
+    if !(1..=1_000_000_000).contains(&v) {
+        return out_of_range(format!(
+            "accuracy.max_triangles must be in 1..=1000000000, got {v}"
+        ));
+    }
+    Ok(v as usize)
+}
