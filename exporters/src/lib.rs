@@ -15,5 +15,6 @@ pub mod mesh_import;
 pub mod plot;
 pub mod pov_writer;
 pub mod preview;
+pub mod trace;
 
 pub use error::ExportError;

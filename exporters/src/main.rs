@@ -4,7 +4,8 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use relexport_exporters::export::{export, load_scene, parse_frame_range, LoadedScene};
-use relexport_exporters::preview::{save, PreviewOptions};
+use relexport_exporters::preview::{write_previews, PreviewJob, PreviewOptions};
+use relexport_exporters::trace::{write_traces, TraceJob};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -200,6 +201,7 @@ fn pool(jobs: Option<usize>) -> anyhow::Result<rayon::ThreadPool> {
         .context("cannot start worker threads")
 }
 
+/// `relexport preview`: turns the arguments into a [`PreviewJob`] and reports what it wrote.
 #[allow(clippy::too_many_arguments)]
 fn preview(
     scene: PathBuf,
@@ -212,103 +214,64 @@ fn preview(
     coverage: Option<PathBuf>,
     quiet: bool,
 ) -> anyhow::Result<()> {
-    use rayon::prelude::*;
     let loaded = load_scene(&scene)?;
     warn_all(&loaded);
     let plan = &loaded.plan;
     let total = plan.scene.time.frames;
-    if !(options.exposure.is_finite() && options.exposure > 0.0) {
-        anyhow::bail!(
-            "--exposure must be a positive number, got {}",
-            options.exposure
-        );
-    }
-    if let Some(k) = frame {
-        if k >= total {
-            anyhow::bail!("--frame {k}: the scene has frames 0..{}", total - 1);
-        }
-    }
-    let rest = options.side_by_side.then(|| plan.rest_view());
-    let range = match &frames {
-        Some(f) => Some(parse_frame_range(f, total)?),
-        None => None,
+    let range = frames
+        .as_deref()
+        .map(|f| parse_frame_range(f, total))
+        .transpose()?;
+    let mut job = PreviewJob {
+        image: None,
+        folder: None,
+        gif: gif.map(|path| (range.unwrap_or((0, total - 1)), path)),
+        options,
     };
-    if let Some(path) = &gif {
-        let (a, b) = range.unwrap_or((0, total - 1));
-        let bar = progress(quiet, u64::from(b - a + 1), "frames");
-        let images: Vec<_> = (a..=b)
-            .into_par_iter()
-            .map(|k| {
-                let img = relexport_exporters::preview::render(plan, rest.as_ref(), k, &options);
-                bar.inc(1);
-                img
-            })
-            .collect();
-        bar.set_message("encoding GIF");
-        let bytes = relexport_exporters::preview::encode_gif(
-            &images,
-            options.exposure,
-            plan.scene.time.fps,
-        );
-        bar.finish_and_clear();
-        relexport_exporters::export::write_atomic(path, &bytes)?;
-        if !quiet {
-            eprintln!("wrote {} ({} frames)", path.display(), images.len());
-        }
-    }
-    let Some(output) = output else { return Ok(()) };
-    match range {
-        Some((a, b)) if gif.is_none() || frame.is_none() => {
-            if output.extension().is_some_and(|e| e == "png" || e == "exr") {
+    match (output, range) {
+        (Some(dir), Some(r)) => {
+            if dir.extension().is_some_and(|e| e == "png" || e == "exr") {
                 anyhow::bail!(
                     "-o {}: with --frames the output is a folder (frames are written as frame_NNNNN.png)",
-                    output.display()
+                    dir.display()
                 );
             }
-            std::fs::create_dir_all(&output)
-                .with_context(|| format!("cannot create {}", output.display()))?;
-            let ext = if exr { "exr" } else { "png" };
-            let bar = progress(quiet, u64::from(b - a + 1), "frames");
-            (a..=b).into_par_iter().try_for_each(|k| {
-                let img = relexport_exporters::preview::render(plan, rest.as_ref(), k, &options);
-                save(
-                    &output.join(format!("frame_{k:05}.{ext}")),
-                    &img,
-                    options.exposure,
-                )?;
-                bar.inc(1);
-                Ok::<(), relexport_exporters::ExportError>(())
-            })?;
-            bar.finish_and_clear();
-            if !quiet {
-                eprintln!("wrote {} frame(s) to {}", b - a + 1, output.display());
-            }
+            job.folder = Some((r, dir, exr));
         }
-        _ => {
-            let k = frame.unwrap_or(0);
-            let img = relexport_exporters::preview::render(plan, rest.as_ref(), k, &options);
-            let path = if exr && output.extension().is_none_or(|e| e != "exr") {
-                output.with_extension("exr")
+        (Some(path), None) => {
+            let path = if exr && path.extension().is_none_or(|e| e != "exr") {
+                path.with_extension("exr")
             } else {
-                output
+                path
             };
-            save(&path, &img, options.exposure)?;
-            if let Some(mask) = &coverage {
-                relexport_exporters::export::write_atomic(
-                    mask,
-                    &relexport_exporters::preview::encode_coverage(&img),
-                )?;
-            }
-            if !quiet {
-                eprintln!(
-                    "wrote {} (frame {k}, {}×{}, {} pixels covered)",
-                    path.display(),
-                    img.width,
-                    img.height,
-                    img.covered()
-                );
-            }
+            job.image = Some((frame.unwrap_or(0), path, coverage));
         }
+        (None, _) => {}
+    }
+    let ranges = job.gif.iter().map(|(r, _)| *r);
+    let ranges = ranges.chain(job.folder.iter().map(|(r, ..)| *r));
+    let count: u32 = ranges.map(|(a, b)| b - a + 1).sum();
+    let bar = progress(quiet || count == 0, u64::from(count), "frames");
+    let summary = write_previews(plan, &job, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    if quiet {
+        return Ok(());
+    }
+    if let Some((_, path)) = &job.gif {
+        eprintln!("wrote {} ({} frames)", path.display(), summary.gif_frames);
+    }
+    if let Some((_, dir, _)) = &job.folder {
+        eprintln!(
+            "wrote {} frame(s) to {}",
+            summary.folder_frames,
+            dir.display()
+        );
+    }
+    if let (Some((k, ..)), Some((path, [w, h], covered))) = (&job.image, &summary.image) {
+        eprintln!(
+            "wrote {} (frame {k}, {w}×{h}, {covered} pixels covered)",
+            path.display()
+        );
     }
     Ok(())
 }
@@ -361,127 +324,89 @@ struct TraceArgs {
     quiet: bool,
 }
 
+/// `relexport trace`: turns the arguments into a [`TraceJob`] and reports each frame.
 fn trace(a: TraceArgs) -> anyhow::Result<()> {
-    let size = a.size.as_deref().map(parse_size).transpose()?;
-    if !(a.exposure.is_finite() && a.exposure > 0.0) {
-        anyhow::bail!("--exposure must be a positive number, got {}", a.exposure);
-    }
-    if a.samples == 0 || a.samples > 64 {
-        anyhow::bail!(
-            "--samples {}: must be in 1..=64 (N×N samples per pixel)",
-            a.samples
-        );
-    }
-    let is_image = a
-        .output
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("png") || e.eq_ignore_ascii_case("exr"));
-    match (&a.frames, is_image) {
-        (None, false) => anyhow::bail!(
-            "-o {}: the output must be a .png or .exr file (or a folder, with --frames)",
-            a.output.display()
-        ),
-        (Some(_), true) => anyhow::bail!(
-            "-o {}: with --frames the output is a folder (frames are written as trace_NNNNN.png)",
-            a.output.display()
-        ),
-        _ => {}
-    }
+    let mut job = TraceJob {
+        frames: (a.frame, a.frame),
+        output: a.output,
+        folder: a.frames.is_some(),
+        exr: a.exr,
+        exposure: a.exposure,
+        compare: a.compare,
+        options: relexport::trace::TraceOptions {
+            samples: a.samples,
+            size: a.size.as_deref().map(parse_size).transpose()?,
+            geometry: if a.analytic {
+                relexport::trace::Geometry::Analytic
+            } else {
+                relexport::trace::Geometry::Mesh
+            },
+            shading: if a.vertex_shading {
+                relexport::trace::Shading::Vertex
+            } else {
+                relexport::trace::Shading::Smooth
+            },
+        },
+    };
+    job.check()?;
     let loaded = load_scene(&a.scene)?;
     warn_all(&loaded);
     let plan = &loaded.plan;
-    let total = plan.scene.time.frames;
-    let range = match &a.frames {
-        Some(f) => parse_frame_range(f, total)?,
-        None => {
-            if a.frame >= total {
-                anyhow::bail!("--frame {}: the scene has frames 0..{}", a.frame, total - 1);
-            }
-            (a.frame, a.frame)
-        }
-    };
-    let options = relexport::trace::TraceOptions {
-        samples: a.samples,
-        size,
-        geometry: if a.analytic {
-            relexport::trace::Geometry::Analytic
-        } else {
-            relexport::trace::Geometry::Mesh
-        },
-        shading: if a.vertex_shading {
-            relexport::trace::Shading::Vertex
-        } else {
-            relexport::trace::Shading::Smooth
-        },
-    };
-    let tracer = relexport::trace::Tracer::new(plan, &options)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", a.scene.display()))?;
-    let camera = *tracer.camera();
-    if a.frames.is_some() {
-        std::fs::create_dir_all(&a.output)
-            .with_context(|| format!("cannot create {}", a.output.display()))?;
+    if let Some(f) = &a.frames {
+        job.frames = parse_frame_range(f, plan.scene.time.frames)?;
     }
-    let count = u64::from(range.1 - range.0 + 1);
-    let bar = progress(a.quiet, count * u64::from(camera.height), "rows");
+    let count = u64::from(job.frames.1 - job.frames.0 + 1);
+    let height = job
+        .options
+        .size
+        .map_or(plan.scene.observer.resolution[1], |s| s[1]);
+    let bar = progress(a.quiet, count * u64::from(height), "rows");
     let start = std::time::Instant::now();
-    for k in range.0..=range.1 {
-        let traced = tracer.trace(k, &|| bar.inc(1));
-        let path = if a.frames.is_some() {
-            a.output.join(format!(
-                "trace_{k:05}.{}",
-                if a.exr { "exr" } else { "png" }
-            ))
-        } else {
-            a.output.clone()
-        };
-        relexport_exporters::preview::save(&path, &traced.to_image(), a.exposure)?;
-        if a.compare {
-            let raster = relexport_exporters::preview::render(
-                plan,
-                None,
-                k,
-                &PreviewOptions {
-                    size: Some([camera.width, camera.height]),
-                    ..Default::default()
-                },
-            );
-            let g = relexport::trace::agreement(&traced, &raster);
-            bar.suspend(|| {
-                println!(
-                    "mesh pipeline vs trace, frame {k}: coverage mismatch {:.3} % of {} object pixels; \
-                     relative luminance error over {} interior pixels: mean {:.3} %, 99th percentile {:.3} %",
-                    100.0 * g.coverage_mismatch,
-                    g.object_pixels,
-                    g.compared_pixels,
-                    100.0 * g.luminance_error_mean,
-                    100.0 * g.luminance_error_p99
-                )
-            });
-        }
-        if !a.quiet && a.frames.is_none() {
-            let covered = traced.coverage.iter().filter(|&&c| c >= 0.5).count();
-            bar.suspend(|| {
-                eprintln!(
-                    "wrote {} (frame {k}, {}×{}, {}×{} samples per pixel, {covered} pixels covered, {:.2} s)",
-                    path.display(),
-                    camera.width,
-                    camera.height,
-                    a.samples,
-                    a.samples,
-                    start.elapsed().as_secs_f64()
-                )
-            });
-        }
-    }
+    let mut size = [0, 0];
+    let samples = job.options.samples;
+    write_traces(
+        plan,
+        &a.scene.display().to_string(),
+        &job,
+        &|| bar.inc(1),
+        &mut |t| {
+            size = t.size;
+            if let Some(g) = &t.agreement {
+                bar.suspend(|| {
+                    println!(
+                        "mesh pipeline vs trace, frame {}: coverage mismatch {:.3} % of {} object pixels; \
+                         relative luminance error over {} interior pixels: mean {:.3} %, 99th percentile {:.3} %",
+                        t.frame,
+                        100.0 * g.coverage_mismatch,
+                        g.object_pixels,
+                        g.compared_pixels,
+                        100.0 * g.luminance_error_mean,
+                        100.0 * g.luminance_error_p99
+                    )
+                });
+            }
+            if !a.quiet && !job.folder {
+                bar.suspend(|| {
+                    eprintln!(
+                        "wrote {} (frame {}, {}×{}, {samples}×{samples} samples per pixel, {} pixels covered, {:.2} s)",
+                        t.path.display(),
+                        t.frame,
+                        t.size[0],
+                        t.size[1],
+                        t.covered,
+                        start.elapsed().as_secs_f64()
+                    )
+                });
+            }
+        },
+    )?;
     bar.finish_and_clear();
-    if !a.quiet && a.frames.is_some() {
+    if !a.quiet && job.folder {
         eprintln!(
-            "wrote {count} frame(s) to {} ({}×{}, {}×{} samples per pixel, {:.2} s)",
-            a.output.display(),
-            camera.width,
-            camera.height,
-            a.samples,
-            a.samples,
+            "wrote {count} frame(s) to {} ({}×{}, {samples}×{samples} samples per pixel, {:.2} s)",
+            job.output.display(),
+            size[0],
+            size[1],
             start.elapsed().as_secs_f64()
         );
     }
@@ -543,7 +468,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let loaded = load_scene(&scene)?;
             warn_all(&loaded);
             let mut out = std::io::stdout().lock();
-            match std::io::Write::write_all(&mut out, print_plan(&loaded).as_bytes()) {
+            match std::io::Write::write_all(
+                &mut out,
+                relexport_exporters::export::describe_plan(&loaded).as_bytes(),
+            ) {
                 Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
                 _ => Ok(()),
             }
@@ -610,7 +538,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             if timings {
                 eprint!(
                     "{}",
-                    timings_table(
+                    relexport_exporters::export::timings_table(
                         &loaded,
                         &summary,
                         pool.current_num_threads(),
@@ -637,209 +565,4 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
     }
-}
-
-/// The `export --timings` table: the stages' times (summed over frames, per frame and as a
-/// share of the frames' total) under the whole command's elapsed time.
-fn timings_table(
-    loaded: &LoadedScene,
-    summary: &relexport_exporters::export::ExportSummary,
-    threads: usize,
-    whole: std::time::Duration,
-) -> String {
-    use std::fmt::Write;
-    let t = &summary.timings;
-    let s = &t.stages;
-    let frames = summary.written.max(1) as f64;
-    let rows = [
-        ("solve", s.solve),
-        ("colour", s.colour),
-        ("subdivision decisions", s.decisions),
-        ("refinement", s.refinement),
-        ("encode", t.encode),
-        ("write", t.write),
-    ];
-    let sum: f64 = rows.iter().map(|(_, d)| d.as_secs_f64()).sum();
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "timings: whole command {:.3} s ({} frame(s), {threads} worker thread(s))",
-        whole.as_secs_f64(),
-        summary.written
-    );
-    let _ = writeln!(
-        out,
-        "  load scene and meshes   {:9.3} s",
-        loaded.load_time.as_secs_f64()
-    );
-    let _ = writeln!(
-        out,
-        "  plan                    {:9.3} s",
-        loaded.plan_time.as_secs_f64()
-    );
-    let _ = writeln!(
-        out,
-        "  per frame (worker time summed over frames; {:.3} s in all):",
-        sum
-    );
-    for (name, d) in rows {
-        let d = d.as_secs_f64();
-        let _ = writeln!(
-            out,
-            "    {name:<22}{d:9.3} s {:9.2} ms/frame {:5.1} %",
-            1e3 * d / frames,
-            if sum > 0.0 { 100.0 * d / sum } else { 0.0 }
-        );
-    }
-    out
-}
-
-fn on_off(b: bool) -> &'static str {
-    if b {
-        "on"
-    } else {
-        "off"
-    }
-}
-
-fn print_plan(loaded: &LoadedScene) -> String {
-    use std::fmt::Write;
-    let mut w = String::new();
-    let s = &loaded.plan.scene;
-    writeln!(w, "scene \"{}\" ({})", s.name, loaded.path.display()).unwrap();
-    writeln!(
-        w,
-        "  c = {}   frames = {}   observer time {} .. {}   fps = {}",
-        s.c, s.time.frames, s.time.start, s.time.end, s.time.fps
-    )
-    .unwrap();
-    let e = &s.effects;
-    writeln!(
-        w,
-        "  effects: contraction {}, light delay {}, doppler {}, searchlight {}, illumination aberration {}",
-        on_off(e.contraction),
-        on_off(e.light_delay),
-        on_off(e.doppler),
-        on_off(e.searchlight),
-        on_off(e.illumination_aberration)
-    ).unwrap();
-    let o = &s.observer;
-    writeln!(
-        w,
-        "  observer: position {:?}  β = {:?}  |β| = {}  γ = {:.6}",
-        o.position.to_array(),
-        o.beta.vector().to_array(),
-        o.beta.speed(),
-        o.beta.lorentz_factor()
-    )
-    .unwrap();
-    writeln!(
-        w,
-        "  camera: look {:?}  up {:?}  fov {}°  {}×{}",
-        o.look.to_array(),
-        o.up.to_array(),
-        o.fov_deg,
-        o.resolution[0],
-        o.resolution[1]
-    )
-    .unwrap();
-    let a = &s.accuracy;
-    if a.subdivide {
-        writeln!(
-            w,
-            "  subdivision: tolerance {}, {} topology, max_depth {}, max_triangles {} per frame",
-            match a.tolerance {
-                relexport::scene::ToleranceSpec::Pixels(px) => format!("{px} px"),
-                relexport::scene::ToleranceSpec::Arcmin(am) => format!("{am} arcmin"),
-            },
-            match a.topology {
-                relexport::scene::Topology::Adaptive => "adaptive",
-                relexport::scene::Topology::Fixed => "fixed",
-            },
-            a.max_depth,
-            a.max_triangles
-        )
-        .unwrap();
-    } else {
-        writeln!(w, "  subdivision: off").unwrap();
-    }
-    writeln!(
-        w,
-        "  colour: {} model, exposure {}, shift_compress {}, {} light(s), ambient {}",
-        match s.colour.model {
-            relexport::scene::ColourModel::Spectral => "spectral",
-            relexport::scene::ColourModel::Bands => "five-band",
-        },
-        s.colour.exposure,
-        s.colour.shift_compress,
-        s.lighting.lights.len(),
-        s.lighting.ambient
-    )
-    .unwrap();
-    writeln!(w, "  objects:").unwrap();
-    for obj in &loaded.plan.objects {
-        let st = obj.stages;
-        let per_frame = if st.static_relative {
-            "static relative to observer: geometry computed once, clock advanced per frame"
-                .to_string()
-        } else {
-            let mut v = Vec::new();
-            let motion = obj.motion();
-            match motion {
-                relexport::kinematics::Motion::Inertial(_) => {
-                    if st.contraction {
-                        v.push("contraction (once)");
-                    }
-                    v.push(if st.light_delay {
-                        "light-cone solve (closed form)"
-                    } else {
-                        "simultaneous picture"
-                    });
-                }
-                relexport::kinematics::Motion::Accelerated(_) => {
-                    v.push("uniform proper acceleration (Born-rigid)");
-                }
-                relexport::kinematics::Motion::Keyframes(_) => v.push("keyframed path"),
-            }
-            if !motion.is_inertial() {
-                v.push(if st.light_delay {
-                    "light-cone solve (bracketed Newton per vertex)"
-                } else {
-                    "simultaneous picture (bracketed Newton per vertex)"
-                });
-            }
-            v.push("boost to observer");
-            v.push("Doppler factor");
-            v.push("clock");
-            v.push(if obj.colour().is_constant() {
-                "colour (once)"
-            } else {
-                "colour from D"
-            });
-            if obj.has_patterns() {
-                v.push("clock patterns");
-            }
-            if s.accuracy.subdivide {
-                v.push("adaptive subdivision");
-            }
-            format!("per frame: {}", v.join(", "))
-        };
-        writeln!(
-            w,
-            "    {:<20} {:>7} vertices {:>7} triangles  |β| = {:<10.6} γ = {:<10.6} {}{}",
-            format!("\"{}\"", obj.name),
-            obj.vertex_count(),
-            obj.triangle_count(),
-            obj.beta.speed(),
-            obj.gamma,
-            per_frame,
-            if obj.motion().is_inertial() {
-                ""
-            } else {
-                " (β and γ at world time 0)"
-            }
-        )
-        .unwrap();
-    }
-    w
 }

@@ -180,3 +180,109 @@ pub fn encode_gif(frames: &[Image], exposure: f64, fps: f64) -> Vec<u8> {
     }
     out
 }
+
+/// What `relexport preview` writes: one image, a folder of frames, and/or an animated GIF.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PreviewJob {
+    /// One frame to an image file (`.png` 8-bit sRGB or `.exr` linear), with its coverage mask
+    /// (8-bit PNG) when a path is given.
+    pub image: Option<(u32, std::path::PathBuf, Option<std::path::PathBuf>)>,
+    /// Frames `a..=b` into a folder, as `frame_NNNNN.png` (or `.exr` when the flag is set).
+    pub folder: Option<((u32, u32), std::path::PathBuf, bool)>,
+    /// Frames `a..=b` as one looping GIF at the scene's fps.
+    pub gif: Option<((u32, u32), std::path::PathBuf)>,
+    /// Size, exposure and side-by-side rest view.
+    pub options: PreviewOptions,
+}
+
+/// What a [`PreviewJob`] wrote.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PreviewSummary {
+    /// The single image: its path, size and covered pixel count.
+    pub image: Option<(std::path::PathBuf, [u32; 2], usize)>,
+    /// Frames written to the folder.
+    pub folder_frames: u32,
+    /// Frames in the GIF.
+    pub gif_frames: usize,
+}
+
+/// Runs a [`PreviewJob`] on the current rayon pool: frames render in parallel, every file is
+/// written atomically. `tick` is called once per rendered frame of the folder and the GIF.
+///
+/// # Errors
+/// A bad exposure or frame index (nothing written), or the first file that cannot be written.
+pub fn write_previews(
+    plan: &Plan,
+    job: &PreviewJob,
+    tick: &(dyn Fn() + Sync),
+) -> Result<PreviewSummary, ExportError> {
+    use rayon::prelude::*;
+    let options = &job.options;
+    if !(options.exposure.is_finite() && options.exposure > 0.0) {
+        return Err(ExportError::Usage(format!(
+            "--exposure must be a positive number, got {}",
+            options.exposure
+        )));
+    }
+    let total = plan.scene.time.frames;
+    let ranges = job.folder.iter().map(|(r, ..)| *r);
+    let ranges = ranges.chain(job.gif.iter().map(|(r, _)| *r));
+    let frames = ranges.flat_map(|(a, b)| [a, b]);
+    if let Some(k) = job
+        .image
+        .iter()
+        .map(|(k, ..)| *k)
+        .chain(frames)
+        .find(|&k| k >= total)
+    {
+        return Err(ExportError::Usage(format!(
+            "--frame {k}: the scene has frames 0..{}",
+            total - 1
+        )));
+    }
+    let rest = options.side_by_side.then(|| plan.rest_view());
+    let mut summary = PreviewSummary {
+        image: None,
+        folder_frames: 0,
+        gif_frames: 0,
+    };
+    if let Some(((a, b), path)) = &job.gif {
+        let images: Vec<Image> = (*a..=*b)
+            .into_par_iter()
+            .map(|k| {
+                let img = render(plan, rest.as_ref(), k, options);
+                tick();
+                img
+            })
+            .collect();
+        write_atomic(
+            path,
+            &encode_gif(&images, options.exposure, plan.scene.time.fps),
+        )?;
+        summary.gif_frames = images.len();
+    }
+    if let Some(((a, b), dir, exr)) = &job.folder {
+        std::fs::create_dir_all(dir).map_err(|e| ExportError::io(dir, e))?;
+        let ext = if *exr { "exr" } else { "png" };
+        (*a..=*b).into_par_iter().try_for_each(|k| {
+            let img = render(plan, rest.as_ref(), k, options);
+            save(
+                &dir.join(format!("frame_{k:05}.{ext}")),
+                &img,
+                options.exposure,
+            )?;
+            tick();
+            Ok::<(), ExportError>(())
+        })?;
+        summary.folder_frames = b - a + 1;
+    }
+    if let Some((k, path, coverage)) = &job.image {
+        let img = render(plan, rest.as_ref(), *k, options);
+        save(path, &img, options.exposure)?;
+        if let Some(mask) = coverage {
+            write_atomic(mask, &encode_coverage(&img))?;
+        }
+        summary.image = Some((path.clone(), [img.width, img.height], img.covered()));
+    }
+    Ok(summary)
+}
