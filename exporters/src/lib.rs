@@ -5,14 +5,11 @@
 //! validates first and writes atomically (temporary name, then rename), so bad input never leaves
 //! half-written output.
 
-pub mod bench;
-pub mod bench_process;
 pub mod error;
 pub mod export;
 pub mod gltf_writer;
 pub mod manifest;
 pub mod mesh_import;
-pub mod plot;
 pub mod pov_writer;
 pub mod preview;
 pub mod trace;

@@ -115,29 +115,6 @@ enum Command {
     /// spectral model with the exact Doppler factor. `--compare` also rasterizes the frame with
     /// the mesh pipeline at the same size and prints how the two differ.
     Trace(TraceArgs),
-    /// Measure what stages and effects cost (medians, side-by-side ratios, CSV into --out).
-    Bench {
-        /// Sections to run, comma-separated: kernel, colour, effects, accuracy, raster, scale,
-        /// motion, process (whole export commands), preview (time-to-image against pyvista).
-        #[arg(
-            long,
-            default_value = "kernel,colour,effects,accuracy,raster,scale,motion,process,preview",
-            value_delimiter = ','
-        )]
-        sections: Vec<String>,
-        /// Repeats per measurement (medians are reported).
-        #[arg(long, default_value_t = 15)]
-        repeats: usize,
-        /// Vertices of the kernel and colour meshes.
-        #[arg(long, default_value_t = 500_000)]
-        vertices: usize,
-        /// Output folder for the CSV files and report.md.
-        #[arg(long, default_value = "target/bench")]
-        out: PathBuf,
-        /// Python interpreter with numpy for the numpy peer (scripts/setup.sh --bench makes one).
-        #[arg(long, value_name = "PYTHON")]
-        python: Option<PathBuf>,
-    },
     /// Validate a scene and print the plan: objects, γ, and the stages that run per object.
     Check {
         /// The scene file (TOML).
@@ -416,28 +393,6 @@ fn trace(a: TraceArgs) -> anyhow::Result<()> {
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Trace(args) => pool(args.jobs)?.install(|| trace(args)),
-        Command::Bench {
-            sections,
-            repeats,
-            vertices,
-            out,
-            python,
-        } => {
-            if repeats == 0 || vertices < 100 {
-                anyhow::bail!("--repeats must be at least 1 and --vertices at least 100");
-            }
-            let report =
-                relexport_exporters::bench::run(&relexport_exporters::bench::BenchOptions {
-                    repeats,
-                    vertices,
-                    out: out.clone(),
-                    python,
-                    sections,
-                })?;
-            println!("{report}");
-            eprintln!("CSV files and report.md in {}", out.display());
-            Ok(())
-        }
         Command::Preview {
             scene,
             output,

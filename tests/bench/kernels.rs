@@ -1,5 +1,5 @@
 //! Criterion micro-benchmarks of the per-vertex kernels: the closed-form light-cone solve, a
-//! whole frame's geometry, spectral colour, and the rasterizer. `relexport bench` measures the
+//! whole frame's geometry, spectral colour, and the rasterizer. `relexport-bench` (tests/bench/src) measures the
 //! same things at scale with side-by-side ratios; these give statistically careful timings of
 //! the inner loops.
 

@@ -1,4 +1,4 @@
-//! `relexport bench` sections that time what a user waits for: whole processes.
+//! The bench sections that time what a user waits for: whole processes.
 //!
 //! * `process`: `relexport export` of a moving UV sphere (523,266 vertices, 20 frames) as whole
 //!   commands, subdivision off, with nothing able to split (`max_depth = 0`) and at the default
@@ -13,7 +13,7 @@
 //! Whole processes run in a RAM-backed folder (`/dev/shm`) where there is one, so that the disk
 //! is not what is measured.
 
-use crate::bench::{export_peak, interleaved, write_csv, BenchOptions};
+use crate::sections::{export_peak, interleaved, write_csv, BenchOptions};
 use anyhow::Context;
 use std::cell::RefCell;
 use std::fmt::Write as _;
@@ -87,7 +87,7 @@ fn run_into(slot: &RefCell<Option<anyhow::Error>>, cmd: anyhow::Result<Command>)
 }
 
 fn relexport() -> anyhow::Result<Command> {
-    Ok(Command::new(std::env::current_exe()?))
+    Ok(Command::new(crate::relexport_binary()?))
 }
 
 fn export_cmd(scene: &Path, out: &Path, jobs: usize) -> anyhow::Result<Command> {
@@ -136,7 +136,7 @@ pub fn process(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     let peer_dir = dir.join("numpy");
     let peer = match &o.python {
         Some(py) => {
-            let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/peer_numpy.py");
+            let script = crate::repo().join("scripts/peer_numpy.py");
             let (_, printed) = timed(
                 Command::new(py)
                     .arg(&script)
@@ -343,7 +343,7 @@ pub fn preview(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         dir.join("ours_mask.png"),
         dir.join("peer_mask.png"),
     );
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/peer_pyvista.py");
+    let script = crate::repo().join("scripts/peer_pyvista.py");
     let repeats = o.repeats.min(5);
     let mut ours = Vec::new();
     let mut peer_whole = Vec::new();
@@ -399,10 +399,10 @@ pub fn preview(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         100.0 * share_b
     );
     // The rasterizer alone, in process, on the same frame.
-    let loaded = crate::export::load_scene(&scene)?;
+    let loaded = relexport_exporters::export::load_scene(&scene)?;
     let frame = loaded.plan.frame(0);
-    let t_raster = crate::bench::median_secs(repeats, || {
-        std::hint::black_box(crate::preview::render_frame(
+    let t_raster = crate::sections::median_secs(repeats, || {
+        std::hint::black_box(relexport_exporters::preview::render_frame(
             &loaded.plan,
             &frame,
             Some([1280, 720]),

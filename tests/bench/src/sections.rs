@@ -1,4 +1,4 @@
-//! `relexport bench`: what every stage and knob costs, measured on this machine.
+//! The in-process bench sections: what every stage and knob costs, measured on this machine.
 //!
 //! Each section prints a table and writes a CSV into the output folder. Times are medians over
 //! repeated runs; ratios are between numbers measured side by side in the same run.
@@ -209,7 +209,7 @@ fn kernel(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     );
     match &o.python {
         Some(py) => {
-            let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/peer_numpy.py");
+            let script = crate::repo().join("scripts/peer_numpy.py");
             let out = std::process::Command::new(py)
                 .arg(&script)
                 .arg(n.to_string())
@@ -492,7 +492,7 @@ fn effects(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
 
 fn accuracy(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     use relexport::subdivision::{build, decide, max_edge_error, InteriorCheck, Tolerance};
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples");
+    let root = crate::repo().join("examples");
     let _ = writeln!(
         report,
         "\n## Accuracy and its cost: tolerance sweep, one frame, {} threads\n",
@@ -519,7 +519,7 @@ fn accuracy(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         ("plate4_city.toml", 80),
     ] {
         curves.push((file.trim_end_matches(".toml").replace('_', " "), Vec::new()));
-        let base = crate::export::load_scene(&root.join(file))?;
+        let base = relexport_exporters::export::load_scene(&root.join(file))?;
         for tol in [f64::INFINITY, 4.0, 2.0, 1.0, 0.5, 0.25] {
             let mut scene = base.plan.scene.clone();
             if tol.is_finite() {
@@ -571,11 +571,15 @@ fn accuracy(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
                     std::hint::black_box(tracer.trace(k, &|| {}));
                 });
                 let t_raster = median_secs(o.repeats.min(5), || {
-                    std::hint::black_box(crate::preview::render_frame(&plan, &f, Some(size)));
+                    std::hint::black_box(relexport_exporters::preview::render_frame(
+                        &plan,
+                        &f,
+                        Some(size),
+                    ));
                 });
                 trace_costs.push((file, t_trace, t_raster));
             }
-            let raster = crate::preview::render_frame(&plan, &f, Some(size));
+            let raster = relexport_exporters::preview::render_frame(&plan, &f, Some(size));
             let agree = relexport::trace::agreement(&traced, &raster);
             if tol.is_finite() {
                 if let Some(c) = curves.last_mut() {
@@ -691,7 +695,7 @@ fn raster(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         let tris = frame.triangle_count(&plan);
         let repeats = o.repeats.min(7);
         let t_raster = median_secs(repeats, || {
-            std::hint::black_box(crate::preview::render_frame(
+            std::hint::black_box(relexport_exporters::preview::render_frame(
                 &plan,
                 &frame,
                 Some([1280, 720]),
@@ -700,7 +704,9 @@ fn raster(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         let mut f = plan.frame(3);
         let t_export = median_secs(repeats, || {
             plan.frame_into(3, &mut f);
-            std::hint::black_box(crate::gltf_writer::frame_glb(&plan, &f).expect("finite"));
+            std::hint::black_box(
+                relexport_exporters::gltf_writer::frame_glb(&plan, &f).expect("finite"),
+            );
         });
         curves[0].push((tris as f64, t_raster * 1e3));
         curves[1].push((tris as f64, t_export * 1e3));
@@ -751,7 +757,7 @@ fn raster(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
 /// Runs `relexport export` on `scene` into a scratch folder and returns (wall seconds, peak
 /// resident memory in bytes), the peak read from the child's VmHWM while it runs.
 pub(crate) fn export_peak(scene: &Path, out: &Path) -> anyhow::Result<(f64, u64)> {
-    let exe = std::env::current_exe()?;
+    let exe = crate::relexport_binary()?;
     let _ = std::fs::remove_dir_all(out);
     let start = Instant::now();
     let mut child = std::process::Command::new(exe)
@@ -962,8 +968,8 @@ pub fn run(o: &BenchOptions) -> anyhow::Result<String> {
             "raster" => raster(o, &mut report)?,
             "scale" => scale(o, &mut report)?,
             "motion" => motion(o, &mut report)?,
-            "process" => crate::bench_process::process(o, &mut report)?,
-            "preview" => crate::bench_process::preview(o, &mut report)?,
+            "process" => crate::process::process(o, &mut report)?,
+            "preview" => crate::process::preview(o, &mut report)?,
             other => anyhow::bail!(
                 "unknown bench section \"{other}\" (kernel, colour, effects, accuracy, raster, scale, motion, process, preview)"
             ),
