@@ -146,6 +146,8 @@ pub enum MotionError {
     },
 }
 
+impl std::error::Error for MotionError {}
+
 impl std::fmt::Display for MotionError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {

@@ -1,6 +1,6 @@
 //! Criterion micro-benchmarks of the per-vertex kernels: the closed-form light-cone solve, a
-//! whole frame's geometry, spectral colour, and the rasterizer. `relexport-bench` (tests/bench/src) measures the
-//! same things at scale with side-by-side ratios; these give statistically careful timings of
+//! whole frame's geometry, spectral colour, and the rasterizer. `relexport-bench` (tests/bench/src) measures
+//! the same things at scale with side-by-side ratios; these give statistically careful timings of
 //! the inner loops.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -8,21 +8,26 @@ use glam::DVec3;
 use relexport::kinematics::Beta;
 use relexport::lightcone::retarded_offset;
 use relexport::mesh::Builtin;
-use relexport::scene;
+use relexport::scene::{MeshSource, ObjectSpec, SceneDescription, TimeSpec};
 use relexport::Plan;
 use std::hint::black_box;
 
+/// A 256-segment sphere passing at 0.8c, three frames, no subdivision; colour off unless asked.
 fn plan(colour: bool) -> Plan {
-    let effects = if colour {
-        ""
-    } else {
-        "doppler = false\nsearchlight = false"
+    let mesh = MeshSource::Builtin {
+        shape: Builtin::Sphere,
+        segments: 256,
     };
-    let text = format!(
-        "[time]\nend = 2.0\nframes = 3\n[effects]\n{effects}\n[accuracy]\nsubdivide = false\n\
-         [[object]]\nname = \"ball\"\nmesh = \"builtin:sphere\"\nsegments = 256\nposition = [-8.0, 0.0, -20.0]\nvelocity = [0.8, 0.0, 0.0]\n"
+    let ball = ObjectSpec::new("ball", mesh).moving(
+        DVec3::new(-8.0, 0.0, -20.0),
+        Beta::new(DVec3::new(0.8, 0.0, 0.0)).unwrap(),
     );
-    let desc = scene::parse(&text, "bench").unwrap();
+    let mut desc = SceneDescription::new(vec![ball]);
+    desc.time = TimeSpec::new(0.0, 2.0, 3);
+    desc.effects.doppler = colour;
+    desc.effects.searchlight = colour;
+    desc.accuracy.subdivide = false;
+    let desc = desc.checked().unwrap();
     Plan::try_new(desc, vec![Builtin::Sphere.mesh(256).unwrap()]).unwrap()
 }
 

@@ -41,7 +41,11 @@ pub fn median_secs(repeats: usize, mut f: impl FnMut()) -> f64 {
 }
 
 fn plan_from(text: &str) -> anyhow::Result<Plan> {
-    let desc = scene::parse(text, "bench scene")?;
+    plan_scene(scene::parse(text, "bench scene")?)
+}
+
+/// Plans a scene whose objects are builtins.
+fn plan_scene(desc: scene::SceneDescription) -> anyhow::Result<Plan> {
     let meshes = desc
         .objects
         .iter()
@@ -862,27 +866,36 @@ fn scale(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
 /// The general light-cone solve (accelerated and keyframed objects) against the inertial closed
 /// form on the same sphere, one thread, geometry only.
 fn motion(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
-    let base = sphere_scene(o.vertices, NO_COLOUR, "");
+    use relexport::kinematics::{Hyperbolic, Keyframed, Motion};
+    let base = scene::parse(&sphere_scene(o.vertices, NO_COLOUR, ""), "bench scene")?;
+    let ball = &base.objects[0];
+    // The same sphere, the same start: accelerating gently along its velocity, or keyframed
+    // through four points.
+    let accelerated = Motion::Accelerated(Hyperbolic::new(
+        ball.position,
+        glam::DVec3::new(0.05, 0.0, 0.0),
+        ball.beta,
+    )?);
+    let keys = [
+        (-40.0, glam::DVec3::new(-40.0, 0.0, -20.0)),
+        (0.0, glam::DVec3::new(-8.0, 0.0, -20.0)),
+        (10.0, glam::DVec3::new(-1.0, 1.0, -20.0)),
+        (20.0, glam::DVec3::new(7.0, 0.0, -20.0)),
+    ];
+    let keyframed = Motion::Keyframes(Keyframed::new(&keys)?);
+    let with_motion = |motion: Motion| {
+        let mut s = base.clone();
+        s.objects[0].motion = motion;
+        s
+    };
     let kinds = [
         ("inertial (closed form)", base.clone()),
-        (
-            "accelerated (bracketed Newton)",
-            base.replace(
-                "velocity = [0.8, 0.0, 0.0]\n",
-                "motion = { kind = \"accelerated\", acceleration = [0.05, 0.0, 0.0], start_velocity = [0.8, 0.0, 0.0] }\n",
-            ),
-        ),
-        (
-            "keyframes (bracketed Newton)",
-            base.replace(
-                "position = [-8.0, 0.0, -20.0]\nvelocity = [0.8, 0.0, 0.0]\n",
-                "motion = { kind = \"keyframes\", keys = [[-40.0, -40.0, 0.0, -20.0], [0.0, -8.0, 0.0, -20.0], [10.0, -1.0, 1.0, -20.0], [20.0, 7.0, 0.0, -20.0]] }\n",
-            ),
-        ),
+        ("accelerated (bracketed Newton)", with_motion(accelerated)),
+        ("keyframes (bracketed Newton)", with_motion(keyframed)),
     ];
     let plans: Vec<Plan> = kinds
         .iter()
-        .map(|(_, text)| plan_from(text))
+        .map(|(_, desc)| plan_scene(desc.clone()))
         .collect::<anyhow::Result<_>>()?;
     let n = plans[0].objects[0].vertex_count();
     let one = pool(1)?;
