@@ -13,6 +13,7 @@
 #                                        and its tests, and the bench peers)
 #     venv-bpy/                          Python 3.11 venv with Blender as a module (bpy 4.5 LTS, numpy<2),
 #                                        for exporters/blender
+#     venv-lint/                         Python venv with ruff, the linter of every Python file
 set -euo pipefail
 
 GLTF_VALIDATOR_VERSION="2.0.0-dev.3.10"
@@ -23,6 +24,7 @@ IMAGEIO_VERSION="2.37.0"
 IMAGEIO_FFMPEG_VERSION="0.6.0"
 BPY_VERSION="4.5.15"
 BPY_NUMPY_VERSION="1.26.4"
+RUFF_VERSION="0.17.7"
 print_env=0
 bench=0
 for arg in "$@"; do
@@ -93,10 +95,19 @@ if ! "$bvenv/bin/python" -c "import numpy, importlib.metadata as m; assert m.ver
   "$bvenv/bin/pip" install --quiet --disable-pip-version-check "bpy==$BPY_VERSION" "numpy==$BPY_NUMPY_VERSION"
 fi
 
+# ruff, the Python linter (scripts/ruff.toml), in a venv of its own.
+lvenv="$CACHE/venv-lint"
+if [ "$("$lvenv/bin/ruff" --version 2>/dev/null)" != "ruff $RUFF_VERSION" ]; then
+  log "making $lvenv with ruff $RUFF_VERSION"
+  [ -x "$lvenv/bin/pip" ] || python3 -m venv "$lvenv"
+  "$lvenv/bin/pip" install --quiet --disable-pip-version-check "ruff==$RUFF_VERSION"
+fi
+
 if [ "$print_env" -eq 1 ]; then
   echo "export RELEXPORT_NODE_MODULES='$CACHE/node/node_modules'"
   echo "export RELEXPORT_PYTHON='$CACHE/venv-py/bin/python'"
   echo "export RELEXPORT_BLENDER_PYTHON='$CACHE/venv-bpy/bin/python'"
+  echo "export RELEXPORT_RUFF='$CACHE/venv-lint/bin/ruff'"
   [ "$bench" -eq 1 ] && echo "export RELEXPORT_BENCH_PYTHON='$CACHE/venv-py/bin/python'"
 fi
 log "ready (cache: $CACHE)"

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Installs what the tests need (scripts/setup.sh), then runs every test: formatting, clippy,
-# the Rust unit tests and the integration-test binary (which drives the relexport binary, the
-# Khronos glTF-Validator, POV-Ray, pyvista and Blender), and the Python unit tests of the
-# renderer-side modules (tests/python, each with its own venv). Prints one summary line at the
-# end, counting Rust and Python tests together.
+# rustdoc without warnings, ruff on the Python side, the Rust unit and doc tests and the
+# integration-test binary (which drives the relexport binary, the Khronos glTF-Validator,
+# POV-Ray, pyvista and Blender), and the Python unit tests of the renderer-side modules
+# (tests/python, each with its own venv). Prints one summary line at the end, counting Rust and
+# Python tests together.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -23,6 +24,8 @@ step() {
 
 step "cargo fmt" cargo fmt --all -- --check
 step "cargo clippy" cargo clippy --workspace --all-targets --quiet -- -D warnings
+step "cargo doc" env RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
+step "ruff" "$RELEXPORT_RUFF" check --config scripts/ruff.toml --exclude target .
 log=$(mktemp)
 step "cargo test" bash -c "cargo test --workspace 2>&1 | tee '$log'"
 

@@ -197,7 +197,7 @@ pub struct ObjectFrame {
     pub light_time: Arc<Vec<f64>>,
     /// Unclamped linear sRGB radiance.
     pub rgb_hdr: Arc<Vec<DVec3>>,
-    /// Display colour: linear, in [0, 1], hue kept (see [`display_color`]).
+    /// Display colour: linear, in [0, 1], hue kept (see [`crate::spectrum::display_color`]).
     pub color: Arc<Vec<DVec3>>,
     /// Triangles when subdivision changed them; `None`: the plan's ([`ObjectPlan::triangles`]).
     /// Vertices the subdivision added follow the original ones.

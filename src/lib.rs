@@ -29,6 +29,42 @@
 //! Internally c = 1: times are measured in scene length units (a scene time `t` becomes `c·t`).
 //! Velocities are β vectors, fractions of c, validated by [`kinematics::Beta::new`].
 //! Output times (clock readings, light travel times) are converted back to scene time units.
+//!
+//! ## Quick start
+//!
+//! Build a scene in code (or read one with [`scene::parse`]), plan it with one mesh per object,
+//! compute frame k and read what every vertex carries:
+//!
+//! ```
+//! use glam::DVec3;
+//! use relexport::mesh::Builtin;
+//! use relexport::scene::{MeshSource, ObjectSpec, SceneDescription, TimeSpec};
+//! use relexport::{Beta, Plan};
+//!
+//! // A cube 10 units in front of the observer, passing from left to right at 0.9c.
+//! let beta = Beta::new(DVec3::new(0.9, 0.0, 0.0)).expect("|β| < 1");
+//! let cube = ObjectSpec::new("cube", MeshSource::builtin(Builtin::Cube))
+//!     .moving(DVec3::new(-5.0, 0.0, -10.0), beta);
+//! let mut scene = SceneDescription::new(vec![cube]);
+//! scene.time = TimeSpec::new(0.0, 10.0, 11); // 11 frames over 10 time units
+//! let scene = scene.checked()?;
+//!
+//! // One rest-frame mesh per object; the plan validates them and does the per-object work once.
+//! let plan = Plan::try_new(scene, vec![Builtin::Cube.mesh(1)?])?;
+//!
+//! // Frame 5: apparent positions in the observer frame, with D, the object's clock reading at
+//! // emission and the light travel time attached to every vertex.
+//! let frame = plan.frame(5);
+//! let cube = &frame.objects[0];
+//! let (d, clock) = (cube.doppler[0], cube.clock[0]);
+//! // Light left the cube before it was observed, and its clock ran slow by 1/γ meanwhile.
+//! assert!(cube.light_time[0] > 0.0 && clock < frame.observer_time);
+//! // D > 0; this vertex is still approaching, blue-shifted, or already receding, red-shifted.
+//! assert!(d > 0.0 && d.is_finite());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+#![warn(missing_docs)]
 
 pub mod camera;
 pub mod frame;

@@ -103,7 +103,8 @@ def render(path, size, hdr=False, exposure=1.0):
 
 def turntable(path, size, steps, elevation_deg=20.0, hdr=False, exposure=1.0):
     """``steps`` views of the frame's geometry from a camera orbiting its bounding-box centre
-    about the frame's up axis, far enough that the bounding sphere fills 1/1.2 of the view, ``elevation_deg`` above the horizon."""
+    about the frame's up axis, far enough that the bounding sphere fills 1/1.2 of the view,
+    ``elevation_deg`` above the horizon."""
     _, up, fov = observer_camera(glb_json(path))
     up = up / np.linalg.norm(up)
     plotter = scene_plotter(path, size, hdr, exposure)
@@ -138,7 +139,7 @@ def write_animation(images, path, fps):
         try:
             import imageio.v2 as imageio
         except ImportError:
-            raise SystemExit("mp4 output needs imageio and imageio-ffmpeg (scripts/setup.sh installs them)")
+            raise SystemExit("mp4 output needs imageio and imageio-ffmpeg (scripts/setup.sh installs them)") from None
         # H.264 wants even sizes; yuv420p keeps the file playable everywhere.
         h, w = images[0].shape[:2]
         with imageio.get_writer(path, fps=fps, codec="libx264", macro_block_size=2,
@@ -159,7 +160,7 @@ def parse_size(text):
     try:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:
-        raise SystemExit(f"--size {text}: expected WxH, e.g. 640x360")
+        raise SystemExit(f"--size {text}: expected WxH, e.g. 640x360") from None
     if not (0 < w <= 16384 and 0 < h <= 16384):
         raise SystemExit(f"--size {text}: sizes must be in 1..16384")
     return w, h

@@ -649,7 +649,7 @@ pub fn bundle_node_name(k: u32) -> String {
 }
 
 /// Many frames in one .glb, shown one at a time by a STEP animation of node scale (see the
-/// module docs). Push frames in increasing index order, then [`BundleWriter::finish`].
+/// module docs). Push frames in increasing index order, then [`BundleWriter::write`].
 #[derive(Default)]
 pub struct BundleWriter {
     frames: Vec<EncodedFrame>,

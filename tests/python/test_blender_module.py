@@ -1,5 +1,6 @@
 """Unit tests of exporters/blender/relexport_blender that need no Blender scene (run with the
 bpy venv's Python by scripts/test.sh; the import itself is tested in tests/blender.rs)."""
+import argparse
 import json
 import os
 import sys
@@ -66,13 +67,13 @@ class Arguments(unittest.TestCase):
         self.assertEqual(_range("2..5"), (2, 5))
         self.assertEqual(_range("2..=5"), (2, 5))
         for bad in ("5..2", "x", "-1"):
-            with self.assertRaises(Exception):
+            with self.assertRaises(argparse.ArgumentTypeError):
                 _range(bad)
 
     def test_sizes(self):
         self.assertEqual(_size("320x180"), (320, 180))
         for bad in ("320", "0x10", "axb"):
-            with self.assertRaises(Exception):
+            with self.assertRaises(argparse.ArgumentTypeError):
                 _size(bad)
 
     def test_render_refuses_zero_samples(self):

@@ -20,7 +20,7 @@ def _range(text):
         first = int(a)
         last = int(b.lstrip("=")) if sep else first
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected A..B (inclusive) or a single frame K")
+        raise argparse.ArgumentTypeError(f"{text!r}: expected A..B (inclusive) or a single frame K") from None
     if first < 0 or last < first:
         raise argparse.ArgumentTypeError(f"{text!r}: expected 0 <= A <= B")
     return first, last
@@ -31,7 +31,7 @@ def _size(text):
     try:
         size = int(w), int(h)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected WxH, e.g. 320x180")
+        raise argparse.ArgumentTypeError(f"{text!r}: expected WxH, e.g. 320x180") from None
     if not sep or min(size) < 1:
         raise argparse.ArgumentTypeError(f"{text!r}: expected WxH with W, H >= 1")
     return size

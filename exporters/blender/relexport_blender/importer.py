@@ -40,9 +40,9 @@ def read_manifest(directory):
         with open(path, encoding="utf-8") as f:
             m = json.load(f)
     except FileNotFoundError:
-        raise ValueError(f"{path}: no sequence.json (export a scene with `relexport export` first)")
+        raise ValueError(f"{path}: no sequence.json (export a scene with `relexport export` first)") from None
     except json.JSONDecodeError as e:
-        raise ValueError(f"{path}: not JSON: {e}")
+        raise ValueError(f"{path}: not JSON: {e}") from None
     if m.get("format") != FORMAT:
         raise ValueError(f"{path}: format is {m.get('format')!r}, expected {FORMAT!r}")
     if m.get("version") != VERSION:
@@ -234,7 +234,8 @@ def import_sequence(directory, source="auto", frames=None, keep_hue=False, blink
     ``source``: "bundle" (``sequence.glb``, from ``export --bundle``), "frames" (the per-frame
     .glb files) or "auto" (the bundle when the manifest lists one). ``frames``: an inclusive
     (first, last) range of frame indices to import (per-frame files only), default all listed.
-    ``keep_hue``, ``blink_period``: see :func:`emission_material`. Returns an :class:`ImportResult`; raises ValueError naming the file for unusable input.
+    ``keep_hue``, ``blink_period``: see :func:`emission_material`. Returns an
+    :class:`ImportResult`; raises ValueError naming the file for unusable input.
     """
     import bpy
 
