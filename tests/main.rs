@@ -6,6 +6,7 @@ mod blender;
 mod cli;
 mod colour;
 mod common;
+mod contract;
 mod physics;
 mod pov;
 mod preview;

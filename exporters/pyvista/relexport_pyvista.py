@@ -11,6 +11,9 @@ sRGB-encoded, so the linear COLOR_0 (or, with --hdr, exposure × _RGB_HDR, clamp
 sRGB-encoded first. A sequence is rendered frame by frame from sequence.json into an animated GIF
 or an H.264 mp4 at the scene's fps. A turntable orbits a camera around one frame's apparent
 geometry (the shape the observer's eye reconstructs, seen from outside) in --steps views.
+
+It reads the output format `relexport-sequence` version 1 (exporters/OUTPUT_FORMAT.md): a
+sequence.json of another format or version is refused, also the one beside a single frame.
 """
 import argparse
 import json
@@ -21,6 +24,33 @@ import sys
 
 import numpy as np
 import pyvista as pv
+
+FORMAT = "relexport-sequence"
+VERSION = 1
+
+
+def read_manifest(path):
+    """The parsed sequence.json at ``path``; SystemExit naming the file if it is not this format."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            m = json.load(f)
+    except FileNotFoundError:
+        raise SystemExit(f"{path}: no such file (export a sequence first)") from None
+    except json.JSONDecodeError as e:
+        raise SystemExit(f"{path}: not JSON: {e}") from None
+    if not isinstance(m, dict) or m.get("format") != FORMAT:
+        got = m.get("format") if isinstance(m, dict) else None
+        raise SystemExit(f"{path}: format is {got!r}, expected {FORMAT!r}")
+    if m.get("version") != VERSION:
+        raise SystemExit(f"{path}: version {m.get('version')!r} is not supported (expected {VERSION})")
+    return m
+
+
+def check_beside(frame):
+    """Refuses a frame whose folder's sequence.json, if there is one, is not this format."""
+    manifest = os.path.join(os.path.dirname(os.path.abspath(frame)), "sequence.json")
+    if os.path.isfile(manifest):
+        read_manifest(manifest)
 
 
 def glb_json(path):
@@ -189,6 +219,8 @@ def main(argv=None):
 
     if a.command in ("render", "turntable") and not os.path.isfile(a.frame):
         raise SystemExit(f"{a.frame}: no such file")
+    if a.command in ("render", "turntable"):
+        check_beside(a.frame)
     if a.command == "render":
         Image.fromarray(render(a.frame, size, a.hdr, a.exposure)).save(a.output)
     elif a.command == "turntable":
@@ -199,10 +231,7 @@ def main(argv=None):
         write_animation(turntable(a.frame, size, a.steps, a.elevation, a.hdr, a.exposure), a.output, a.fps)
     else:
         manifest = os.path.join(a.folder, "sequence.json")
-        if not os.path.isfile(manifest):
-            raise SystemExit(f"{manifest}: no such file (export a sequence first)")
-        with open(manifest) as f:
-            m = json.load(f)
+        m = read_manifest(manifest)
         frames = [render(os.path.join(a.folder, e["file"]), size, a.hdr, a.exposure)
                   for e in m["frames"] if e["file"].endswith(".glb")]
         if not frames:

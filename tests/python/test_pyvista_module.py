@@ -1,7 +1,9 @@
 """Unit tests of exporters/pyvista/relexport_pyvista.py's colour handling and arguments (run with
 the pyvista venv's Python by scripts/test.sh; rendering is tested in tests/pyvista.rs)."""
+import json
 import os
 import sys
+import tempfile
 import unittest
 
 import numpy as np
@@ -33,6 +35,41 @@ class Arguments(unittest.TestCase):
         with self.assertRaises(SystemExit) as e:
             rp.write_animation([np.zeros((4, 4, 3), np.uint8)], "out.avi", 24)
         self.assertIn("out.avi", str(e.exception))
+
+
+class Manifest(unittest.TestCase):
+    def write(self, folder, manifest):
+        path = os.path.join(folder, "sequence.json")
+        with open(path, "w", encoding="utf-8") as f:
+            json.dump(manifest, f)
+        return path
+
+    def test_this_format_and_version_are_read(self):
+        with tempfile.TemporaryDirectory() as d:
+            path = self.write(d, {"format": "relexport-sequence", "version": 1, "frames": []})
+            self.assertEqual(rp.read_manifest(path)["version"], 1)
+
+    def test_another_format_or_version_is_refused_naming_the_file(self):
+        cases = [
+            ({"format": "relexport-sequence", "version": 2}, "version 2 is not supported"),
+            ({"format": "something-else", "version": 1}, "format is 'something-else'"),
+            ([1, 2, 3], "format is None"),
+        ]
+        for manifest, needle in cases:
+            with tempfile.TemporaryDirectory() as d:
+                path = self.write(d, manifest)
+                with self.assertRaises(SystemExit) as e:
+                    rp.read_manifest(path)
+                self.assertIn(needle, str(e.exception))
+                self.assertIn(path, str(e.exception))
+                # A single frame in that folder is refused too.
+                frame = os.path.join(d, "frame_00000.glb")
+                with self.assertRaises(SystemExit):
+                    rp.check_beside(frame)
+
+    def test_a_frame_without_a_manifest_beside_it_is_accepted(self):
+        with tempfile.TemporaryDirectory() as d:
+            self.assertIsNone(rp.check_beside(os.path.join(d, "frame_00000.glb")))
 
 
 if __name__ == "__main__":
