@@ -209,7 +209,11 @@ fn re_export_is_byte_identical_whatever_the_thread_count() {
         .map(|e| e.unwrap().file_name())
         .collect();
     names.sort();
-    assert_eq!(names.len(), 10, "8 frames, the bundle and the manifest");
+    assert_eq!(
+        names.len(),
+        11,
+        "8 frames, the bundle, the manifest and its lock: {names:?}"
+    );
     for n in names {
         assert_eq!(
             std::fs::read(a.join(&n)).unwrap(),
@@ -295,9 +299,10 @@ fn bundle_is_one_node_per_frame_shown_by_step_keys_half_a_frame_early() {
     );
     let m = manifest(&out);
     assert_eq!(m.bundle.len(), 1);
-    assert_eq!(m.bundle[0].file, "sequence.glb");
+    // A part of the scene: the bundle is named by its range, so shards never share one.
+    assert_eq!(m.bundle[0].file, "sequence_00010-00015.glb");
     assert_eq!(m.bundle[0].frames, [10, 15]);
-    let path = out.join("sequence.glb");
+    let path = out.join("sequence_00010-00015.glb");
     assert_valid_gltf(std::slice::from_ref(&path));
     let bytes = std::fs::read(&path).unwrap();
     let doc = gltf::Gltf::from_slice(&bytes).unwrap();
@@ -375,7 +380,7 @@ fn bundle_splits_above_the_size_limit_and_refuses_pov() {
     assert!(m.bundle.len() >= 3, "{:?}", m.bundle);
     let mut next = 0;
     for (i, b) in m.bundle.iter().enumerate() {
-        assert_eq!(b.file, format!("sequence_{i:03}.glb"));
+        assert_eq!(b.file, format!("sequence_00000-00011_{i:03}.glb"));
         assert_eq!(b.frames[0], next, "consecutive ranges");
         next = b.frames[1] + 1;
         let size = std::fs::metadata(out.join(&b.file)).unwrap().len();
@@ -394,8 +399,8 @@ fn bundle_splits_above_the_size_limit_and_refuses_pov() {
         &["--frames", "0..11", "--bundle", "--quiet"],
     );
     assert_eq!(manifest(&out).bundle.len(), 1);
-    assert!(out.join("sequence.glb").exists());
-    assert!(!out.join("sequence_000.glb").exists());
+    assert!(out.join("sequence_00000-00011.glb").exists());
+    assert!(!out.join("sequence_00000-00011_000.glb").exists());
     let pov_out = scratch("bundle-pov").join("out");
     let o = relexport()
         .arg("export")

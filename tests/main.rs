@@ -12,6 +12,7 @@ mod pov;
 mod preview;
 mod pyvista;
 mod scene_errors;
+mod shards;
 mod subdivision;
 mod trace;
 mod worldlines;

@@ -27,6 +27,14 @@ pub enum ExportError {
         /// What is wrong.
         message: String,
     },
+    /// An output folder holds something an export must not replace or merge with.
+    #[error("{path}: {message}")]
+    Folder {
+        /// The file at fault.
+        path: PathBuf,
+        /// What is wrong, and what to do.
+        message: String,
+    },
     /// A computed value is not finite (never written to a file).
     #[error("frame {frame}, object \"{object}\", vertex {vertex}: computed {what} is not finite ({value})")]
     NonFinite {

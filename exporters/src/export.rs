@@ -152,7 +152,7 @@ pub fn write_atomic_with(
 ) -> Result<(), ExportError> {
     use std::io::Write;
     let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
+    tmp.push(format!(".{}.tmp", writer_tag()));
     let tmp = PathBuf::from(tmp);
     let result = std::fs::File::create(&tmp).and_then(|f| {
         let mut w = std::io::BufWriter::with_capacity(1 << 16, f);
@@ -164,6 +164,55 @@ pub fn write_atomic_with(
         return Err(ExportError::io(&tmp, e));
     }
     std::fs::rename(&tmp, path).map_err(|e| ExportError::io(path, e))
+}
+
+/// `HOST-PID` of this process: temporary files carry it, so that writers on several machines
+/// sharing a folder never share one, and a killed writer's leftovers can be told apart.
+fn writer_tag() -> &'static str {
+    static TAG: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    TAG.get_or_init(|| format!("{}-{}", host_name(), std::process::id()))
+}
+
+fn host_name() -> String {
+    let name = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .ok()
+        .or_else(|| std::env::var("HOSTNAME").ok())
+        .unwrap_or_default();
+    let name: String = name
+        .trim()
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    if name.is_empty() {
+        "host".to_string()
+    } else {
+        name
+    }
+}
+
+/// Removes the temporary files that writers on this machine left in `dir` when they were killed
+/// (their process no longer exists). Files of live writers and of other machines are kept.
+fn remove_stale_temporaries(dir: &Path) {
+    let host = host_name();
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let Some(stem) = name.strip_suffix(".tmp") else {
+            continue;
+        };
+        let Some((_, tag)) = stem.rsplit_once('.') else {
+            continue;
+        };
+        let Some((h, pid)) = tag.rsplit_once('-') else {
+            continue;
+        };
+        let alive = Path::new("/proc").join(pid).exists();
+        if h == host && pid.bytes().all(|b| b.is_ascii_digit()) && !alive {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
 }
 
 /// What an export wrote.
@@ -216,6 +265,10 @@ pub struct ExportOptions {
     /// of its own). Default value: 1 GiB, well below the 4 GiB a .glb can address and the 2 GiB
     /// some readers handle.
     pub bundle_max_bytes: usize,
+    /// When the folder holds a sequence of another scene (or other settings, meshes or relexport
+    /// version), discard it — its manifest and the frame and bundle files it lists — instead of
+    /// refusing. Default value: false.
+    pub replace: bool,
 }
 
 impl ExportOptions {
@@ -224,6 +277,7 @@ impl ExportOptions {
         format: Format::Gltf,
         bundle: false,
         bundle_max_bytes: 1 << 30,
+        replace: false,
     };
 }
 
@@ -237,6 +291,9 @@ impl Default for ExportOptions {
 /// temporary names and renamed when the chunk count is known.
 struct Bundler<'a> {
     out: &'a Path,
+    /// The frames of this export and of the whole scene (for the file names).
+    range: (u32, u32),
+    frames: u32,
     max_bytes: usize,
     current: gltf_writer::BundleWriter,
     written: Vec<(PathBuf, [u32; 2])>,
@@ -258,9 +315,13 @@ impl Bundler<'_> {
             return Ok(());
         };
         let bundle = std::mem::take(&mut self.current);
-        let path = self
-            .out
-            .join(format!(".sequence_part_{:03}.glb", self.written.len()));
+        let path = self.out.join(format!(
+            ".sequence_part_{}-{}_{:03}.{}.glb",
+            self.range.0,
+            self.range.1,
+            self.written.len(),
+            writer_tag()
+        ));
         write_atomic_with(&path, |w| bundle.write(plan, w))?;
         self.written.push((path, [a, b]));
         Ok(())
@@ -274,29 +335,27 @@ impl Bundler<'_> {
             .into_iter()
             .enumerate()
             .map(|(i, (tmp, frames))| {
-                let file = manifest::bundle_file_name(i, n);
+                let file = manifest::bundle_file_name(i, n, self.range, self.frames);
                 let path = self.out.join(&file);
                 std::fs::rename(&tmp, &path).map_err(|e| ExportError::io(&path, e))?;
                 Ok(manifest::BundleFile { file, frames })
             })
             .collect::<Result<_, ExportError>>()?;
-        // Bundle files of an earlier export that this one did not write would be stale.
-        if let Ok(dir) = std::fs::read_dir(self.out) {
-            for entry in dir.flatten() {
-                let name = entry.file_name().to_string_lossy().into_owned();
-                if manifest::is_bundle_file_name(&name) && !files.iter().any(|f| f.file == name) {
-                    let path = entry.path();
-                    std::fs::remove_file(&path).map_err(|e| ExportError::io(&path, e))?;
-                }
-            }
-        }
         Ok(files)
     }
 }
 
+/// How often an export records its completed frames in the manifest.
+const MANIFEST_INTERVAL: std::time::Duration = std::time::Duration::from_millis(250);
+
 /// Exports frames `range` (inclusive) of `scene` into `out`, calling `on_frame` after each.
 /// Frames are computed in parallel on the current rayon pool and each is written atomically;
-/// the bundle files, when asked for, after them; the manifest last.
+/// the manifest lists them as they complete (see [`manifest::update`]: shards into one folder,
+/// also concurrent ones, merge), the bundle files, when asked for, at the end. A folder holding
+/// another scene's sequence, or a `sequence.json` that is not a relexport manifest, is refused
+/// before any frame is written (with [`ExportOptions::replace`], another scene's sequence is
+/// discarded instead). A failed export into a folder it created removes the folder when nothing
+/// was written there.
 ///
 /// # Errors
 /// I/O errors (with the path) and non-finite results (with frame, object and vertex);
@@ -308,14 +367,40 @@ pub fn export(
     options: ExportOptions,
     on_frame: &(dyn Fn() + Sync),
 ) -> Result<ExportSummary, ExportError> {
-    use rayon::prelude::*;
     if options.bundle && options.format != Format::Gltf {
         return Err(ExportError::Usage(
             "--bundle writes glTF; it cannot be combined with --format pov".to_string(),
         ));
     }
+    let created = !out.exists();
     std::fs::create_dir_all(out).map_err(|e| ExportError::io(out, e))?;
+    let result = export_into(scene, out, range, options, on_frame);
+    if result.is_err() && created {
+        // Leave no folder behind that holds nothing but the manifest lock.
+        let lock = out.join(manifest::LOCK_FILE_NAME);
+        let only_lock = std::fs::read_dir(out)
+            .map(|d| d.flatten().all(|e| e.path() == lock))
+            .unwrap_or(false);
+        if only_lock {
+            let _ = std::fs::remove_dir_all(out);
+        }
+    }
+    result
+}
+
+fn export_into(
+    scene: &LoadedScene,
+    out: &Path,
+    range: (u32, u32),
+    options: ExportOptions,
+    on_frame: &(dyn Fn() + Sync),
+) -> Result<ExportSummary, ExportError> {
+    use rayon::prelude::*;
     let plan = &scene.plan;
+    remove_stale_temporaries(out);
+    // Refuse a folder of another scene (or a foreign sequence.json) before any frame is written.
+    let header = Manifest::new(plan, Vec::new());
+    let merged = manifest::update(out, &header, &[], None, options.replace)?.merged;
     if options.format == Format::Pov {
         write_atomic(
             &out.join("sequence.pov"),
@@ -328,6 +413,8 @@ pub fn export(
     }
     let mut bundler = options.bundle.then(|| Bundler {
         out,
+        range,
+        frames: plan.scene.time.frames,
         max_bytes: options.bundle_max_bytes,
         current: gltf_writer::BundleWriter::new(),
         written: Vec::new(),
@@ -339,6 +426,8 @@ pub fn export(
     let pool: std::sync::Mutex<Vec<(relexport::Frame, gltf_writer::EncodedFrame)>> =
         std::sync::Mutex::new(Vec::new());
     let mut start = range.0;
+    let mut recorded = 0;
+    let mut last_update = std::time::Instant::now();
     while start <= range.1 {
         let end = range.1.min(start.saturating_add(batch - 1));
         let done: Vec<(FrameEntry, Option<gltf_writer::EncodedFrame>, ExportTimings)> = (start
@@ -416,6 +505,15 @@ pub fn export(
         if end == range.1 {
             break;
         }
+        // Record the frames done so far, at most four times a second: a killed export leaves
+        // them listed.
+        if last_update.elapsed() >= MANIFEST_INTERVAL {
+            let started = std::time::Instant::now();
+            manifest::update(out, &header, &entries[recorded..], None, false)?;
+            recorded = entries.len();
+            last_update = std::time::Instant::now();
+            timings.write += started.elapsed();
+        }
         start = end + 1;
     }
     let started = std::time::Instant::now();
@@ -430,19 +528,8 @@ pub fn export(
         .fold((0, 1.0f64), |(n, m), e| {
             (n + 1, m.max(e.subdivision.coarsened))
         });
-    let mut m = Manifest::new(plan, entries);
-    m.bundle = bundle;
-    let mpath = out.join(manifest::FILE_NAME);
-    let merged = match std::fs::read(&mpath) {
-        Ok(bytes) => match serde_json::from_slice::<Manifest>(&bytes) {
-            Ok(prev) => m.merge_previous(&prev),
-            Err(_) => false,
-        },
-        Err(_) => false,
-    };
-    let mut text = serde_json::to_string_pretty(&m).expect("manifest serialises");
-    text.push('\n');
-    write_atomic(&mpath, text.as_bytes())?;
+    let bundle = options.bundle.then_some((range, bundle.as_slice()));
+    let m = manifest::update(out, &header, &entries[recorded..], bundle, false)?.manifest;
     timings.write += started.elapsed();
     Ok(ExportSummary {
         manifest: m,

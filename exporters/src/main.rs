@@ -64,6 +64,11 @@ enum Command {
         /// subdivision decisions, refinement, encode and write, next to the whole run.
         #[arg(long)]
         timings: bool,
+        /// When DIR holds the sequence of another scene (or other settings, meshes or relexport
+        /// version), discard it (its sequence.json and the frames it lists) instead of refusing.
+        /// Shards of one scene — also running at the same time — always merge.
+        #[arg(long)]
+        replace: bool,
     },
     /// Render preview images of what `export` writes, with the built-in rasterizer.
     ///
@@ -441,6 +446,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             bundle,
             bundle_max_mb,
             timings,
+            replace,
         } => {
             let started = std::time::Instant::now();
             if bundle_max_mb == 0 {
@@ -453,6 +459,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 },
                 bundle,
                 bundle_max_bytes: bundle_max_mb.saturating_mul(1 << 20),
+                replace,
             };
             let pool = pool(jobs)?;
             let loaded = load_scene(&scene)?;

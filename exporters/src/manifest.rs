@@ -1,13 +1,23 @@
 //! `sequence.json`: the manifest of an exported frame sequence.
 //!
 //! It names the format and version, the scene, `c`, the effects, the camera, and per frame its
-//! index, observer proper time, file and counts. Shards exported with `--frames` into one folder
-//! merge: a manifest already there for the same scene (same name and frame count) keeps its
-//! frames, and the new ones replace entries with the same index.
+//! index, observer proper time, file and counts (exporters/OUTPUT_FORMAT.md).
+//!
+//! ## Shards
+//!
+//! Exports with `--frames` into one folder merge into one manifest, also when they run at the
+//! same time, on one machine or on several sharing the folder: every change is a read, merge and
+//! atomic rewrite of `sequence.json` under an exclusive lock on `.sequence.lock` beside it
+//! ([`update`]; `flock`, which Linux also honours across NFS), and an export records its frames
+//! as they complete, so a shard that is killed leaves every frame it finished listed (up to the
+//! last quarter second) and none that it did not. Shards of different scenes, settings, meshes or
+//! relexport versions are told apart by the manifest's `generator` and `fingerprint` and refused.
 
+use crate::ExportError;
 use relexport::scene::Effects;
 use relexport::Plan;
 use serde::{Deserialize, Serialize};
+use std::path::Path;
 
 /// The `format` field.
 pub const FORMAT: &str = "relexport-sequence";
@@ -82,6 +92,10 @@ pub struct Manifest {
     pub version: u32,
     /// The program that wrote it.
     pub generator: String,
+    /// What the frames were computed from: a hash of the scene's settings and meshes
+    /// ([`fingerprint`]); shards into one folder must agree on it.
+    #[serde(default)]
+    pub fingerprint: String,
     /// Scene name.
     pub scene: String,
     /// Speed of light in scene length per scene time.
@@ -128,6 +142,7 @@ impl Manifest {
             format: FORMAT.to_string(),
             version: VERSION,
             generator: crate::gltf_writer::GENERATOR.to_string(),
+            fingerprint: fingerprint(plan),
             scene: s.name.clone(),
             c: s.c,
             fps: s.time.fps,
@@ -159,50 +174,264 @@ impl Manifest {
         }
     }
 
-    /// Keeps the frames of `previous` that this manifest does not replace, when `previous`
-    /// describes the same scene (everything but the frame list equal). Returns whether it merged.
-    pub fn merge_previous(&mut self, previous: &Manifest) -> bool {
-        let same = Manifest {
-            frames: Vec::new(),
-            generator: String::new(),
-            bundle: Vec::new(),
-            ..previous.clone()
-        } == Manifest {
-            frames: Vec::new(),
-            generator: String::new(),
-            bundle: Vec::new(),
-            ..self.clone()
-        };
-        if !same {
-            return false;
-        }
-        for f in &previous.frames {
-            if !self.frames.iter().any(|g| g.index == f.index) {
-                self.frames.push(f.clone());
+    /// Whether `other` describes frames of the same computation (format, version, generator
+    /// and fingerprint equal), so that the two can share a folder.
+    pub fn same_source(&self, other: &Manifest) -> bool {
+        self.format == other.format
+            && self.version == other.version
+            && self.generator == other.generator
+            && self.fingerprint == other.fingerprint
+    }
+
+    /// How messages name the source of a manifest.
+    fn source(&self) -> String {
+        format!(
+            "scene \"{}\" ({}, fingerprint {})",
+            self.scene,
+            self.generator,
+            if self.fingerprint.is_empty() {
+                "none"
+            } else {
+                &self.fingerprint
+            }
+        )
+    }
+
+    /// Adds `entries` (replacing those with the same index) and, when given, the bundle files
+    /// of frames `range` (replacing listed bundle files that overlap it). Returns the names of
+    /// the bundle files no longer listed.
+    fn merge(
+        &mut self,
+        entries: &[FrameEntry],
+        bundle: Option<((u32, u32), &[BundleFile])>,
+    ) -> Vec<String> {
+        for e in entries {
+            match self.frames.binary_search_by_key(&e.index, |f| f.index) {
+                Ok(i) => self.frames[i] = e.clone(),
+                Err(i) => self.frames.insert(i, e.clone()),
             }
         }
-        self.frames.sort_by_key(|f| f.index);
-        true
+        let Some(((a, b), files)) = bundle else {
+            return Vec::new();
+        };
+        let (stale, kept): (Vec<BundleFile>, Vec<BundleFile>) = std::mem::take(&mut self.bundle)
+            .into_iter()
+            .partition(|f| f.frames[0] <= b && a <= f.frames[1]);
+        self.bundle = kept;
+        self.bundle.extend(files.iter().cloned());
+        self.bundle.sort_by_key(|f| f.frames[0]);
+        stale
+            .into_iter()
+            .map(|f| f.file)
+            .filter(|name| !files.iter().any(|g| &g.file == name))
+            .collect()
     }
 }
 
-/// File name of bundle chunk `i` of `n`: `sequence.glb` when there is one, else
-/// `sequence_000.glb`, `sequence_001.glb`, ...
-pub fn bundle_file_name(i: usize, n: usize) -> String {
-    if n == 1 {
-        "sequence.glb".to_string()
+/// A hash (64-bit FNV-1a, hex) of everything a frame is computed from: the scene's settings (its
+/// [`Debug`] form, without file locations) and every mesh's positions, triangles, colours and
+/// normals, bit for bit. Equal inputs give equal fingerprints on every machine.
+pub fn fingerprint(plan: &Plan) -> String {
+    struct Fnv(u64);
+    impl Fnv {
+        fn bytes(&mut self, b: &[u8]) {
+            for &x in b {
+                self.0 = (self.0 ^ u64::from(x)).wrapping_mul(0x0100_0000_01b3);
+            }
+        }
+        fn f64s(&mut self, v: impl IntoIterator<Item = f64>) {
+            for x in v {
+                self.bytes(&x.to_bits().to_le_bytes());
+            }
+        }
+    }
+    let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+    let mut scene = plan.scene.clone();
+    for o in &mut scene.objects {
+        o.location = None;
+    }
+    h.bytes(format!("{scene:?}").as_bytes());
+    for i in 0..plan.objects.len() {
+        let m = plan.mesh(i);
+        h.f64s(m.positions.iter().flat_map(|p| p.to_array()));
+        for t in &m.triangles {
+            for v in t {
+                h.bytes(&v.to_le_bytes());
+            }
+        }
+        for extra in [&m.colors, &m.normals] {
+            match extra {
+                Some(v) => h.f64s(v.iter().flat_map(|p| p.to_array())),
+                None => h.bytes(b"-"),
+            }
+        }
+    }
+    format!("{:016x}", h.0)
+}
+
+/// The lock file of an output folder's manifest.
+pub const LOCK_FILE_NAME: &str = ".sequence.lock";
+
+/// What [`update`] did.
+#[derive(Debug, Clone)]
+pub struct Updated {
+    /// The manifest as written.
+    pub manifest: Manifest,
+    /// Whether the folder already held frames of the same scene that this update kept.
+    pub merged: bool,
+}
+
+/// Reads `dir`'s manifest, checks that it may be merged with `header`, adds `entries` and the
+/// bundle files of a range, and writes it back atomically — all under an exclusive lock on
+/// `dir/.sequence.lock`, so that concurrent shards never lose each other's frames. Bundle files
+/// that are no longer listed are deleted. With `replace`, a manifest of another scene (but not a
+/// file that is not a relexport manifest) is discarded together with the frame and bundle files
+/// it lists.
+///
+/// # Errors
+/// [`ExportError::Folder`] for a `sequence.json` that is not a relexport manifest, or one of
+/// another scene, settings or relexport version (naming both) without `replace`; I/O errors.
+pub fn update(
+    dir: &Path,
+    header: &Manifest,
+    entries: &[FrameEntry],
+    bundle: Option<((u32, u32), &[BundleFile])>,
+    replace: bool,
+) -> Result<Updated, ExportError> {
+    let lock_path = dir.join(LOCK_FILE_NAME);
+    let lock = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&lock_path)
+        .map_err(|e| ExportError::io(&lock_path, e))?;
+    lock.lock().map_err(|e| ExportError::io(&lock_path, e))?;
+    let path = dir.join(FILE_NAME);
+    let existing = match std::fs::read(&path) {
+        Ok(bytes) => Some(parse_own(&path, &bytes)?),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(e) => return Err(ExportError::io(&path, e)),
+    };
+    let mut discarded = false;
+    let (mut m, merged) = match existing {
+        Some(prev) if prev.same_source(header) => {
+            let merged = !prev.frames.is_empty();
+            (prev, merged)
+        }
+        Some(prev) if replace => {
+            discarded = true;
+            for name in prev
+                .frames
+                .iter()
+                .map(|f| &f.file)
+                .chain(prev.bundle.iter().map(|b| &b.file))
+            {
+                remove_listed(dir, name)?;
+            }
+            (header.clone(), false)
+        }
+        Some(prev) => {
+            return Err(ExportError::Folder {
+                path,
+                message: format!(
+                    "holds frames of {} but this export is {}: export into another folder, or \
+                     pass --replace to start this one anew",
+                    prev.source(),
+                    header.source()
+                ),
+            })
+        }
+        None => (header.clone(), false),
+    };
+    // The header of this export (e.g. a newer generator string of the same version) wins.
+    let frames = std::mem::take(&mut m.frames);
+    let old_bundle = std::mem::take(&mut m.bundle);
+    m = Manifest {
+        frames,
+        bundle: old_bundle,
+        ..header.clone()
+    };
+    let stale = m.merge(entries, bundle);
+    if entries.is_empty() && bundle.is_none() && !discarded {
+        // A check before any frame is written: nothing to record yet.
+        return Ok(Updated {
+            manifest: m,
+            merged,
+        });
+    }
+    let mut text = serde_json::to_string_pretty(&m).expect("manifest serialises");
+    text.push('\n');
+    crate::export::write_atomic(&path, text.as_bytes())?;
+    for name in stale {
+        remove_listed(dir, &name)?;
+    }
+    drop(lock);
+    Ok(Updated {
+        manifest: m,
+        merged,
+    })
+}
+
+/// Parses a `sequence.json` that must be a relexport manifest.
+fn parse_own(path: &Path, bytes: &[u8]) -> Result<Manifest, ExportError> {
+    let foreign = |why: String| ExportError::Folder {
+        path: path.to_path_buf(),
+        message: format!(
+            "{why}; refusing to replace it (export into another folder, or remove the file)"
+        ),
+    };
+    let value: serde_json::Value = serde_json::from_slice(bytes)
+        .map_err(|e| foreign(format!("is not a relexport manifest (not JSON: {e})")))?;
+    match value.get("format").and_then(|f| f.as_str()) {
+        Some(FORMAT) => {}
+        other => {
+            return Err(foreign(format!(
+                "is not a relexport manifest (format {other:?}, expected \"{FORMAT}\")"
+            )))
+        }
+    }
+    match value.get("version").and_then(|v| v.as_u64()) {
+        Some(v) if v == u64::from(VERSION) => {}
+        other => {
+            return Err(foreign(format!(
+                "is a relexport manifest of version {other:?}, not {VERSION}"
+            )))
+        }
+    }
+    serde_json::from_value(value)
+        .map_err(|e| foreign(format!("is not a complete relexport manifest ({e})")))
+}
+
+/// Deletes a file a manifest listed, if it is still there. Only plain file names (no path) of
+/// the kinds relexport writes are touched.
+fn remove_listed(dir: &Path, name: &str) -> Result<(), ExportError> {
+    let plain = !name.contains(['/', '\\']) && !name.starts_with('.');
+    let ours = name.ends_with(".glb") || name.ends_with(".pov");
+    if !(plain && ours) {
+        return Ok(());
+    }
+    let path = dir.join(name);
+    match std::fs::remove_file(&path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(ExportError::io(&path, e)),
+        _ => Ok(()),
+    }
+}
+
+/// File name of bundle chunk `i` of `n` for frames `range` of a scene of `frames` frames:
+/// `sequence.glb` (or `sequence_000.glb`, `sequence_001.glb`, … when split) for the whole scene;
+/// `sequence_AAAAA-BBBBB.glb` (or `sequence_AAAAA-BBBBB_000.glb`, …) for a shard, so that shards
+/// never write each other's bundles.
+pub fn bundle_file_name(i: usize, n: usize, range: (u32, u32), frames: u32) -> String {
+    let stem = if range == (0, frames.saturating_sub(1)) {
+        "sequence".to_string()
     } else {
-        format!("sequence_{i:03}.glb")
+        format!("sequence_{:05}-{:05}", range.0, range.1)
+    };
+    if n == 1 {
+        format!("{stem}.glb")
+    } else {
+        format!("{stem}_{i:03}.glb")
     }
-}
-
-/// Whether `name` is one of the names [`bundle_file_name`] gives.
-pub fn is_bundle_file_name(name: &str) -> bool {
-    name == "sequence.glb"
-        || name
-            .strip_prefix("sequence_")
-            .and_then(|r| r.strip_suffix(".glb"))
-            .is_some_and(|d| d.len() >= 3 && d.bytes().all(|b| b.is_ascii_digit()))
 }
 
 /// File name of frame `k`: `frame_00000.glb` (zero-padded to five digits, more when needed).

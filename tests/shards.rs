@@ -1,0 +1,255 @@
+//! Shards: exports of parts of one scene into one folder — at the same time, killed midway,
+//! from another scene — end with a manifest that lists every complete frame and nothing else.
+
+use crate::common::*;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+const FRAMES: u32 = 48;
+
+/// A small moving scene of `FRAMES` frames.
+fn small_scene(dir: &Path, name: &str) -> PathBuf {
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(
+        &path,
+        format!(
+            "name = \"{name}\"\n[time]\nend = 4.0\nframes = {FRAMES}\n[[object]]\nname = \"a\"\n\
+             mesh = \"builtin:sphere\"\nsegments = 16\nposition = [-2.0, 0.0, -8.0]\n\
+             velocity = [0.8, 0.0, 0.0]\n"
+        ),
+    )
+    .unwrap();
+    path
+}
+
+fn export_cmd(scene: &Path, out: &Path, extra: &[&str]) -> Command {
+    let mut c = relexport();
+    c.arg("export")
+        .arg(scene)
+        .arg("-o")
+        .arg(out)
+        .args(["--quiet", "--jobs", "1"])
+        .args(extra)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    c
+}
+
+/// Every frame file the manifest lists exists and is a complete .glb; every frame file in the
+/// folder parses; returns the listed indices.
+fn check_complete(out: &Path) -> Vec<u32> {
+    let m = manifest(out);
+    for f in &m.frames {
+        let path = out.join(&f.file);
+        let doc = gltf::Gltf::open(&path)
+            .unwrap_or_else(|e| panic!("{} is listed but not complete: {e}", path.display()));
+        assert!(doc.meshes().count() > 0);
+    }
+    for e in std::fs::read_dir(out).unwrap().flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with("frame_") && name.ends_with(".glb") {
+            gltf::Gltf::open(e.path()).unwrap_or_else(|err| panic!("{name}: {err}"));
+        }
+    }
+    m.frames.iter().map(|f| f.index).collect()
+}
+
+#[test]
+fn eight_concurrent_shards_never_lose_a_frame() {
+    let dir = scratch("shards-concurrent");
+    let scene = small_scene(&dir, "ships");
+    let per = FRAMES / 8;
+    for round in 0..20 {
+        let out = dir.join(format!("out{round}"));
+        let children: Vec<_> = (0..8)
+            .map(|s| {
+                let range = format!("{}..{}", s * per, s * per + per - 1);
+                export_cmd(&scene, &out, &["--frames", &range])
+                    .spawn()
+                    .unwrap()
+            })
+            .collect();
+        for c in children {
+            let o = c.wait_with_output().unwrap();
+            assert!(
+                o.status.success(),
+                "round {round}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+        }
+        let listed = check_complete(&out);
+        assert_eq!(
+            listed,
+            (0..FRAMES).collect::<Vec<_>>(),
+            "round {round}: the manifest lost frames"
+        );
+    }
+}
+
+#[test]
+fn a_killed_shard_leaves_only_complete_frames_and_a_rerun_completes_the_folder() {
+    let dir = scratch("shards-kill");
+    // Heavy enough per frame that the kill lands midway.
+    let scene = dir.join("heavy.toml");
+    std::fs::write(
+        &scene,
+        "name = \"heavy\"\n[time]\nend = 10.0\nframes = 400\n[[object]]\nname = \"a\"\n\
+         mesh = \"builtin:sphere\"\nsegments = 256\nposition = [-2.0, 0.0, -8.0]\n\
+         velocity = [0.8, 0.0, 0.0]\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let mut child = export_cmd(&scene, &out, &["--frames", "0..399"])
+        .spawn()
+        .unwrap();
+    // Wait (bounded) until the manifest lists a few frames, then kill without warning.
+    let started = std::time::Instant::now();
+    loop {
+        let listed = std::fs::read(out.join("sequence.json"))
+            .ok()
+            .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
+            .and_then(|v| v["frames"].as_array().map(Vec::len))
+            .unwrap_or(0);
+        if listed >= 3 {
+            break;
+        }
+        assert!(
+            started.elapsed().as_secs() < 120,
+            "no frame listed after 120 s"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "finished before the kill"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let listed = check_complete(&out);
+    assert!(listed.len() >= 3 && listed.len() < 400, "{}", listed.len());
+    // Listed frames are exactly the first ones (one worker, in order).
+    assert_eq!(listed, (0..listed.len() as u32).collect::<Vec<_>>());
+
+    let o = export_cmd(&scene, &out, &["--frames", "0..399"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(check_complete(&out), (0..400).collect::<Vec<_>>());
+    let leftovers: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "stale temporaries: {leftovers:?}");
+}
+
+#[test]
+fn a_shard_of_another_scene_is_refused_naming_both_and_replace_starts_anew() {
+    let dir = scratch("shards-mismatch");
+    let (a, b) = (small_scene(&dir, "alpha"), small_scene(&dir, "beta"));
+    let out = dir.join("out");
+    assert!(export_cmd(&a, &out, &["--frames", "0..3"])
+        .status()
+        .unwrap()
+        .success());
+    let before = std::fs::read(out.join("sequence.json")).unwrap();
+    let o = export_cmd(&b, &out, &["--frames", "4..7"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("scene \"alpha\"")
+            && err.contains("scene \"beta\"")
+            && err.contains("--replace"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(out.join("sequence.json")).unwrap(), before);
+    assert!(
+        !out.join("frame_00004.glb").exists(),
+        "a refused shard wrote a frame"
+    );
+
+    // The same scene with other settings is another source too.
+    let text = std::fs::read_to_string(&a).unwrap();
+    std::fs::write(&a, text.replace("end = 4.0", "end = 5.0")).unwrap();
+    let o = export_cmd(&a, &out, &["--frames", "4..7"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "changed settings were merged");
+
+    let o = export_cmd(&b, &out, &["--frames", "4..7", "--replace"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = manifest(&out);
+    assert_eq!(m.scene, "beta");
+    assert_eq!(check_complete(&out), vec![4, 5, 6, 7]);
+    assert!(
+        !out.join("frame_00000.glb").exists(),
+        "alpha's frames were left behind"
+    );
+}
+
+#[test]
+fn a_foreign_sequence_json_is_refused_and_kept() {
+    let dir = scratch("shards-foreign");
+    let scene = small_scene(&dir, "ships");
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    for foreign in [
+        &b"{\"hello\": 1}\n"[..],
+        b"not json",
+        b"{\"format\": \"relexport-sequence\", \"version\": 7}",
+    ] {
+        std::fs::write(out.join("sequence.json"), foreign).unwrap();
+        for replace in [false, true] {
+            let extra: &[&str] = if replace { &["--replace"] } else { &[] };
+            let o = export_cmd(&scene, &out, extra).output().unwrap();
+            assert_eq!(o.status.code(), Some(1));
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(
+                err.contains("sequence.json") && err.contains("refusing"),
+                "{err}"
+            );
+            assert_eq!(std::fs::read(out.join("sequence.json")).unwrap(), foreign);
+            assert!(!out.join("frame_00000.glb").exists());
+        }
+    }
+}
+
+#[test]
+fn sharded_bundles_keep_their_own_files_and_merge_in_the_manifest() {
+    let dir = scratch("shards-bundle");
+    let scene = small_scene(&dir, "ships");
+    let out = dir.join("out");
+    for range in ["0..23", "24..47"] {
+        let o = export_cmd(&scene, &out, &["--frames", range, "--bundle"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let m = manifest(&out);
+    let files: Vec<(String, [u32; 2])> = m
+        .bundle
+        .iter()
+        .map(|b| (b.file.clone(), b.frames))
+        .collect();
+    assert_eq!(
+        files,
+        vec![
+            ("sequence_00000-00023.glb".to_string(), [0, 23]),
+            ("sequence_00024-00047.glb".to_string(), [24, 47]),
+        ]
+    );
+    // The whole scene re-exported as one bundle replaces both shards' bundles.
+    let o = export_cmd(&scene, &out, &["--bundle"]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = manifest(&out);
+    assert_eq!(m.bundle.len(), 1);
+    assert_eq!(m.bundle[0].file, "sequence.glb");
+    assert!(!out.join("sequence_00000-00023.glb").exists());
+    assert!(!out.join("sequence_00024-00047.glb").exists());
+    assert_eq!(check_complete(&out), (0..FRAMES).collect::<Vec<_>>());
+}
