@@ -253,3 +253,90 @@ fn sharded_bundles_keep_their_own_files_and_merge_in_the_manifest() {
     assert!(!out.join("sequence_00024-00047.glb").exists());
     assert_eq!(check_complete(&out), (0..FRAMES).collect::<Vec<_>>());
 }
+
+#[test]
+fn shards_prints_balanced_ranges_that_cover_the_scene() {
+    let dir = scratch("shards-ranges");
+    let scene = small_scene(&dir, "ships");
+    let run = |args: &[&str]| {
+        let o = relexport()
+            .arg("shards")
+            .arg(&scene)
+            .args(args)
+            .output()
+            .unwrap();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stdout).into_owned(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    // 48 frames in 5 shards: 10, 10, 10, 9, 9.
+    let (code, out, _) = run(&["--count", "5"]);
+    assert_eq!(code, Some(0));
+    assert_eq!(out, "0..9\n10..19\n20..29\n30..38\n39..47\n");
+    assert_eq!(run(&["--count", "5", "--index", "3"]).1, "30..38\n");
+    assert_eq!(run(&["--count", "48"]).1.lines().count(), 48);
+    for bad in [
+        &["--count", "0"][..],
+        &["--count", "49"],
+        &["--count", "5", "--index", "5"],
+    ] {
+        let (code, _, err) = run(bad);
+        assert_eq!(code, Some(1), "{bad:?}");
+        assert!(err.contains(bad[bad.len() - 2]), "{bad:?}: {err}");
+    }
+}
+
+#[test]
+fn verify_reports_missing_frames_and_incomplete_files() {
+    let dir = scratch("shards-verify");
+    let scene = small_scene(&dir, "ships");
+    let out = dir.join("out");
+    let verify = |extra: &[&str]| {
+        let o = relexport()
+            .arg("verify")
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr),
+        )
+    };
+    assert_eq!(verify(&[]).0, Some(1), "no folder yet");
+    assert!(export_cmd(&scene, &out, &["--frames", "0..9"])
+        .status()
+        .unwrap()
+        .success());
+    assert!(export_cmd(&scene, &out, &["--frames", "20..47"])
+        .status()
+        .unwrap()
+        .success());
+    let (code, text) = verify(&[]);
+    assert_eq!(code, Some(1));
+    assert!(
+        text.contains("10 of 48 frame(s) not listed: 10..19"),
+        "{text}"
+    );
+    let (code, text) = verify(&["--partial"]);
+    assert_eq!(code, Some(0), "{text}");
+    assert!(export_cmd(&scene, &out, &["--frames", "10..19"])
+        .status()
+        .unwrap()
+        .success());
+    let (code, text) = verify(&[]);
+    assert_eq!(code, Some(0), "{text}");
+    assert!(
+        text.contains("48 of 48 frame(s) listed and complete"),
+        "{text}"
+    );
+    // A frame cut short after the fact is named.
+    let f = out.join("frame_00007.glb");
+    let bytes = std::fs::read(&f).unwrap();
+    std::fs::write(&f, &bytes[..bytes.len() / 2]).unwrap();
+    let (code, text) = verify(&["--partial"]);
+    assert_eq!(code, Some(1));
+    assert!(text.contains("frame_00007.glb: is incomplete"), "{text}");
+}

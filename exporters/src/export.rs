@@ -117,6 +117,29 @@ pub fn load_scene(path: &Path) -> Result<LoadedScene, ExportError> {
     })
 }
 
+/// Splits frames `0..frames` into `count` consecutive ranges (inclusive) of sizes that differ by
+/// at most one, the larger first: what `relexport shards` prints, one shard per cluster task.
+///
+/// # Errors
+/// [`ExportError::Usage`] when `count` is 0 or more than the frames.
+pub fn shard_ranges(frames: u32, count: u32) -> Result<Vec<(u32, u32)>, ExportError> {
+    if count == 0 || count > frames {
+        return Err(ExportError::Usage(format!(
+            "--count {count}: must be between 1 and the scene's {frames} frame(s)"
+        )));
+    }
+    let (base, extra) = (frames / count, frames % count);
+    let mut start = 0;
+    Ok((0..count)
+        .map(|i| {
+            let len = base + u32::from(i < extra);
+            let range = (start, start + len - 1);
+            start += len;
+            range
+        })
+        .collect())
+}
+
 /// Parses a frame range `A..B` (inclusive), `A..=B` or a single `K`, checked against `frames`.
 ///
 /// # Errors

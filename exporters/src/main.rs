@@ -125,6 +125,29 @@ enum Command {
         /// The scene file (TOML).
         scene: PathBuf,
     },
+    /// Print the frame ranges of N shards of a scene, one `A..B` per line, for `export --frames`
+    /// on N machines or cluster tasks (scripts/slurm has a Slurm job array that does this).
+    Shards {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Number of shards (consecutive ranges whose sizes differ by at most one frame).
+        #[arg(long, value_name = "N")]
+        count: u32,
+        /// Print only shard I (0-based), e.g. from SLURM_ARRAY_TASK_ID.
+        #[arg(long, value_name = "I")]
+        index: Option<u32>,
+    },
+    /// Check a sequence folder: every frame of the scene listed in sequence.json and every listed
+    /// file complete. Exit status 1 when something is missing or broken (after shards, e.g. as
+    /// the job that depends on a Slurm array).
+    Verify {
+        /// The output folder of `export`.
+        dir: PathBuf,
+        /// Accept a folder that lists only part of the scene's frames (files must still be
+        /// complete).
+        #[arg(long)]
+        partial: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -423,6 +446,74 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     scene, output, frame, frames, gif, exr, options, coverage, quiet,
                 )
             })
+        }
+        Command::Shards {
+            scene,
+            count,
+            index,
+        } => {
+            let text = std::fs::read_to_string(&scene)
+                .map_err(|e| relexport_exporters::ExportError::io(&scene, e))?;
+            let desc = relexport::scene::parse(&text, &scene.display().to_string())?;
+            let ranges = relexport_exporters::export::shard_ranges(desc.time.frames, count)?;
+            let chosen: Vec<(u32, u32)> = match index {
+                Some(i) => match ranges.get(i as usize) {
+                    Some(r) => vec![*r],
+                    None => anyhow::bail!("--index {i}: shards are numbered 0..{}", count - 1),
+                },
+                None => ranges,
+            };
+            for (a, b) in chosen {
+                println!("{a}..{b}");
+            }
+            Ok(())
+        }
+        Command::Verify { dir, partial } => {
+            let v = relexport_exporters::manifest::verify(&dir)?;
+            let m = &v.manifest;
+            for (file, why) in &v.broken {
+                eprintln!("error: {}: {why}", dir.join(file).display());
+            }
+            let missing: u32 = v.missing.iter().map(|(a, b)| b - a + 1).sum();
+            if missing > 0 {
+                let ranges: Vec<String> = v
+                    .missing
+                    .iter()
+                    .map(|(a, b)| {
+                        if a == b {
+                            format!("{a}")
+                        } else {
+                            format!("{a}..{b}")
+                        }
+                    })
+                    .collect();
+                eprintln!(
+                    "{}: {missing} of {} frame(s) not listed: {}",
+                    dir.join(relexport_exporters::manifest::FILE_NAME).display(),
+                    m.frame_count,
+                    ranges.join(", ")
+                );
+            }
+            if !v.broken.is_empty() || (missing > 0 && !partial) {
+                anyhow::bail!(
+                    "{}: incomplete ({} broken file(s), {missing} frame(s) missing)",
+                    dir.display(),
+                    v.broken.len()
+                );
+            }
+            println!(
+                "{}: scene \"{}\", {} of {} frame(s) listed and complete{}",
+                dir.display(),
+                m.scene,
+                m.frames.len(),
+                m.frame_count,
+                if m.bundle.is_empty() {
+                    String::new()
+                } else {
+                    format!(", {} bundle file(s)", m.bundle.len())
+                }
+            );
+            Ok(())
         }
         Command::Check { scene } => {
             let loaded = load_scene(&scene)?;

@@ -372,6 +372,96 @@ pub fn update(
     })
 }
 
+/// What [`verify`] found in a sequence folder.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Verified {
+    /// The manifest.
+    pub manifest: Manifest,
+    /// Frames of the scene that the manifest does not list, as inclusive ranges.
+    pub missing: Vec<(u32, u32)>,
+    /// Listed files (frames and bundles) that are absent or incomplete, with what is wrong.
+    pub broken: Vec<(String, String)>,
+}
+
+impl Verified {
+    /// Every frame of the scene listed, every listed file complete.
+    pub fn complete(&self) -> bool {
+        self.missing.is_empty() && self.broken.is_empty()
+    }
+}
+
+/// Checks a sequence folder, under its lock: `sequence.json` is a relexport manifest, every file
+/// it lists is there and complete (a .glb whose header is glTF 2.0 and whose length is the
+/// file's size, a non-empty .pov), and which frames of the scene it does not list.
+///
+/// # Errors
+/// [`ExportError::Folder`] for a missing or foreign manifest; I/O errors.
+pub fn verify(dir: &Path) -> Result<Verified, ExportError> {
+    let lock_path = dir.join(LOCK_FILE_NAME);
+    let lock = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&lock_path)
+        .map_err(|e| ExportError::io(&lock_path, e))?;
+    lock.lock().map_err(|e| ExportError::io(&lock_path, e))?;
+    let path = dir.join(FILE_NAME);
+    let bytes = std::fs::read(&path).map_err(|e| ExportError::Folder {
+        path: path.clone(),
+        message: format!("cannot be read ({e}): is this a relexport output folder?"),
+    })?;
+    let manifest = parse_own(&path, &bytes)?;
+    let mut missing = Vec::new();
+    let mut next = 0;
+    for f in &manifest.frames {
+        if f.index > next {
+            missing.push((next, f.index - 1));
+        }
+        next = next.max(f.index + 1);
+    }
+    if next < manifest.frame_count {
+        missing.push((next, manifest.frame_count - 1));
+    }
+    let files = manifest.frames.iter().map(|f| &f.file);
+    let broken = files
+        .chain(manifest.bundle.iter().map(|b| &b.file))
+        .filter_map(|name| file_problem(&dir.join(name)).map(|why| (name.clone(), why)))
+        .collect();
+    drop(lock);
+    Ok(Verified {
+        manifest,
+        missing,
+        broken,
+    })
+}
+
+/// What is wrong with a listed output file, if anything.
+fn file_problem(path: &Path) -> Option<String> {
+    use std::io::Read;
+    let meta = match std::fs::metadata(path) {
+        Ok(m) => m,
+        Err(e) => return Some(format!("cannot be read: {e}")),
+    };
+    if path.extension().is_some_and(|e| e == "glb") {
+        let mut head = [0u8; 12];
+        let read = std::fs::File::open(path).and_then(|mut f| f.read_exact(&mut head));
+        if read.is_err() || &head[..4] != b"glTF" {
+            return Some("is not a binary glTF file".to_string());
+        }
+        let version = u32::from_le_bytes([head[4], head[5], head[6], head[7]]);
+        let length = u64::from(u32::from_le_bytes([head[8], head[9], head[10], head[11]]));
+        if version != 2 || length != meta.len() {
+            return Some(format!(
+                "is incomplete: its header says glTF {version}, {length} bytes; the file has {}",
+                meta.len()
+            ));
+        }
+    } else if meta.len() == 0 {
+        return Some("is empty".to_string());
+    }
+    None
+}
+
 /// Parses a `sequence.json` that must be a relexport manifest.
 fn parse_own(path: &Path, bytes: &[u8]) -> Result<Manifest, ExportError> {
     let foreign = |why: String| ExportError::Folder {
