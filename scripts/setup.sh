@@ -8,7 +8,7 @@
 # Everything big is kept in a cache folder reused when present:
 #   ${RELEXPORT_CACHE:-$HOME/.cache/relexport}
 #     node/node_modules/gltf-validator   Khronos glTF-Validator (npm, pinned)
-#   and from Debian (when missing): povray, nodejs, npm
+#   and from Debian (when missing): povray, nodejs, npm, slurm-wlm, munge
 #     venv-py/                           Python venv with numpy, pyvista, imageio+ffmpeg (the pyvista renderer
 #                                        and its tests, and the bench peers)
 #     venv-bpy/                          Python 3.11 venv with Blender as a module (bpy 4.5 LTS, numpy<2),
@@ -56,6 +56,12 @@ command -v cargo >/dev/null || { echo "setup: cargo not found: install Rust (rus
 
 # POV-Ray (Debian package) for the POV-Ray export tests.
 command -v povray >/dev/null || apt_install povray
+
+# Slurm and munge (Debian packages) for the cluster test (tests/slurm.rs runs its own one-node
+# Slurm with them).
+if ! command -v slurmctld >/dev/null || ! command -v slurmd >/dev/null || ! command -v munged >/dev/null; then
+  apt_install slurm-wlm munge
+fi
 
 # Node.js for the glTF validator.
 if ! command -v node >/dev/null || ! command -v npm >/dev/null; then

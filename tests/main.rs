@@ -13,6 +13,7 @@ mod preview;
 mod pyvista;
 mod scene_errors;
 mod shards;
+mod slurm;
 mod subdivision;
 mod trace;
 mod worldlines;
