@@ -340,3 +340,56 @@ fn verify_reports_missing_frames_and_incomplete_files() {
     assert_eq!(code, Some(1));
     assert!(text.contains("frame_00007.glb: is incomplete"), "{text}");
 }
+
+#[test]
+fn an_export_that_cannot_fit_in_memory_is_refused_before_it_starts() {
+    let dir = scratch("memory");
+    let scene = dir.join("big.toml");
+    // 523,266 vertices: about 84 MB + 523k × (190 + 141 per worker) bytes.
+    std::fs::write(
+        &scene,
+        "[accuracy]\nsubdivide = false\n[[object]]\nname = \"ball\"\nmesh = \"builtin:sphere\"\n\
+         segments = 1024\nposition = [0.0, 0.0, -20.0]\nvelocity = [0.9, 0.0, 0.0]\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let run = |bytes: &str, jobs: &str| {
+        let o = relexport()
+            .args(["export", "--quiet", "--jobs", jobs])
+            .arg(&scene)
+            .arg("-o")
+            .arg(&out)
+            .env("RELEXPORT_MEMORY_BYTES", bytes)
+            .output()
+            .unwrap();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let (code, err) = run("100000000", "2");
+    assert_eq!(code, Some(1));
+    assert!(
+        err.contains("needs about 0.33 GB") && err.contains("even one worker"),
+        "{err}"
+    );
+    assert!(!out.exists(), "a refused export created its folder");
+    let (code, err) = run("280000000", "2");
+    assert_eq!(code, Some(1));
+    assert!(err.contains("use --jobs 1"), "{err}");
+    let (code, err) = run("280000000", "1");
+    assert_eq!(code, Some(0), "{err}");
+    // check states the estimate.
+    let o = relexport()
+        .arg("check")
+        .arg(&scene)
+        .env("RELEXPORT_MEMORY_BYTES", "24000000000")
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("memory: about") && text.contains("523266 vertices"),
+        "{text}"
+    );
+    assert!(text.contains("24.0 GB available"), "{text}");
+}
