@@ -23,13 +23,33 @@ pub struct LoadedScene {
     pub plan_time: std::time::Duration,
 }
 
+/// Largest scene file read, bytes (16 MiB).
+pub const SCENE_FILE_LIMIT: u64 = 16 << 20;
+
+/// The text of a scene file: a regular file (never a pipe or device, which could block) of at
+/// most [`SCENE_FILE_LIMIT`] bytes, in UTF-8.
+///
+/// # Errors
+/// [`ExportError::Usage`] naming the file and what is wrong with it.
+pub fn read_scene_text(path: &Path) -> Result<String, ExportError> {
+    let bytes = mesh_import::read_regular(path, SCENE_FILE_LIMIT)
+        .map_err(|e| ExportError::Usage(format!("{}: {e}", path.display())))?;
+    String::from_utf8(bytes).map_err(|e| {
+        ExportError::Usage(format!(
+            "{}: not UTF-8 text (byte {})",
+            path.display(),
+            e.utf8_error().valid_up_to()
+        ))
+    })
+}
+
 /// Reads and validates a scene file and every mesh it names.
 ///
 /// # Errors
 /// The first problem found, naming the file, line, object or mesh path.
 pub fn load_scene(path: &Path) -> Result<LoadedScene, ExportError> {
     let started = std::time::Instant::now();
-    let text = std::fs::read_to_string(path).map_err(|e| ExportError::io(path, e))?;
+    let text = read_scene_text(path)?;
     let desc = scene::parse(&text, &path.display().to_string())?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let mut warnings = Vec::new();

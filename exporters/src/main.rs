@@ -452,8 +452,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             count,
             index,
         } => {
-            let text = std::fs::read_to_string(&scene)
-                .map_err(|e| relexport_exporters::ExportError::io(&scene, e))?;
+            let text = relexport_exporters::export::read_scene_text(&scene)?;
             let desc = relexport::scene::parse(&text, &scene.display().to_string())?;
             let ranges = relexport_exporters::export::shard_ranges(desc.time.frames, count)?;
             let chosen: Vec<(u32, u32)> = match index {

@@ -10,6 +10,45 @@ use glam::{DMat4, DVec3};
 use relexport::mesh::{triangulate_polygon, Mesh};
 use std::path::Path;
 
+/// Largest mesh or buffer file read, bytes (2 GiB).
+pub const MESH_FILE_LIMIT: u64 = 2 << 30;
+/// Largest material (MTL) file read, bytes (64 MiB).
+pub const MTL_FILE_LIMIT: u64 = 64 << 20;
+
+/// Reads a whole input file that must be a regular file of at most `limit` bytes: a FIFO, a
+/// device or a folder is refused before it is opened (so nothing blocks or reads forever).
+///
+/// # Errors
+/// A message naming what the path is, or its size against the limit, or the I/O error.
+pub fn read_regular(path: &Path, limit: u64) -> Result<Vec<u8>, String> {
+    use std::io::Read;
+    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read file: {e}"))?;
+    if !meta.is_file() {
+        let kind = if meta.is_dir() {
+            "a folder"
+        } else {
+            "not a regular file (a pipe, socket or device)"
+        };
+        return Err(format!("cannot read file: it is {kind}"));
+    }
+    if meta.len() > limit {
+        return Err(format!(
+            "the file has {} bytes, more than the limit of {limit}",
+            meta.len()
+        ));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    std::fs::File::open(path)
+        .and_then(|f| f.take(limit + 1).read_to_end(&mut bytes))
+        .map_err(|e| format!("cannot read file: {e}"))?;
+    if bytes.len() as u64 > limit {
+        return Err(format!(
+            "the file grew past the limit of {limit} bytes while being read"
+        ));
+    }
+    Ok(bytes)
+}
+
 /// What an import had to change or could not represent.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct ImportReport {
@@ -27,7 +66,7 @@ pub fn load(path: &Path) -> Result<(Mesh, ImportReport), String> {
         .and_then(|e| e.to_str())
         .unwrap_or("")
         .to_ascii_lowercase();
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read file: {e}"))?;
+    let bytes = read_regular(path, MESH_FILE_LIMIT)?;
     match ext.as_str() {
         "obj" => load_obj(&bytes, path),
         "gltf" | "glb" => load_gltf(&bytes, path),
@@ -43,12 +82,41 @@ fn load_obj(bytes: &[u8], path: &Path) -> Result<(Mesh, ImportReport), String> {
         ..Default::default()
     };
     let mut reader = std::io::BufReader::new(bytes);
+    // tobj reads `l` (polyline) and `p` (point) elements as faces: refuse them instead.
+    if let Some((line, _)) = bytes.split(|&b| b == b'\n').enumerate().find(|(_, l)| {
+        let l = l.trim_ascii_start();
+        l.starts_with(b"l ")
+            || l.starts_with(b"p ")
+            || l.starts_with(b"l\t")
+            || l.starts_with(b"p\t")
+    }) {
+        return Err(format!(
+            "line {}: polyline (l) and point (p) elements are not surfaces; relexport reads faces (f) only",
+            line + 1
+        ));
+    }
+    let mtl_error = std::cell::RefCell::new(None);
     let (models, materials) = tobj::load_obj_buf(&mut reader, &options, |mtl| {
         let p = dir.join(mtl);
-        let f = std::fs::File::open(&p).map_err(|_| tobj::LoadError::OpenFileFailed)?;
-        tobj::load_mtl_buf(&mut std::io::BufReader::new(f))
+        if !p.exists() {
+            // A missing material library leaves the faces without colours, as before.
+            return Err(tobj::LoadError::OpenFileFailed);
+        }
+        let bytes = read_regular(&p, MTL_FILE_LIMIT).map_err(|e| {
+            mtl_error
+                .borrow_mut()
+                .get_or_insert(format!("mtllib {}: {e}", p.display()));
+            tobj::LoadError::OpenFileFailed
+        })?;
+        tobj::load_mtl_buf(&mut std::io::BufReader::new(bytes.as_slice()))
     })
-    .map_err(|e| format!("not a valid OBJ file: {e}"))?;
+    .map_err(|e| match mtl_error.borrow_mut().take() {
+        Some(m) => m,
+        None => format!("not a valid OBJ file: {e}"),
+    })?;
+    if let Some(m) = mtl_error.borrow_mut().take() {
+        return Err(m);
+    }
     let materials = materials.unwrap_or_default();
     let mut mesh = Mesh::default();
     let mut report = ImportReport::default();
@@ -123,17 +191,243 @@ fn load_obj(bytes: &[u8], path: &Path) -> Result<(Mesh, ImportReport), String> {
     Ok((mesh, report))
 }
 
+/// The JSON and binary chunks of a .glb, or the whole of a .gltf as JSON.
+fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), String> {
+    if !bytes.starts_with(b"glTF") {
+        return Ok((bytes, None));
+    }
+    let word = |at: usize| -> Option<usize> {
+        let b = bytes.get(at..at + 4)?;
+        Some(u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
+    };
+    let bad = |why: &str| format!("not a valid glTF file: {why}");
+    if word(4) != Some(2) {
+        return Err(bad("only binary glTF version 2 is supported"));
+    }
+    let total = word(8).ok_or_else(|| bad("truncated header"))?;
+    if total > bytes.len() {
+        return Err(bad(&format!(
+            "the header says {total} bytes, the file has {}",
+            bytes.len()
+        )));
+    }
+    let mut at = 12;
+    let (mut json, mut bin) = (None, None);
+    while at + 8 <= total {
+        let (len, kind) = (word(at).unwrap_or(0), word(at + 4).unwrap_or(0));
+        let start = at + 8;
+        let end = start
+            .checked_add(len)
+            .filter(|&e| e <= total)
+            .ok_or_else(|| bad("a chunk runs past the end of the file"))?;
+        match kind {
+            0x4E4F_534A if json.is_none() => json = Some(&bytes[start..end]),
+            0x004E_4942 if bin.is_none() => bin = Some(&bytes[start..end]),
+            _ => {}
+        }
+        at = end.next_multiple_of(4);
+    }
+    Ok((json.ok_or_else(|| bad("no JSON chunk"))?, bin))
+}
+
+/// One accessor's elements, checked to lie inside its buffer.
+struct Elements<'a> {
+    data: &'a [u8],
+    count: usize,
+    stride: usize,
+    component: ComponentType,
+    normalized: bool,
+}
+
+use gltf_json::accessor::{ComponentType, GenericComponentType, Type};
+use gltf_json::validation::Checked;
+
+impl Elements<'_> {
+    fn component_size(c: ComponentType) -> usize {
+        match c {
+            ComponentType::I8 | ComponentType::U8 => 1,
+            ComponentType::I16 | ComponentType::U16 => 2,
+            ComponentType::U32 | ComponentType::F32 => 4,
+        }
+    }
+
+    /// Component `j` of element `i` as f64 (normalized integers mapped to [0, 1] or [−1, 1]).
+    fn get(&self, i: usize, j: usize) -> f64 {
+        let size = Self::component_size(self.component);
+        let at = i * self.stride + j * size;
+        let b = &self.data[at..at + size];
+        let raw = match self.component {
+            ComponentType::I8 => f64::from(b[0] as i8),
+            ComponentType::U8 => f64::from(b[0]),
+            ComponentType::I16 => f64::from(i16::from_le_bytes([b[0], b[1]])),
+            ComponentType::U16 => f64::from(u16::from_le_bytes([b[0], b[1]])),
+            ComponentType::U32 => f64::from(u32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+            ComponentType::F32 => f64::from(f32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+        };
+        if !self.normalized {
+            return raw;
+        }
+        match self.component {
+            ComponentType::U8 => raw / 255.0,
+            ComponentType::U16 => raw / 65535.0,
+            ComponentType::I8 => (raw / 127.0).max(-1.0),
+            ComponentType::I16 => (raw / 32767.0).max(-1.0),
+            _ => raw,
+        }
+    }
+
+    /// Element `i` as an integer index (unsigned integer accessors only).
+    fn index(&self, i: usize) -> u32 {
+        self.get(i, 0) as u32
+    }
+}
+
+/// Checks accessor `index` (what it is for: `what`) against the document and the buffers:
+/// component type and type among `allowed`, no sparse storage, buffer view and buffer exist,
+/// the view lies inside its buffer, the stride holds an element, and every element lies inside
+/// the view — with overflow-free arithmetic.
+fn elements<'a>(
+    root: &gltf_json::Root,
+    buffers: &'a [Vec<u8>],
+    index: usize,
+    what: &str,
+    allowed: &[(ComponentType, Type, bool)],
+) -> Result<Elements<'a>, String> {
+    let acc = root
+        .accessors
+        .get(index)
+        .ok_or_else(|| format!("{what}: accessor {index} does not exist"))?;
+    let here = |why: String| format!("{what} (accessor {index}): {why}");
+    if acc.sparse.is_some() {
+        return Err(here("sparse accessors are not supported".to_string()));
+    }
+    let (Checked::Valid(GenericComponentType(component)), Checked::Valid(ty)) =
+        (&acc.component_type, &acc.type_)
+    else {
+        return Err(here("invalid componentType or type".to_string()));
+    };
+    let (component, ty) = (*component, *ty);
+    if !allowed
+        .iter()
+        .any(|&(c, t, n)| c == component && t == ty && n == acc.normalized)
+    {
+        return Err(here(format!(
+            "{ty:?} of {component:?}{} is not supported here (expected {})",
+            if acc.normalized { ", normalized" } else { "" },
+            allowed
+                .iter()
+                .map(|(c, t, n)| format!("{t:?} of {c:?}{}", if *n { ", normalized" } else { "" }))
+                .collect::<Vec<_>>()
+                .join(" or ")
+        )));
+    }
+    let components = match ty {
+        Type::Scalar => 1,
+        Type::Vec2 => 2,
+        Type::Vec3 => 3,
+        Type::Vec4 => 4,
+        Type::Mat2 => 4,
+        Type::Mat3 => 9,
+        Type::Mat4 => 16,
+    };
+    let elem = Elements::component_size(component) * components;
+    let count = usize::try_from(acc.count.0).map_err(|_| here("count too large".to_string()))?;
+    let empty = Elements {
+        data: &[],
+        count: 0,
+        stride: elem,
+        component,
+        normalized: acc.normalized,
+    };
+    if count == 0 {
+        return Ok(empty);
+    }
+    let vi = acc
+        .buffer_view
+        .ok_or_else(|| here("no bufferView".to_string()))?
+        .value();
+    let view = root
+        .buffer_views
+        .get(vi)
+        .ok_or_else(|| here(format!("bufferView {vi} does not exist")))?;
+    let bi = view.buffer.value();
+    let buffer = buffers
+        .get(bi)
+        .ok_or_else(|| here(format!("buffer {bi} does not exist")))?;
+    let as_usize = |v: u64| usize::try_from(v).unwrap_or(usize::MAX);
+    let view_start = as_usize(view.byte_offset.map_or(0, |o| o.0));
+    let view_len = as_usize(view.byte_length.0);
+    view_start
+        .checked_add(view_len)
+        .filter(|&e| e <= buffer.len())
+        .ok_or_else(|| {
+            here(format!(
+                "bufferView {vi} (bytes {view_start} + {view_len}) runs past the end of buffer \
+                 {bi} ({} bytes)",
+                buffer.len()
+            ))
+        })?;
+    let stride = view.byte_stride.map_or(elem, |s| s.0);
+    if stride < elem || stride > 252 {
+        return Err(here(format!(
+            "byteStride {stride} must be between the element size {elem} and 252"
+        )));
+    }
+    let start = as_usize(acc.byte_offset.map_or(0, |o| o.0));
+    let need = (count - 1)
+        .checked_mul(stride)
+        .and_then(|n| n.checked_add(elem))
+        .and_then(|n| n.checked_add(start))
+        .filter(|&n| n <= view_len)
+        .ok_or_else(|| {
+            here(format!(
+                "{count} elements of {elem} bytes (stride {stride}, offset {start}) do not fit \
+                 in bufferView {vi} ({view_len} bytes)"
+            ))
+        })?;
+    Ok(Elements {
+        data: &buffer[view_start + start..view_start + need],
+        count,
+        ..empty
+    })
+}
+
+fn node_matrix(node: &gltf_json::Node) -> DMat4 {
+    if let Some(m) = node.matrix {
+        return DMat4::from_cols_array(&m.map(f64::from));
+    }
+    let t = node.translation.unwrap_or([0.0; 3]).map(f64::from);
+    let r = node
+        .rotation
+        .map_or([0.0, 0.0, 0.0, 1.0], |q| q.0)
+        .map(f64::from);
+    let s = node.scale.unwrap_or([1.0; 3]).map(f64::from);
+    DMat4::from_scale_rotation_translation(
+        DVec3::from_array(s),
+        glam::DQuat::from_array(r).normalize(),
+        DVec3::from_array(t),
+    )
+}
+
 fn load_gltf(bytes: &[u8], path: &Path) -> Result<(Mesh, ImportReport), String> {
-    let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| format!("not a valid glTF file: {e}"))?;
+    use ComponentType::{F32, U16, U32, U8};
+    let (json, blob) = split_glb(bytes)?;
+    let root: gltf_json::Root =
+        serde_json::from_slice(json).map_err(|e| format!("not a valid glTF file: {e}"))?;
+    if let Some(ext) = root.extensions_required.first() {
+        return Err(format!(
+            "requires the glTF extension {ext}, which relexport cannot read"
+        ));
+    }
     let dir = path.parent().unwrap_or(Path::new("."));
-    let mut buffers: Vec<Vec<u8>> = Vec::new();
-    for buffer in gltf.buffers() {
-        let data = match buffer.source() {
-            gltf::buffer::Source::Bin => gltf
-                .blob
-                .clone()
-                .ok_or("glb refers to a binary chunk it does not have")?,
-            gltf::buffer::Source::Uri(uri) => {
+    let mut buffers: Vec<Vec<u8>> = Vec::with_capacity(root.buffers.len());
+    for (i, buffer) in root.buffers.iter().enumerate() {
+        let data = match buffer.uri.as_deref() {
+            None => blob
+                .filter(|_| i == 0)
+                .ok_or_else(|| format!("buffer {i} has no uri and the file no binary chunk"))?
+                .to_vec(),
+            Some(uri) => {
                 if let Some(rest) = uri.strip_prefix("data:") {
                     let (_, b64) = rest
                         .split_once(";base64,")
@@ -141,16 +435,16 @@ fn load_gltf(bytes: &[u8], path: &Path) -> Result<(Mesh, ImportReport), String> 
                     decode_base64(b64).ok_or("buffer data URI is not valid base64")?
                 } else {
                     let p = dir.join(uri);
-                    std::fs::read(&p).map_err(|e| format!("buffer {}: {e}", p.display()))?
+                    read_regular(&p, MESH_FILE_LIMIT)
+                        .map_err(|e| format!("buffer {}: {e}", p.display()))?
                 }
             }
         };
-        if data.len() < buffer.length() {
+        let declared = usize::try_from(buffer.byte_length.0).unwrap_or(usize::MAX);
+        if data.len() < declared {
             return Err(format!(
-                "buffer {} has {} bytes, the file says {}",
-                buffer.index(),
-                data.len(),
-                buffer.length()
+                "buffer {i} has {} bytes, the file says {declared}",
+                data.len()
             ));
         }
         buffers.push(data);
@@ -159,65 +453,141 @@ fn load_gltf(bytes: &[u8], path: &Path) -> Result<(Mesh, ImportReport), String> 
     let mut report = ImportReport::default();
     let mut colors: Vec<DVec3> = Vec::new();
     let mut any_color = false;
-    let roots: Vec<gltf::Node> = match gltf.default_scene().or_else(|| gltf.scenes().next()) {
-        Some(s) => s.nodes().collect(),
-        None => gltf.nodes().collect(),
+    let scene = root
+        .scene
+        .map(|s| s.value())
+        .or((!root.scenes.is_empty()).then_some(0));
+    let roots: Vec<usize> = match scene {
+        Some(s) => root
+            .scenes
+            .get(s)
+            .ok_or_else(|| format!("scene {s} does not exist"))?
+            .nodes
+            .iter()
+            .map(|n| n.value())
+            .collect(),
+        None => (0..root.nodes.len()).collect(),
     };
-    let mut stack: Vec<(gltf::Node, DMat4)> =
-        roots.into_iter().map(|n| (n, DMat4::IDENTITY)).collect();
-    let mut guard = 0usize;
-    while let Some((node, parent)) = stack.pop() {
-        guard += 1;
-        if guard > 1_000_000 {
-            return Err("node hierarchy too deep or cyclic".to_string());
+    let mut visited = vec![false; root.nodes.len()];
+    let mut stack: Vec<(usize, DMat4)> = roots.into_iter().map(|n| (n, DMat4::IDENTITY)).collect();
+    while let Some((ni, parent)) = stack.pop() {
+        let node = root
+            .nodes
+            .get(ni)
+            .ok_or_else(|| format!("node {ni} does not exist"))?;
+        if std::mem::replace(&mut visited[ni], true) {
+            return Err(format!(
+                "node {ni} is reached twice (the node hierarchy must be a tree)"
+            ));
         }
-        let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
-        let world = parent * local;
-        if let Some(m) = node.mesh() {
-            for prim in m.primitives() {
-                if prim.mode() != gltf::mesh::Mode::Triangles {
+        let world = parent * node_matrix(node);
+        if !world.is_finite() {
+            return Err(format!("node {ni} has a non-finite transform"));
+        }
+        if let Some(mi) = node.mesh.map(|m| m.value()) {
+            let m = root
+                .meshes
+                .get(mi)
+                .ok_or_else(|| format!("node {ni}: mesh {mi} does not exist"))?;
+            for (pi, prim) in m.primitives.iter().enumerate() {
+                let what = format!("mesh {mi} primitive {pi}");
+                if prim.mode != Checked::Valid(gltf_json::mesh::Mode::Triangles) {
                     report.skipped_primitives += 1;
                     continue;
                 }
-                let reader = prim.reader(|b| buffers.get(b.index()).map(|v| v.as_slice()));
-                let Some(pos) = reader.read_positions() else {
+                let Some(pos) = prim
+                    .attributes
+                    .get(&Checked::Valid(gltf_json::mesh::Semantic::Positions))
+                else {
                     continue;
                 };
-                let offset = mesh.positions.len() as u32;
-                let before = mesh.positions.len();
-                mesh.positions.extend(pos.map(|p| {
-                    world.transform_point3(DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64))
+                let pos = elements(
+                    &root,
+                    &buffers,
+                    pos.value(),
+                    &format!("{what} POSITION"),
+                    &[(F32, Type::Vec3, false)],
+                )?;
+                let offset = mesh.positions.len();
+                let n = pos.count;
+                mesh.positions.extend((0..n).map(|i| {
+                    world.transform_point3(DVec3::new(pos.get(i, 0), pos.get(i, 1), pos.get(i, 2)))
                 }));
-                let n = mesh.positions.len() - before;
-                let base = prim.material().pbr_metallic_roughness().base_color_factor();
-                let base = DVec3::new(base[0] as f64, base[1] as f64, base[2] as f64);
-                match reader.read_colors(0) {
+                let base = prim
+                    .material
+                    .and_then(|m| root.materials.get(m.value()))
+                    .map_or([1.0; 4], |m| m.pbr_metallic_roughness.base_color_factor.0);
+                let base = DVec3::new(base[0].into(), base[1].into(), base[2].into());
+                match prim
+                    .attributes
+                    .get(&Checked::Valid(gltf_json::mesh::Semantic::Colors(0)))
+                {
                     Some(c) => {
+                        let mut allowed = Vec::new();
+                        for t in [Type::Vec3, Type::Vec4] {
+                            allowed.extend([(F32, t, false), (U8, t, true), (U16, t, true)]);
+                        }
+                        let c = elements(
+                            &root,
+                            &buffers,
+                            c.value(),
+                            &format!("{what} COLOR_0"),
+                            &allowed,
+                        )?;
+                        if c.count != n {
+                            return Err(format!(
+                                "{what}: COLOR_0 has {} elements for {n} positions",
+                                c.count
+                            ));
+                        }
                         any_color = true;
                         colors.extend(
-                            c.into_rgb_f32()
-                                .map(|c| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) * base),
+                            (0..n)
+                                .map(|i| DVec3::new(c.get(i, 0), c.get(i, 1), c.get(i, 2)) * base),
                         );
                     }
                     None => {
-                        any_color |= prim.material().index().is_some();
+                        any_color |= prim.material.is_some();
                         colors.extend(std::iter::repeat_n(base, n));
                     }
                 }
-                let idx: Vec<u32> = match reader.read_indices() {
-                    Some(i) => i.into_u32().collect(),
+                let indices: Vec<u32> = match prim.indices {
+                    Some(ix) => {
+                        let ix = elements(
+                            &root,
+                            &buffers,
+                            ix.value(),
+                            &format!("{what} indices"),
+                            &[
+                                (U8, Type::Scalar, false),
+                                (U16, Type::Scalar, false),
+                                (U32, Type::Scalar, false),
+                            ],
+                        )?;
+                        (0..ix.count).map(|i| ix.index(i)).collect()
+                    }
                     None => (0..n as u32).collect(),
                 };
+                if !indices.len().is_multiple_of(3) {
+                    return Err(format!(
+                        "{what}: {} indices do not make whole triangles",
+                        indices.len()
+                    ));
+                }
+                if let Some(&bad) = indices.iter().find(|&&i| i as usize >= n) {
+                    return Err(format!("{what}: index {bad} refers past its {n} positions"));
+                }
                 let flip = world.determinant() < 0.0;
-                for t in idx.chunks_exact(3) {
+                let offset = u32::try_from(offset).map_err(|_| "too many vertices".to_string())?;
+                for t in indices.chunks_exact(3) {
                     let t = [t[0] + offset, t[1] + offset, t[2] + offset];
                     mesh.triangles
                         .push(if flip { [t[0], t[2], t[1]] } else { t });
                 }
             }
         }
-        for child in node.children() {
-            stack.push((child, world));
+        for child in node.children.iter().flatten() {
+            stack.push((child.value(), world));
         }
     }
     if any_color {

@@ -333,14 +333,37 @@ pub fn triangulate_polygon(points: &[DVec3]) -> Option<Vec<[usize; 3]>> {
         }
         cdt.add_constraint(a, b);
     }
+    // Inside or outside, for every face at once: crossing a constraint (a polygon edge) flips
+    // it, crossing any other edge keeps it; faces on the convex hull start from the outside.
+    // One pass over the faces, so a polygon of n corners costs O(n log n) (spade's insertion).
+    let mut inside: Vec<Option<bool>> = vec![None; cdt.num_all_faces()];
+    let mut stack = Vec::new();
+    for e in cdt.directed_edges() {
+        if e.face().is_outer() {
+            if let Some(f) = e.rev().face().as_inner() {
+                let here = e.is_constraint_edge();
+                if inside[f.fix().index()].is_none() {
+                    inside[f.fix().index()] = Some(here);
+                    stack.push((f, here));
+                }
+            }
+        }
+    }
+    while let Some((f, here)) = stack.pop() {
+        for e in f.adjacent_edges() {
+            if let Some(g) = e.rev().face().as_inner() {
+                if inside[g.fix().index()].is_none() {
+                    let there = here != e.is_constraint_edge();
+                    inside[g.fix().index()] = Some(there);
+                    stack.push((g, there));
+                }
+            }
+        }
+    }
     let mut out = Vec::new();
     for face in cdt.inner_faces() {
-        let vs = face.vertices();
-        let c = vs.iter().fold((0.0, 0.0), |acc, h| {
-            (acc.0 + h.position().x, acc.1 + h.position().y)
-        });
-        let centroid = (c.0 / 3.0, c.1 / 3.0);
-        if point_in_polygon(centroid, &flat) {
+        if inside[face.fix().index()] == Some(true) {
+            let vs = face.vertices();
             // Spade's faces are counter-clockwise in (u, v); u × v = w keeps the polygon winding.
             out.push(vs.map(|h| corner_of[h.fix().index()]));
         }
@@ -350,21 +373,6 @@ pub fn triangulate_polygon(points: &[DVec3]) -> Option<Vec<[usize; 3]>> {
     } else {
         Some(out)
     }
-}
-
-fn point_in_polygon(p: (f64, f64), poly: &[spade::Point2<f64>]) -> bool {
-    let mut inside = false;
-    let n = poly.len();
-    for i in 0..n {
-        let (a, b) = (poly[i], poly[(i + 1) % n]);
-        if (a.y > p.1) != (b.y > p.1) {
-            let x = a.x + (p.1 - a.y) / (b.y - a.y) * (b.x - a.x);
-            if p.0 < x {
-                inside = !inside;
-            }
-        }
-    }
-    inside
 }
 
 #[cfg(test)]
