@@ -315,7 +315,7 @@ pub enum PlanError {
         meshes: usize,
     },
     /// An object's mesh failed [`Mesh::validate`].
-    #[error("object \"{name}\": {error}")]
+    #[error("object {}: {error}", crate::scene::quoted(name))]
     Mesh {
         /// Index of the object in the scene.
         object: usize,
@@ -324,11 +324,29 @@ pub enum PlanError {
         /// What is wrong with the mesh.
         error: crate::mesh::MeshError,
     },
+    /// An object's mesh, scaled and rotated, reaches farther from its origin than the largest
+    /// length relexport computes with ([`crate::scene::MAX_LENGTH`]).
+    #[error(
+        "object {}: the mesh reaches {extent:e} from its origin (after scale), beyond the \
+         largest length relexport computes with ({max:e} scene units)",
+        crate::scene::quoted(name)
+    )]
+    TooLarge {
+        /// Index of the object in the scene.
+        object: usize,
+        /// Its name.
+        name: String,
+        /// The largest coordinate magnitude of the scaled, rotated mesh.
+        extent: f64,
+        /// The limit.
+        max: f64,
+    },
     /// An accelerated object's mesh reaches beyond its Rindler horizon.
     #[error(
-        "object \"{name}\": the mesh reaches {depth:.6} behind its origin along the acceleration, \
+        "object {}: the mesh reaches {depth:.6} behind its origin along the acceleration, \
          beyond the Rindler horizon at {horizon:.6} (c²/a): no rigid body that long can \
-         accelerate this hard"
+         accelerate this hard",
+        crate::scene::quoted(name)
     )]
     BeyondHorizon {
         /// Index of the object in the scene.
@@ -348,6 +366,7 @@ impl PlanError {
         match self {
             PlanError::MeshCount { .. } => None,
             PlanError::Mesh { object, name, .. }
+            | PlanError::TooLarge { object, name, .. }
             | PlanError::BeyondHorizon { object, name, .. } => Some((*object, name)),
         }
     }
@@ -357,8 +376,10 @@ impl PlanError {
         let full = self.to_string();
         match self {
             PlanError::MeshCount { .. } => full,
-            PlanError::Mesh { name, .. } | PlanError::BeyondHorizon { name, .. } => full
-                .strip_prefix(&format!("object \"{name}\": "))
+            PlanError::Mesh { name, .. }
+            | PlanError::TooLarge { name, .. }
+            | PlanError::BeyondHorizon { name, .. } => full
+                .strip_prefix(&format!("object {}: ", crate::scene::quoted(name)))
                 .map_or(full.clone(), str::to_string),
         }
     }
@@ -440,6 +461,20 @@ impl Plan {
                 name: spec.name.clone(),
                 error,
             })?;
+            let rotation = spec.rotation();
+            let extent = mesh
+                .positions
+                .iter()
+                .map(|p| (rotation * (*p * spec.scale)).abs().max_element())
+                .fold(0.0, f64::max);
+            if extent > crate::scene::MAX_LENGTH {
+                return Err(PlanError::TooLarge {
+                    object,
+                    name: spec.name.clone(),
+                    extent,
+                    max: crate::scene::MAX_LENGTH,
+                });
+            }
             if let Some((depth, horizon)) = beyond_horizon(spec, &mesh) {
                 return Err(PlanError::BeyondHorizon {
                     object,

@@ -348,3 +348,143 @@ fn a_polygon_of_a_hundred_thousand_corners_is_triangulated_in_bounded_time() {
     let loaded = relexport_exporters::export::load_scene(&scene).unwrap();
     assert_eq!(loaded.plan.mesh(0).triangle_count(), n as usize - 2);
 }
+
+/// `relexport check` of scene text (and files beside it): (exit code, stderr).
+fn check_text(name: &str, text: &str, files: &[(&str, &[u8])]) -> (Option<i32>, String) {
+    let dir = scratch(name);
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, text).unwrap();
+    for (f, bytes) in files {
+        std::fs::write(dir.join(f), bytes).unwrap();
+    }
+    let o = relexport().arg("check").arg(&scene).output().unwrap();
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn magnitudes_that_would_overflow_are_refused_by_check_with_their_location() {
+    let obj = "[[object]]\nname = \"ship\"\nmesh = \"builtin:cube\"\n";
+    let cases: [(&str, String, &[&str]); 14] = [
+        ("position", format!("{obj}position = [1e308, 0.0, 0.0]\n"), &["scene.toml:4:", "position", "largest length"]),
+        ("scale-big", format!("{obj}scale = 1e308\n"), &["scene.toml:4:", "scale must be between"]),
+        ("scale-subnormal", format!("{obj}scale = 1e-320\n"), &["scene.toml:4:", "scale must be between"]),
+        ("time", format!("[time]\nstart = -1e308\nend = 1e308\n{obj}"), &["scene.toml:2:", "time.start", "longest time"]),
+        ("c-small", format!("c = 1e-320\n{obj}"), &["scene.toml:1:", "c (the speed of light) must be between"]),
+        ("c-big", format!("c = 1e308\n{obj}"), &["scene.toml:1:", "c (the speed of light) must be between"]),
+        ("exposure", format!("[colour]\nexposure = 1e308\n{obj}"), &["scene.toml:2:", "colour.exposure must be at most"]),
+        ("albedo", format!("{obj}albedo = [1e308, 0.5, 0.5]\n"), &["scene.toml:4:", "albedo must be at most"]),
+        ("intensity", format!("[[light]]\ndirection = [0.0, 1.0, 0.0]\nintensity = 1e308\n{obj}"), &["scene.toml:3:", "intensity must be at most"]),
+        ("observer", format!("[observer]\nposition = [0.0, 1e300, 0.0]\n{obj}"), &["scene.toml:2:", "observer.position"]),
+        ("tolerance-px", format!("[accuracy]\ntolerance_px = 1e-12\n{obj}"), &["scene.toml:2:", "tolerance_px must be at least 0.001"]),
+        ("tolerance-arcmin", format!("[accuracy]\ntolerance_arcmin = 1e-12\n{obj}"), &["scene.toml:2:", "tolerance_arcmin must be at least 0.001"]),
+        ("fov", format!("[observer]\nfov_deg = 2.2e-308\n{obj}"), &["scene.toml:2:", "fov_deg must be at least 0.01"]),
+        ("keys", "[[object]]\nname = \"k\"\nmesh = \"builtin:cube\"\nmotion = { kind = \"keyframes\", keys = [[0.0, 0.0, 0.0, 0.0], [1e300, 0.0, 0.0, 0.0]] }\n".to_string(), &["scene.toml:4:", "motion.keys time"]),
+    ];
+    for (name, text, needles) in cases {
+        let (code, err) = check_text(name, &text, &[]);
+        assert_eq!(code, Some(1), "{name}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{name}: stderr lacks {n:?}: {err}");
+        }
+        assert_eq!(err.trim_end().lines().count(), 1, "{name}: one line: {err}");
+    }
+    // A mesh whose coordinates are too far out, from a file.
+    let big = b"v 3e38 0 0\nv 3e38 3e38 0\nv 3e38 0 3e38\nf 1 2 3\n";
+    let (code, err) = check_text(
+        "obj-far",
+        "[[object]]\nname = \"far\"\nmesh = \"far.obj\"\n",
+        &[("far.obj", big)],
+    );
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("far.obj") && err.contains("largest length"),
+        "{err}"
+    );
+}
+
+#[test]
+fn names_in_messages_are_escaped_and_shortened() {
+    let long = "x".repeat(100_000);
+    let text = format!(
+        "[[object]]\nname = \"{long}\"\nmesh = \"builtin:cube\"\nvelocity = [2.0, 0.0, 0.0]\n"
+    );
+    let (code, err) = check_text("long-name", &text, &[]);
+    assert_eq!(code, Some(1));
+    assert!(err.len() < 1000, "a {} byte message", err.len());
+    assert!(err.contains("…"), "{err}");
+    let text =
+        "[[object]]\nname = \"two\\nlines\"\nmesh = \"builtin:cube\"\nvelocity = [2.0, 0.0, 0.0]\n";
+    let (code, err) = check_text("newline-name", text, &[]);
+    assert_eq!(code, Some(1));
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("two\\nlines"), "{err}");
+}
+
+#[test]
+fn a_folder_where_an_output_file_goes_is_refused_before_anything_is_written() {
+    for target in ["frame_00003.glb", "sequence.json"] {
+        let dir = scratch("target-folder");
+        let scene = dir.join("s.toml");
+        std::fs::write(
+            &scene,
+            "[time]\nend = 1.0\nframes = 6\n[[object]]\nname = \"a\"\nmesh = \"builtin:cube\"\nvelocity = [0.5, 0.0, 0.0]\n",
+        )
+        .unwrap();
+        let out = dir.join("out");
+        std::fs::create_dir_all(out.join(target)).unwrap();
+        let o = relexport()
+            .args(["export", "--quiet"])
+            .arg(&scene)
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1), "{target}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(target), "{target}: {err}");
+        let left: Vec<String> = std::fs::read_dir(&out)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| n != target && n != ".sequence.lock")
+            .collect();
+        assert!(left.is_empty(), "{target}: left behind {left:?}");
+    }
+}
+
+#[test]
+fn too_many_threads_are_refused_at_once_and_a_bad_scene_first() {
+    let dir = scratch("jobs");
+    let scene = dir.join("s.toml");
+    std::fs::write(
+        &scene,
+        "[[object]]\nname = \"a\"\nmesh = \"builtin:cube\"\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let args = [
+        std::ffi::OsStr::new("export"),
+        scene.as_os_str(),
+        std::ffi::OsStr::new("-o"),
+        out.as_os_str(),
+        std::ffi::OsStr::new("--jobs"),
+        std::ffi::OsStr::new("10000"),
+    ];
+    let (code, err) = bounded(&args, Duration::from_secs(10));
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("--jobs 10000: at most"), "{err}");
+    std::fs::write(
+        &scene,
+        "[[object]]\nname = \"a\"\nmesh = \"builtin:nope\"\n",
+    )
+    .unwrap();
+    let (code, err) = bounded(&args, Duration::from_secs(10));
+    assert_eq!(code, Some(1));
+    assert!(
+        err.contains("builtin:nope"),
+        "the scene is reported first: {err}"
+    );
+}

@@ -18,7 +18,7 @@ pub enum ExportError {
         error: std::io::Error,
     },
     /// A mesh file is missing, unreadable or invalid.
-    #[error("object \"{object}\": mesh {path}: {message}")]
+    #[error("object {}: mesh {}: {message}", relexport::scene::quoted(object), path.display())]
     Mesh {
         /// Object name.
         object: String,
@@ -36,7 +36,10 @@ pub enum ExportError {
         message: String,
     },
     /// A computed value is not finite (never written to a file).
-    #[error("frame {frame}, object \"{object}\", vertex {vertex}: computed {what} is not finite ({value})")]
+    #[error(
+        "frame {frame}, object {}, vertex {vertex}: computed {what} is not finite ({value})",
+        relexport::scene::quoted(object)
+    )]
     NonFinite {
         /// Frame index.
         frame: u32,

@@ -121,8 +121,8 @@ pub fn load_scene(path: &Path) -> Result<LoadedScene, ExportError> {
     {
         if report.dropped_degenerate > 0 {
             warnings.push(format!(
-                "object \"{}\": dropped {} degenerate triangle(s) of {}",
-                spec.name,
+                "object {}: dropped {} degenerate triangle(s) of {}",
+                relexport::scene::quoted(&spec.name),
                 report.dropped_degenerate,
                 source.display()
             ));
@@ -443,6 +443,21 @@ fn export_into(
     use rayon::prelude::*;
     let plan = &scene.plan;
     remove_stale_temporaries(out);
+    // A folder where a file of this export should go would fail midway: refuse it now.
+    let ext = match options.format {
+        Format::Gltf => "glb",
+        Format::Pov => "pov",
+    };
+    let targets = (range.0..=range.1).map(|k| manifest::frame_file_name(k).replace("glb", ext));
+    for name in targets.chain([manifest::FILE_NAME.to_string()]) {
+        let path = out.join(&name);
+        if path.is_dir() {
+            return Err(ExportError::Folder {
+                path,
+                message: "is a folder where this export writes a file".to_string(),
+            });
+        }
+    }
     // Refuse a folder of another scene (or a foreign sequence.json) before any frame is written.
     let header = Manifest::new(plan, Vec::new());
     let merged = manifest::update(out, &header, &[], None, options.replace)?.merged;

@@ -200,6 +200,14 @@ fn pool(jobs: Option<usize>) -> anyhow::Result<rayon::ThreadPool> {
     if jobs == Some(0) {
         anyhow::bail!("--jobs must be at least 1");
     }
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    let most = 4 * cores;
+    if let Some(n) = jobs.filter(|&n| n > most) {
+        anyhow::bail!(
+            "--jobs {n}: at most {most} (4 × the {cores} core(s) of this machine; more threads \
+             than cores only wait for each other)"
+        );
+    }
     rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.unwrap_or(0))
         .build()
@@ -551,8 +559,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 bundle_max_bytes: bundle_max_mb.saturating_mul(1 << 20),
                 replace,
             };
-            let pool = pool(jobs)?;
+            // The scene first: a bad one is reported before any thread starts.
             let loaded = load_scene(&scene)?;
+            let pool = pool(jobs)?;
             warn_all(&loaded);
             let total = loaded.plan.scene.time.frames;
             let range = match &frames {

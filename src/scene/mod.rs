@@ -41,6 +41,7 @@ mod rules;
 mod spec;
 
 pub use reader::parse;
+pub use rules::{quoted, MAX_LENGTH, MIN_FOV_DEG, MIN_TOLERANCE_ARCMIN, MIN_TOLERANCE_PX};
 pub use spec::*;
 
 use std::fmt;

@@ -190,16 +190,8 @@ impl Ctx<'_> {
         checked.or_else(|r| self.err(r.kind, offset, r.message))
     }
 
-    fn finite(&self, v: &F, what: &str) -> Result<f64, SceneError> {
-        self.at(v.span().start, rules::finite(*v.get_ref(), what))
-    }
-
     fn positive(&self, v: &F, what: &str) -> Result<f64, SceneError> {
         self.at(v.span().start, rules::positive(*v.get_ref(), what))
-    }
-
-    fn non_negative(&self, v: &F, what: &str) -> Result<f64, SceneError> {
-        self.at(v.span().start, rules::non_negative(*v.get_ref(), what))
     }
 
     fn vec3(&self, v: &V3, what: &str) -> Result<DVec3, SceneError> {
@@ -207,6 +199,15 @@ impl Ctx<'_> {
             v.span().start,
             rules::vec3(DVec3::from_array(*v.get_ref()), what),
         )
+    }
+
+    fn length(&self, v: &Option<V3>, what: &str, default: DVec3) -> Result<DVec3, SceneError> {
+        v.as_ref().map_or(Ok(default), |v| {
+            self.at(
+                v.span().start,
+                rules::length(DVec3::from_array(*v.get_ref()), what),
+            )
+        })
     }
 
     fn opt_vec3(&self, v: &Option<V3>, what: &str, default: DVec3) -> Result<DVec3, SceneError> {
@@ -239,7 +240,7 @@ pub fn parse(text: &str, file: &str) -> Result<SceneDescription, SceneError> {
         None => SceneDescription::DEFAULT_C,
     };
 
-    let time = parse_time(&ctx, raw.time.as_ref())?;
+    let time = parse_time(&ctx, raw.time.as_ref(), c)?;
     let observer = parse_observer(&ctx, raw.observer.as_ref())?;
 
     let mut objects: Vec<ObjectSpec> = Vec::with_capacity(raw.objects.len());
@@ -291,10 +292,13 @@ fn parse_accuracy(ctx: &Ctx<'_>, raw: Option<&RawAccuracy>) -> Result<AccuracySp
             )
         }
         (Some(px), None) => {
-            a.tolerance = ToleranceSpec::Pixels(ctx.positive(px, "accuracy.tolerance_px")?)
+            a.tolerance =
+                ToleranceSpec::Pixels(ctx.at(px.span().start, rules::tolerance_px(*px.get_ref()))?)
         }
         (None, Some(am)) => {
-            a.tolerance = ToleranceSpec::Arcmin(ctx.positive(am, "accuracy.tolerance_arcmin")?)
+            a.tolerance = ToleranceSpec::Arcmin(
+                ctx.at(am.span().start, rules::tolerance_arcmin(*am.get_ref()))?,
+            )
         }
         (None, None) => {}
     }
@@ -360,7 +364,10 @@ fn parse_lighting(
             },
         };
         let intensity = match &l.intensity {
-            Some(v) => ctx.non_negative(v, &format!("{what}: intensity"))?,
+            Some(v) => ctx.at(
+                v.span().start,
+                rules::intensity(*v.get_ref(), &format!("{what}: intensity"), true),
+            )?,
             None => LightSpec::DEFAULT.intensity,
         };
         lights.push(LightSpec {
@@ -370,7 +377,10 @@ fn parse_lighting(
         });
     }
     let ambient = match ambient {
-        Some(a) => ctx.non_negative(&a.intensity, "ambient.intensity")?,
+        Some(a) => ctx.at(
+            a.intensity.span().start,
+            rules::intensity(*a.intensity.get_ref(), "ambient.intensity", true),
+        )?,
         None => Lighting::default_ambient(&lights),
     };
     Ok(Lighting { lights, ambient })
@@ -397,15 +407,21 @@ fn parse_colour(ctx: &Ctx<'_>, raw: Option<&RawColour>) -> Result<ColourSpec, Sc
     };
     Ok(ColourSpec {
         model,
-        exposure: r
-            .exposure
-            .as_ref()
-            .map_or(Ok(d.exposure), |v| ctx.positive(v, "colour.exposure"))?,
+        exposure: r.exposure.as_ref().map_or(Ok(d.exposure), |v| {
+            ctx.at(
+                v.span().start,
+                rules::intensity(*v.get_ref(), "colour.exposure", false),
+            )
+        })?,
         shift_compress: r
             .shift_compress
             .as_ref()
             .map_or(Ok(d.shift_compress), |v| {
-                ctx.positive(v, "colour.shift_compress")
+                let x = ctx.positive(v, "colour.shift_compress")?;
+                ctx.at(
+                    v.span().start,
+                    rules::at_most(x, 1e3, "colour.shift_compress"),
+                )
             })?,
         white_balance: match &r.white_balance {
             None => d.white_balance,
@@ -426,19 +442,17 @@ fn parse_colour(ctx: &Ctx<'_>, raw: Option<&RawColour>) -> Result<ColourSpec, Sc
     })
 }
 
-fn parse_time(ctx: &Ctx<'_>, t: Option<&RawTime>) -> Result<TimeSpec, SceneError> {
+fn parse_time(ctx: &Ctx<'_>, t: Option<&RawTime>, c: f64) -> Result<TimeSpec, SceneError> {
     let d = TimeSpec::DEFAULT;
     let Some(t) = t else {
         return Ok(d);
     };
+    let time = |v: &F, what: &str| ctx.at(v.span().start, rules::time(*v.get_ref(), c, what));
     let start = t
         .start
         .as_ref()
-        .map_or(Ok(d.start), |v| ctx.finite(v, "time.start"))?;
-    let end = t
-        .end
-        .as_ref()
-        .map_or(Ok(start), |v| ctx.finite(v, "time.end"))?;
+        .map_or(Ok(d.start), |v| time(v, "time.start"))?;
+    let end = t.end.as_ref().map_or(Ok(start), |v| time(v, "time.end"))?;
     let end_at = t.end.as_ref().map_or(0, |v| v.span().start);
     ctx.at(end_at, rules::time_order(start, end))?;
     let frames = match &t.frames {
@@ -460,7 +474,7 @@ fn parse_time(ctx: &Ctx<'_>, t: Option<&RawTime>) -> Result<TimeSpec, SceneError
 fn parse_observer(ctx: &Ctx<'_>, o: Option<&RawObserver>) -> Result<ObserverSpec, SceneError> {
     let d = ObserverSpec::DEFAULT;
     let Some(o) = o else { return Ok(d) };
-    let position = ctx.opt_vec3(&o.position, "observer.position", d.position)?;
+    let position = ctx.length(&o.position, "observer.position", d.position)?;
     let beta = ctx.beta(&o.velocity, "observer")?;
     let look = ctx.opt_vec3(&o.look, "observer.look", d.look)?;
     let up = ctx.opt_vec3(&o.up, "observer.up", d.up)?;
@@ -499,7 +513,8 @@ fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>, c: f64) -> Result<ObjectS
                 SceneErrorKind::BadMesh,
                 o.mesh.span().start,
                 format!(
-                    "{owner}: unknown builtin mesh \"{mesh_text}\" (builtins: {})",
+                    "{owner}: unknown builtin mesh {} (builtins: {})",
+                    rules::quoted(mesh_text),
                     names.join(", ")
                 ),
             );
@@ -536,7 +551,7 @@ fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>, c: f64) -> Result<ObjectS
         &format!("{owner}: rotation_deg"),
         d.rotation_deg,
     )?;
-    let position = ctx.opt_vec3(&o.position, &format!("{owner}: position"), d.position)?;
+    let position = ctx.length(&o.position, &format!("{owner}: position"), d.position)?;
     let beta = ctx.beta(&o.velocity, &owner)?;
     let albedo = match &o.albedo {
         Some(a) => Some(ctx.at(
@@ -689,6 +704,17 @@ fn parse_motion(
                         format!("{owner}: motion.keys must be finite, got {k:?}"),
                     );
                 }
+                ctx.at(
+                    kat,
+                    rules::time(k[0], c, &format!("{owner}: motion.keys time")),
+                )?;
+                ctx.at(
+                    kat,
+                    rules::length(
+                        DVec3::new(k[1], k[2], k[3]),
+                        &format!("{owner}: motion.keys position"),
+                    ),
+                )?;
                 list.push((k[0] * c, DVec3::new(k[1], k[2], k[3])));
             }
             let path = crate::kinematics::Keyframed::new(&list).or_else(|e| {
@@ -738,8 +764,12 @@ fn parse_pattern(
             );
         }
     }
-    let length = ctx.positive(&p.length, &format!("{owner}: pattern.length"))?;
-    let width = ctx.positive(&p.width, &format!("{owner}: pattern.width"))?;
+    let size = |v: &F, what: String| {
+        let x = ctx.positive(v, &what)?;
+        ctx.at(v.span().start, rules::at_most(x, rules::MAX_LENGTH, &what))
+    };
+    let length = size(&p.length, format!("{owner}: pattern.length"))?;
+    let width = size(&p.width, format!("{owner}: pattern.width"))?;
     let period = ctx.at(
         p.period.span().start,
         rules::pattern_period(*p.period.get_ref(), owner),

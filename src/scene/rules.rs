@@ -28,6 +28,76 @@ fn out_of_range<T>(message: String) -> Checked<T> {
     broken(SceneErrorKind::OutOfRange, message)
 }
 
+/// Largest magnitude of a length (a position, a keyframe, a mesh's extent after scale) or of a
+/// time converted to length (c·t), scene units: far below where a square or a boost in f64 could
+/// overflow, and well inside f32 (what the frames store).
+pub const MAX_LENGTH: f64 = 1e12;
+/// Range of |scale| per axis.
+pub const SCALE: std::ops::RangeInclusive<f64> = 1e-9..=1e9;
+/// Range of the speed of light c, scene length per scene time.
+pub const SPEED_OF_LIGHT: std::ops::RangeInclusive<f64> = 1e-9..=1e9;
+/// Largest exposure, light intensity, ambient intensity and emitted radiance.
+pub const MAX_INTENSITY: f64 = 1e9;
+/// Largest albedo or band reflectance.
+pub const MAX_ALBEDO: f64 = 1e3;
+/// Smallest tolerances: below them the f32 positions of the output carry no more precision.
+pub const MIN_TOLERANCE_PX: f64 = 1e-3;
+/// Smallest angular tolerance, arc minutes.
+pub const MIN_TOLERANCE_ARCMIN: f64 = 1e-3;
+/// Smallest vertical field of view, degrees.
+pub const MIN_FOV_DEG: f64 = 1e-2;
+/// Longest name shown in a message, characters.
+const SHOWN_NAME: usize = 60;
+
+/// A name or other user text as messages show it: in quotes, control characters escaped, cut
+/// to 60 characters.
+pub fn quoted(text: &str) -> String {
+    let mut out = String::from("\"");
+    let mut chars = text.chars();
+    for c in chars.by_ref().take(SHOWN_NAME) {
+        out.extend(c.escape_debug());
+    }
+    if chars.next().is_some() {
+        out.push('…');
+    }
+    out.push('"');
+    out
+}
+
+/// A length at most [`MAX_LENGTH`] in magnitude (each component).
+pub(crate) fn length(v: DVec3, what: &str) -> Checked<DVec3> {
+    let v = vec3(v, what)?;
+    if v.abs().max_element() > MAX_LENGTH {
+        return out_of_range(format!(
+            "{what} {:?} is beyond the largest length relexport computes with ({MAX_LENGTH:e} \
+             scene units)",
+            v.to_array()
+        ));
+    }
+    Ok(v)
+}
+
+/// A number of magnitude at most `max`.
+pub(crate) fn at_most(x: f64, max: f64, what: &str) -> Checked<f64> {
+    let x = finite(x, what)?;
+    if x.abs() > max {
+        return out_of_range(format!("{what} must be at most {max:e}, got {x:e}"));
+    }
+    Ok(x)
+}
+
+/// A time whose length c·t stays within [`MAX_LENGTH`].
+pub(crate) fn time(t: f64, c: f64, what: &str) -> Checked<f64> {
+    let t = finite(t, what)?;
+    if (t * c).abs() > MAX_LENGTH {
+        return out_of_range(format!(
+            "{what} = {t:e} is beyond the longest time relexport computes with (c·t up to \
+             {MAX_LENGTH:e} scene units)"
+        ));
+    }
+    Ok(t)
+}
+
 /// Largest number of frames of a scene.
 pub(crate) const MAX_FRAMES: i64 = 10_000_000;
 /// Largest image side, pixels.
@@ -104,7 +174,16 @@ pub(crate) fn beta(v: DVec3, owner: &str) -> Checked<Beta> {
 }
 
 pub(crate) fn speed_of_light(c: f64) -> Checked<f64> {
-    positive(c, "c (the speed of light)")
+    let c = positive(c, "c (the speed of light)")?;
+    if !SPEED_OF_LIGHT.contains(&c) {
+        return out_of_range(format!(
+            "c (the speed of light) must be between {:e} and {:e} scene lengths per scene time, \
+             got {c:e}",
+            SPEED_OF_LIGHT.start(),
+            SPEED_OF_LIGHT.end()
+        ));
+    }
+    Ok(c)
 }
 
 pub(crate) fn time_order(start: f64, end: f64) -> Checked<()> {
@@ -151,6 +230,33 @@ pub(crate) fn fov_deg(v: f64) -> Checked<f64> {
             "observer.fov_deg must be in (0, 180) degrees, got {v}"
         ));
     }
+    if v < MIN_FOV_DEG {
+        return out_of_range(format!(
+            "observer.fov_deg must be at least {MIN_FOV_DEG} degrees, got {v:e}"
+        ));
+    }
+    Ok(v)
+}
+
+pub(crate) fn tolerance_px(v: f64) -> Checked<f64> {
+    let v = positive(v, "accuracy.tolerance_px")?;
+    if v < MIN_TOLERANCE_PX {
+        return out_of_range(format!(
+            "accuracy.tolerance_px must be at least {MIN_TOLERANCE_PX} (the frames store f32 \
+             positions, which hold no finer detail), got {v:e}"
+        ));
+    }
+    Ok(v)
+}
+
+pub(crate) fn tolerance_arcmin(v: f64) -> Checked<f64> {
+    let v = positive(v, "accuracy.tolerance_arcmin")?;
+    if v < MIN_TOLERANCE_ARCMIN {
+        return out_of_range(format!(
+            "accuracy.tolerance_arcmin must be at least {MIN_TOLERANCE_ARCMIN} (the frames store \
+             f32 positions, which hold no finer detail), got {v:e}"
+        ));
+    }
     Ok(v)
 }
 
@@ -180,12 +286,24 @@ pub(crate) fn unique_name<'a>(
         return broken(
             SceneErrorKind::DuplicateName,
             format!(
-                "duplicate object name \"{name}\" (object names must be unique: they become glTF \
-                 node names)"
+                "duplicate object name {} (object names must be unique: they become glTF node \
+                 names)",
+                quoted(name)
             ),
         );
     }
     Ok(())
+}
+
+/// A positive intensity-like value (exposure, light or ambient intensity) up to
+/// [`MAX_INTENSITY`].
+pub(crate) fn intensity(x: f64, what: &str, zero_allowed: bool) -> Checked<f64> {
+    let x = if zero_allowed {
+        non_negative(x, what)?
+    } else {
+        positive(x, what)?
+    };
+    at_most(x, MAX_INTENSITY, what)
 }
 
 pub(crate) fn segments(shape: Builtin, n: i64, owner: &str) -> Checked<u32> {
@@ -202,8 +320,8 @@ pub(crate) fn mesh_file(path: &str, owner: &str) -> Checked<()> {
         return broken(
             SceneErrorKind::BadMesh,
             format!(
-                "{owner}: mesh \"{path}\" is neither builtin:<shape> nor an .obj, .gltf or .glb \
-                 file"
+                "{owner}: mesh {} is neither builtin:<shape> nor an .obj, .gltf or .glb file",
+                quoted(path)
             ),
         );
     }
@@ -217,11 +335,25 @@ pub(crate) fn scale(v: DVec3, owner: &str) -> Checked<DVec3> {
             v.to_array()
         ));
     }
+    if !v.to_array().iter().all(|x| SCALE.contains(&x.abs())) {
+        return out_of_range(format!(
+            "{owner}: scale must be between {:e} and {:e} in magnitude on every axis, got {:?}",
+            SCALE.start(),
+            SCALE.end(),
+            v.to_array()
+        ));
+    }
     Ok(v)
 }
 
 pub(crate) fn albedo(v: DVec3, owner: &str) -> Checked<DVec3> {
     let v = vec3(v, &format!("{owner}: albedo"))?;
+    if v.max_element() > MAX_ALBEDO {
+        return out_of_range(format!(
+            "{owner}: albedo must be at most {MAX_ALBEDO:e}, got {:?}",
+            v.to_array()
+        ));
+    }
     if v.min_element() < 0.0 {
         return out_of_range(format!(
             "{owner}: albedo must not be negative, got {:?}",
@@ -232,9 +364,11 @@ pub(crate) fn albedo(v: DVec3, owner: &str) -> Checked<DVec3> {
 }
 
 pub(crate) fn bands(v: [f64; 5], owner: &str, with_albedo: bool) -> Checked<[f64; 5]> {
-    if v.iter().any(|x| !x.is_finite() || *x < 0.0) {
+    if v.iter()
+        .any(|x| !x.is_finite() || *x < 0.0 || *x > MAX_ALBEDO)
+    {
         return out_of_range(format!(
-            "{owner}: bands must be five finite, non-negative values, got {v:?}"
+            "{owner}: bands must be five finite, non-negative values up to {MAX_ALBEDO:e}, got {v:?}"
         ));
     }
     if with_albedo {
@@ -251,6 +385,7 @@ pub(crate) fn emission(temperature_k: f64, radiance: f64, what: &str) -> Checked
             "{what}.radiance must be finite and non-negative, got {radiance}"
         ));
     }
+    at_most(radiance, MAX_INTENSITY, &format!("{what}.radiance"))?;
     Ok(EmissionSpec {
         temperature_k,
         radiance,
@@ -258,9 +393,9 @@ pub(crate) fn emission(temperature_k: f64, radiance: f64, what: &str) -> Checked
 }
 
 pub(crate) fn pattern_period(period: f64, owner: &str) -> Checked<f64> {
-    if !(period.is_finite() && period != 0.0) {
+    if !(period.is_finite() && period.abs() >= 1e-12 && period.abs() <= MAX_LENGTH) {
         return out_of_range(format!(
-            "{owner}: pattern.period must be finite and non-zero, got {period}"
+            "{owner}: pattern.period must be finite and non-zero, between 1e-12 and 1e12 in magnitude, got {period}"
         ));
     }
     Ok(period)

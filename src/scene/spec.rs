@@ -369,8 +369,17 @@ impl TimeSpec {
     /// # Errors
     /// The first rule broken.
     pub fn checked(self) -> Result<TimeSpec, SceneError> {
-        rules::finite(self.start, "time.start")?;
-        rules::finite(self.end, "time.end")?;
+        self.checked_with_c(SceneDescription::DEFAULT_C)
+    }
+
+    /// [`TimeSpec::checked`] for a scene whose speed of light is `c` (times are limited as
+    /// lengths c·t).
+    ///
+    /// # Errors
+    /// The first rule broken.
+    pub fn checked_with_c(self, c: f64) -> Result<TimeSpec, SceneError> {
+        rules::time(self.start, c, "time.start")?;
+        rules::time(self.end, c, "time.end")?;
         rules::time_order(self.start, self.end)?;
         rules::frames(i64::from(self.frames))?;
         rules::positive(self.fps, "time.fps")?;
@@ -402,7 +411,7 @@ impl ObserverSpec {
     /// # Errors
     /// The first rule broken.
     pub fn checked(self) -> Result<ObserverSpec, SceneError> {
-        let position = rules::vec3(self.position, "observer.position")?;
+        let position = rules::length(self.position, "observer.position")?;
         let look = rules::look(rules::vec3(self.look, "observer.look")?)?;
         let up = rules::up(rules::vec3(self.up, "observer.up")?, look)?;
         let fov_deg = rules::fov_deg(self.fov_deg)?;
@@ -472,7 +481,7 @@ impl ObjectSpec {
 
     /// How messages name the object.
     pub(crate) fn label(name: &str) -> String {
-        format!("object \"{name}\"")
+        format!("object {}", rules::quoted(name))
     }
 
     /// Applies the rules: a non-empty name (trimmed), a valid builtin resolution or a mesh
@@ -492,7 +501,7 @@ impl ObjectSpec {
         }
         rules::scale(self.scale, &owner)?;
         rules::vec3(self.rotation_deg, &format!("{owner}: rotation_deg"))?;
-        rules::vec3(self.position, &format!("{owner}: position"))?;
+        rules::length(self.position, &format!("{owner}: position"))?;
         if let Some(a) = self.albedo {
             rules::albedo(a, &owner)?;
         }
@@ -519,8 +528,10 @@ impl PatternSpec {
     pub const DEFAULT_AXIS: DVec3 = DVec3::Y;
 
     fn checked(self, owner: &str) -> Result<PatternSpec, SceneError> {
-        rules::positive(self.length, &format!("{owner}: pattern.length"))?;
-        rules::positive(self.width, &format!("{owner}: pattern.width"))?;
+        for (x, what) in [(self.length, "length"), (self.width, "width")] {
+            let what = format!("{owner}: pattern.{what}");
+            rules::at_most(rules::positive(x, &what)?, rules::MAX_LENGTH, &what)?;
+        }
         rules::pattern_period(self.period, owner)?;
         rules::pattern_phase(self.phase, owner)?;
         let axis = rules::pattern_axis(self.axis, owner)?;
@@ -588,10 +599,10 @@ impl Lighting {
             if let LightSpectrum::Blackbody { temperature_k } = l.spectrum {
                 rules::temperature(temperature_k, &format!("{what}: blackbody_k"))?;
             }
-            rules::non_negative(l.intensity, &format!("{what}: intensity"))?;
+            rules::intensity(l.intensity, &format!("{what}: intensity"), true)?;
             lights.push(LightSpec { direction, ..l });
         }
-        let ambient = rules::non_negative(self.ambient, "ambient.intensity")?;
+        let ambient = rules::intensity(self.ambient, "ambient.intensity", true)?;
         Ok(Lighting { lights, ambient })
     }
 }
@@ -608,8 +619,9 @@ impl ColourSpec {
     /// # Errors
     /// The first rule broken.
     pub fn checked(self) -> Result<ColourSpec, SceneError> {
-        rules::positive(self.exposure, "colour.exposure")?;
-        rules::positive(self.shift_compress, "colour.shift_compress")?;
+        rules::intensity(self.exposure, "colour.exposure", false)?;
+        let s = rules::positive(self.shift_compress, "colour.shift_compress")?;
+        rules::at_most(s, 1e3, "colour.shift_compress")?;
         Ok(self)
     }
 }
@@ -622,8 +634,8 @@ impl AccuracySpec {
     /// The first rule broken.
     pub fn checked(self) -> Result<AccuracySpec, SceneError> {
         match self.tolerance {
-            ToleranceSpec::Pixels(px) => rules::positive(px, "accuracy.tolerance_px")?,
-            ToleranceSpec::Arcmin(am) => rules::positive(am, "accuracy.tolerance_arcmin")?,
+            ToleranceSpec::Pixels(px) => rules::tolerance_px(px)?,
+            ToleranceSpec::Arcmin(am) => rules::tolerance_arcmin(am)?,
         };
         rules::doppler_tolerance(self.doppler_tolerance)?;
         rules::max_depth(i64::from(self.max_depth))?;
@@ -663,7 +675,7 @@ impl SceneDescription {
     /// The first rule broken.
     pub fn checked(self) -> Result<SceneDescription, SceneError> {
         let c = rules::speed_of_light(self.c)?;
-        let time = self.time.checked()?;
+        let time = self.time.checked_with_c(c)?;
         let observer = self.observer.checked()?;
         let mut objects: Vec<ObjectSpec> = Vec::with_capacity(self.objects.len());
         for o in self.objects {
