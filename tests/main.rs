@@ -7,6 +7,7 @@ mod cli;
 mod colour;
 mod common;
 mod contract;
+mod fuzz;
 mod hostile;
 mod physics;
 mod pov;
