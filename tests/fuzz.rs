@@ -129,7 +129,7 @@ const NASTY: [&str; 16] = [
 
 /// A number in [lo, hi), or one time in 25 one from [`NASTY`].
 fn value(r: &mut Rng, lo: f64, hi: f64) -> String {
-    if r.next_u64() % 25 == 0 {
+    if r.next_u64().is_multiple_of(25) {
         NASTY[(r.next_u64() % NASTY.len() as u64) as usize].to_string()
     } else {
         format!("{:.4}", r.uniform(lo, hi))
@@ -147,7 +147,7 @@ fn vec3(r: &mut Rng, lo: f64, hi: f64) -> String {
 
 /// Appends `line` half of the time.
 fn maybe(r: &mut Rng, s: &mut String, line: impl FnOnce(&mut Rng) -> String) {
-    if r.next_u64() % 2 == 0 {
+    if r.next_u64().is_multiple_of(2) {
         let l = line(r);
         s.push_str(&l);
     }
