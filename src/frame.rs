@@ -1004,7 +1004,19 @@ fn apparent_general(
         let p = obj.motion.point(r, t, contraction);
         (p.position, p.velocity)
     };
-    let solution = if light_delay {
+    let closed_form = match &obj.motion {
+        crate::kinematics::Motion::Accelerated(h) if light_delay && contraction => {
+            crate::lightcone::hyperbolic_retarded_time(h, r, e_o)
+        }
+        _ => None,
+    };
+    let solution = if let Some(t) = closed_form {
+        crate::lightcone::Solution {
+            t,
+            status: SolveStatus::Converged,
+            iterations: 0,
+        }
+    } else if light_delay {
         retarded_time(e_o, world_line)
     } else {
         simultaneous_time(e_o, observer.world_line.beta, world_line)
@@ -1013,8 +1025,8 @@ fn apparent_general(
     let d = p.position - e_o.x;
     let rel = observer.boost.apply(Event::new(solution.t - e_o.t, d));
     let beta_o = observer.world_line.beta;
-    let (doppler, ok) = match Beta::new(p.velocity) {
-        Ok(b) => {
+    let (doppler, ok) = match p.beta() {
+        Some(b) => {
             let dist = d.length();
             let d_factor = if dist > 0.0 {
                 let n = d / dist;
@@ -1025,7 +1037,7 @@ fn apparent_general(
             };
             (d_factor, solution.status == SolveStatus::Converged)
         }
-        Err(_) => (0.0, false),
+        None => (0.0, false),
     };
     let light = if light_delay { rel.x.length() } else { 0.0 };
     ((rel.x, doppler, p.clock, light), ok)

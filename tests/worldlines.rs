@@ -291,3 +291,100 @@ motion = { kind = "accelerated", acceleration = [0.0, 0.0, -0.5] }
     );
     assert!(!out.exists());
 }
+
+/// A point accelerating from rest at the origin along +x with proper acceleration 1 (L = 1/α =
+/// 1, x(t) = √(1 + t²) − 1), seen by an observer at rest on the x axis at `x_o` at time `t_o`:
+/// the Doppler factor of the origin vertex. Its closed form comes from the null coordinates of
+/// the hyperbola, (x + 1 − t)(x + 1 + t) = 1: light received from behind the observer's back
+/// (receding) was emitted where x + 1 + t = t_o + 1 + x_o =: A, and D = 1/A; light received
+/// head-on (approaching) was emitted where x + 1 − t = x_o + 1 − t_o =: B, and D = 1/B.
+fn hyperbolic_doppler(x_o: f64, t_o: f64) -> f64 {
+    let text = format!(
+        "[time]\nstart = {t_o:e}\nend = {t_o:e}\nframes = 1\n[observer]\nposition = [{x_o:e}, 0.0, 0.0]\n\
+         [accuracy]\nsubdivide = false\n[effects]\ndoppler = false\nsearchlight = false\n\
+         [[object]]\nname = \"p\"\nmesh = \"builtin:cube\"\n\
+         motion = {{ kind = \"accelerated\", acceleration = [1.0, 0.0, 0.0] }}\n"
+    );
+    // A speck with a corner at the reference point: rest offset 0.
+    let plan = plan_with(&text, vec![speck(1e-6)]);
+    let obj = &plan.objects[0];
+    let corner = obj
+        .rest_positions()
+        .iter()
+        .position(|p| p.length() < 1e-12)
+        .expect("a vertex at the reference point");
+    plan.frame(0).objects[0].doppler[corner]
+}
+
+#[test]
+fn doppler_of_a_receding_hyperbolic_source_is_exact_up_to_gamma_a_million() {
+    // Observer 1 behind the start; at t_o the light left at γ ≈ t_o/2.
+    for t_o in [2e2, 2e4, 2e6] {
+        let x_o = -1.0;
+        let a = t_o + 1.0 + x_o;
+        let exact = 1.0 / a;
+        let d = hyperbolic_doppler(x_o, t_o);
+        assert!(
+            rel(d, exact) < 1e-6,
+            "t_o = {t_o}: D = {d:e}, exact {exact:e}, rel {:e}",
+            rel(d, exact)
+        );
+    }
+}
+
+#[test]
+fn doppler_of_an_approaching_hyperbolic_source_is_exact_up_to_gamma_a_million() {
+    // Observer far ahead; light emitted at γ ≈ 1/(2B) arrives at t_o = x_o + 1 − B.
+    for gamma in [1e2, 1e4, 1e6] {
+        let x_o = 4.0 * gamma;
+        let b_wanted = 1.0 / (2.0 * gamma);
+        let t_o = x_o + 1.0 - b_wanted;
+        // B from the times as the scene holds them (the subtraction is exact: Sterbenz).
+        let b = (x_o + 1.0) - t_o;
+        let exact = 1.0 / b;
+        let d = hyperbolic_doppler(x_o, t_o);
+        assert!(
+            rel(d, exact) < 1e-6,
+            "γ ≈ {gamma}: D = {d:e}, exact {exact:e}, rel {:e}",
+            rel(d, exact)
+        );
+    }
+}
+
+#[test]
+fn the_closed_form_on_the_hyperbola_agrees_with_the_general_solve() {
+    // Off-axis observers and rest offsets, moving observers' events, γ up to ~100 where the
+    // general solve is accurate: the two independent methods agree.
+    use relexport::kinematics::{Beta, Hyperbolic, Motion};
+    use relexport::lightcone::hyperbolic_retarded_time;
+    let mut rng = Rng(99);
+    let mut compared = 0;
+    for _ in 0..2000 {
+        let dir = rng.ball(1.0).normalize_or(DVec3::X);
+        let start = Beta::new(dir * rng.uniform(-0.9, 0.9)).unwrap();
+        let h = Hyperbolic::new(rng.ball(5.0), dir * rng.uniform(0.05, 2.0), start).unwrap();
+        let r = rng.ball(0.3);
+        let e_o = Event::new(rng.uniform(0.0, 60.0), rng.ball(30.0));
+        let Some(t) = hyperbolic_retarded_time(&h, r, e_o) else {
+            continue;
+        };
+        let motion = Motion::Accelerated(h);
+        let general = retarded_time(e_o, |t| {
+            let p = motion.point(r, t, true);
+            (p.position, p.velocity)
+        });
+        assert_eq!(general.status, SolveStatus::Converged);
+        let scale = (e_o.t - t).abs().max(1.0);
+        assert!(
+            (general.t - t).abs() <= 1e-9 * scale,
+            "closed form {t}, general {}",
+            general.t
+        );
+        // And it is on the past light cone.
+        let p = motion.point(r, t, true);
+        let miss = (e_o.t - t) - (e_o.x - p.position).length();
+        assert!(miss.abs() <= 1e-9 * scale, "residual {miss}");
+        compared += 1;
+    }
+    assert!(compared > 1000, "{compared} cases compared");
+}

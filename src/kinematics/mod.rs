@@ -81,6 +81,40 @@ impl Beta {
         })
     }
 
+    /// A velocity whose 1 − |β| is known more precisely than `1 − |vector|` can be formed (near c,
+    /// where |β| rounds to within a few ulps of 1): `one_minus_speed` is kept as given and is
+    /// what [`Beta::lorentz_factor`] and [`Beta::one_plus_dot_unit`] use.
+    ///
+    /// # Errors
+    /// As [`Beta::new`], and [`BetaError::NotSubluminal`] when `one_minus_speed` is not in
+    /// (0, 1].
+    pub fn with_one_minus_speed(vector: DVec3, one_minus_speed: f64) -> Result<Beta, BetaError> {
+        if !vector.is_finite() {
+            return Err(BetaError::NotFinite(vector.to_array()));
+        }
+        if !(one_minus_speed > 0.0 && one_minus_speed <= 1.0) {
+            return Err(BetaError::NotSubluminal {
+                speed: 1.0 - one_minus_speed,
+            });
+        }
+        let b = match Beta::new(vector) {
+            Ok(b) => b,
+            // |vector| rounded up to 1 although the speed is below it: keep the direction.
+            Err(_) => {
+                let speed = 1.0 - one_minus_speed;
+                Beta {
+                    vector: vector.normalize_or_zero() * speed,
+                    speed,
+                    one_minus_speed,
+                }
+            }
+        };
+        Ok(Beta {
+            one_minus_speed,
+            ..b
+        })
+    }
+
     /// The β vector.
     pub fn vector(&self) -> DVec3 {
         self.vector

@@ -58,6 +58,7 @@ impl Motion {
                 PointState {
                     position: w.position(t) + offset,
                     velocity: b.vector(),
+                    one_minus_speed: b.one_minus_speed(),
                     clock: t / b.lorentz_factor() - b.vector().dot(r),
                 }
             }
@@ -111,6 +112,9 @@ pub struct PointState {
     pub position: DVec3,
     /// Velocity (fraction of c).
     pub velocity: DVec3,
+    /// 1 − |velocity|, carried analytically where the motion allows (the hyperbola), so that γ
+    /// and D stay exact to rounding near c.
+    pub one_minus_speed: f64,
     /// The point's clock reading (internal time units).
     pub clock: f64,
 }
@@ -168,6 +172,13 @@ impl std::fmt::Display for MotionError {
     }
 }
 
+impl PointState {
+    /// The velocity as a [`Beta`] with the carried 1 − |β|, or `None` at or above c.
+    pub fn beta(&self) -> Option<Beta> {
+        Beta::with_one_minus_speed(self.velocity, self.one_minus_speed).ok()
+    }
+}
+
 impl Hyperbolic {
     /// Motion with proper acceleration `acceleration` (vector, per internal time unit) and
     /// velocity `start` at world time 0 at `origin`.
@@ -191,6 +202,12 @@ impl Hyperbolic {
             acceleration: a,
             s0: start.lorentz_factor() * along / a,
         })
+    }
+
+    /// s₀ = γ₀β₀/α: the world time since the reference point was at rest on its hyperbola, at
+    /// world time 0.
+    pub fn start_offset(&self) -> f64 {
+        self.s0
     }
 
     /// The smallest offset ahead (negative: behind) of the reference point a point of the body
@@ -249,11 +266,12 @@ impl Hyperbolic {
         if t < 0.0 {
             // Before the acceleration starts: the tangent world line at t = 0.
             let p = self.point(r, 0.0);
-            let gamma = 1.0 / (1.0 - p.velocity.length_squared()).sqrt();
+            let om = p.one_minus_speed;
+            let gamma = 1.0 / (om * (2.0 - om)).sqrt();
             return PointState {
                 position: p.position + p.velocity * t,
-                velocity: p.velocity,
                 clock: p.clock + t / gamma,
+                ..p
             };
         }
         let xi = r.dot(self.direction);
@@ -265,6 +283,8 @@ impl Hyperbolic {
         PointState {
             position: self.origin + perpendicular + self.direction * (root - base),
             velocity: self.direction * (s / root),
+            // 1 − |s|/√(L² + s²) = L²/(√(L² + s²)(√(L² + s²) + |s|)): no cancellation near c.
+            one_minus_speed: l * l / (root * (root + s.abs())),
             clock: l * ((s / l).asinh() - (self.acceleration * self.s0).asinh()),
         }
     }
@@ -448,6 +468,7 @@ impl Keyframed {
         PointState {
             position: self.position(t) + offset,
             velocity: v,
+            one_minus_speed: 1.0 - speed2.sqrt(),
             clock: self.proper_time(t) - v.dot(r),
         }
     }

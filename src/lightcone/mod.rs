@@ -38,8 +38,27 @@
 //! straight at the observer near c (|f′| ≈ 1/(2γ²)) is found to a relative ≈ 2γ²ε only — the
 //! closed form stays exact there, which is why inertial objects keep it. Elsewhere the two agree
 //! to ≈ 10⁻¹⁴.
+//!
+//! ## The hyperbola in null coordinates
+//!
+//! A point of a Born-rigid body under proper acceleration α moves on x(s) = axis + d̂ R(s),
+//! R = √(l² + s²) (s the world time since it was at rest, l = 1/α + ξ its distance from the
+//! Rindler horizon). In the null coordinates u = R − s, w = R + s of its hyperbola, uw = l².
+//! With the observer at axial coordinate a and distance ρ from the axis at time T (same
+//! origins), the light cone (T − s)² = (a − R)² + ρ² becomes linear in u and w,
+//! u(a + T) + w(a − T) = K, K = (a − T)(a + T) + ρ² + l², hence
+//!
+//! ```text
+//! (a + T) u² − K u + l² (a − T) = 0,    Δ = K² − 4 l² (a − T)(a + T) = (P − l² + ρ²)² + (2ρl)²,
+//! ```
+//!
+//! P = (a − T)(a + T), solved with the cancellation-free pair of roots q/(a + T), l²(a − T)/q,
+//! q = (K + √Δ)/2 ([`hyperbolic_retarded_time`]). The small quantities that decide D near c —
+//! a − T for a source coming head-on, u itself — are never formed as differences of large ones,
+//! so the emission event, and with it γ and D, stay exact to rounding at every γ where the
+//! general solve loses 2γ²ε.
 
-use crate::kinematics::{Beta, Boost, Event};
+use crate::kinematics::{Beta, Boost, Event, Hyperbolic};
 use glam::DVec3;
 
 /// Δt = t_e − t_o ≤ 0 for an inertial vertex with velocity `beta` that is at offset `p` from
@@ -196,6 +215,45 @@ fn solve_monotone(
         status: SolveStatus::OutOfIterations,
         iterations: MAX_ITERATIONS,
     }
+}
+
+/// The emission time of the point at rest offset `r` of a body in hyperbolic motion, seen at
+/// `observation`, in closed form (module docs, "The hyperbola in null coordinates"); `None`
+/// when the emission falls before the acceleration starts (world time < 0, where the body moves
+/// along its tangent line) or the point lies behind the Rindler horizon.
+pub fn hyperbolic_retarded_time(h: &Hyperbolic, r: DVec3, observation: Event) -> Option<f64> {
+    let inv_a = 1.0 / h.acceleration;
+    let s0 = h.start_offset();
+    let base = inv_a.hypot(s0);
+    let xi = r.dot(h.direction);
+    let l = inv_a + xi;
+    if l.is_nan() || l <= 0.0 {
+        return None;
+    }
+    let q = observation.x - h.origin - (r - h.direction * xi);
+    let along = q.dot(h.direction);
+    let rho = (q - h.direction * along).length();
+    // a = along + base, T = t_o + s₀; a − T without cancellation of base − s₀.
+    let base_minus_s0 = if s0 > 0.0 {
+        inv_a * inv_a / (base + s0)
+    } else {
+        base - s0
+    };
+    let a_minus_t = (along - observation.t) + base_minus_s0;
+    let a_plus_t = (along + base) + (observation.t + s0);
+    let p = a_minus_t * a_plus_t;
+    let k = p + rho * rho + l * l;
+    let root = (p - l * l + rho * rho).hypot(2.0 * rho * l);
+    let big = 0.5 * (k + k.signum() * root);
+    let candidates = [big / a_plus_t, l * l * a_minus_t / big];
+    let t_obs = observation.t + s0;
+    let s = candidates
+        .into_iter()
+        .filter(|u| u.is_finite() && *u > 0.0)
+        .map(|u| 0.5 * (l * l / u - u))
+        .find(|&s| s <= t_obs)?;
+    let t = s - s0;
+    (t >= 0.0 && t.is_finite()).then_some(t)
 }
 
 /// The emission time on the world line `x(t)` (position, velocity; speed < 1) seen at

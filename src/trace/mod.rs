@@ -540,9 +540,9 @@ impl TraceObject {
                 }
                 let t = e_o.t - energy_w * lambda_hit;
                 let state = motion.point(h.point, t, self.contracted);
-                let a = match Beta::new(state.velocity) {
-                    Ok(b) => energy_w * aberrate_backward(n_w, b).1,
-                    Err(_) => return None,
+                let a = match state.beta() {
+                    Some(b) => energy_w * aberrate_backward(n_w, b).1,
+                    None => return None,
                 };
                 return Some((lambda_hit, a, state.clock, h));
             }
