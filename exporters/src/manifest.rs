@@ -298,14 +298,7 @@ pub fn update(
     bundle: Option<((u32, u32), &[BundleFile])>,
     replace: bool,
 ) -> Result<Updated, ExportError> {
-    let lock_path = dir.join(LOCK_FILE_NAME);
-    let lock = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&lock_path)
-        .map_err(|e| ExportError::io(&lock_path, e))?;
-    lock.lock().map_err(|e| ExportError::io(&lock_path, e))?;
+    let lock = lock_folder(dir)?;
     let path = dir.join(FILE_NAME);
     let existing = match std::fs::read(&path) {
         Ok(bytes) => Some(parse_own(&path, &bytes)?),
@@ -397,14 +390,7 @@ impl Verified {
 /// # Errors
 /// [`ExportError::Folder`] for a missing or foreign manifest; I/O errors.
 pub fn verify(dir: &Path) -> Result<Verified, ExportError> {
-    let lock_path = dir.join(LOCK_FILE_NAME);
-    let lock = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&lock_path)
-        .map_err(|e| ExportError::io(&lock_path, e))?;
-    lock.lock().map_err(|e| ExportError::io(&lock_path, e))?;
+    let lock = lock_folder(dir)?;
     let path = dir.join(FILE_NAME);
     let bytes = std::fs::read(&path).map_err(|e| ExportError::Folder {
         path: path.clone(),
@@ -460,6 +446,20 @@ fn file_problem(path: &Path) -> Option<String> {
         return Some("is empty".to_string());
     }
     None
+}
+
+/// Holds the exclusive lock on `dir/.sequence.lock` until the returned file is dropped (blocking
+/// while another process holds it).
+fn lock_folder(dir: &Path) -> Result<std::fs::File, ExportError> {
+    let path = dir.join(LOCK_FILE_NAME);
+    let lock = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| ExportError::io(&path, e))?;
+    lock.lock().map_err(|e| ExportError::io(&path, e))?;
+    Ok(lock)
 }
 
 /// Parses a `sequence.json` that must be a relexport manifest.
