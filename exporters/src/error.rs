@@ -27,6 +27,14 @@ pub enum ExportError {
         /// What is wrong.
         message: String,
     },
+    /// An input file cannot be read as one (not a regular file, too large, not UTF-8).
+    #[error("{}: {message}", path.display())]
+    File {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        message: String,
+    },
     /// An output folder holds something an export must not replace or merge with.
     #[error("{path}: {message}")]
     Folder {

@@ -30,14 +30,16 @@ pub const SCENE_FILE_LIMIT: u64 = 16 << 20;
 /// most [`SCENE_FILE_LIMIT`] bytes, in UTF-8.
 ///
 /// # Errors
-/// [`ExportError::Usage`] naming the file and what is wrong with it.
+/// [`ExportError::File`] naming the file and what is wrong with it.
 pub fn read_scene_text(path: &Path) -> Result<String, ExportError> {
-    let bytes = mesh_import::read_regular(path, SCENE_FILE_LIMIT)
-        .map_err(|e| ExportError::Usage(format!("{}: {e}", path.display())))?;
+    let file = |message: String| ExportError::File {
+        path: path.to_path_buf(),
+        message,
+    };
+    let bytes = mesh_import::read_regular(path, SCENE_FILE_LIMIT).map_err(file)?;
     String::from_utf8(bytes).map_err(|e| {
-        ExportError::Usage(format!(
-            "{}: not UTF-8 text (byte {})",
-            path.display(),
+        file(format!(
+            "not UTF-8 text (byte {})",
             e.utf8_error().valid_up_to()
         ))
     })

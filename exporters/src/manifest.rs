@@ -390,8 +390,14 @@ impl Verified {
 /// # Errors
 /// [`ExportError::Folder`] for a missing or foreign manifest; I/O errors.
 pub fn verify(dir: &Path) -> Result<Verified, ExportError> {
-    let lock = lock_folder(dir)?;
     let path = dir.join(FILE_NAME);
+    if !path.is_file() {
+        return Err(ExportError::Folder {
+            path,
+            message: "is not there: is this a relexport output folder?".to_string(),
+        });
+    }
+    let lock = lock_folder(dir)?;
     let bytes = std::fs::read(&path).map_err(|e| ExportError::Folder {
         path: path.clone(),
         message: format!("cannot be read ({e}): is this a relexport output folder?"),
