@@ -388,3 +388,50 @@ fn the_closed_form_on_the_hyperbola_agrees_with_the_general_solve() {
     }
     assert!(compared > 1000, "{compared} cases compared");
 }
+
+/// A keyframed point on the x axis through (0, 0) and (T, L) with L = T(1 − δ) (a straight
+/// path at speed L/T), seen by an observer at rest on the axis at `x_o` at time `t_o`: D of the
+/// vertex at the reference point.
+fn keyframed_doppler(t_key: f64, l_key: f64, x_o: f64, t_o: f64) -> f64 {
+    let text = format!(
+        "[time]\nstart = {t_o:e}\nend = {t_o:e}\nframes = 1\n[observer]\nposition = [{x_o:e}, 0.0, 0.0]\n\
+         [accuracy]\nsubdivide = false\n[effects]\ndoppler = false\nsearchlight = false\n\
+         [[object]]\nname = \"p\"\nmesh = \"builtin:cube\"\n\
+         motion = {{ kind = \"keyframes\", keys = [[0.0, 0.0, 0.0, 0.0], [{t_key:e}, {l_key:e}, 0.0, 0.0]] }}\n"
+    );
+    let plan = plan_with(&text, vec![speck(1e-6)]);
+    let corner = plan.objects[0]
+        .rest_positions()
+        .iter()
+        .position(|p| p.length() < 1e-12)
+        .expect("a vertex at the reference point");
+    plan.frame(0).objects[0].doppler[corner]
+}
+
+#[test]
+fn doppler_of_keyframed_sources_near_c_is_exact_receding_and_approaching() {
+    // Speed v = L/T with 1 − v = (T − L)/T (the subtraction exact): D = √((T ∓ L)/(T ± L)).
+    // T = 1.1 makes L/T inexact in f64: a velocity formed in f64 would leave 1 − v with only
+    // three significant digits at γ = 10⁶.
+    for gamma in [1e2, 1e4, 1e6] {
+        let t_key = 1.1;
+        let l_key = 1.1 * (1.0 - 1.0 / (2.0 * gamma * gamma));
+        let (plus, minus) = (t_key + l_key, t_key - l_key);
+        // Receding: the observer behind the start, light emitted after the first key.
+        let d = keyframed_doppler(t_key, l_key, -1.0, 10.0);
+        let exact = (minus / plus).sqrt();
+        assert!(
+            rel(d, exact) < 1e-6,
+            "receding γ ≈ {gamma}: D {d:e} exact {exact:e} rel {:e}",
+            rel(d, exact)
+        );
+        // Approaching: the observer far ahead.
+        let d = keyframed_doppler(t_key, l_key, 1e3, 1e3 - 1e-3);
+        let exact = (plus / minus).sqrt();
+        assert!(
+            rel(d, exact) < 1e-6,
+            "approaching γ ≈ {gamma}: D {d:e} exact {exact:e} rel {:e}",
+            rel(d, exact)
+        );
+    }
+}

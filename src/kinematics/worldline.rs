@@ -22,9 +22,101 @@
 //!   body follows it displaced by its offset contracted along the instantaneous velocity, and
 //!   shares its velocity and proper time τ(t) = ∫ √(1 − v²) dt (Gauss–Legendre per segment) —
 //!   a model for bodies small compared with the path's curvature radius c²/a.
+//!   Near c the speed itself carries no precision in f64 (|v| = 1 − 5·10⁻¹³ at γ = 10⁶ leaves
+//!   1 − |v| with three significant digits), so 1 − |v| is evaluated from the key values in
+//!   double-double arithmetic ([`Dd`]: Dekker's TwoSum and an FMA TwoProduct, ≈ 106 bits) —
+//!   the path's own 1 − |v|, exact to f64 rounding, from which γ and D follow.
 
 use super::{Beta, Inertial};
 use glam::DVec3;
+
+/// A double-double number hi + lo (|lo| ≤ ulp(hi)/2): T. J. Dekker, "A floating-point technique
+/// for extending the available precision", Numer. Math. 18 (1971); products via FMA.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Dd {
+    hi: f64,
+    lo: f64,
+}
+
+impl Dd {
+    const ZERO: Dd = Dd { hi: 0.0, lo: 0.0 };
+
+    fn from(x: f64) -> Dd {
+        Dd { hi: x, lo: 0.0 }
+    }
+
+    /// a + b exactly, as a double-double (Knuth's TwoSum).
+    fn two_sum(a: f64, b: f64) -> Dd {
+        let s = a + b;
+        let bb = s - a;
+        Dd {
+            hi: s,
+            lo: (a - (s - bb)) + (b - bb),
+        }
+    }
+
+    fn renormalize(hi: f64, lo: f64) -> Dd {
+        let s = hi + lo;
+        Dd {
+            hi: s,
+            lo: lo - (s - hi),
+        }
+    }
+
+    fn add(self, o: Dd) -> Dd {
+        let s = Dd::two_sum(self.hi, o.hi);
+        Dd::renormalize(s.hi, s.lo + self.lo + o.lo)
+    }
+
+    fn sub(self, o: Dd) -> Dd {
+        self.add(Dd {
+            hi: -o.hi,
+            lo: -o.lo,
+        })
+    }
+
+    fn mul(self, o: Dd) -> Dd {
+        let p = self.hi * o.hi;
+        let e = self.hi.mul_add(o.hi, -p);
+        Dd::renormalize(p, e + self.hi * o.lo + self.lo * o.hi)
+    }
+
+    fn div(self, o: Dd) -> Dd {
+        let q = self.hi / o.hi;
+        let r = self.sub(o.mul(Dd::from(q)));
+        let q2 = r.hi / o.hi;
+        Dd::renormalize(q, q2)
+    }
+
+    fn scale(self, k: f64) -> Dd {
+        self.mul(Dd::from(k))
+    }
+
+    fn value(self) -> f64 {
+        self.hi + self.lo
+    }
+}
+
+/// A vector of double-doubles.
+type Dd3 = [Dd; 3];
+
+fn dd3_diff(a: DVec3, b: DVec3) -> Dd3 {
+    [
+        Dd::two_sum(a.x, -b.x),
+        Dd::two_sum(a.y, -b.y),
+        Dd::two_sum(a.z, -b.z),
+    ]
+}
+
+fn dd3_lin(terms: &[(Dd3, Dd)]) -> Dd3 {
+    let mut out = [Dd::ZERO; 3];
+    for (v, k) in terms {
+        for (o, c) in out.iter_mut().zip(v) {
+            *o = o.add(c.mul(*k));
+        }
+    }
+    out
+}
 
 /// How an object moves.
 #[derive(Debug, Clone, PartialEq)]
@@ -296,6 +388,8 @@ pub struct Keyframed {
     times: Vec<f64>,
     points: Vec<DVec3>,
     tangents: Vec<DVec3>,
+    /// The tangents in double-double, for 1 − |v| near c.
+    tangents_dd: Vec<Dd3>,
     /// Proper time at each key, τ(0) = 0.
     tau: Vec<f64>,
 }
@@ -346,10 +440,31 @@ impl Keyframed {
                 }
             })
             .collect();
+        // The same tangents in double-double.
+        let secant_dd = |i: usize| {
+            let h = Dd::two_sum(times[i + 1], -times[i]);
+            dd3_diff(points[i + 1], points[i]).map(|c| c.div(h))
+        };
+        let tangents_dd: Vec<Dd3> = (0..n)
+            .map(|i| {
+                if i == 0 {
+                    secant_dd(0)
+                } else if i == n - 1 {
+                    secant_dd(n - 2)
+                } else {
+                    let h0 = Dd::two_sum(times[i], -times[i - 1]);
+                    let h1 = Dd::two_sum(times[i + 1], -times[i]);
+                    let sum = dd3_lin(&[(secant_dd(i - 1), h1), (secant_dd(i), h0)]);
+                    let h = h0.add(h1);
+                    sum.map(|c| c.div(h))
+                }
+            })
+            .collect();
         let mut path = Keyframed {
             times,
             points,
             tangents,
+            tangents_dd,
             tau: vec![0.0; n],
         };
         for i in 0..n - 1 {
@@ -419,6 +534,35 @@ impl Keyframed {
             + self.tangents[i + 1] * (3.0 * u2 - 2.0 * u)
     }
 
+    /// 1 − |v| at world time t, from the velocity evaluated in double-double:
+    /// (1 − v²)/(1 + |v|) with 1 − v² free of cancellation.
+    pub fn one_minus_speed(&self, t: f64) -> f64 {
+        let n = self.times.len();
+        let v: Dd3 = if t <= self.times[0] {
+            self.tangents_dd[0]
+        } else if t >= self.times[n - 1] {
+            self.tangents_dd[n - 1]
+        } else {
+            let i = self.segment(t);
+            let h = Dd::two_sum(self.times[i + 1], -self.times[i]);
+            let u = Dd::two_sum(t, -self.times[i]).div(h);
+            let one = Dd::from(1.0);
+            let chord = dd3_diff(self.points[i + 1], self.points[i]).map(|c| c.div(h));
+            // d/dt of the Hermite form: chord·6u(1 − u) + m₀(3u − 1)(u − 1) + m₁u(3u − 2).
+            let a = u.mul(one.sub(u)).scale(6.0);
+            let b = u.scale(3.0).sub(one).mul(u.sub(one));
+            let c = u.mul(u.scale(3.0).sub(Dd::from(2.0)));
+            dd3_lin(&[
+                (chord, a),
+                (self.tangents_dd[i], b),
+                (self.tangents_dd[i + 1], c),
+            ])
+        };
+        let v2 = v.iter().fold(Dd::ZERO, |acc, c| acc.add(c.mul(*c)));
+        let deficit = Dd::from(1.0).sub(v2).value();
+        deficit / (1.0 + v2.value().max(0.0).sqrt())
+    }
+
     /// ∫ √(1 − v²) dt from `a` to `b` within one segment (8-point Gauss–Legendre).
     fn proper_time_between(&self, a: f64, b: f64) -> f64 {
         let (m, h) = (0.5 * (a + b), 0.5 * (b - a));
@@ -468,7 +612,7 @@ impl Keyframed {
         PointState {
             position: self.position(t) + offset,
             velocity: v,
-            one_minus_speed: 1.0 - speed2.sqrt(),
+            one_minus_speed: self.one_minus_speed(t),
             clock: self.proper_time(t) - v.dot(r),
         }
     }
