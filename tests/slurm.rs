@@ -62,12 +62,11 @@ fn tool(name: &str) -> PathBuf {
     panic!("{name} is not installed (scripts/setup.sh installs Debian's slurm-wlm and munge)");
 }
 
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
+/// Two distinct free ports (both held while they are chosen).
+fn free_ports() -> (u16, u16) {
+    let a = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let b = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    (a.local_addr().unwrap().port(), b.local_addr().unwrap().port())
 }
 
 fn munge_answers() -> bool {
@@ -143,6 +142,7 @@ fn a_slurm_job_array_exports_shards_and_the_dependent_job_verifies_them() {
     }
 
     let d = dir.display();
+    let ports = free_ports();
     let conf = dir.join("slurm.conf");
     for sub in ["state", "spool"] {
         std::fs::create_dir_all(dir.join(sub)).unwrap();
@@ -158,8 +158,8 @@ fn a_slurm_job_array_exports_shards_and_the_dependent_job_verifies_them() {
              SlurmdPidFile={d}/slurmd.pid\nSlurmctldLogFile={d}/slurmctld.log\n\
              SlurmdLogFile={d}/slurmd.log\nNodeName=localhost CPUs=2 State=UNKNOWN\n\
              PartitionName=test Nodes=localhost Default=YES MaxTime=INFINITE State=UP\n",
-            free_port(),
-            free_port()
+            ports.0,
+            ports.1
         ),
     )
     .unwrap();

@@ -24,8 +24,9 @@
 //!   a model for bodies small compared with the path's curvature radius c²/a.
 //!   Near c the speed itself carries no precision in f64 (|v| = 1 − 5·10⁻¹³ at γ = 10⁶ leaves
 //!   1 − |v| with three significant digits), so 1 − |v| is evaluated from the key values in
-//!   double-double arithmetic ([`Dd`]: Dekker's TwoSum and an FMA TwoProduct, ≈ 106 bits) —
-//!   the path's own 1 − |v|, exact to f64 rounding, from which γ and D follow.
+//!   double-double arithmetic (Dekker's TwoSum and an FMA TwoProduct, ≈ 106 bits;
+//!   [`Keyframed::one_minus_speed`]): the path's own 1 − |v|, exact to f64 rounding, from which
+//!   γ and D follow.
 
 use super::{Beta, Inertial};
 use glam::DVec3;
