@@ -66,7 +66,10 @@ fn tool(name: &str) -> PathBuf {
 fn free_ports() -> (u16, u16) {
     let a = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
     let b = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
-    (a.local_addr().unwrap().port(), b.local_addr().unwrap().port())
+    (
+        a.local_addr().unwrap().port(),
+        b.local_addr().unwrap().port(),
+    )
 }
 
 fn munge_answers() -> bool {
@@ -158,8 +161,7 @@ fn a_slurm_job_array_exports_shards_and_the_dependent_job_verifies_them() {
              SlurmdPidFile={d}/slurmd.pid\nSlurmctldLogFile={d}/slurmctld.log\n\
              SlurmdLogFile={d}/slurmd.log\nNodeName=localhost CPUs=2 State=UNKNOWN\n\
              PartitionName=test Nodes=localhost Default=YES MaxTime=INFINITE State=UP\n",
-            ports.0,
-            ports.1
+            ports.0, ports.1
         ),
     )
     .unwrap();
