@@ -78,8 +78,6 @@ pub struct ObjectPlan {
     origin: DVec3,
     /// Rest-frame offsets from the origin (after scale and rotation).
     rest: Vec<DVec3>,
-    /// Rest-frame unit normals per vertex.
-    rest_normals: Vec<DVec3>,
     /// Direction of motion and the contraction 1 − 1/γ applied along it (0 without contraction).
     contraction_axis: (DVec3, f64),
     triangles: Arc<Vec<[u32; 3]>>,
@@ -87,8 +85,8 @@ pub struct ObjectPlan {
     edges: MeshEdges,
     /// Per-vertex colour from the Doppler factor.
     colour: ColourPlan,
-    /// Colours (HDR, display) when they cannot change between frames.
-    constant: Option<(SharedColors, SharedColors)>,
+    /// Colours (HDR) when they cannot change between frames.
+    constant: Option<SharedColors>,
     /// Frame computed once for objects static relative to the observer, with its observer time.
     cached: Option<(f64, ObjectFrame)>,
     /// With fixed topology: the union of every frame's refinement.
@@ -120,11 +118,6 @@ impl ObjectPlan {
     /// Rest-frame vertex positions relative to the object origin, after scale and rotation.
     pub fn rest_positions(&self) -> &[DVec3] {
         &self.rest
-    }
-
-    /// Rest-frame unit normals per vertex (what the colour plan shades with).
-    pub fn rest_normals(&self) -> &[DVec3] {
-        &self.rest_normals
     }
 
     /// Position of the object's origin at world time 0 (internal units).
@@ -195,16 +188,21 @@ pub struct ObjectFrame {
     /// Light travel time from emission to observation in the observer frame (scene time units);
     /// 0 with `light_delay = false`.
     pub light_time: Arc<Vec<f64>>,
-    /// Unclamped linear sRGB radiance.
+    /// Unclamped linear sRGB radiance. The display colour of a vertex is a function of it
+    /// ([`ObjectFrame::display_color`]), computed where it is written, not stored.
     pub rgb_hdr: Arc<Vec<DVec3>>,
-    /// Display colour: linear, in [0, 1], hue kept (see [`crate::spectrum::display_color`]).
-    pub color: Arc<Vec<DVec3>>,
     /// Triangles when subdivision changed them; `None`: the plan's ([`ObjectPlan::triangles`]).
     /// Vertices the subdivision added follow the original ones.
     pub triangles: Option<Arc<Vec<[u32; 3]>>>,
 }
 
 impl ObjectFrame {
+    /// Display colour of vertex `i`: linear, in [0, 1], hue kept
+    /// ([`crate::spectrum::display_color`] of its `rgb_hdr`).
+    pub fn display_color(&self, i: usize) -> DVec3 {
+        crate::spectrum::display_color(self.rgb_hdr[i])
+    }
+
     /// This frame's triangles: refined ones if subdivision added any, else the plan's.
     pub fn triangles<'a>(&'a self, plan: &'a ObjectPlan) -> &'a [[u32; 3]] {
         self.triangles
@@ -613,6 +611,12 @@ impl Plan {
         self.meshes.clone()
     }
 
+    /// Rest-frame unit normals of object `i`'s vertices (after scale and rotation), computed
+    /// from its mesh on each call (the plan keeps no copy: only shading reads them, once).
+    pub fn rest_normals(&self, i: usize) -> Vec<DVec3> {
+        rest_normals(&self.scene.objects[i], &self.meshes[i])
+    }
+
     /// The mesh object `i` was made from (before scale and rotation).
     pub fn mesh(&self, i: usize) -> &Mesh {
         &self.meshes[i]
@@ -666,7 +670,6 @@ impl Plan {
                     out.doppler = f.doppler.clone();
                     out.light_time = f.light_time.clone();
                     out.rgb_hdr = f.rgb_hdr.clone();
-                    out.color = f.color.clone();
                     out.clock.clear();
                     out.clock.extend(f.clock.iter().map(|c| c + advance));
                     out.triangles = None;
@@ -884,16 +887,12 @@ impl Plan {
                 Arc::make_mut(&mut out.doppler),
                 Arc::make_mut(&mut out.light_time),
             );
-            let (rgb, display) = (
-                Arc::make_mut(&mut out.rgb_hdr),
-                Arc::make_mut(&mut out.color),
-            );
+            let rgb = Arc::make_mut(&mut out.rgb_hdr);
             positions.truncate(n);
             doppler.truncate(n);
             light_time.truncate(n);
             out.clock.truncate(n);
             rgb.truncate(n);
-            display.truncate(n);
             for v in &refined.vertices {
                 let r: DVec3 = (0..3)
                     .map(|k| obj.rest[v.corners[k] as usize] * v.weights[k])
@@ -914,7 +913,6 @@ impl Plan {
                     colour += obj.pattern_colour(r, clock / c, dop);
                 }
                 rgb.push(colour);
-                display.push(crate::spectrum::display_color(colour));
             }
             out.triangles = Some(Arc::new(refined.triangles));
             (added, unconverged)
@@ -1150,6 +1148,22 @@ impl Plan {
     }
 }
 
+/// Rest-frame unit normals of an object's vertices (after scale and rotation): normals
+/// transform with the inverse transpose of scale-then-rotate.
+fn rest_normals(spec: &ObjectSpec, mesh: &Mesh) -> Vec<DVec3> {
+    let rotation = spec.rotation();
+    mesh.normals
+        .clone()
+        .unwrap_or_else(|| mesh.smooth_normals())
+        .iter()
+        .map(|n| {
+            (rotation * (*n / spec.scale))
+                .try_normalize()
+                .unwrap_or(DVec3::Y)
+        })
+        .collect()
+}
+
 fn plan_object(
     spec: &ObjectSpec,
     mesh: &Mesh,
@@ -1173,18 +1187,7 @@ fn plan_object(
         // A mirroring scale turns the winding inside out; restore counter-clockwise.
         triangles.iter_mut().for_each(|t| t.swap(1, 2));
     }
-    // Normals transform with the inverse transpose of scale-then-rotate.
-    let normals: Vec<DVec3> = mesh
-        .normals
-        .clone()
-        .unwrap_or_else(|| mesh.smooth_normals())
-        .iter()
-        .map(|n| {
-            (rotation * (*n / spec.scale))
-                .try_normalize()
-                .unwrap_or(DVec3::Y)
-        })
-        .collect();
+    let normals = rest_normals(spec, mesh);
     let surface = surface_input(spec, mesh, &normals);
     let colour = ColourPlan::new(&surface, &scene.lighting, &scene.colour, effects, cache);
     // Each pattern's emission, seen like any emitter (lights do not light it).
@@ -1210,14 +1213,8 @@ fn plan_object(
             )
         })
         .collect();
-    let constant = (colour.is_constant() && patterns.is_empty()).then(|| {
-        let rgb = colour.shared_rest_colors();
-        let display = rgb
-            .iter()
-            .map(|c| crate::spectrum::display_color(*c))
-            .collect();
-        (rgb, Arc::new(display))
-    });
+    let constant =
+        (colour.is_constant() && patterns.is_empty()).then(|| colour.shared_rest_colors());
     let static_relative = beta.vector() == observer.world_line.beta.vector()
         && !observer.galilean
         && spec.motion.is_inertial()
@@ -1241,7 +1238,6 @@ fn plan_object(
         },
         origin: spec.position,
         rest,
-        rest_normals: normals,
         contraction_axis: (dir, if contraction { 1.0 - 1.0 / gamma } else { 0.0 }),
         triangles: Arc::new(triangles),
         edges,
@@ -1366,32 +1362,29 @@ fn compute_object(
     let solved = Instant::now();
     times.solve += solved - started;
     match &obj.constant {
-        Some((rgb, display)) => {
+        Some(rgb) => {
             out.rgb_hdr = rgb.clone();
-            out.color = display.clone();
         }
         None => {
             let doppler: &[f64] = &out.doppler;
             let clock: &[f64] = &out.clock;
-            let (rgb, display) = (reuse(&mut out.rgb_hdr, n), reuse(&mut out.color, n));
-            let shade = |start: usize, rgb: &mut [DVec3], display: &mut [DVec3]| {
-                for j in 0..rgb.len() {
+            let rgb = reuse(&mut out.rgb_hdr, n);
+            let shade = |start: usize, rgb: &mut [DVec3]| {
+                for (j, out) in rgb.iter_mut().enumerate() {
                     let v = start + j;
                     let mut c = obj.colour.observed(v, doppler[v]);
                     if !obj.patterns.is_empty() {
                         c += obj.pattern_colour(obj.rest[v], clock[v], doppler[v]);
                     }
-                    rgb[j] = c;
-                    display[j] = crate::spectrum::display_color(c);
+                    *out = c;
                 }
             };
             if n <= PARALLEL_CHUNK {
-                shade(0, rgb, display);
+                shade(0, rgb);
             } else {
                 rgb.par_chunks_mut(PARALLEL_CHUNK)
-                    .zip(display.par_chunks_mut(PARALLEL_CHUNK))
                     .enumerate()
-                    .for_each(|(k, (r, d))| shade(k * PARALLEL_CHUNK, r, d));
+                    .for_each(|(k, r)| shade(k * PARALLEL_CHUNK, r));
             }
         }
     }

@@ -279,9 +279,8 @@ fn extreme_doppler_factors_stay_finite_and_off_grid_is_black() {
             let f = plan(&text).frame(0);
             let o = &f.objects[0];
             assert!(o.rgb_hdr.iter().all(|c| c.is_finite()));
-            assert!(o
-                .color
-                .iter()
+            assert!((0..o.rgb_hdr.len())
+                .map(|i| o.display_color(i))
                 .all(|c| c.is_finite() && c.min_element() >= 0.0 && c.max_element() <= 1.0));
             let d_max = o.doppler.iter().cloned().fold(0.0, f64::max);
             let d_min = o.doppler.iter().cloned().fold(f64::INFINITY, f64::min);

@@ -280,6 +280,7 @@ fn colour_at_a_vertex_is_the_colour_plan_of_that_vertex() {
     let plan = &loaded.plan;
     for (i, obj) in plan.objects.iter().enumerate() {
         let points = plan.point_colour_plan(i);
+        let normals = plan.rest_normals(i);
         for v in (0..obj.vertex_count()).step_by(7) {
             let albedo = match &plan.mesh(i).colors {
                 Some(c) if plan.colours_per_vertex(i) => c[v],
@@ -287,7 +288,7 @@ fn colour_at_a_vertex_is_the_colour_plan_of_that_vertex() {
             };
             for d in [0.5, 1.0, 1.7] {
                 let a = obj.colour().observed(v, d);
-                let b = points.observed_at(obj.rest_normals()[v], albedo, d);
+                let b = points.observed_at(normals[v], albedo, d);
                 assert!(
                     (a - b).length() <= 1e-12 * a.length().max(1e-12),
                     "{a} vs {b}"

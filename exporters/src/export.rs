@@ -836,7 +836,7 @@ impl MemoryEstimate {
     /// Bytes per vertex of the scene for the plan.
     pub const PLAN_BYTES_PER_VERTEX: u64 = 190;
     /// Bytes per vertex of the scene for each worker's frame.
-    pub const FRAME_BYTES_PER_VERTEX: u64 = 141;
+    pub const FRAME_BYTES_PER_VERTEX: u64 = 120;
 
     /// The estimate for `plan` exported with `workers` threads.
     pub fn of(plan: &Plan, workers: usize) -> MemoryEstimate {

@@ -469,8 +469,9 @@ pub struct EncodedObject {
     pub relativity: Vec<[f32; 3]>,
     /// Triangles, shared with the frame or the plan.
     pub indices: std::sync::Arc<Vec<[u32; 3]>>,
-    /// The shared (unchangeable) frame buffers `position`, `color` and `rgb_hdr` were last
-    /// converted from, if they were shared: the same buffer again needs no conversion.
+    /// The shared (unchangeable) frame buffers `position`, `color` (from the HDR colours) and
+    /// `rgb_hdr` were last converted from, if they were shared: the same buffer again needs no
+    /// conversion.
     sources: [Option<SharedVec3>; 3],
 }
 
@@ -484,7 +485,7 @@ fn convert_shared(
     frame: u32,
     object: &str,
     what: &'static str,
-    data: &SharedVec3,
+    (data, map): (&SharedVec3, fn(glam::DVec3) -> glam::DVec3),
     bounds: bool,
     out: &mut Vec<[f32; 3]>,
     source: &mut Option<SharedVec3>,
@@ -502,7 +503,7 @@ fn convert_shared(
         object,
         what,
         values.len(),
-        |i| values[i].to_array(),
+        |i| map(values[i]).to_array(),
         bounds,
         out,
     );
@@ -566,7 +567,7 @@ pub fn encode_into(plan: &Plan, frame: &Frame, out: &mut EncodedFrame) -> Result
             k,
             name,
             "position",
-            &data.positions,
+            (&data.positions, |p| p),
             true,
             &mut e.position,
             sp,
@@ -577,7 +578,7 @@ pub fn encode_into(plan: &Plan, frame: &Frame, out: &mut EncodedFrame) -> Result
             k,
             name,
             "COLOR_0",
-            &data.color,
+            (&data.rgb_hdr, relexport::spectrum::display_color),
             false,
             &mut e.color,
             sc,
@@ -587,7 +588,7 @@ pub fn encode_into(plan: &Plan, frame: &Frame, out: &mut EncodedFrame) -> Result
             k,
             name,
             "_RGB_HDR",
-            &data.rgb_hdr,
+            (&data.rgb_hdr, |c| c),
             false,
             &mut e.rgb_hdr,
             sr,

@@ -61,8 +61,8 @@ pub fn frame_pov(plan: &Plan, frame: &Frame) -> Result<String, ExportError> {
             }
             let _ = writeln!(s, "    <{}, {}, {}>,", num(c.x), num(c.y), num(-c.z));
         }
-        let _ = writeln!(s, "  }}\n  texture_list {{\n    {},", data.color.len());
-        for c in data.color.iter() {
+        let _ = writeln!(s, "  }}\n  texture_list {{\n    {},", data.rgb_hdr.len());
+        for c in (0..data.rgb_hdr.len()).map(|i| data.display_color(i)) {
             let _ = writeln!(
                 s,
                 "    texture {{ pigment {{ rgb <{}, {}, {}> }} finish {{ emission 1 diffuse 0 ambient 0 }} }}",

@@ -271,7 +271,7 @@ impl<'a> Tracer<'a> {
                         + 1e-12,
                     surface,
                     triangles: obj.triangles().to_vec(),
-                    normals: obj.rest_normals().to_vec(),
+                    normals: plan.rest_normals(i),
                     albedo: plan
                         .colours_per_vertex(i)
                         .then(|| plan.mesh(i).colors.clone().unwrap_or_default()),
