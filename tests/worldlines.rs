@@ -299,16 +299,24 @@ motion = { kind = "accelerated", acceleration = [0.0, 0.0, -0.5] }
 /// (receding) was emitted where x + 1 + t = t_o + 1 + x_o =: A, and D = 1/A; light received
 /// head-on (approaching) was emitted where x + 1 − t = x_o + 1 − t_o =: B, and D = 1/B.
 fn hyperbolic_doppler(x_o: f64, t_o: f64) -> f64 {
+    doppler_at_reference_point(
+        "{ kind = \"accelerated\", acceleration = [1.0, 0.0, 0.0] }",
+        x_o,
+        t_o,
+    )
+}
+
+/// D at observer time `t_o` of the vertex at the reference point of a speck moving with
+/// `motion`, seen by an observer at rest on the x axis at `x_o`.
+fn doppler_at_reference_point(motion: &str, x_o: f64, t_o: f64) -> f64 {
     let text = format!(
         "[time]\nstart = {t_o:e}\nend = {t_o:e}\nframes = 1\n[observer]\nposition = [{x_o:e}, 0.0, 0.0]\n\
          [accuracy]\nsubdivide = false\n[effects]\ndoppler = false\nsearchlight = false\n\
-         [[object]]\nname = \"p\"\nmesh = \"builtin:cube\"\n\
-         motion = {{ kind = \"accelerated\", acceleration = [1.0, 0.0, 0.0] }}\n"
+         [[object]]\nname = \"p\"\nmesh = \"builtin:cube\"\nmotion = {motion}\n"
     );
     // A speck with a corner at the reference point: rest offset 0.
     let plan = plan_with(&text, vec![speck(1e-6)]);
-    let obj = &plan.objects[0];
-    let corner = obj
+    let corner = plan.objects[0]
         .rest_positions()
         .iter()
         .position(|p| p.length() < 1e-12)
@@ -393,19 +401,10 @@ fn the_closed_form_on_the_hyperbola_agrees_with_the_general_solve() {
 /// path at speed L/T), seen by an observer at rest on the axis at `x_o` at time `t_o`: D of the
 /// vertex at the reference point.
 fn keyframed_doppler(t_key: f64, l_key: f64, x_o: f64, t_o: f64) -> f64 {
-    let text = format!(
-        "[time]\nstart = {t_o:e}\nend = {t_o:e}\nframes = 1\n[observer]\nposition = [{x_o:e}, 0.0, 0.0]\n\
-         [accuracy]\nsubdivide = false\n[effects]\ndoppler = false\nsearchlight = false\n\
-         [[object]]\nname = \"p\"\nmesh = \"builtin:cube\"\n\
-         motion = {{ kind = \"keyframes\", keys = [[0.0, 0.0, 0.0, 0.0], [{t_key:e}, {l_key:e}, 0.0, 0.0]] }}\n"
+    let motion = format!(
+        "{{ kind = \"keyframes\", keys = [[0.0, 0.0, 0.0, 0.0], [{t_key:e}, {l_key:e}, 0.0, 0.0]] }}"
     );
-    let plan = plan_with(&text, vec![speck(1e-6)]);
-    let corner = plan.objects[0]
-        .rest_positions()
-        .iter()
-        .position(|p| p.length() < 1e-12)
-        .expect("a vertex at the reference point");
-    plan.frame(0).objects[0].doppler[corner]
+    doppler_at_reference_point(&motion, x_o, t_o)
 }
 
 #[test]
