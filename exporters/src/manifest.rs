@@ -228,21 +228,26 @@ impl Manifest {
     }
 }
 
-/// A hash (64-bit FNV-1a, hex) of everything a frame is computed from: the scene's settings (its
-/// [`Debug`] form, without file locations) and every mesh's positions, triangles, colours and
-/// normals, bit for bit. Equal inputs give equal fingerprints on every machine.
+/// A hash (hex) of everything a frame is computed from: the scene's settings (its [`Debug`]
+/// form, without file locations, by 64-bit FNV-1a over bytes) and every mesh's positions,
+/// triangles, colours and normals, bit for bit (FNV-1a's step over 64-bit words, eight times
+/// fewer steps for the same bits). Equal inputs give equal fingerprints on every machine.
 pub fn fingerprint(plan: &Plan) -> String {
+    const PRIME: u64 = 0x0100_0000_01b3;
     struct Fnv(u64);
     impl Fnv {
         fn bytes(&mut self, b: &[u8]) {
             for &x in b {
-                self.0 = (self.0 ^ u64::from(x)).wrapping_mul(0x0100_0000_01b3);
+                self.0 = (self.0 ^ u64::from(x)).wrapping_mul(PRIME);
             }
         }
-        fn f64s(&mut self, v: impl IntoIterator<Item = f64>) {
+        fn words(&mut self, v: impl IntoIterator<Item = u64>) {
             for x in v {
-                self.bytes(&x.to_bits().to_le_bytes());
+                self.0 = (self.0 ^ x).wrapping_mul(PRIME);
             }
+        }
+        fn vectors(&mut self, v: &[glam::DVec3]) {
+            self.words(v.iter().flat_map(|p| p.to_array().map(f64::to_bits)));
         }
     }
     let mut h = Fnv(0xcbf2_9ce4_8422_2325);
@@ -253,15 +258,12 @@ pub fn fingerprint(plan: &Plan) -> String {
     h.bytes(format!("{scene:?}").as_bytes());
     for i in 0..plan.objects.len() {
         let m = plan.mesh(i);
-        h.f64s(m.positions.iter().flat_map(|p| p.to_array()));
-        for t in &m.triangles {
-            for v in t {
-                h.bytes(&v.to_le_bytes());
-            }
-        }
+        h.words([m.positions.len() as u64, m.triangles.len() as u64]);
+        h.vectors(&m.positions);
+        h.words(m.triangles.iter().flatten().map(|&v| u64::from(v)));
         for extra in [&m.colors, &m.normals] {
             match extra {
-                Some(v) => h.f64s(v.iter().flat_map(|p| p.to_array())),
+                Some(v) => h.vectors(v),
                 None => h.bytes(b"-"),
             }
         }

@@ -125,6 +125,12 @@ impl Welder {
         })
     }
 
+    /// A new vertex that no other corner welds to.
+    fn unwelded_vertex(&mut self, p: DVec3) -> u32 {
+        self.mesh.positions.push(p + DVec3::ZERO);
+        self.mesh.positions.len() as u32 - 1
+    }
+
     fn triangle(&mut self, a: DVec3, b: DVec3, c: DVec3, outward: DVec3) {
         let ids = [self.vertex(a), self.vertex(b), self.vertex(c)];
         self.welded_triangle(ids, [a, b, c], outward);
@@ -158,6 +164,13 @@ impl Welder {
 
 fn sphere(w: &mut Welder, segments: usize) {
     let rings = (segments / 2).max(2);
+    // sin and cos of every ring's polar angle and every column's azimuth, once each.
+    let theta: Vec<(f64, f64)> = (0..=rings)
+        .map(|i| (PI * i as f64 / rings as f64).sin_cos())
+        .collect();
+    let phi: Vec<(f64, f64)> = (0..segments)
+        .map(|j| (2.0 * PI * j as f64 / segments as f64).sin_cos())
+        .collect();
     let point = |i: usize, j: usize| -> DVec3 {
         if i == 0 {
             return DVec3::Y;
@@ -165,35 +178,27 @@ fn sphere(w: &mut Welder, segments: usize) {
         if i == rings {
             return -DVec3::Y;
         }
-        let theta = PI * i as f64 / rings as f64;
-        let phi = 2.0 * PI * (j % segments) as f64 / segments as f64;
-        DVec3::new(
-            theta.sin() * phi.cos(),
-            theta.cos(),
-            -theta.sin() * phi.sin(),
-        )
+        let ((sin_t, cos_t), (sin_p, cos_p)) = (theta[i], phi[j % segments]);
+        DVec3::new(sin_t * cos_p, cos_t, -sin_t * sin_p)
     };
-    // Every grid point once (each is a corner of four quads).
-    let grid: Vec<DVec3> = (0..=rings)
-        .flat_map(|i| (0..segments).map(move |j| (i, j)))
-        .map(|(i, j)| point(i, j))
-        .collect();
-    // Each grid point is welded the first time a quad reaches it; later quads reuse its id
-    // (the same position would weld to the same id).
-    let mut welded = vec![u32::MAX; grid.len()];
+    // Each grid point gets its vertex the first time a quad reaches it, in quad order; the
+    // points of the first and the last row are one point each (the poles), and no two other grid
+    // points coincide, so this is the welding of all corners without a hash map
+    // (`sphere_is_its_welded_quads` checks it).
+    let mut welded = vec![u32::MAX; (rings + 1) * segments];
     let index = |i: usize, j: usize| i * segments + j % segments;
     for i in 0..rings {
         for j in 0..segments {
-            let k = [
-                index(i, j),
-                index(i + 1, j),
-                index(i + 1, j + 1),
-                index(i, j + 1),
-            ];
-            let q = k.map(|k| grid[k]);
-            let ids = k.map(|k| {
+            let corners = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
+            let q = corners.map(|(i, j)| point(i, j));
+            let ids = corners.map(|(i, j)| {
+                let k = index(i, j);
                 if welded[k] == u32::MAX {
-                    welded[k] = w.vertex(grid[k]);
+                    let shared = if i == 0 || i == rings { index(i, 0) } else { k };
+                    if welded[shared] == u32::MAX {
+                        welded[shared] = w.unwelded_vertex(point(i, j));
+                    }
+                    welded[k] = welded[shared];
                 }
                 welded[k]
             });
@@ -301,6 +306,49 @@ mod tests {
                 2,
                 "{b:?}"
             );
+        }
+    }
+
+    /// The sphere's quads with every corner welded through the hash map: what
+    /// [`Builtin::mesh`] must equal.
+    fn sphere_by_welding(segments: usize) -> Mesh {
+        let rings = (segments / 2).max(2);
+        let point = |i: usize, j: usize| -> DVec3 {
+            let theta = PI * i as f64 / rings as f64;
+            let phi = 2.0 * PI * (j % segments) as f64 / segments as f64;
+            match i {
+                0 => DVec3::Y,
+                i if i == rings => -DVec3::Y,
+                _ => DVec3::new(
+                    theta.sin() * phi.cos(),
+                    theta.cos(),
+                    -theta.sin() * phi.sin(),
+                ),
+            }
+        };
+        let mut w = Welder::default();
+        for i in 0..rings {
+            for j in 0..segments {
+                let q = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)].map(|(i, j)| point(i, j));
+                w.quad(q, (q[0] + q[1] + q[2] + q[3]) / 4.0);
+            }
+        }
+        w.mesh
+    }
+
+    #[test]
+    fn sphere_is_its_welded_quads() {
+        for s in [3, 4, 5, 32, 101, 256] {
+            let built = Builtin::Sphere.mesh(s).unwrap();
+            let welded = sphere_by_welding(s as usize);
+            assert_eq!(built.triangles, welded.triangles, "segments {s}");
+            let bits = |m: &Mesh| -> Vec<[u64; 3]> {
+                m.positions
+                    .iter()
+                    .map(|p| p.to_array().map(f64::to_bits))
+                    .collect()
+            };
+            assert_eq!(bits(&built), bits(&welded), "segments {s}");
         }
     }
 

@@ -21,6 +21,11 @@ use glam::DVec3;
 /// are shaded flat, smoother joins are shaded smooth ([`Mesh::with_crease_normals`]).
 pub const CREASE_DEG: f64 = 45.0;
 
+/// The angle (radians) by which [`Mesh::with_crease_normals`] keeps its per-vertex shortcut
+/// inside half the crease angle: far above the rounding of a dot product of unit vectors
+/// (~1e-16), so the shortcut is taken only where every pair of faces passes the exact test.
+pub const SMOOTH_MARGIN_RAD: f64 = 1e-6;
+
 /// Index of a vertex in a [`Mesh`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct VertexId(pub u32);
@@ -173,83 +178,140 @@ impl Mesh {
 
     /// Splits vertices along creases, where adjacent faces meet at more than `crease_deg`, and
     /// gives every vertex a normal: each corner's normal is the area-weighted mean of the faces
-    /// round its vertex that are within the crease angle of its own face, and corners with equal
-    /// (vertex, normal) share one vertex. Smooth surfaces stay welded; a cube gets flat faces.
-    /// Colours follow their vertices. Existing normals are kept as they are.
+    /// round its vertex that are within the crease angle of its own face (summed in face order),
+    /// and corners with equal (vertex, normal) share one vertex. Smooth surfaces stay welded; a
+    /// cube gets flat faces. Colours follow their vertices. Existing normals are kept as they
+    /// are.
+    ///
+    /// A vertex whose faces all lie within half the crease angle (less [`SMOOTH_MARGIN_RAD`]) of
+    /// their mean has every pair of its faces within the crease angle, so each corner keeps every
+    /// face and all its corners get the normalized sum of all its faces: that sum is computed
+    /// once per vertex (in parallel) and only the other vertices are worked out corner by corner.
+    /// Both routes sum the same faces in the same order, so the result is the same bit for bit.
     pub fn with_crease_normals(self, crease_deg: f64) -> Mesh {
+        use rayon::prelude::*;
         if self.normals.is_some() {
             return self;
         }
+        let count = self.positions.len();
         let cos_crease = crease_deg.to_radians().cos();
         let face_normal: Vec<DVec3> = self
             .triangles
-            .iter()
+            .par_iter()
             .map(|t| {
                 let [a, b, c] = t.map(|i| self.positions[i as usize]);
                 (b - a).cross(c - a)
             })
             .collect();
-        let unit_normal: Vec<DVec3> = face_normal.iter().map(|n| n.normalize_or_zero()).collect();
-        // The faces round each vertex, in face order (compressed rows).
-        let mut start = vec![0usize; self.positions.len() + 1];
+        // The faces round each vertex, in face order (compressed rows): counted into
+        // `start[v + 2]`, summed, then placed by advancing `start[v + 1]` to where v's row ends.
+        let mut start = vec![0u32; count + 2];
         for t in &self.triangles {
             for &v in t {
-                start[v as usize + 1] += 1;
+                start[v as usize + 2] += 1;
             }
         }
-        for v in 0..self.positions.len() {
-            start[v + 1] += start[v];
+        for v in 2..start.len() {
+            start[v] += start[v - 1];
         }
-        let mut fill = start.clone();
-        let mut faces = vec![0usize; start[self.positions.len()]];
+        let mut faces = vec![0u32; self.triangles.len() * 3];
         for (f, t) in self.triangles.iter().enumerate() {
             for &v in t {
-                faces[fill[v as usize]] = f;
-                fill[v as usize] += 1;
+                let slot = &mut start[v as usize + 1];
+                faces[*slot as usize] = f as u32;
+                *slot += 1;
             }
         }
-        let faces_of = |v: usize| &faces[start[v]..start[v + 1]];
+        let faces_of = |v: usize| &faces[start[v] as usize..start[v + 1] as usize];
+        let corner_normal = |v: usize, own: DVec3| {
+            faces_of(v)
+                .iter()
+                .map(|&g| face_normal[g as usize])
+                .filter(|g| g.normalize_or_zero().dot(own) >= cos_crease)
+                .sum::<DVec3>()
+                .try_normalize()
+                .unwrap_or(own)
+        };
+        // Per vertex, the normal all its corners share, or NaN where they may differ.
+        let not_smooth = DVec3::splat(f64::NAN);
+        let half = crease_deg.to_radians() / 2.0 - SMOOTH_MARGIN_RAD;
+        let smooth: Vec<DVec3> =
+            if half > SMOOTH_MARGIN_RAD && crease_deg.to_radians() <= std::f64::consts::PI {
+                let cos_half = half.cos();
+                (0..count)
+                    .into_par_iter()
+                    .map(|v| {
+                        let sum = faces_of(v)
+                            .iter()
+                            .map(|&g| face_normal[g as usize])
+                            .sum::<DVec3>();
+                        match sum.try_normalize() {
+                            Some(mean)
+                                if faces_of(v).iter().all(|&g| {
+                                    let n = face_normal[g as usize];
+                                    let length = n.length();
+                                    length > 0.0 && n.dot(mean) >= cos_half * length
+                                }) =>
+                            {
+                                mean
+                            }
+                            _ => not_smooth,
+                        }
+                    })
+                    .collect()
+            } else {
+                vec![not_smooth; count]
+            };
         let mut out = Mesh {
-            positions: Vec::new(),
-            colors: self.colors.as_ref().map(|_| Vec::new()),
-            normals: Some(Vec::new()),
+            positions: Vec::with_capacity(count),
+            colors: self.colors.as_ref().map(|_| Vec::with_capacity(count)),
+            normals: Some(Vec::with_capacity(count)),
             triangles: Vec::with_capacity(self.triangles.len()),
         };
-        // Per vertex, the first (normal, new vertex) it got; further normals of the same vertex
-        // (along creases) in a map.
-        let mut first: Vec<Option<([u64; 3], u32)>> = vec![None; self.positions.len()];
+        let mut normals = Vec::with_capacity(count);
+        let add = |out: &mut Mesh, normals: &mut Vec<DVec3>, v: usize, n: DVec3| {
+            out.positions.push(self.positions[v]);
+            if let (Some(c), Some(src)) = (&mut out.colors, &self.colors) {
+                c.push(src[v]);
+            }
+            normals.push(n);
+            out.positions.len() as u32 - 1
+        };
+        // Per vertex, the new vertex of the first normal it got; further normals of the same
+        // vertex (along creases) in a map.
+        let mut first = vec![u32::MAX; count];
         let mut more: rustc_hash::FxHashMap<(u32, [u64; 3]), u32> = Default::default();
         for (f, t) in self.triangles.iter().enumerate() {
-            let own = unit_normal[f];
-            let corner = t.map(|v| {
-                let n = faces_of(v as usize)
-                    .iter()
-                    .filter(|&&g| unit_normal[g].dot(own) >= cos_crease)
-                    .map(|&g| face_normal[g])
-                    .sum::<DVec3>()
-                    .try_normalize()
-                    .unwrap_or(own);
-                let bits = n.to_array().map(f64::to_bits);
-                let next = out.positions.len() as u32;
-                let mut add = || {
-                    out.positions.push(self.positions[v as usize]);
-                    if let (Some(c), Some(src)) = (&mut out.colors, &self.colors) {
-                        c.push(src[v as usize]);
-                    }
-                    out.normals.as_mut().unwrap().push(n);
-                    next
+            let mut corner = [0; 3];
+            for (slot, &v) in corner.iter_mut().zip(t) {
+                let vi = v as usize;
+                let n = if smooth[vi].x.is_nan() {
+                    corner_normal(vi, face_normal[f].normalize_or_zero())
+                } else {
+                    smooth[vi]
                 };
-                match first[v as usize] {
-                    None => {
-                        first[v as usize] = Some((bits, next));
-                        add()
+                *slot = if first[vi] == u32::MAX {
+                    first[vi] = add(&mut out, &mut normals, vi, n);
+                    first[vi]
+                } else if normals[first[vi] as usize].to_array().map(f64::to_bits)
+                    == n.to_array().map(f64::to_bits)
+                {
+                    first[vi]
+                } else {
+                    let bits = n.to_array().map(f64::to_bits);
+                    match more.get(&(v, bits)) {
+                        Some(&id) => id,
+                        None => {
+                            let id = add(&mut out, &mut normals, vi, n);
+                            more.insert((v, bits), id);
+                            id
+                        }
                     }
-                    Some((b, id)) if b == bits => id,
-                    Some(_) => *more.entry((v, bits)).or_insert_with(add),
-                }
-            });
+                };
+            }
             out.triangles.push(corner);
         }
+        out.normals = Some(normals);
         out
     }
 
@@ -395,6 +457,84 @@ mod tests {
         let sphere = Builtin::Sphere.mesh(32).unwrap();
         let count = sphere.positions.len();
         assert_eq!(sphere.with_crease_normals(45.0).positions.len(), count);
+    }
+
+    /// The corner-by-corner definition of [`Mesh::with_crease_normals`], without its
+    /// per-vertex shortcut.
+    fn crease_normals_by_corner(m: &Mesh, crease_deg: f64) -> Mesh {
+        let cos_crease = crease_deg.to_radians().cos();
+        let face: Vec<DVec3> = m
+            .triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| m.positions[i as usize]);
+                (b - a).cross(c - a)
+            })
+            .collect();
+        let mut faces_of = vec![Vec::new(); m.positions.len()];
+        for (f, t) in m.triangles.iter().enumerate() {
+            t.iter().for_each(|&v| faces_of[v as usize].push(f));
+        }
+        let mut out = Mesh {
+            normals: Some(Vec::new()),
+            ..Mesh::default()
+        };
+        let mut seen: std::collections::HashMap<(u32, [u64; 3]), u32> = Default::default();
+        for (f, t) in m.triangles.iter().enumerate() {
+            let own = face[f].normalize_or_zero();
+            let corner = t.map(|v| {
+                let mut n = DVec3::ZERO;
+                for &g in &faces_of[v as usize] {
+                    if face[g].normalize_or_zero().dot(own) >= cos_crease {
+                        n += face[g];
+                    }
+                }
+                let n = n.try_normalize().unwrap_or(own);
+                *seen
+                    .entry((v, n.to_array().map(f64::to_bits)))
+                    .or_insert_with(|| {
+                        out.positions.push(m.positions[v as usize]);
+                        out.normals.as_mut().unwrap().push(n);
+                        out.positions.len() as u32 - 1
+                    })
+            });
+            out.triangles.push(corner);
+        }
+        out
+    }
+
+    #[test]
+    fn crease_normals_equal_their_corner_by_corner_definition_bit_for_bit() {
+        use super::Builtin;
+        // A sphere whose vertices are pushed in and out, so that face angles straddle every
+        // crease angle tried.
+        let mut bumpy = Builtin::Sphere.mesh(24).unwrap();
+        for (i, p) in bumpy.positions.iter_mut().enumerate() {
+            *p *= 1.0 + 0.15 * ((i as f64 * 2.399).sin());
+        }
+        // A zero-area face on a smooth sphere: its corners keep their own (zero) normal.
+        let mut flat = Builtin::Sphere.mesh(40).unwrap();
+        let t = flat.triangles[300];
+        flat.triangles.push([t[0], t[0], t[1]]);
+        for (name, mesh) in [
+            ("sphere", Builtin::Sphere.mesh(40).unwrap()),
+            ("cube", Builtin::Cube.mesh(3).unwrap()),
+            ("cylinder", Builtin::Cylinder.mesh(17).unwrap()),
+            ("bumpy", bumpy),
+            ("zero-area face", flat),
+        ] {
+            for crease in [0.0, 1e-7, 5.0, 20.0, 45.0, 89.0, 90.0, 135.0, 180.0, 250.0] {
+                let fast = mesh.clone().with_crease_normals(crease);
+                let slow = crease_normals_by_corner(&mesh, crease);
+                assert!(fast.triangles == slow.triangles, "{name} at {crease}°");
+                assert!(fast.positions == slow.positions, "{name} at {crease}°");
+                let bits = |m: &Mesh| -> Vec<[u64; 3]> {
+                    let n = m.normals.as_ref().unwrap();
+                    n.iter().map(|n| n.to_array().map(f64::to_bits)).collect()
+                };
+                assert!(bits(&fast) == bits(&slow), "{name} at {crease}°");
+            }
+        }
     }
 
     #[test]
