@@ -193,16 +193,113 @@ impl Mesh {
         if self.normals.is_some() {
             return self;
         }
-        let count = self.positions.len();
-        let cos_crease = crease_deg.to_radians().cos();
+        let smooth = self.shared_normals(crease_deg);
+        if smooth.iter().all(|n| !n.x.is_nan()) {
+            return self.renumbered(smooth);
+        }
         let face_normal: Vec<DVec3> = self
             .triangles
             .par_iter()
-            .map(|t| {
-                let [a, b, c] = t.map(|i| self.positions[i as usize]);
-                (b - a).cross(c - a)
-            })
+            .map(|t| self.face_normal(t))
             .collect();
+        self.split_along_creases(&face_normal, &smooth, crease_deg)
+    }
+
+    /// Twice the area times the unit normal of triangle `t`.
+    #[inline]
+    fn face_normal(&self, t: &[u32; 3]) -> DVec3 {
+        let [a, b, c] = t.map(|i| self.positions[i as usize]);
+        (b - a).cross(c - a)
+    }
+
+    /// Per vertex, the normal all its corners share when its faces lie within half the crease
+    /// angle of their mean, NaN elsewhere. The sums run over the faces in face order, as the
+    /// corner-by-corner sums do.
+    fn shared_normals(&self, crease_deg: f64) -> Vec<DVec3> {
+        use rayon::prelude::*;
+        let not_smooth = DVec3::splat(f64::NAN);
+        let half = crease_deg.to_radians() / 2.0 - SMOOTH_MARGIN_RAD;
+        if half <= SMOOTH_MARGIN_RAD || crease_deg.to_radians() > std::f64::consts::PI {
+            return vec![not_smooth; self.positions.len()];
+        }
+        let mut mean = vec![DVec3::ZERO; self.positions.len()];
+        for t in &self.triangles {
+            let n = self.face_normal(t);
+            for &v in t {
+                mean[v as usize] += n;
+            }
+        }
+        mean.par_iter_mut()
+            .for_each(|m| *m = m.try_normalize().unwrap_or(not_smooth));
+        let cos_half = half.cos();
+        for t in &self.triangles {
+            let n = self.face_normal(t);
+            let length = n.length();
+            for &v in t {
+                let m = &mut mean[v as usize];
+                if !(length > 0.0 && n.dot(*m) >= cos_half * length) {
+                    *m = not_smooth;
+                }
+            }
+        }
+        mean
+    }
+
+    /// The mesh with one normal per vertex (`normals`), its vertices numbered in the order the
+    /// corners first reach them (vertices no triangle uses are dropped): what
+    /// [`Mesh::split_along_creases`] gives when no vertex is split.
+    fn renumbered(self, normals: Vec<DVec3>) -> Mesh {
+        use rayon::prelude::*;
+        let count = self.positions.len();
+        let mut order = vec![u32::MAX; count];
+        let mut next = 0u32;
+        let mut identity = true;
+        for t in &self.triangles {
+            for &v in t {
+                let o = &mut order[v as usize];
+                if *o == u32::MAX {
+                    *o = next;
+                    identity &= v == next;
+                    next += 1;
+                }
+            }
+        }
+        if identity && next as usize == count {
+            return Mesh {
+                normals: Some(normals),
+                ..self
+            };
+        }
+        let mut origin = vec![0usize; next as usize];
+        for (v, &o) in order.iter().enumerate() {
+            if o != u32::MAX {
+                origin[o as usize] = v;
+            }
+        }
+        let gather =
+            |values: &[DVec3]| -> Vec<DVec3> { origin.par_iter().map(|&v| values[v]).collect() };
+        Mesh {
+            positions: gather(&self.positions),
+            colors: self.colors.as_deref().map(gather),
+            normals: Some(gather(&normals)),
+            triangles: self
+                .triangles
+                .par_iter()
+                .map(|t| t.map(|v| order[v as usize]))
+                .collect(),
+        }
+    }
+
+    /// [`Mesh::with_crease_normals`] corner by corner, except at the vertices `smooth` gives a
+    /// normal.
+    fn split_along_creases(
+        &self,
+        face_normal: &[DVec3],
+        smooth: &[DVec3],
+        crease_deg: f64,
+    ) -> Mesh {
+        let count = self.positions.len();
+        let cos_crease = crease_deg.to_radians().cos();
         // The faces round each vertex, in face order (compressed rows): counted into
         // `start[v + 2]`, summed, then placed by advancing `start[v + 1]` to where v's row ends.
         let mut start = vec![0u32; count + 2];
@@ -232,36 +329,6 @@ impl Mesh {
                 .try_normalize()
                 .unwrap_or(own)
         };
-        // Per vertex, the normal all its corners share, or NaN where they may differ.
-        let not_smooth = DVec3::splat(f64::NAN);
-        let half = crease_deg.to_radians() / 2.0 - SMOOTH_MARGIN_RAD;
-        let smooth: Vec<DVec3> =
-            if half > SMOOTH_MARGIN_RAD && crease_deg.to_radians() <= std::f64::consts::PI {
-                let cos_half = half.cos();
-                (0..count)
-                    .into_par_iter()
-                    .map(|v| {
-                        let sum = faces_of(v)
-                            .iter()
-                            .map(|&g| face_normal[g as usize])
-                            .sum::<DVec3>();
-                        match sum.try_normalize() {
-                            Some(mean)
-                                if faces_of(v).iter().all(|&g| {
-                                    let n = face_normal[g as usize];
-                                    let length = n.length();
-                                    length > 0.0 && n.dot(mean) >= cos_half * length
-                                }) =>
-                            {
-                                mean
-                            }
-                            _ => not_smooth,
-                        }
-                    })
-                    .collect()
-            } else {
-                vec![not_smooth; count]
-            };
         let mut out = Mesh {
             positions: Vec::with_capacity(count),
             colors: self.colors.as_ref().map(|_| Vec::with_capacity(count)),
@@ -285,10 +352,15 @@ impl Mesh {
             let mut corner = [0; 3];
             for (slot, &v) in corner.iter_mut().zip(t) {
                 let vi = v as usize;
-                let n = if smooth[vi].x.is_nan() {
-                    corner_normal(vi, face_normal[f].normalize_or_zero())
-                } else {
+                let is_smooth = !smooth[vi].x.is_nan();
+                if is_smooth && first[vi] != u32::MAX {
+                    *slot = first[vi];
+                    continue;
+                }
+                let n = if is_smooth {
                     smooth[vi]
+                } else {
+                    corner_normal(vi, face_normal[f].normalize_or_zero())
                 };
                 *slot = if first[vi] == u32::MAX {
                     first[vi] = add(&mut out, &mut normals, vi, n);
@@ -494,6 +566,9 @@ mod tests {
                     .entry((v, n.to_array().map(f64::to_bits)))
                     .or_insert_with(|| {
                         out.positions.push(m.positions[v as usize]);
+                        if let Some(c) = &m.colors {
+                            out.colors.get_or_insert_with(Vec::new).push(c[v as usize]);
+                        }
                         out.normals.as_mut().unwrap().push(n);
                         out.positions.len() as u32 - 1
                     })
@@ -512,6 +587,17 @@ mod tests {
         for (i, p) in bumpy.positions.iter_mut().enumerate() {
             *p *= 1.0 + 0.15 * ((i as f64 * 2.399).sin());
         }
+        // Smooth everywhere, but numbered otherwise than the corners first reach the vertices.
+        let mut reversed = Builtin::Sphere.mesh(40).unwrap();
+        reversed.triangles.reverse();
+        let mut unused = Builtin::Sphere.mesh(40).unwrap();
+        unused.positions.insert(0, DVec3::splat(5.0));
+        unused.triangles.iter_mut().flatten().for_each(|v| *v += 1);
+        unused.colors = Some(
+            (0..unused.positions.len())
+                .map(|i| DVec3::splat(i as f64))
+                .collect(),
+        );
         // A zero-area face on a smooth sphere: its corners keep their own (zero) normal.
         let mut flat = Builtin::Sphere.mesh(40).unwrap();
         let t = flat.triangles[300];
@@ -522,12 +608,15 @@ mod tests {
             ("cylinder", Builtin::Cylinder.mesh(17).unwrap()),
             ("bumpy", bumpy),
             ("zero-area face", flat),
+            ("sphere, faces reversed", reversed),
+            ("sphere, an unused vertex, colours", unused),
         ] {
             for crease in [0.0, 1e-7, 5.0, 20.0, 45.0, 89.0, 90.0, 135.0, 180.0, 250.0] {
                 let fast = mesh.clone().with_crease_normals(crease);
                 let slow = crease_normals_by_corner(&mesh, crease);
                 assert!(fast.triangles == slow.triangles, "{name} at {crease}°");
                 assert!(fast.positions == slow.positions, "{name} at {crease}°");
+                assert!(fast.colors == slow.colors, "{name} at {crease}°");
                 let bits = |m: &Mesh| -> Vec<[u64; 3]> {
                     let n = m.normals.as_ref().unwrap();
                     n.iter().map(|n| n.to_array().map(f64::to_bits)).collect()
