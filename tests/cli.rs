@@ -541,3 +541,59 @@ fn a_value_not_finite_in_f32_is_refused_with_the_first_vertex_it_reaches() {
         other => panic!("expected the non-finite error of vertex 2, got {other:?}"),
     }
 }
+
+#[test]
+fn a_frame_streamed_to_its_file_refuses_a_value_not_finite_in_f32_and_leaves_no_file() {
+    use relexport_exporters::export::write_atomic_with;
+    use relexport_exporters::gltf_writer::{prepare_into, write_frame, EncodedFrame};
+    use relexport_exporters::ExportError;
+    let loaded = load_scene(&example("plate2_two_ships.toml")).unwrap();
+    let plan = &loaded.plan;
+    let dir = scratch("stream_not_finite");
+    let path = dir.join("frame.glb");
+    let expect = |result: Result<(), ExportError>, vertex: usize, what: &str, value: f64| {
+        match result {
+            Err(ExportError::NonFinite {
+                frame: 3,
+                object,
+                vertex: v,
+                what: w,
+                value: x,
+            }) if v == vertex && w == what && x == value => assert_eq!(object, "rear ship"),
+            other => panic!("expected {what} of vertex {vertex} refused, got {other:?}"),
+        }
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "no file left");
+    };
+    let stream = |frame: &relexport::Frame| {
+        let mut prepared = EncodedFrame::default();
+        prepare_into(plan, frame, &mut prepared)?;
+        write_atomic_with(&path, |w| write_frame(plan, frame, &prepared, w))
+    };
+    // Colours and _RELATIVITY are checked as they are written, positions before (their bounds).
+    let mut frame = plan.frame(3);
+    let rgb = std::sync::Arc::make_mut(&mut frame.objects[1].rgb_hdr);
+    let last = rgb.len() - 1;
+    rgb[last].y = 1e39;
+    rgb[2].z = -3e39;
+    expect(stream(&frame), 2, "_RGB_HDR", -3e39);
+    let mut frame = plan.frame(3);
+    frame.objects[1].clock[4] = f64::NAN;
+    frame.objects[1].clock[1] = 1e40;
+    expect(stream(&frame), 1, "_RELATIVITY", 1e40);
+    let mut frame = plan.frame(3);
+    let positions = std::sync::Arc::make_mut(&mut frame.objects[1].positions);
+    positions[5].x = f64::NAN;
+    positions[3].y = 4e38;
+    expect(stream(&frame), 3, "position", 4e38);
+    // The same frame unchanged streams to the bytes the converted frame writes.
+    let frame = plan.frame(3);
+    stream(&frame).unwrap();
+    let mut converted = Vec::new();
+    relexport_exporters::gltf_writer::write_encoded_frame(
+        plan,
+        &relexport_exporters::gltf_writer::encode(plan, &frame).unwrap(),
+        &mut converted,
+    )
+    .unwrap();
+    assert!(std::fs::read(&path).unwrap() == converted, "same bytes");
+}

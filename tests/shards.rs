@@ -345,7 +345,8 @@ fn verify_reports_missing_frames_and_incomplete_files() {
 fn an_export_that_cannot_fit_in_memory_is_refused_before_it_starts() {
     let dir = scratch("memory");
     let scene = dir.join("big.toml");
-    // 523,266 vertices: about 84 MB + 523k × (190 + 120 per worker) bytes.
+    // 523,266 vertices: about 84 MB + 523k × (160 + 80 per worker) bytes: 0.21 GB with one
+    // worker, 0.25 GB with two.
     std::fs::write(
         &scene,
         "[accuracy]\nsubdivide = false\n[[object]]\nname = \"ball\"\nmesh = \"builtin:sphere\"\n\
@@ -370,14 +371,14 @@ fn an_export_that_cannot_fit_in_memory_is_refused_before_it_starts() {
     let (code, err) = run("100000000", "2");
     assert_eq!(code, Some(1));
     assert!(
-        err.contains("needs about 0.31 GB") && err.contains("even one worker"),
+        err.contains("needs about 0.25 GB") && err.contains("even one worker"),
         "{err}"
     );
     assert!(!out.exists(), "a refused export created its folder");
-    let (code, err) = run("280000000", "2");
+    let (code, err) = run("230000000", "2");
     assert_eq!(code, Some(1));
     assert!(err.contains("use --jobs 1"), "{err}");
-    let (code, err) = run("280000000", "1");
+    let (code, err) = run("230000000", "1");
     assert_eq!(code, Some(0), "{err}");
     // check states the estimate.
     let o = relexport()

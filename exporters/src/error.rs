@@ -66,8 +66,13 @@ pub enum ExportError {
 }
 
 impl ExportError {
-    /// An I/O error on `path`.
+    /// An I/O error on `path`, or the [`ExportError`] a writer stopped with.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> ExportError {
+        // A writer that found a value it cannot write stops with that error inside the I/O error.
+        let source = match source.downcast::<ExportError>() {
+            Ok(e) => return e,
+            Err(source) => source,
+        };
         ExportError::Io {
             path: path.into(),
             error: source,

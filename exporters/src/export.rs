@@ -513,12 +513,21 @@ fn export_into(
                     let started = std::time::Instant::now();
                     let (file, encoded) = match options.format {
                         Format::Gltf => {
-                            // Streamed from the frame's f32 buffers: no copy of the file in memory.
-                            gltf_writer::encode_into(plan, frame, buffers)?;
+                            // A bundle keeps converted buffers; a frame file is converted as
+                            // it is streamed (no copy of its values or of the file in memory).
+                            if options.bundle {
+                                gltf_writer::encode_into(plan, frame, buffers)?;
+                            } else {
+                                gltf_writer::prepare_into(plan, frame, buffers)?;
+                            }
                             times.encode = started.elapsed();
                             let file = manifest::frame_file_name(k);
                             write_atomic_with(&out.join(&file), |w| {
-                                gltf_writer::write_encoded_frame(plan, buffers, w)
+                                if options.bundle {
+                                    gltf_writer::write_encoded_frame(plan, buffers, w)
+                                } else {
+                                    gltf_writer::write_frame(plan, frame, buffers, w)
+                                }
                             })?;
                             // A bundle keeps the frame's buffers; the worker starts new ones.
                             (file, options.bundle.then(|| std::mem::take(buffers)))
@@ -815,8 +824,8 @@ pub fn describe_plan(loaded: &LoadedScene) -> String {
 /// Peak memory of an export, from a linear model measured on this project's bench machine
 /// (tests/bench/RESULTS.md, "Memory"): a fixed part (program, spectral tables), a part per
 /// vertex of the scene's meshes (the plan: source meshes, rest-frame data, constant colours), and
-/// a part per vertex for each worker thread (one frame in f64 and its f32 buffers). Vertices
-/// added by subdivision come on top (at most what `accuracy.max_triangles` allows per frame).
+/// a part per vertex for each worker thread (one frame in f64, converted as it is written).
+/// Vertices added by subdivision come on top (at most what `accuracy.max_triangles` allows per frame).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MemoryEstimate {
     /// Vertices of the scene's meshes.
@@ -834,9 +843,9 @@ impl MemoryEstimate {
     /// Fixed memory of an export, bytes.
     pub const FIXED_BYTES: u64 = 80 << 20;
     /// Bytes per vertex of the scene for the plan.
-    pub const PLAN_BYTES_PER_VERTEX: u64 = 190;
+    pub const PLAN_BYTES_PER_VERTEX: u64 = 160;
     /// Bytes per vertex of the scene for each worker's frame.
-    pub const FRAME_BYTES_PER_VERTEX: u64 = 120;
+    pub const FRAME_BYTES_PER_VERTEX: u64 = 80;
 
     /// The estimate for `plan` exported with `workers` threads.
     pub fn of(plan: &Plan, workers: usize) -> MemoryEstimate {

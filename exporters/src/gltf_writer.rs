@@ -24,10 +24,11 @@
 //! required to read it.
 
 use crate::ExportError;
+use glam::DVec3;
 use gltf_json as json;
 use json::validation::{Checked::Valid, USize64};
 use relexport::camera::camera_rotation;
-use relexport::{Frame, Plan};
+use relexport::{Frame, ObjectFrame, Plan};
 use serde_json::value::RawValue;
 use std::collections::BTreeMap;
 
@@ -37,10 +38,24 @@ pub const GENERATOR: &str = concat!("relexport ", env!("CARGO_PKG_VERSION"));
 /// Near clipping distance of the exported camera, in scene length units.
 pub const CAMERA_ZNEAR: f32 = 0.01;
 
-/// A piece of the binary chunk: borrowed from the frame's buffers, or small owned data.
+/// A piece of the binary chunk, borrowed: converted f32 buffers and indices as they are, or a
+/// frame's own f64 buffers converted to f32 as they are written (checked finite beforehand).
+#[derive(Clone, Copy)]
 enum Piece<'a> {
     F32(&'a [f32]),
     U32(&'a [u32]),
+    /// Vectors, converted as they are, or the display colour of HDR colours (`true`).
+    Vec3(&'a [DVec3], bool, Checked<'a>),
+    /// Per vertex (D, clock at emission, light travel time).
+    Relativity(&'a [f64], &'a [f64], &'a [f64], Checked<'a>),
+}
+
+/// What a streamed piece names when a value is not finite in f32.
+#[derive(Clone, Copy)]
+struct Checked<'a> {
+    frame: u32,
+    object: &'a str,
+    what: &'static str,
 }
 
 impl Piece<'_> {
@@ -48,12 +63,27 @@ impl Piece<'_> {
         match self {
             Piece::F32(v) => 4 * v.len(),
             Piece::U32(v) => 4 * v.len(),
+            Piece::Vec3(v, ..) => 12 * v.len(),
+            Piece::Relativity(d, ..) => 12 * d.len(),
         }
     }
 
     /// Writes the values little-endian: on a little-endian machine their memory as it is, else
     /// through a small buffer.
     fn write(&self, w: &mut impl std::io::Write) -> std::io::Result<()> {
+        match *self {
+            Piece::Vec3(v, false, check) => {
+                return write_converted(w, v.len(), |i| v[i].to_array(), check);
+            }
+            Piece::Vec3(v, true, check) => {
+                let display = relexport::spectrum::display_color;
+                return write_converted(w, v.len(), |i| display(v[i]).to_array(), check);
+            }
+            Piece::Relativity(d, c, l, check) => {
+                return write_converted(w, d.len(), |i| [d[i], c[i], l[i]], check);
+            }
+            Piece::F32(_) | Piece::U32(_) => {}
+        }
         #[cfg(target_endian = "little")]
         {
             let bytes: &[u8] = match self {
@@ -66,6 +96,7 @@ impl Piece<'_> {
                 Piece::U32(v) => unsafe {
                     std::slice::from_raw_parts(v.as_ptr().cast::<u8>(), 4 * v.len())
                 },
+                Piece::Vec3(..) | Piece::Relativity(..) => unreachable!("converted above"),
             };
             w.write_all(bytes)
         }
@@ -73,8 +104,49 @@ impl Piece<'_> {
         match self {
             Piece::F32(v) => write_words(w, v.iter().map(|x| x.to_le_bytes())),
             Piece::U32(v) => write_words(w, v.iter().map(|x| x.to_le_bytes())),
+            Piece::Vec3(..) | Piece::Relativity(..) => unreachable!("converted above"),
         }
     }
+}
+
+/// Writes `n` vectors `value(i)` as little-endian f32, through a small buffer; the first value
+/// (lowest index) that is not finite in f32 stops the write with an [`ExportError::NonFinite`]
+/// inside the I/O error (see [`ExportError::io`]).
+fn write_converted(
+    w: &mut impl std::io::Write,
+    n: usize,
+    value: impl Fn(usize) -> [f64; 3],
+    check: Checked<'_>,
+) -> std::io::Result<()> {
+    const VERTICES: usize = 2048;
+    let mut buf = [[0f32; 3]; VERTICES];
+    for start in (0..n).step_by(VERTICES) {
+        let end = n.min(start + VERTICES);
+        let mut finite = true;
+        for (i, out) in (start..end).zip(buf.iter_mut()) {
+            *out = value(i).map(|x| x as f32);
+            finite &= out[0].is_finite() & out[1].is_finite() & out[2].is_finite();
+        }
+        if !finite {
+            let (vertex, value) = (start..end)
+                .find_map(|i| {
+                    let v = value(i);
+                    v.into_iter()
+                        .find(|x| !(*x as f32).is_finite())
+                        .map(|x| (i, x))
+                })
+                .expect("a value that is not finite");
+            return Err(std::io::Error::other(ExportError::NonFinite {
+                frame: check.frame,
+                object: check.object.to_string(),
+                vertex,
+                what: check.what,
+                value,
+            }));
+        }
+        Piece::F32(buf[..end - start].as_flattened()).write(w)?;
+    }
+    Ok(())
 }
 
 #[cfg(not(target_endian = "little"))]
@@ -190,15 +262,18 @@ impl<'a> Builder<'a> {
         })
     }
 
+    /// A VEC3 float vertex attribute of `count` vertices.
     fn vec3(
         &mut self,
-        values: &'a [[f32; 3]],
+        values: Piece<'a>,
+        count: usize,
         bounds: Option<([f32; 3], [f32; 3])>,
     ) -> json::Index<json::Accessor> {
+        debug_assert_eq!(values.byte_len(), 12 * count, "three f32 per vertex");
         let b = bounds.map(|(lo, hi)| (lo.to_vec(), hi.to_vec()));
         self.accessor(
-            Piece::F32(values.as_flattened()),
-            values.len(),
+            values,
+            count,
             json::accessor::ComponentType::F32,
             json::accessor::Type::Vec3,
             Some(json::buffer::Target::ArrayBuffer),
@@ -234,23 +309,24 @@ impl<'a> Builder<'a> {
     }
 
     /// One object's mesh and node.
-    fn object_node(&mut self, obj: &'a EncodedObject, name: String) -> json::Index<json::Node> {
+    fn object_node(&mut self, obj: ObjectView<'a>, name: String) -> json::Index<json::Node> {
+        let n = obj.count;
         let mut attributes = BTreeMap::new();
         attributes.insert(
             Valid(json::mesh::Semantic::Positions),
-            self.vec3(&obj.position, Some(obj.position_bounds)),
+            self.vec3(obj.position, n, Some(obj.position_bounds)),
         );
         attributes.insert(
             Valid(json::mesh::Semantic::Colors(0)),
-            self.vec3(&obj.color, None),
+            self.vec3(obj.color, n, None),
         );
         attributes.insert(
             Valid(json::mesh::Semantic::Extras("RGB_HDR".to_string())),
-            self.vec3(&obj.rgb_hdr, None),
+            self.vec3(obj.rgb_hdr, n, None),
         );
         attributes.insert(
             Valid(json::mesh::Semantic::Extras("RELATIVITY".to_string())),
-            self.vec3(&obj.relativity, None),
+            self.vec3(obj.relativity, n, None),
         );
         let indices = self.accessor(
             Piece::U32(obj.indices.as_flattened()),
@@ -378,9 +454,10 @@ fn raw(value: serde_json::Value) -> Option<Box<RawValue>> {
 /// Values converted per parallel task.
 const CONVERT_CHUNK: usize = 16384;
 
-/// Converts `n` values `value(i)` to f32 into `out` (reused), in parallel chunks, with their
-/// bounds when `bounds` (else the bounds returned are empty); the first value (lowest index)
-/// that is not finite in f32 is an error.
+/// Converts `n` values `value(i)` to f32 into `out` (reused; or only checks them, with no
+/// `out`), in parallel chunks, with their bounds when `bounds` (else the bounds returned are
+/// empty); the first value (lowest index) that is not finite in f32 is an error. Rounding to
+/// f32 is monotonic, so the bounds are those of the values as written.
 fn convert_vec3(
     frame: u32,
     object: &str,
@@ -388,34 +465,37 @@ fn convert_vec3(
     n: usize,
     value: impl Fn(usize) -> [f64; 3] + Sync,
     bounds: bool,
-    out: &mut Vec<[f32; 3]>,
+    out: Option<&mut Vec<[f32; 3]>>,
 ) -> Result<([f32; 3], [f32; 3]), ExportError> {
     use rayon::prelude::*;
-    out.resize(n, [0.0; 3]);
     let empty = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
-    let chunk = |(c, slice): (usize, &mut [[f32; 3]])| {
+    let chunk = |c: usize, mut slice: Option<&mut [[f32; 3]]>| {
         let start = c * CONVERT_CHUNK;
-        let mut finite = true;
-        for (j, q) in slice.iter_mut().enumerate() {
-            *q = value(start + j).map(|x| x as f32);
-            finite &= q[0].is_finite() & q[1].is_finite() & q[2].is_finite();
-        }
-        if !finite {
-            let (j, k) = slice
-                .iter()
-                .enumerate()
-                .find_map(|(j, q)| (0..3).find(|&k| !q[k].is_finite()).map(|k| (j, k)))
-                .expect("a value that is not finite");
-            return Err((start + j, value(start + j)[k]));
-        }
+        let end = n.min(start + CONVERT_CHUNK);
         let (mut lo, mut hi) = empty;
-        if bounds {
-            for q in slice.iter() {
+        let mut finite = true;
+        for i in start..end {
+            let q = value(i).map(|x| x as f32);
+            finite &= q[0].is_finite() & q[1].is_finite() & q[2].is_finite();
+            if bounds {
                 for k in 0..3 {
                     lo[k] = lo[k].min(q[k]);
                     hi[k] = hi[k].max(q[k]);
                 }
             }
+            if let Some(slice) = slice.as_deref_mut() {
+                slice[i - start] = q;
+            }
+        }
+        if !finite {
+            let (i, k) = (start..end)
+                .find_map(|i| {
+                    (0..3)
+                        .find(|&k| !(value(i)[k] as f32).is_finite())
+                        .map(|k| (i, k))
+                })
+                .expect("a value that is not finite");
+            return Err((i, value(i)[k]));
         }
         Ok((lo, hi))
     };
@@ -425,16 +505,27 @@ fn convert_vec3(
             [0, 1, 2].map(|k| a.1[k].max(b.1[k])),
         )
     };
-    let parts: Vec<Result<_, (usize, f64)>> = if n <= CONVERT_CHUNK {
-        out.chunks_mut(CONVERT_CHUNK)
-            .enumerate()
-            .map(chunk)
-            .collect()
-    } else {
-        out.par_chunks_mut(CONVERT_CHUNK)
-            .enumerate()
-            .map(chunk)
-            .collect()
+    let chunks = n.div_ceil(CONVERT_CHUNK);
+    let parts: Vec<Result<_, (usize, f64)>> = match out {
+        Some(out) => {
+            out.resize(n, [0.0; 3]);
+            if chunks <= 1 {
+                out.chunks_mut(CONVERT_CHUNK)
+                    .enumerate()
+                    .map(|(c, slice)| chunk(c, Some(slice)))
+                    .collect()
+            } else {
+                out.par_chunks_mut(CONVERT_CHUNK)
+                    .enumerate()
+                    .map(|(c, slice)| chunk(c, Some(slice)))
+                    .collect()
+            }
+        }
+        None if chunks <= 1 => (0..chunks).map(|c| chunk(c, None)).collect(),
+        None => (0..chunks)
+            .into_par_iter()
+            .map(|c| chunk(c, None))
+            .collect(),
     };
     parts
         .into_iter()
@@ -457,15 +548,17 @@ pub struct EncodedObject {
     pub beta: [f64; 3],
     /// Lorentz factor.
     pub gamma: f64,
-    /// `POSITION`.
+    /// Vertices.
+    pub count: usize,
+    /// `POSITION` (empty when streamed, see [`prepare_into`]).
     pub position: Vec<[f32; 3]>,
     /// Its exact bounds (min, max).
     pub position_bounds: ([f32; 3], [f32; 3]),
-    /// `COLOR_0`.
+    /// `COLOR_0` (empty when streamed).
     pub color: Vec<[f32; 3]>,
-    /// `_RGB_HDR`.
+    /// `_RGB_HDR` (empty when streamed).
     pub rgb_hdr: Vec<[f32; 3]>,
-    /// `_RELATIVITY`.
+    /// `_RELATIVITY` (empty when streamed).
     pub relativity: Vec<[f32; 3]>,
     /// Triangles, shared with the frame or the plan.
     pub indices: std::sync::Arc<Vec<[u32; 3]>>,
@@ -473,42 +566,155 @@ pub struct EncodedObject {
     /// `rgb_hdr` were last converted from, if they were shared: the same buffer again needs no
     /// conversion.
     sources: [Option<SharedVec3>; 3],
+    /// Which of `position`, `color`, `rgb_hdr`, `relativity` are to be converted from the frame
+    /// as they are written ([`prepare_into`]) rather than held here.
+    streamed: [bool; 4],
+}
+
+impl EncodedObject {
+    /// The buffers to write: the ones held here, the streamed ones from `data` (the frame this
+    /// object was prepared from).
+    fn view<'a>(&'a self, frame: u32, data: Option<&'a ObjectFrame>) -> ObjectView<'a> {
+        let held = |v: &'a Vec<[f32; 3]>| Piece::F32(v.as_flattened());
+        let data = || data.expect("streamed buffers are written from their frame");
+        let check = |what| Checked {
+            frame,
+            object: &self.name,
+            what,
+        };
+        let [position, color, hdr, relativity] = self.streamed;
+        ObjectView {
+            name: &self.name,
+            beta: self.beta,
+            gamma: self.gamma,
+            count: self.count,
+            position: if position {
+                Piece::Vec3(&data().positions, false, check("position"))
+            } else {
+                held(&self.position)
+            },
+            position_bounds: self.position_bounds,
+            color: if color {
+                Piece::Vec3(&data().rgb_hdr, true, check("COLOR_0"))
+            } else {
+                held(&self.color)
+            },
+            rgb_hdr: if hdr {
+                Piece::Vec3(&data().rgb_hdr, false, check("_RGB_HDR"))
+            } else {
+                held(&self.rgb_hdr)
+            },
+            relativity: if relativity {
+                let d = data();
+                Piece::Relativity(&d.doppler, &d.clock, &d.light_time, check("_RELATIVITY"))
+            } else {
+                held(&self.relativity)
+            },
+            indices: &self.indices,
+        }
+    }
+}
+
+/// What [`Builder::object_node`] writes of one object.
+struct ObjectView<'a> {
+    name: &'a str,
+    beta: [f64; 3],
+    gamma: f64,
+    count: usize,
+    position: Piece<'a>,
+    position_bounds: ([f32; 3], [f32; 3]),
+    color: Piece<'a>,
+    rgb_hdr: Piece<'a>,
+    relativity: Piece<'a>,
+    indices: &'a [[u32; 3]],
 }
 
 type SharedVec3 = std::sync::Arc<Vec<glam::DVec3>>;
 
 /// Converts a frame buffer with [`convert_vec3`] unless it is the very buffer `source` holds
 /// (shared buffers cannot change while held); holds it when it is shared (the plan's constant
-/// colours, a static object's geometry), never a frame's own buffer, which frames reuse.
+/// colours, a static object's geometry), never a frame's own buffer, which frames reuse. With
+/// `stream`, a frame's own buffer is only checked and left to be converted as it is written
+/// (returns true then).
 #[allow(clippy::too_many_arguments)]
 fn convert_shared(
     frame: u32,
     object: &str,
     what: &'static str,
-    (data, map): (&SharedVec3, fn(glam::DVec3) -> glam::DVec3),
-    bounds: bool,
+    (data, map): (&SharedVec3, impl Fn(DVec3) -> DVec3 + Sync),
+    mut bounds: Option<&mut ([f32; 3], [f32; 3])>,
     out: &mut Vec<[f32; 3]>,
     source: &mut Option<SharedVec3>,
-    last_bounds: ([f32; 3], [f32; 3]),
-) -> Result<([f32; 3], [f32; 3]), ExportError> {
+    stream: bool,
+) -> Result<bool, ExportError> {
     if source
         .as_ref()
         .is_some_and(|s| std::sync::Arc::ptr_eq(s, data))
     {
-        return Ok(last_bounds);
+        return Ok(false);
     }
     let values: &[glam::DVec3] = data;
+    let shared = std::sync::Arc::strong_count(data) > 1;
+    let streamed = stream && !shared;
+    if streamed {
+        // Checked as it is written; only the bounds are needed now (of the identity map: the
+        // positions).
+        out.clear();
+        *source = None;
+        match bounds.as_deref_mut() {
+            None => return Ok(true),
+            Some(bounds) => {
+                if let Some(b) = f32_bounds(values) {
+                    *bounds = b;
+                    return Ok(true);
+                }
+            }
+        }
+    }
     let b = convert_vec3(
         frame,
         object,
         what,
         values.len(),
         |i| map(values[i]).to_array(),
-        bounds,
-        out,
+        bounds.is_some(),
+        if streamed {
+            out.clear();
+            None
+        } else {
+            Some(out)
+        },
     );
-    *source = (b.is_ok() && std::sync::Arc::strong_count(data) > 1).then(|| data.clone());
-    b
+    *source = (b.is_ok() && shared).then(|| data.clone());
+    let b = b?;
+    if let Some(bounds) = bounds {
+        *bounds = b;
+    }
+    Ok(streamed)
+}
+
+/// The bounds of `values` in f32 when every value is finite in f32 (else `None`): the f64
+/// bounds rounded, since rounding to f32 is monotonic.
+fn f32_bounds(values: &[DVec3]) -> Option<([f32; 3], [f32; 3])> {
+    use rayon::prelude::*;
+    let part = |chunk: &[DVec3]| {
+        chunk.iter().fold(
+            (DVec3::INFINITY, DVec3::NEG_INFINITY, true),
+            |(lo, hi, finite), p| (lo.min(*p), hi.max(*p), finite & p.is_finite()),
+        )
+    };
+    let merge =
+        |a: (DVec3, DVec3, bool), b: (DVec3, DVec3, bool)| (a.0.min(b.0), a.1.max(b.1), a.2 & b.2);
+    let (lo, hi, finite) = if values.len() <= CONVERT_CHUNK {
+        part(values)
+    } else {
+        values
+            .par_chunks(CONVERT_CHUNK)
+            .map(part)
+            .reduce(|| (DVec3::INFINITY, DVec3::NEG_INFINITY, true), merge)
+    };
+    let (lo, hi) = (lo.as_vec3().to_array(), hi.as_vec3().to_array());
+    (finite && lo.iter().chain(&hi).all(|x| x.is_finite())).then_some((lo, hi))
 }
 
 /// A computed frame converted to what the glTF files hold.
@@ -527,7 +733,7 @@ impl EncodedFrame {
     pub fn byte_size(&self) -> usize {
         self.objects
             .iter()
-            .map(|o| 48 * o.position.len() + 12 * o.indices.len())
+            .map(|o| 48 * o.count + 12 * o.indices.len())
             .sum()
     }
 }
@@ -548,6 +754,26 @@ pub fn encode(plan: &Plan, frame: &Frame) -> Result<EncodedFrame, ExportError> {
 /// # Errors
 /// [`ExportError::NonFinite`] when a value would not be finite in f32.
 pub fn encode_into(plan: &Plan, frame: &Frame, out: &mut EncodedFrame) -> Result<(), ExportError> {
+    fill(plan, frame, out, false)
+}
+
+/// Prepares `frame` for [`write_frame`]: what it shares with the plan (constant colours, a
+/// static object's geometry) is converted into `out` once and kept there; of its own buffers
+/// only the positions are read (their bounds, finite in f32), and all are converted and checked
+/// as they are written, so a frame's values are not copied in memory.
+///
+/// # Errors
+/// [`ExportError::NonFinite`] when a value would not be finite in f32.
+pub fn prepare_into(plan: &Plan, frame: &Frame, out: &mut EncodedFrame) -> Result<(), ExportError> {
+    fill(plan, frame, out, true)
+}
+
+fn fill(
+    plan: &Plan,
+    frame: &Frame,
+    out: &mut EncodedFrame,
+    stream: bool,
+) -> Result<(), ExportError> {
     let k = frame.index;
     out.index = k;
     out.observer_time = frame.observer_time;
@@ -562,49 +788,56 @@ pub fn encode_into(plan: &Plan, frame: &Frame, out: &mut EncodedFrame) -> Result
         e.name.clone_from(&obj.name);
         e.beta = obj.beta.vector().to_array();
         e.gamma = obj.gamma;
+        e.count = n;
         let [sp, sc, sr] = &mut e.sources;
-        e.position_bounds = convert_shared(
+        let [position, color, hdr, relativity] = &mut e.streamed;
+        *position = convert_shared(
             k,
             name,
             "position",
             (&data.positions, |p| p),
-            true,
+            Some(&mut e.position_bounds),
             &mut e.position,
             sp,
-            e.position_bounds,
+            stream,
         )?;
-        let none = ([0.0; 3], [0.0; 3]);
-        convert_shared(
+        *color = convert_shared(
             k,
             name,
             "COLOR_0",
             (&data.rgb_hdr, relexport::spectrum::display_color),
-            false,
+            None,
             &mut e.color,
             sc,
-            none,
+            stream,
         )?;
-        convert_shared(
+        *hdr = convert_shared(
             k,
             name,
             "_RGB_HDR",
             (&data.rgb_hdr, |c| c),
-            false,
+            None,
             &mut e.rgb_hdr,
             sr,
-            none,
+            stream,
         )?;
         let (doppler, clock, light): (&[f64], &[f64], &[f64]) =
             (&data.doppler, &data.clock, &data.light_time);
-        convert_vec3(
-            k,
-            name,
-            "_RELATIVITY",
-            n,
-            |i| [doppler[i], clock[i], light[i]],
-            false,
-            &mut e.relativity,
-        )?;
+        *relativity = stream;
+        if stream {
+            // Checked as it is written.
+            e.relativity.clear();
+        } else {
+            convert_vec3(
+                k,
+                name,
+                "_RELATIVITY",
+                n,
+                |i| [doppler[i], clock[i], light[i]],
+                false,
+                Some(&mut e.relativity),
+            )?;
+        }
         e.indices = data.shared_triangles(obj);
     }
     Ok(())
@@ -621,24 +854,55 @@ pub fn frame_glb(plan: &Plan, frame: &Frame) -> Result<Vec<u8>, ExportError> {
 }
 
 /// Writes an already converted frame as a .glb, streamed from its buffers.
+///
+/// # Panics
+/// If `frame` was made by [`prepare_into`] (write it with [`write_frame`]).
 pub fn write_encoded_frame(
     plan: &Plan,
     frame: &EncodedFrame,
     w: &mut impl std::io::Write,
 ) -> std::io::Result<()> {
+    write_views(plan, frame, None, w)
+}
+
+/// Writes `frame`, prepared by [`prepare_into`] as `prepared`, as a .glb: the held buffers as
+/// they are, the frame's own ones converted to f32 as they are written.
+///
+/// # Panics
+/// If `prepared` was not prepared from `frame` (a caller bug).
+pub fn write_frame(
+    plan: &Plan,
+    frame: &Frame,
+    prepared: &EncodedFrame,
+    w: &mut impl std::io::Write,
+) -> std::io::Result<()> {
+    assert_eq!(prepared.index, frame.index, "prepared from this frame");
+    write_views(plan, prepared, Some(frame), w)
+}
+
+fn write_views(
+    plan: &Plan,
+    encoded: &EncodedFrame,
+    frame: Option<&Frame>,
+    w: &mut impl std::io::Write,
+) -> std::io::Result<()> {
     let mut b = Builder::new();
-    let mut nodes: Vec<_> = frame
+    let mut nodes: Vec<_> = encoded
         .objects
         .iter()
-        .map(|obj| b.object_node(obj, obj.name.clone()))
+        .enumerate()
+        .map(|(i, obj)| {
+            let data = frame.map(|f| &f.objects[i]);
+            b.object_node(obj.view(encoded.index, data), obj.name.clone())
+        })
         .collect();
-    nodes.push(b.camera_node(plan, Some(frame.observer_time)));
+    nodes.push(b.camera_node(plan, Some(encoded.observer_time)));
     b.finish(
         &plan.scene.name,
         nodes,
         serde_json::json!({
-            "frame": frame.index,
-            "observer_time": frame.observer_time,
+            "frame": encoded.index,
+            "observer_time": encoded.observer_time,
         }),
         w,
     )
@@ -723,7 +987,12 @@ impl BundleWriter {
             let children: Vec<_> = frame
                 .objects
                 .iter()
-                .map(|obj| b.object_node(obj, format!("{}_{:05}", obj.name, frame.index)))
+                .map(|obj| {
+                    b.object_node(
+                        obj.view(frame.index, None),
+                        format!("{}_{:05}", obj.name, frame.index),
+                    )
+                })
                 .collect();
             // Only the first frame shows in a viewer that does not play the animation.
             let node = b.root.push(json::Node {
