@@ -40,26 +40,30 @@ impl Default for PreviewOptions {
     }
 }
 
-/// Rounds to f32 and back: what a .glb stores.
-fn as_written(v: &[glam::DVec3]) -> Vec<glam::DVec3> {
-    v.iter().map(|p| p.as_vec3().as_dvec3()).collect()
-}
-
 /// Rasterizes a computed frame with the scene's camera. Positions and colours are first rounded
 /// to f32 exactly as the .glb stores them, so a preview is the image of the exported frame.
 pub fn render_frame(plan: &Plan, frame: &Frame, size: Option<[u32; 2]>) -> Image {
-    let written: Vec<(Vec<glam::DVec3>, Vec<glam::DVec3>)> = frame
-        .objects
-        .iter()
-        .map(|f| (as_written(&f.positions), as_written(&f.rgb_hdr)))
-        .collect();
-    let triangles: Vec<&[[u32; 3]]> = plan
+    let draw: Vec<DrawMesh<'_>> = plan
         .objects
         .iter()
         .zip(&frame.objects)
-        .map(|(o, f)| f.triangles(o))
+        .map(|(o, f)| DrawMesh {
+            positions: &f.positions,
+            colors: &f.rgb_hdr,
+            triangles: f.triangles(o),
+            as_f32: true,
+        })
         .collect();
-    render_meshes(plan, &written, &triangles, size)
+    raster::render(&camera(plan, size), &draw, BACKGROUND)
+}
+
+/// The scene's camera, at `size` when given.
+fn camera(plan: &Plan, size: Option<[u32; 2]>) -> Camera {
+    let camera = Camera::from_observer(&plan.scene.observer);
+    match size {
+        Some([w, h]) => camera.with_size(w, h),
+        None => camera,
+    }
 }
 
 /// Rasterizes meshes given as (positions, colours) with the scene's camera.
@@ -69,10 +73,6 @@ pub fn render_meshes(
     triangles: &[&[[u32; 3]]],
     size: Option<[u32; 2]>,
 ) -> Image {
-    let mut camera = Camera::from_observer(&plan.scene.observer);
-    if let Some([w, h]) = size {
-        camera = camera.with_size(w, h);
-    }
     let draw: Vec<DrawMesh<'_>> = meshes
         .iter()
         .zip(triangles)
@@ -80,9 +80,10 @@ pub fn render_meshes(
             positions: p,
             colors: c,
             triangles: t,
+            as_f32: false,
         })
         .collect();
-    raster::render(&camera, &draw, BACKGROUND)
+    raster::render(&camera(plan, size), &draw, BACKGROUND)
 }
 
 /// Renders frame `k`, with the rest view on the left when asked.

@@ -62,17 +62,35 @@ pub struct DrawMesh<'a> {
     pub colors: &'a [DVec3],
     /// Triangles as vertex indices.
     pub triangles: &'a [[u32; 3]],
+    /// Round positions and colours to f32 before drawing, as a written .glb holds them (so an
+    /// image of a frame is the image of its file).
+    pub as_f32: bool,
+}
+
+impl DrawMesh<'_> {
+    /// Vertex `i`, rounded as asked.
+    #[inline]
+    fn vertex(&self, i: usize) -> (DVec3, DVec3) {
+        let (p, c) = (self.positions[i], self.colors[i]);
+        if self.as_f32 {
+            (p.as_vec3().as_dvec3(), c.as_vec3().as_dvec3())
+        } else {
+            (p, c)
+        }
+    }
 }
 
 /// A triangle ready for scanning: fixed-point screen vertices and per-vertex 1/w and colour/w.
+/// Fixed-point coordinates fit i32: the guard band keeps them within 2.5 image widths of the
+/// image, at most 2.5 · 65536 · 256 < 2³¹.
 #[derive(Debug, Clone, Copy)]
 struct Setup {
-    x: [i64; 3],
-    y: [i64; 3],
+    x: [i32; 3],
+    y: [i32; 3],
     inv_w: [f32; 3],
     color_w: [[f32; 3]; 3],
-    rows: (usize, usize),
-    cols: (usize, usize),
+    rows: (u32, u32),
+    cols: (u32, u32),
     mesh: u32,
 }
 
@@ -121,50 +139,89 @@ fn round_i64(x: f64) -> i64 {
 /// Triangles per parallel work item of the set-up pass.
 const SETUP_CHUNK: usize = 8192;
 
-fn setup_triangles(camera: &Camera, meshes: &[DrawMesh<'_>]) -> Vec<Setup> {
+/// A chunk of screen triangles, in triangle order, binned by band of rows: band b's triangles
+/// are `triangles[bins[start[b]..start[b + 1]]]`, in order.
+struct Chunk {
+    triangles: Vec<Setup>,
+    start: Vec<u32>,
+    bins: Vec<u32>,
+}
+
+impl Chunk {
+    fn new(triangles: Vec<Setup>, bands: usize) -> Chunk {
+        let band_range = |t: &Setup| t.rows.0 as usize / BAND_ROWS..=t.rows.1 as usize / BAND_ROWS;
+        let mut start = vec![0u32; bands + 2];
+        for t in &triangles {
+            for b in band_range(t) {
+                start[b + 2] += 1;
+            }
+        }
+        for b in 2..start.len() {
+            start[b] += start[b - 1];
+        }
+        let mut bins = vec![0u32; start[bands + 1] as usize];
+        for (i, t) in triangles.iter().enumerate() {
+            for b in band_range(t) {
+                let slot = &mut start[b + 1];
+                bins[*slot as usize] = i as u32;
+                *slot += 1;
+            }
+        }
+        start.pop();
+        Chunk {
+            triangles,
+            start,
+            bins,
+        }
+    }
+
+    fn band(&self, b: usize) -> impl Iterator<Item = &Setup> {
+        self.bins[self.start[b] as usize..self.start[b + 1] as usize]
+            .iter()
+            .map(|&i| &self.triangles[i as usize])
+    }
+}
+
+/// The screen triangles of every mesh, in parallel chunks of triangles kept in triangle order
+/// (the image does not depend on the thread count): the chunks in order are the triangles in
+/// order.
+fn setup_triangles(camera: &Camera, meshes: &[DrawMesh<'_>]) -> Vec<Chunk> {
+    let bands = (camera.height as usize).div_ceil(BAND_ROWS);
     let mut out = Vec::new();
     for (mi, m) in meshes.iter().enumerate() {
         let clip_of = camera.clipper();
-        let clip: Vec<DVec4> = if m.positions.len() > SETUP_CHUNK {
-            m.positions.par_iter().map(|p| clip_of(*p)).collect()
-        } else {
-            m.positions.iter().map(|p| clip_of(*p)).collect()
+        let clip_vertex = |i: usize| {
+            let (p, c) = m.vertex(i);
+            ClipVertex { p: clip_of(p), c }
         };
         // Vertices inside the guard band, projected once (most triangles have all three there).
-        let project = |(p, c): (&DVec4, &DVec3)| {
-            let v = ClipVertex { p: *p, c: *c };
-            (p.is_finite() && c.is_finite() && inside(camera, &v)).then(|| screen_of(camera, &v))
+        let project = |i: usize| {
+            let v = clip_vertex(i);
+            (v.p.is_finite() && v.c.is_finite() && inside(camera, &v))
+                .then(|| screen_of(camera, &v))
         };
-        let screen: Vec<Option<ScreenVertex>> = if clip.len() > SETUP_CHUNK {
-            clip.par_iter().zip(m.colors).map(project).collect()
+        let n = m.positions.len();
+        let screen: Vec<Option<ScreenVertex>> = if n > SETUP_CHUNK {
+            (0..n).into_par_iter().map(project).collect()
         } else {
-            clip.iter().zip(m.colors).map(project).collect()
+            (0..n).map(project).collect()
         };
         let set_up = |chunk: &[[u32; 3]]| {
-            let mut part = Vec::with_capacity(chunk.len());
+            let mut part = Vec::with_capacity(chunk.len() / 2);
             for t in chunk {
                 if let [Some(a), Some(b), Some(c)] = t.map(|i| screen[i as usize]) {
                     emit_screen_triangle(camera, [a, b, c], mi as u32, &mut part);
                     continue;
                 }
-                let tri = t.map(|i| ClipVertex {
-                    p: clip[i as usize],
-                    c: m.colors[i as usize],
-                });
+                let tri = t.map(|i| clip_vertex(i as usize));
                 setup_triangle(camera, &tri, mi as u32, &mut part);
             }
-            part
+            Chunk::new(part, bands)
         };
-        // Large meshes in parallel chunks, concatenated in triangle order (the image does not
-        // depend on the thread count).
-        let parts: Vec<Vec<Setup>> = if m.triangles.len() > SETUP_CHUNK {
-            m.triangles.par_chunks(SETUP_CHUNK).map(set_up).collect()
+        if m.triangles.len() > SETUP_CHUNK {
+            out.par_extend(m.triangles.par_chunks(SETUP_CHUNK).map(set_up));
         } else {
-            vec![set_up(m.triangles)]
-        };
-        out.reserve(parts.iter().map(Vec::len).sum());
-        for p in parts {
-            out.extend(p);
+            out.push(set_up(m.triangles));
         }
     }
     out
@@ -198,7 +255,7 @@ fn setup_triangle(camera: &Camera, tri: &[ClipVertex; 3], mi: u32, out: &mut Vec
 }
 
 /// A vertex on the screen: fixed-point x and y, 1/w, colour/w.
-type ScreenVertex = (i64, i64, f32, [f32; 3]);
+type ScreenVertex = (i32, i32, f32, [f32; 3]);
 
 /// A clip-space vertex projected to the screen.
 fn screen_of(camera: &Camera, v: &ClipVertex) -> ScreenVertex {
@@ -207,8 +264,8 @@ fn screen_of(camera: &Camera, v: &ClipVertex) -> ScreenVertex {
     let sx = (0.5 + 0.5 * v.p.x * iw) * w;
     let sy = (0.5 - 0.5 * v.p.y * iw) * h;
     (
-        round_i64(sx * SUBPIXEL),
-        round_i64(sy * SUBPIXEL),
+        round_i64(sx * SUBPIXEL) as i32,
+        round_i64(sy * SUBPIXEL) as i32,
         iw as f32,
         (v.c * iw).to_array().map(|x| x as f32),
     )
@@ -230,7 +287,8 @@ fn emit_screen_triangle(camera: &Camera, screen: [ScreenVertex; 3], mi: u32, out
     let (w, h) = (f64::from(camera.width), f64::from(camera.height));
     {
         let mut v = screen;
-        let area = (v[1].0 - v[0].0) * (v[2].1 - v[0].1) - (v[1].1 - v[0].1) * (v[2].0 - v[0].0);
+        let (x, y) = (v.map(|q| i64::from(q.0)), v.map(|q| i64::from(q.1)));
+        let area = (x[1] - x[0]) * (y[2] - y[0]) - (y[1] - y[0]) * (x[2] - x[0]);
         if area == 0 {
             return;
         }
@@ -243,7 +301,7 @@ fn emit_screen_triangle(camera: &Camera, screen: [ScreenVertex; 3], mi: u32, out
         let one = 1i64 << SUBPIXEL_BITS;
         let ceil_px = |a: i64| -(half - a).div_euclid(one);
         let floor_px = |a: i64| (a - half).div_euclid(one);
-        let (ys, xs) = (v.map(|q| q.1), v.map(|q| q.0));
+        let (ys, xs) = (v.map(|q| i64::from(q.1)), v.map(|q| i64::from(q.0)));
         let row_lo = ceil_px(ys[0].min(ys[1]).min(ys[2])).max(0);
         let row_hi = floor_px(ys[0].max(ys[1]).max(ys[2])).min(h as i64 - 1);
         let col_lo = ceil_px(xs[0].min(xs[1]).min(xs[2])).max(0);
@@ -256,8 +314,8 @@ fn emit_screen_triangle(camera: &Camera, screen: [ScreenVertex; 3], mi: u32, out
             y: v.map(|q| q.1),
             inv_w: v.map(|q| q.2),
             color_w: v.map(|q| q.3),
-            rows: (row_lo as usize, row_hi as usize),
-            cols: (col_lo as usize, col_hi as usize),
+            rows: (row_lo as u32, row_hi as u32),
+            cols: (col_lo as u32, col_hi as u32),
             mesh: mi,
         });
     }
@@ -266,15 +324,7 @@ fn emit_screen_triangle(camera: &Camera, screen: [ScreenVertex; 3], mi: u32, out
 /// Renders meshes into a new image over `background` (linear RGB).
 pub fn render(camera: &Camera, meshes: &[DrawMesh<'_>], background: [f32; 3]) -> Image {
     let (w, h) = (camera.width as usize, camera.height as usize);
-    let tris = setup_triangles(camera, meshes);
-    // Bin triangles by band, in triangle order.
-    let bands = h.div_ceil(BAND_ROWS);
-    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); bands];
-    for (i, t) in tris.iter().enumerate() {
-        for bin in &mut bins[t.rows.0 / BAND_ROWS..=t.rows.1 / BAND_ROWS] {
-            bin.push(i as u32);
-        }
-    }
+    let chunks = setup_triangles(camera, meshes);
     let mut color = vec![background; w * h];
     let mut coverage = vec![0u32; w * h];
     let mut depth = vec![0f32; w * h];
@@ -286,8 +336,10 @@ pub fn render(camera: &Camera, meshes: &[DrawMesh<'_>], background: [f32; 3]) ->
         .for_each(|(band, ((col, cov), dep))| {
             let row0 = band * BAND_ROWS;
             let row1 = (row0 + BAND_ROWS).min(h) - 1;
-            for &ti in &bins[band] {
-                draw(&tris[ti as usize], row0, row1, w, col, cov, dep);
+            for chunk in &chunks {
+                for t in chunk.band(band) {
+                    draw(t, row0, row1, w, col, cov, dep);
+                }
             }
         });
     Image {
@@ -312,30 +364,32 @@ fn draw(
     let mut b = [0i64; 3];
     let mut c = [0i64; 3];
     let mut bias = [0i64; 3];
+    let (x, y) = (t.x.map(i64::from), t.y.map(i64::from));
     for k in 0..3 {
         let (i, j) = ((k + 1) % 3, (k + 2) % 3);
-        let (dx, dy) = (t.x[j] - t.x[i], t.y[j] - t.y[i]);
+        let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
         // E(p) = dx (py − yi) − dy (px − xi) = a px + b py + c
         a[k] = -dy;
         b[k] = dx;
-        c[k] = dy * t.x[i] - dx * t.y[i];
+        c[k] = dy * x[i] - dx * y[i];
         let top_left = dy < 0 || (dy == 0 && dx > 0);
         bias[k] = if top_left { 0 } else { -1 };
     }
-    let area = (a[0] * t.x[0] + b[0] * t.y[0] + c[0]) as f64;
+    let area = (a[0] * x[0] + b[0] * y[0] + c[0]) as f64;
     let half = 1i64 << (SUBPIXEL_BITS - 1);
-    let r0 = t.rows.0.max(row0);
-    let r1 = t.rows.1.min(row1);
+    let r0 = (t.rows.0 as usize).max(row0);
+    let r1 = (t.rows.1 as usize).min(row1);
+    let cols = (t.cols.0 as usize, t.cols.1 as usize);
     for row in r0..=r1 {
         let py = ((row as i64) << SUBPIXEL_BITS) + half;
-        let px0 = ((t.cols.0 as i64) << SUBPIXEL_BITS) + half;
+        let px0 = ((cols.0 as i64) << SUBPIXEL_BITS) + half;
         let mut e = [0i64; 3];
         for k in 0..3 {
             e[k] = a[k] * px0 + b[k] * py + c[k];
         }
         let step = a.map(|ak| ak << SUBPIXEL_BITS);
         let base = (row - row0) * w;
-        for colx in t.cols.0..=t.cols.1 {
+        for colx in cols.0..=cols.1 {
             if e[0] + bias[0] >= 0 && e[1] + bias[1] >= 0 && e[2] + bias[2] >= 0 {
                 let l = [e[0] as f64 / area, e[1] as f64 / area, e[2] as f64 / area];
                 let inv_w = (l[0] * f64::from(t.inv_w[0])
@@ -455,6 +509,7 @@ mod tests {
                 positions: &p,
                 colors: &c,
                 triangles: &t,
+                as_f32: false,
             }],
             [0.0; 3],
         );
@@ -466,6 +521,7 @@ mod tests {
                 positions: &p,
                 colors: &c,
                 triangles: &t[..1],
+                as_f32: false,
             }],
             [0.0; 3],
         )
@@ -476,6 +532,7 @@ mod tests {
                 positions: &p,
                 colors: &c,
                 triangles: &t[1..],
+                as_f32: false,
             }],
             [0.0; 3],
         )
@@ -499,6 +556,7 @@ mod tests {
                 positions: &p,
                 colors: &c,
                 triangles: &[[0, 1, 2]],
+                as_f32: false,
             }],
             [0.0; 3],
         );
