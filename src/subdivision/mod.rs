@@ -398,25 +398,65 @@ impl MeshEdges {
             .collect();
         drop(place);
         // Edges are numbered in the order faces first reach them (so that deciding them in
-        // order walks the vertex arrays as the faces do).
-        let mut number: FxHashMap<u64, u32> = FxHashMap::default();
-        number.reserve(triangles.len() * 3 / 2);
+        // order walks the vertex arrays as the faces do). Each edge is listed under its lower
+        // position, in a row with room for every face side that starts there; a row searched
+        // past `ROW_SEARCH` entries (a vertex shared by very many faces) goes on in a hash map.
+        const ROW_SEARCH: u32 = 32;
+        let distinct = position.iter().map(|&p| p as usize + 1).max().unwrap_or(0);
+        let side_ends = |t: &[u32; 3], k: usize| {
+            let (i, j) = (t[k], t[(k + 1) % 3]);
+            let (pi, pj) = (position[i as usize], position[j as usize]);
+            (i, j, pi.min(pj), pi.max(pj))
+        };
+        let mut start = vec![0usize; distinct + 1];
+        for t in triangles {
+            for k in 0..3 {
+                start[side_ends(t, k).2 as usize + 1] += 1;
+            }
+        }
+        for p in 0..distinct {
+            start[p + 1] += start[p];
+        }
+        let mut filled = vec![0u32; distinct];
+        let mut rows = vec![(0u32, 0u32); start[distinct]];
+        let mut overflow: FxHashMap<u64, u32> = FxHashMap::default();
         let mut ends = Vec::new();
         let mut sides = vec![[0u32; 3]; triangles.len()];
-        for (f, t) in triangles.iter().enumerate() {
-            for k in 0..3 {
-                let (i, j) = (t[k], t[(k + 1) % 3]);
+        for (t, face) in triangles.iter().zip(&mut sides) {
+            for (k, side) in face.iter_mut().enumerate() {
+                let (i, j, lo, hi) = side_ends(t, k);
                 let flipped = keys[i as usize] > keys[j as usize];
-                let (pi, pj) = (position[i as usize], position[j as usize]);
-                let edge = (u64::from(pi.min(pj)) << 32) | u64::from(pi.max(pj));
-                let e = *number.entry(edge).or_insert_with(|| {
-                    ends.push(if flipped { [j, i] } else { [i, j] });
-                    u32::try_from(ends.len() - 1)
-                        .ok()
-                        .filter(|e| *e < 1 << 31)
-                        .expect("fewer than 2³¹ edges")
-                });
-                sides[f][k] = 2 * e + u32::from(flipped);
+                let row = &mut rows[start[lo as usize]..start[lo as usize + 1]];
+                let used = filled[lo as usize];
+                let searched = used.min(ROW_SEARCH) as usize;
+                let found = row[..searched]
+                    .iter()
+                    .find(|(other, _)| *other == hi)
+                    .map(|&(_, e)| e)
+                    .or_else(|| {
+                        let key = (u64::from(lo) << 32) | u64::from(hi);
+                        (used > ROW_SEARCH)
+                            .then(|| overflow.get(&key).copied())
+                            .flatten()
+                    });
+                let e = match found {
+                    Some(e) => e,
+                    None => {
+                        let e = u32::try_from(ends.len())
+                            .ok()
+                            .filter(|e| *e < 1 << 31)
+                            .expect("fewer than 2³¹ edges");
+                        ends.push(if flipped { [j, i] } else { [i, j] });
+                        if used < ROW_SEARCH {
+                            row[used as usize] = (hi, e);
+                        } else {
+                            overflow.insert((u64::from(lo) << 32) | u64::from(hi), e);
+                        }
+                        filled[lo as usize] = used + 1;
+                        e
+                    }
+                };
+                *side = 2 * e + u32::from(flipped);
             }
         }
         let (longest_sq, widest_spread) = triangles
@@ -1330,6 +1370,41 @@ mod tests {
         );
         // The canonical first end is the one with the smaller bit pattern: the origin.
         assert_eq!(rest[edges.ends(a)[0] as usize], DVec3::ZERO);
+    }
+
+    #[test]
+    fn edges_are_numbered_as_a_hash_map_of_position_pairs_numbers_them() {
+        // The definition: equal positions are one end; an edge gets the next number when a face
+        // first reaches it. The sphere's poles have more edges than a row is searched for.
+        let mut creased = crate::mesh::Builtin::Cube.mesh(3).unwrap();
+        creased = creased.with_crease_normals(45.0);
+        let mut shuffled = crate::mesh::Builtin::Sphere.mesh(80).unwrap();
+        shuffled.triangles.reverse();
+        for mesh in [
+            crate::mesh::Builtin::Sphere.mesh(80).unwrap(),
+            creased,
+            shuffled,
+        ] {
+            let (rest, tris) = (&mesh.positions, &mesh.triangles);
+            let edges = MeshEdges::new(rest, tris);
+            let mut number: std::collections::HashMap<([u64; 3], [u64; 3]), u32> =
+                Default::default();
+            for (f, t) in tris.iter().enumerate() {
+                for k in 0..3 {
+                    let (i, j) = (t[k] as usize, t[(k + 1) % 3] as usize);
+                    let (a, b) = (key(rest[i]), key(rest[j]));
+                    let next = number.len() as u32;
+                    let e = *number.entry((a.min(b), a.max(b))).or_insert(next);
+                    if e == next {
+                        let first = if a > b { [j, i] } else { [i, j] };
+                        assert_eq!(edges.ends(e as usize), first.map(|v| v as u32));
+                    }
+                    let (got, flipped) = edges.side(f, k);
+                    assert_eq!((got, flipped), (e as usize, a > b), "face {f} side {k}");
+                }
+            }
+            assert_eq!(edges.len(), number.len());
+        }
     }
 
     #[test]
