@@ -14,11 +14,16 @@
 //!   t_e/γ − β·r (clocks synchronised in the rest frame, reading 0 at the origin at world time 0);
 //! * the light travel time from emission to observation in the observer frame, |x'|/c.
 //!
-//! The observation event is E_o = (γ_o c τ_k, x_o(γ_o c τ_k)). The emission event is found in the
-//! world frame ([`crate::lightcone`]); the displacement from E_o to it is boosted into the
-//! observer frame with the full Lorentz boost, which puts the observer at the origin with axes
-//! parallel to the world axes. An object whose velocity equals the observer's is static in the
-//! observer frame: its geometry and D are computed once and only its clock advances per frame.
+//! The observation event E_o is where the observer's clock reads τ_k on its world line
+//! ([`ObserverPlan::at`]): E_o = (γ_o c τ_k, x_o(γ_o c τ_k)) for an inertial observer; on an
+//! accelerated or keyframed world line ([`crate::kinematics::Motion`]) the event where its proper
+//! time is τ_k, with β_o its velocity there. The emission event is found in the world frame
+//! ([`crate::lightcone`]); the displacement from E_o to it is boosted into the observer's
+//! instantaneous rest frame with the full Lorentz boost of β_o, which puts the observer at the
+//! origin with axes parallel to the world axes (the momentarily comoving frame of an accelerated
+//! observer: Misner, Thorne & Wheeler, *Gravitation*, ch. 6). An object whose velocity equals an
+//! inertial observer's is static in the observer frame: its geometry and D are computed once and
+//! only its clock advances per frame.
 //!
 //! D is computed whenever geometry is (it is data attached to every vertex); the `doppler` and
 //! `searchlight` effects govern only what it does to colour ([`crate::shading`]).
@@ -31,7 +36,7 @@
 //! shared, not copied.
 
 use crate::camera::Camera;
-use crate::kinematics::{Beta, Boost, Event, Inertial};
+use crate::kinematics::{Beta, Boost, Event, Motion};
 use crate::lightcone::{retarded_offset, simultaneous_offset};
 use crate::mesh::{Mesh, MeshReport};
 use crate::scene::{Effects, ObjectSpec, PatternSpec, SceneDescription};
@@ -161,15 +166,48 @@ impl ObjectPlan {
     }
 }
 
-/// The observer's world line and frame.
-#[derive(Debug, Clone, Copy)]
+/// The observer's world line.
+#[derive(Debug, Clone)]
 pub struct ObserverPlan {
-    /// World line (clock reads 0 at world time 0).
-    pub world_line: Inertial,
-    /// Boost from the world frame into the observer frame.
-    pub boost: Boost,
+    /// World line of the observer's camera (its clock reads 0 at world time 0).
+    pub world_line: Motion,
     /// The non-relativistic rest view ([`Plan::rest_view`]): world positions at the world time of
     /// the observation, no boost, no light delay, D = 1.
+    pub galilean: bool,
+}
+
+impl ObserverPlan {
+    /// The observer when its clock reads `tau` (internal units): the event on its world line,
+    /// its velocity there and the boost into its instantaneous rest frame (identity in the rest
+    /// view).
+    pub fn at(&self, tau: f64) -> Observation {
+        let t = self.world_line.world_time_at_proper_time(tau);
+        let p = self.world_line.point(DVec3::ZERO, t, true);
+        let beta = if self.galilean {
+            Beta::ZERO
+        } else {
+            p.beta().expect("the observer's world line stays below c")
+        };
+        Observation {
+            event: Event::new(t, p.position),
+            beta,
+            boost: Boost::new(beta),
+            galilean: self.galilean,
+        }
+    }
+}
+
+/// The observer at one observation: where and when it looks, how fast it moves there, and the
+/// boost into its instantaneous rest frame, in which the frame is seen.
+#[derive(Debug, Clone, Copy)]
+pub struct Observation {
+    /// The observation event, world frame (internal units).
+    pub event: Event,
+    /// The observer's velocity there.
+    pub beta: Beta,
+    /// Boost from the world frame into the observer's instantaneous rest frame.
+    pub boost: Boost,
+    /// The rest view ([`ObserverPlan::galilean`]).
     pub galilean: bool,
 }
 
@@ -259,6 +297,9 @@ pub struct Frame {
     pub index: u32,
     /// Observer proper time (scene time units).
     pub observer_time: f64,
+    /// The observer's velocity at this observation (world frame): its instantaneous rest frame
+    /// is the frame the positions are in.
+    pub observer_beta: Beta,
     /// One entry per scene object, in scene order.
     pub objects: Vec<ObjectFrame>,
     /// How subdivision ended.
@@ -516,17 +557,8 @@ impl Plan {
 
     fn build(scene: SceneDescription, meshes: Vec<Mesh>, galilean: bool) -> Plan {
         debug_assert_eq!(meshes.len(), scene.objects.len(), "one mesh per object");
-        let o = &scene.observer;
         let observer = ObserverPlan {
-            world_line: Inertial {
-                origin: o.position,
-                beta: o.beta,
-            },
-            boost: if galilean {
-                Boost::IDENTITY
-            } else {
-                Boost::new(o.beta)
-            },
+            world_line: scene.observer.world_line(),
             galilean,
         };
         let mut cache = TableCache::default();
@@ -543,10 +575,9 @@ impl Plan {
                 let times = &mut StageTimes::default();
                 compute_object(
                     obj,
-                    &observer,
+                    &observer.at(reference * scene.c),
                     &scene.effects,
                     scene.c,
-                    reference,
                     &mut f,
                     times,
                 );
@@ -622,13 +653,15 @@ impl Plan {
         &self.meshes[i]
     }
 
+    /// The observer at observer proper time `tau` (scene units): the observation event
+    /// (internal units), its velocity and the boost into its instantaneous rest frame.
+    pub fn observation(&self, tau: f64) -> Observation {
+        self.observer.at(tau * self.scene.c)
+    }
+
     /// The observation event of observer proper time `tau` (scene units), internal units.
     pub fn observation_event(&self, tau: f64) -> Event {
-        let t = self
-            .observer
-            .world_line
-            .world_time_at_proper_time(tau * self.scene.c);
-        self.observer.world_line.event(t)
+        self.observation(tau).event
     }
 
     /// Computes frame `k` (0-based index in the whole scene).
@@ -661,6 +694,8 @@ impl Plan {
         frame
             .objects
             .resize_with(self.objects.len(), ObjectFrame::default);
+        let observation = self.observation(tau);
+        frame.observer_beta = observation.beta;
         let mut unconverged = 0;
         for (obj, out) in self.objects.iter().zip(&mut frame.objects) {
             match &obj.cached {
@@ -677,10 +712,9 @@ impl Plan {
                 None => {
                     unconverged += compute_object(
                         obj,
-                        &self.observer,
+                        &observation,
                         &self.scene.effects,
                         self.scene.c,
-                        tau,
                         out,
                         times,
                     )
@@ -731,20 +765,19 @@ impl Plan {
     /// point (object frame after scale and rotation, see [`ObjectPlan::rest_positions`]) to its
     /// apparent position in the observer frame. Subdivision refines with it.
     pub fn mapper<'a>(&'a self, obj: &'a ObjectPlan, tau: f64) -> impl Fn(DVec3) -> DVec3 + 'a {
-        let ctx = FrameContext::new(obj, &self.observer, tau * self.scene.c);
+        let ctx = FrameContext::new(obj, self.observation(tau));
         let light_delay = self.scene.effects.light_delay;
-        move |r| ctx.apparent(obj, &self.observer, r, light_delay).0
+        move |r| ctx.apparent(obj, r, light_delay).0
     }
 
     /// The apparent mapping with the Doppler factor of each point, for subdivision.
     fn apparent_mapping<'a>(&'a self, obj: &'a ObjectPlan, tau: f64) -> ApparentMapping<'a> {
+        let observation = self.observation(tau);
         ApparentMapping {
-            ctx: FrameContext::new(obj, &self.observer, tau * self.scene.c),
+            ctx: FrameContext::new(obj, observation),
             obj,
-            observer: &self.observer,
             light_delay: self.scene.effects.light_delay,
-            delay_coefficient: self
-                .observer
+            delay_coefficient: observation
                 .boost
                 .apply(Event::new(1.0, obj.beta.vector()))
                 .x
@@ -879,7 +912,7 @@ impl Plan {
             let check = obj.fixed.is_none().then_some(&check);
             let refined = build(obj.rest_mesh(), &d, check);
             let added = refined.vertices.len();
-            let ctx = FrameContext::new(obj, &self.observer, tau * self.scene.c);
+            let ctx = FrameContext::new(obj, self.observation(tau));
             let c = self.scene.c;
             let n = obj.rest.len();
             let (positions, doppler, light_time) = (
@@ -897,8 +930,7 @@ impl Plan {
                 let r: DVec3 = (0..3)
                     .map(|k| obj.rest[v.corners[k] as usize] * v.weights[k])
                     .sum();
-                let ((x, dop, clock, light), ok) =
-                    ctx.apparent_status(obj, &self.observer, r, light_delay);
+                let ((x, dop, clock, light), ok) = ctx.apparent_status(obj, r, light_delay);
                 unconverged += usize::from(!ok);
                 positions.push(x);
                 doppler.push(dop);
@@ -920,59 +952,44 @@ impl Plan {
     }
 }
 
-/// What a frame fixes for one object: the observation event and the object's origin relative
-/// to the observer then.
+/// What a frame fixes for one object: the observation and the object's origin relative to the
+/// observer then.
 struct FrameContext {
-    t_o: f64,
-    x_o: DVec3,
+    observation: Observation,
     base: DVec3,
 }
 
 impl FrameContext {
-    fn new(obj: &ObjectPlan, observer: &ObserverPlan, tau_internal: f64) -> FrameContext {
-        let t_o = observer.world_line.world_time_at_proper_time(tau_internal);
-        let x_o = observer.world_line.position(t_o);
+    fn new(obj: &ObjectPlan, observation: Observation) -> FrameContext {
+        let e = observation.event;
         FrameContext {
-            t_o,
-            x_o,
-            base: obj.origin + obj.beta.vector() * t_o - x_o,
+            observation,
+            base: obj.origin + obj.beta.vector() * e.t - e.x,
         }
     }
 
     /// The apparent data of a rest-frame point r of the object (internal units).
-    fn apparent(
-        &self,
-        obj: &ObjectPlan,
-        observer: &ObserverPlan,
-        r: DVec3,
-        light_delay: bool,
-    ) -> (DVec3, f64, f64, f64) {
-        self.apparent_status(obj, observer, r, light_delay).0
+    fn apparent(&self, obj: &ObjectPlan, r: DVec3, light_delay: bool) -> (DVec3, f64, f64, f64) {
+        self.apparent_status(obj, r, light_delay).0
     }
 
     /// [`FrameContext::apparent`] and whether its light-cone solve converged.
     fn apparent_status(
         &self,
         obj: &ObjectPlan,
-        observer: &ObserverPlan,
         r: DVec3,
         light_delay: bool,
     ) -> ((DVec3, f64, f64, f64), bool) {
+        let observer = &self.observation;
         if !obj.motion.is_inertial() {
-            return apparent_general(
-                obj,
-                observer,
-                r,
-                Event::new(self.t_o, self.x_o),
-                light_delay,
-            );
+            return apparent_general(obj, observer, r, light_delay);
         }
         let (dir, k) = obj.contraction_axis;
         let q = r - dir * (r.dot(dir) * k);
         let v = apparent_vertex(
             self.base + q,
             -obj.beta.vector().dot(r),
-            self.t_o,
+            observer.event.t,
             obj.beta,
             obj.gamma,
             observer,
@@ -987,11 +1004,11 @@ impl FrameContext {
 /// ([`crate::lightcone::retarded_time`]); and whether the solve converged.
 fn apparent_general(
     obj: &ObjectPlan,
-    observer: &ObserverPlan,
+    observer: &Observation,
     r: DVec3,
-    e_o: Event,
     light_delay: bool,
 ) -> ((DVec3, f64, f64, f64), bool) {
+    let e_o = observer.event;
     use crate::lightcone::{retarded_time, simultaneous_time, SolveStatus};
     let contraction = obj.contracted;
     if observer.galilean {
@@ -1017,12 +1034,12 @@ fn apparent_general(
     } else if light_delay {
         retarded_time(e_o, world_line)
     } else {
-        simultaneous_time(e_o, observer.world_line.beta, world_line)
+        simultaneous_time(e_o, observer.beta, world_line)
     };
     let p = obj.motion.point(r, solution.t, contraction);
     let d = p.position - e_o.x;
     let rel = observer.boost.apply(Event::new(solution.t - e_o.t, d));
-    let beta_o = observer.world_line.beta;
+    let beta_o = observer.beta;
     let (doppler, ok) = match p.beta() {
         Some(b) => {
             let dist = d.length();
@@ -1045,7 +1062,6 @@ fn apparent_general(
 struct ApparentMapping<'a> {
     ctx: FrameContext,
     obj: &'a ObjectPlan,
-    observer: &'a ObserverPlan,
     light_delay: bool,
     /// |w|, w the observer-frame displacement per unit of emission-time offset Δt: the spatial
     /// part of the boosted event (1, β).
@@ -1060,9 +1076,7 @@ impl crate::subdivision::Mapping for ApparentMapping<'_> {
     }
 
     fn map_doppler(&self, rest: DVec3) -> (DVec3, f64) {
-        let (x, d, _, _) = self
-            .ctx
-            .apparent(self.obj, self.observer, rest, self.light_delay);
+        let (x, d, _, _) = self.ctx.apparent(self.obj, rest, self.light_delay);
         (x, d)
     }
 
@@ -1073,7 +1087,7 @@ impl crate::subdivision::Mapping for ApparentMapping<'_> {
     /// operator norm (the largest eigenvalue of ββᵀ + I/γ² is 1), so ‖D²f(r)‖ ≤ |w| γ² / N(P(r)):
     /// C = |w| γ², ρ(r) = N(P(r)), 1-Lipschitz since N(v) ≤ |v| and ‖Q‖ ≤ 1.
     fn bending_scale(&self) -> Option<f64> {
-        if !self.obj.motion.is_inertial() || self.observer.galilean {
+        if !self.obj.motion.is_inertial() || self.ctx.observation.galilean {
             return None;
         }
         if !self.light_delay {
@@ -1215,7 +1229,11 @@ fn plan_object(
         .collect();
     let constant =
         (colour.is_constant() && patterns.is_empty()).then(|| colour.shared_rest_colors());
-    let static_relative = beta.vector() == observer.world_line.beta.vector()
+    let observer_inertial = match &observer.world_line {
+        Motion::Inertial(o) => Some(o.beta),
+        _ => None,
+    };
+    let static_relative = observer_inertial.is_some_and(|b| b.vector() == beta.vector())
         && !observer.galilean
         && spec.motion.is_inertial()
         && spec.patterns.is_empty();
@@ -1259,14 +1277,14 @@ fn apparent_vertex(
     t_o: f64,
     beta: Beta,
     gamma: f64,
-    observer: &ObserverPlan,
+    observer: &Observation,
     light_delay: bool,
 ) -> (DVec3, f64, f64, f64) {
     if observer.galilean {
         // The rest view has no relativity: every clock shows the world time.
         return (p, 1.0, t_o, 0.0);
     }
-    let beta_o = observer.world_line.beta;
+    let beta_o = observer.beta;
     let dt = if light_delay {
         retarded_offset(p, beta)
     } else {
@@ -1290,23 +1308,20 @@ fn apparent_vertex(
 /// light-cone solves did not converge.
 fn compute_object(
     obj: &ObjectPlan,
-    observer: &ObserverPlan,
+    observer: &Observation,
     effects: &Effects,
     c: f64,
-    tau: f64,
     out: &mut ObjectFrame,
     times: &mut StageTimes,
 ) -> usize {
     let started = Instant::now();
-    let t_o = observer.world_line.world_time_at_proper_time(tau * c);
-    let x_o = observer.world_line.position(t_o);
+    let (t_o, x_o) = (observer.event.t, observer.event.x);
     // Offset of the object origin from the observer at the observation time.
     let base = obj.origin + obj.beta.vector() * t_o - x_o;
     let n = obj.rest.len();
     let (dir, k) = obj.contraction_axis;
     let light_delay = effects.light_delay;
     let general = !obj.motion.is_inertial();
-    let e_o = Event::new(t_o, x_o);
     out.triangles = None;
     out.clock.resize(n, 0.0);
     let (positions, doppler, light_time, clock) = (
@@ -1325,7 +1340,7 @@ fn compute_object(
         for j in 0..pos.len() {
             let i = start + j;
             let (x, d, tc, l) = if general {
-                let (v, ok) = apparent_general(obj, observer, obj.rest[i], e_o, light_delay);
+                let (v, ok) = apparent_general(obj, observer, obj.rest[i], light_delay);
                 failed += usize::from(!ok);
                 v
             } else {

@@ -9,6 +9,7 @@ mod common;
 mod contract;
 mod fuzz;
 mod hostile;
+mod observer;
 mod physics;
 mod pov;
 mod preview;

@@ -698,9 +698,16 @@ pub fn describe_plan(loaded: &LoadedScene) -> String {
         on_off(e.illumination_aberration)
     ).unwrap();
     let o = &s.observer;
+    let motion = match &o.motion {
+        None => "",
+        Some(relexport::kinematics::Motion::Accelerated(_)) => {
+            "  (accelerated; position and β at world time 0)"
+        }
+        Some(_) => "  (keyframed; position and β at world time 0)",
+    };
     writeln!(
         w,
-        "  observer: position {:?}  β = {:?}  |β| = {}  γ = {:.6}",
+        "  observer: position {:?}  β = {:?}  |β| = {}  γ = {:.6}{motion}",
         o.position.to_array(),
         o.beta.vector().to_array(),
         o.beta.speed(),

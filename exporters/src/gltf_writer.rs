@@ -364,14 +364,20 @@ impl<'a> Builder<'a> {
     }
 
     /// The `observer` camera node, oriented by look/up; its extras carry the observer's β and
-    /// γ and, for a single frame, its proper time.
-    fn camera_node(&mut self, plan: &Plan, observer_time: Option<f64>) -> json::Index<json::Node> {
+    /// γ (at this frame's observation for a single frame, else at world time 0) and, for a
+    /// single frame, its proper time.
+    fn camera_node(
+        &mut self,
+        plan: &Plan,
+        observation: Option<(f64, relexport::Beta)>,
+    ) -> json::Index<json::Node> {
         let o = &plan.scene.observer;
+        let beta = observation.map_or(o.beta, |(_, b)| b);
         let mut extras = serde_json::json!({
-            "beta": o.beta.vector().to_array(),
-            "gamma": o.beta.lorentz_factor(),
+            "beta": beta.vector().to_array(),
+            "gamma": beta.lorentz_factor(),
         });
-        if let Some(t) = observer_time {
+        if let Some((t, _)) = observation {
             extras["observer_time"] = serde_json::json!(t);
         }
         let camera = self.root.push(json::Camera {
@@ -724,6 +730,8 @@ pub struct EncodedFrame {
     pub index: u32,
     /// Observer proper time.
     pub observer_time: f64,
+    /// The observer's velocity at the observation.
+    pub observer_beta: relexport::Beta,
     /// Objects in scene order.
     pub objects: Vec<EncodedObject>,
 }
@@ -777,6 +785,7 @@ fn fill(
     let k = frame.index;
     out.index = k;
     out.observer_time = frame.observer_time;
+    out.observer_beta = frame.observer_beta;
     out.objects.truncate(plan.objects.len());
     for (i, (obj, data)) in plan.objects.iter().zip(&frame.objects).enumerate() {
         if out.objects.len() == i {
@@ -896,7 +905,7 @@ fn write_views(
             b.object_node(obj.view(encoded.index, data), obj.name.clone())
         })
         .collect();
-    nodes.push(b.camera_node(plan, Some(encoded.observer_time)));
+    nodes.push(b.camera_node(plan, Some((encoded.observer_time, encoded.observer_beta))));
     b.finish(
         &plan.scene.name,
         nodes,

@@ -53,6 +53,13 @@ impl fmt::Debug for Beta {
     }
 }
 
+impl Default for Beta {
+    /// At rest.
+    fn default() -> Beta {
+        Beta::ZERO
+    }
+}
+
 impl Beta {
     /// At rest.
     pub const ZERO: Beta = Beta {

@@ -136,6 +136,44 @@ impl Motion {
         matches!(self, Motion::Inertial(_))
     }
 
+    /// The world time at which the reference point's clock ([`PointState::clock`] at r = 0)
+    /// reads `tau`: t = γτ inertial; on the hyperbola s = L sinh(τ/L + asinh(αs₀)), t = s − s₀
+    /// (L = 1/α; before world time 0, the tangent line's t = γ₀τ); keyframed, the root of the
+    /// strictly increasing τ(t) by bisection on a bracket grown from [0, τ] (|t| ≥ |τ| since
+    /// dτ/dt ≤ 1), to a few ulps.
+    pub fn world_time_at_proper_time(&self, tau: f64) -> f64 {
+        match self {
+            Motion::Inertial(w) => w.world_time_at_proper_time(tau),
+            Motion::Accelerated(h) => h.world_time_at_proper_time(tau),
+            Motion::Keyframes(k) => {
+                let clock = |t: f64| k.point(DVec3::ZERO, t, true).clock;
+                let (mut lo, mut hi) = if tau >= 0.0 { (0.0, tau) } else { (tau, 0.0) };
+                // Grow the bracket away from 0 until it holds the root.
+                for _ in 0..2100 {
+                    if tau >= 0.0 && clock(hi) < tau {
+                        (lo, hi) = (hi, 2.0 * hi.max(f64::MIN_POSITIVE));
+                    } else if tau < 0.0 && clock(lo) > tau {
+                        (lo, hi) = (2.0 * lo.min(-f64::MIN_POSITIVE), lo);
+                    } else {
+                        break;
+                    }
+                }
+                for _ in 0..200 {
+                    let mid = 0.5 * (lo + hi);
+                    if mid <= lo || mid >= hi {
+                        break;
+                    }
+                    if clock(mid) < tau {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                0.5 * (lo + hi)
+            }
+        }
+    }
+
     /// The material point at rest offset `r` from the reference point, at world time `t`;
     /// `contraction = false` keeps the rest shape in the world frame (the teaching switch).
     pub fn point(&self, r: DVec3, t: f64, contraction: bool) -> PointState {
@@ -352,6 +390,17 @@ impl Hyperbolic {
             l
         };
         Some(perpendicular + self.direction * (l - inv_a))
+    }
+
+    /// The world time at which the reference point's clock reads `tau`
+    /// ([`Motion::world_time_at_proper_time`]).
+    pub fn world_time_at_proper_time(&self, tau: f64) -> f64 {
+        if tau < 0.0 {
+            let om = self.point(DVec3::ZERO, 0.0).one_minus_speed;
+            return tau / (om * (2.0 - om)).sqrt();
+        }
+        let l = 1.0 / self.acceleration;
+        l * (tau / l + (self.acceleration * self.s0).asinh()).sinh() - self.s0
     }
 
     /// The point at rest offset `r`, at world time `t`.
@@ -644,6 +693,49 @@ mod tests {
         // A point 1 ahead has proper acceleration 1/(2 + 1) = 1/3 and keeps its proper distance.
         let p = h.point(DVec3::new(1.0, 0.0, 0.0), 0.0);
         assert!((p.position.x - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn world_time_at_proper_time_inverts_the_reference_clock() {
+        // From rest at α = 0.5: t = sinh(ατ)/α (the closed form), and every kind's clock read at
+        // the world time found is τ again.
+        let from_rest =
+            Hyperbolic::new(DVec3::ZERO, DVec3::new(0.5, 0.0, 0.0), Beta::ZERO).unwrap();
+        for tau in [0.0, 0.3, 2.0, 9.0] {
+            let t = from_rest.world_time_at_proper_time(tau);
+            let exact = (0.5 * tau).sinh() / 0.5;
+            assert!(
+                (t - exact).abs() <= 1e-12 * (1.0 + exact),
+                "τ = {tau}: {t} vs {exact}"
+            );
+        }
+        let start = Beta::new(DVec3::new(0.0, -0.6, 0.0)).unwrap();
+        let keys: Vec<(f64, DVec3)> = (0..9)
+            .map(|i| {
+                let t = f64::from(i) - 3.0;
+                (t, DVec3::new(0.4 * t + 0.02 * t * t, 0.1 * t, 0.0))
+            })
+            .collect();
+        let motions = [
+            Motion::Inertial(Inertial {
+                origin: DVec3::ONE,
+                beta: Beta::new(DVec3::new(0.0, 0.8, 0.0)).unwrap(),
+            }),
+            Motion::Accelerated(
+                Hyperbolic::new(DVec3::ZERO, DVec3::new(0.0, 2.0, 0.0), start).unwrap(),
+            ),
+            Motion::Keyframes(Keyframed::new(&keys).unwrap()),
+        ];
+        for m in &motions {
+            for tau in [-2.5, -0.1, 0.0, 0.7, 3.0, 40.0] {
+                let t = m.world_time_at_proper_time(tau);
+                let clock = m.point(DVec3::ZERO, t, true).clock;
+                assert!(
+                    (clock - tau).abs() <= 1e-12 * (1.0 + tau.abs()),
+                    "{m:?} τ = {tau}: clock {clock} at t = {t}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -103,6 +103,7 @@ struct RawTime {
 struct RawObserver {
     position: Option<V3>,
     velocity: Option<V3>,
+    motion: Option<Spanned<RawMotion>>,
     look: Option<V3>,
     up: Option<V3>,
     fov_deg: Option<F>,
@@ -241,7 +242,7 @@ pub fn parse(text: &str, file: &str) -> Result<SceneDescription, SceneError> {
     };
 
     let time = parse_time(&ctx, raw.time.as_ref(), c)?;
-    let observer = parse_observer(&ctx, raw.observer.as_ref())?;
+    let observer = parse_observer(&ctx, raw.observer.as_ref(), c)?;
 
     let mut objects: Vec<ObjectSpec> = Vec::with_capacity(raw.objects.len());
     for o in &raw.objects {
@@ -471,11 +472,22 @@ fn parse_time(ctx: &Ctx<'_>, t: Option<&RawTime>, c: f64) -> Result<TimeSpec, Sc
     })
 }
 
-fn parse_observer(ctx: &Ctx<'_>, o: Option<&RawObserver>) -> Result<ObserverSpec, SceneError> {
+fn parse_observer(
+    ctx: &Ctx<'_>,
+    o: Option<&RawObserver>,
+    c: f64,
+) -> Result<ObserverSpec, SceneError> {
     let d = ObserverSpec::DEFAULT;
     let Some(o) = o else { return Ok(d) };
     let position = ctx.length(&o.position, "observer.position", d.position)?;
     let beta = ctx.beta(&o.velocity, "observer")?;
+    let given = Given {
+        motion: o.motion.as_ref(),
+        position: o.position.is_some(),
+        velocity: o.velocity.is_some(),
+    };
+    let (motion, position, beta) = parse_motion(ctx, given, "observer", position, beta, c)?;
+    let motion = (!motion.is_inertial()).then_some(motion);
     let look = ctx.opt_vec3(&o.look, "observer.look", d.look)?;
     let up = ctx.opt_vec3(&o.up, "observer.up", d.up)?;
     let look_at = o.look.as_ref().map_or(0, |v| v.span().start);
@@ -493,6 +505,7 @@ fn parse_observer(ctx: &Ctx<'_>, o: Option<&RawObserver>) -> Result<ObserverSpec
     Ok(ObserverSpec {
         position,
         beta,
+        motion,
         look,
         up,
         fov_deg,
@@ -574,7 +587,12 @@ fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>, c: f64) -> Result<ObjectS
         )?),
         None => None,
     };
-    let (motion, position, beta) = parse_motion(ctx, o, &owner, position, beta, c)?;
+    let given = Given {
+        motion: o.motion.as_ref(),
+        position: o.position.is_some(),
+        velocity: o.velocity.is_some(),
+    };
+    let (motion, position, beta) = parse_motion(ctx, given, &owner, position, beta, c)?;
     let mut patterns = Vec::new();
     for p in o.pattern.iter().flatten() {
         patterns.push(parse_pattern(ctx, p, &owner)?);
@@ -605,9 +623,16 @@ fn raw_emission(e: &RawEmission, what: &str) -> Checked<EmissionSpec> {
 
 /// `[object.motion]`: the motion, and the reference point's position and velocity at world
 /// time 0. `c` converts scene time to internal units.
+/// What an object or the observer gives besides its motion.
+struct Given<'a> {
+    motion: Option<&'a Spanned<RawMotion>>,
+    position: bool,
+    velocity: bool,
+}
+
 fn parse_motion(
     ctx: &Ctx<'_>,
-    o: &RawObject,
+    o: Given<'_>,
     owner: &str,
     position: DVec3,
     beta: Beta,
@@ -619,7 +644,7 @@ fn parse_motion(
             beta,
         })
     };
-    let Some(m) = &o.motion else {
+    let Some(m) = o.motion else {
         return Ok((inertial(position, beta), position, beta));
     };
     let at = m.span().start;
@@ -643,12 +668,12 @@ fn parse_motion(
             if m.keys.is_some() {
                 return conflict(kind, "keys");
             }
-            if o.velocity.is_some() {
+            if o.velocity {
                 return ctx.err(
                     SceneErrorKind::OutOfRange,
                     at,
                     format!(
-                        "{owner}: an accelerated object takes motion.start_velocity, not velocity"
+                        "{owner}: an accelerated world line takes motion.start_velocity, not velocity"
                     ),
                 );
             }
@@ -680,11 +705,11 @@ fn parse_motion(
             if m.acceleration.is_some() || m.start_velocity.is_some() {
                 return conflict(kind, "acceleration or start_velocity");
             }
-            if o.velocity.is_some() || o.position.is_some() {
+            if o.velocity || o.position {
                 return ctx.err(
                     SceneErrorKind::OutOfRange,
                     at,
-                    format!("{owner}: a keyframed object takes its positions from motion.keys, not position or velocity"),
+                    format!("{owner}: a keyframed world line takes its positions from motion.keys, not position or velocity"),
                 );
             }
             let Some(keys) = &m.keys else {

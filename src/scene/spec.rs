@@ -69,12 +69,17 @@ impl TimeSpec {
 }
 
 /// The observer and its camera.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ObserverSpec {
     /// World position at world time 0 (its clock reads 0 there).
     pub position: DVec3,
-    /// World-frame velocity.
+    /// World-frame velocity (at world time 0 when the observer accelerates).
     pub beta: Beta,
+    /// The observer's world line when it is not inertial (`[observer] motion`, the same kinds
+    /// as an object's): frame k is seen from the event where its clock reads the frame's
+    /// observer time, in its instantaneous rest frame there. `None`: inertial, from `position`
+    /// with `beta`.
+    pub motion: Option<Motion>,
     /// Viewing direction inside the observer frame (unit).
     pub look: DVec3,
     /// Up direction (unit, orthogonal to `look`).
@@ -398,11 +403,20 @@ impl ObserverSpec {
     pub const DEFAULT: ObserverSpec = ObserverSpec {
         position: DVec3::ZERO,
         beta: Beta::ZERO,
+        motion: None,
         look: DVec3::NEG_Z,
         up: DVec3::Y,
         fov_deg: 60.0,
         resolution: [1280, 720],
     };
+
+    /// The observer's world line: `motion`, or the inertial line from `position` with `beta`.
+    pub fn world_line(&self) -> Motion {
+        self.motion.clone().unwrap_or(Motion::Inertial(Inertial {
+            origin: self.position,
+            beta: self.beta,
+        }))
+    }
 
     /// Applies the rules (finite position, non-zero `look`, `up` not parallel to it, field of
     /// view in (0, 180)°, sizes in 1..=65536) and normalises `look` and `up` (made orthogonal

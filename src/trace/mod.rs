@@ -205,7 +205,6 @@ pub struct Tracer<'a> {
     camera: Camera,
     samples: u32,
     shading: Shading,
-    observer_beta: Beta,
     objects: Vec<TraceObject>,
 }
 
@@ -284,7 +283,6 @@ impl<'a> Tracer<'a> {
             camera,
             samples: options.samples,
             shading: options.shading,
-            observer_beta: plan.scene.observer.beta,
             objects,
         })
     }
@@ -307,13 +305,13 @@ impl<'a> Tracer<'a> {
     /// What the observer sees at proper time `tau` (scene time units) in the observer-frame
     /// unit direction `n`: the nearest emission on the past light cone, or `None`.
     pub fn ray(&self, tau: f64, n: DVec3) -> Option<Hit> {
-        let e_o = self.plan.observation_event(tau);
-        self.ray_from(e_o, n)
+        self.ray_from(&self.plan.observation(tau), n)
     }
 
-    fn ray_from(&self, e_o: Event, n: DVec3) -> Option<Hit> {
+    fn ray_from(&self, observation: &crate::frame::Observation, n: DVec3) -> Option<Hit> {
+        let e_o = observation.event;
         // Into the world frame (which moves with −β_o relative to the observer).
-        let (n_w, energy_w) = aberrate_backward(n, self.observer_beta.reversed());
+        let (n_w, energy_w) = aberrate_backward(n, observation.beta.reversed());
         let mut best: Option<(f64, usize, f64, f64, SurfaceHit)> = None;
         for (i, obj) in self.objects.iter().enumerate() {
             if let Some(motion) = &obj.motion {
@@ -389,7 +387,7 @@ impl<'a> Tracer<'a> {
     /// Traces frame `k`, rows in parallel, calling `on_row` after each row.
     pub fn trace(&self, k: u32, on_row: &(dyn Fn() + Sync)) -> TraceImage {
         let tau = self.plan.scene.time.observer_time(k);
-        let e_o = self.plan.observation_event(tau);
+        let observation = self.plan.observation(tau);
         let (w, h) = (self.camera.width as usize, self.camera.height as usize);
         let s = self.samples;
         let n = f64::from(s * s);
@@ -405,7 +403,7 @@ impl<'a> Tracer<'a> {
                                     x as f64 + (f64::from(i) + 0.5) / f64::from(s),
                                     y as f64 + (f64::from(j) + 0.5) / f64::from(s),
                                 );
-                                if let Some(hit) = self.ray_from(e_o, self.direction(p)) {
+                                if let Some(hit) = self.ray_from(&observation, self.direction(p)) {
                                     rgb += hit.color;
                                     hits += 1;
                                     d += hit.doppler;

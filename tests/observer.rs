@@ -1,0 +1,209 @@
+//! A flying observer (`[observer] motion`): frames seen from the events of its world line, in
+//! its instantaneous rest frame, checked against closed forms, the inertial observer and the
+//! reference tracer.
+
+use crate::common::*;
+use glam::DVec3;
+
+/// Proper acceleration of the test observer (c per scene time unit).
+const ALPHA: f64 = 0.5;
+
+/// Static specks far away in several directions, seen by an observer that starts from rest at
+/// the origin and accelerates along +x at `ALPHA`.
+fn star_field() -> (relexport::Plan, Vec<DVec3>) {
+    let stars = [
+        DVec3::new(0.0, 0.0, -1000.0),
+        DVec3::new(700.0, 200.0, -700.0),
+        DVec3::new(-600.0, -300.0, -500.0),
+        DVec3::new(100.0, 900.0, 300.0),
+        DVec3::new(-900.0, 50.0, 80.0),
+    ];
+    let mut text = format!(
+        "[time]\nstart = 0.0\nend = 4.0\nframes = 5\n\
+         [observer]\nmotion = {{ kind = \"accelerated\", acceleration = [{ALPHA}, 0.0, 0.0] }}\n\
+         [accuracy]\nsubdivide = false\n"
+    );
+    for (i, s) in stars.iter().enumerate() {
+        text += &format!(
+            "[[object]]\nname = \"star {i}\"\nmesh = \"speck.obj\"\nposition = {:?}\n",
+            s.to_array()
+        );
+    }
+    let plan = plan_with(&text, stars.iter().map(|_| speck(1e-3)).collect());
+    (plan, stars.to_vec())
+}
+
+#[test]
+fn an_accelerating_observer_sees_static_stars_aberrated_with_its_instantaneous_rapidity() {
+    let (plan, stars) = star_field();
+    for k in 0..5 {
+        let frame = plan.frame(k);
+        let tau = frame.observer_time;
+        // Hyperbolic motion from rest: rapidity ατ, world time sinh(ατ)/α, position
+        // (cosh(ατ) − 1)/α.
+        let (beta, gamma) = ((ALPHA * tau).tanh(), (ALPHA * tau).cosh());
+        let x_o = DVec3::new(((ALPHA * tau).cosh() - 1.0) / ALPHA, 0.0, 0.0);
+        assert!(rel(frame.observer_beta.vector().x, beta.max(1e-300)) < 1e-12 || k == 0);
+        for (i, star) in stars.iter().enumerate() {
+            // Light from a static source arrives from its position, whenever it left: the
+            // world-frame direction u, aberrated into the observer frame.
+            let u = (*star - x_o).normalize();
+            let along = u.x;
+            let seen = DVec3::new(
+                (along + beta) / (1.0 + beta * along),
+                u.y / (gamma * (1.0 + beta * along)),
+                u.z / (gamma * (1.0 + beta * along)),
+            );
+            let got = frame.objects[i].positions[0];
+            let angle = got.normalize().angle_between(seen.normalize());
+            assert!(angle < 1e-9, "frame {k}, star {i}: {angle} rad off");
+            // Moving towards the source raises its frequency: D = γ(1 + β·u).
+            let d = gamma * (1.0 + beta * along);
+            assert!(
+                rel(frame.objects[i].doppler[0], d) < 1e-9,
+                "frame {k}, star {i}: D {} vs {d}",
+                frame.objects[i].doppler[0]
+            );
+        }
+    }
+}
+
+#[test]
+fn the_observer_clock_reads_each_frame_s_time_at_its_observation() {
+    let (plan, _) = star_field();
+    let dtau = 1.0;
+    let mut previous: Option<f64> = None;
+    for k in 0..5 {
+        let tau = plan.frame(k).observer_time;
+        assert!((tau - f64::from(k) * dtau).abs() < 1e-12);
+        // Proper time along the hyperbola up to the observation: asinh(αt)/α.
+        let e = plan.observation_event(tau);
+        let proper = (ALPHA * e.t).asinh() / ALPHA;
+        assert!(
+            (proper - tau).abs() < 1e-12,
+            "frame {k}: clock {proper}, frame {tau}"
+        );
+        if let Some(p) = previous {
+            assert!((proper - p - dtau).abs() < 1e-12, "Δτ between frames");
+        }
+        previous = Some(proper);
+        // The event is on the hyperbola: x = (√(1 + (αt)²) − 1)/α.
+        let x = ((1.0 + (ALPHA * e.t).powi(2)).sqrt() - 1.0) / ALPHA;
+        assert!((e.x.x - x).abs() < 1e-12 * (1.0 + x));
+    }
+}
+
+/// A moving sphere and a static block seen by an observer given as `observer`.
+fn street(observer: &str) -> relexport::Plan {
+    plan(&format!(
+        "[time]\nstart = -2.0\nend = 6.0\nframes = 5\n[observer]\n{observer}\n\
+         [accuracy]\ntolerance_px = 0.5\n\
+         [[object]]\nname = \"ball\"\nmesh = \"builtin:sphere\"\nsegments = 24\n\
+         position = [-6.0, 0.0, -12.0]\nvelocity = [0.7, 0.0, 0.2]\n\
+         [[object]]\nname = \"block\"\nmesh = \"builtin:cube\"\nposition = [3.0, -1.0, -9.0]\n"
+    ))
+}
+
+#[test]
+fn a_keyframed_observer_on_an_inertial_path_is_the_inertial_observer() {
+    let inertial = street("position = [1.0, 0.0, 2.0]\nvelocity = [0.6, 0.0, -0.3]");
+    let keys: Vec<String> = (-4..=12)
+        .map(|i| {
+            let t = f64::from(i);
+            format!("[{t}, {}, 0.0, {}]", 1.0 + 0.6 * t, 2.0 - 0.3 * t)
+        })
+        .collect();
+    let keyframed = street(&format!(
+        "motion = {{ kind = \"keyframes\", keys = [{}] }}",
+        keys.join(", ")
+    ));
+    for k in 0..5 {
+        let (a, b) = (inertial.frame(k), keyframed.frame(k));
+        assert!((a.observer_beta.vector() - b.observer_beta.vector()).length() < 1e-12);
+        for (oa, ob) in a.objects.iter().zip(&b.objects) {
+            assert_eq!(
+                oa.positions.len(),
+                ob.positions.len(),
+                "frame {k}: same refinement"
+            );
+            for (i, (p, q)) in oa.positions.iter().zip(ob.positions.iter()).enumerate() {
+                assert!(
+                    (*p - *q).length() <= 1e-9 * (1.0 + p.length()),
+                    "frame {k}, vertex {i}: {p:?} vs {q:?}"
+                );
+                assert!(rel(ob.doppler[i], oa.doppler[i]) < 1e-9);
+                assert!((ob.clock[i] - oa.clock[i]).abs() < 1e-9 * (1.0 + oa.clock[i].abs()));
+            }
+        }
+    }
+}
+
+#[test]
+fn the_tracer_follows_the_flying_observer() {
+    use relexport::trace::{agreement, Geometry, Shading, TraceOptions, Tracer};
+    // Braking from 0.8c to rest along the street: a = −0.4 against a start velocity of 0.8.
+    let plan = street(
+        "position = [-4.0, 0.0, 0.0]\n\
+         motion = { kind = \"accelerated\", acceleration = [-0.4, 0.0, 0.0], start_velocity = [0.8, 0.0, 0.0] }",
+    );
+    let tracer = Tracer::new(
+        &plan,
+        &TraceOptions {
+            samples: 1,
+            size: Some([640, 360]),
+            geometry: Geometry::Mesh,
+            shading: Shading::Vertex,
+        },
+    )
+    .unwrap();
+    for k in [1, 3] {
+        let traced = tracer.trace(k, &|| {});
+        let raster = relexport_exporters::preview::render(
+            &plan,
+            None,
+            k,
+            &relexport_exporters::preview::PreviewOptions {
+                size: Some([640, 360]),
+                ..Default::default()
+            },
+        );
+        let a = agreement(&traced, &raster);
+        assert!(a.object_pixels > 500, "frame {k}: {a:?}");
+        assert!(a.coverage_mismatch < 0.02, "frame {k}: {a:?}");
+    }
+    // The observer does slow down between those frames: the views differ.
+    let (early, late) = (plan.frame(1), plan.frame(3));
+    assert!(early.observer_beta.speed() > late.observer_beta.speed() + 0.1);
+}
+
+#[test]
+fn bad_observer_motions_are_refused_with_the_line_and_what_is_wrong() {
+    let refuse = |observer: &str| -> String {
+        let text = format!("[time]\nframes = 2\n[observer]\n{observer}\n");
+        match relexport::scene::parse(&text, "flight.toml") {
+            Ok(_) => panic!("accepted: {observer}"),
+            Err(e) => e.to_string(),
+        }
+    };
+    let e = refuse(
+        "motion = { kind = \"keyframes\", keys = [[0.0, 0.0, 0.0, 0.0], [1.0, 2.0, 0.0, 0.0]] }",
+    );
+    assert!(
+        e.contains("flight.toml:4:")
+            && e.contains("observer: motion.keys")
+            && e.contains("not below c"),
+        "{e}"
+    );
+    let e = refuse("velocity = [0.5, 0.0, 0.0]\nmotion = { kind = \"accelerated\", acceleration = [1.0, 0.0, 0.0] }");
+    assert!(
+        e.contains("observer: an accelerated world line takes motion.start_velocity"),
+        "{e}"
+    );
+    let e = refuse("motion = { kind = \"accelerated\", acceleration = [1.0, 0.0, 0.0], start_velocity = [0.0, 0.5, 0.0] }");
+    assert!(e.contains("observer: motion:"), "{e}");
+    let e = refuse("motion = { kind = \"orbit\" }");
+    assert!(
+        e.contains("observer: motion kind \"orbit\" is not one of"),
+        "{e}"
+    );
+}
