@@ -331,7 +331,7 @@ fn mutated_scene_files_export_finite_frames_or_are_refused_in_one_line() {
         .filter(|e| e.path().extension().is_some_and(|x| x == "toml"))
         .map(|e| std::fs::read(e.path()).unwrap())
         .collect();
-    run_cases("toml", 0.1, |r, dir| {
+    run_cases("toml", 0.05, |r, dir| {
         let base = &seeds[(r.next_u64() % seeds.len() as u64) as usize];
         // Keep the scenes small: a cheap scene header for the frames and sizes, then the text.
         let text = mutate(base, r);
