@@ -450,3 +450,188 @@ emission = { blackbody_k = 6500, radiance = 0.5 }
     assert!(centre(0, true) > 300, "clock 0.5 of 2: on");
     assert!(centre(1, true) < 10, "clock 1.5 of 2: off");
 }
+
+/// Per object node of a .glb: name → rows of (POSITION, _RELATIVITY), sorted by position.
+fn glb_rows(path: &Path) -> std::collections::BTreeMap<String, Vec<[f32; 6]>> {
+    let doc = gltf::Gltf::from_slice(&std::fs::read(path).unwrap()).unwrap();
+    doc.nodes()
+        .filter_map(|n| {
+            let prim = n.mesh()?.primitives().next().unwrap();
+            let get = |s: &gltf::Semantic| read_vec3(&doc, &prim.get(s).unwrap());
+            let p = get(&gltf::Semantic::Positions);
+            let r = get(&gltf::Semantic::Extras("RELATIVITY".to_string()));
+            let mut rows: Vec<[f32; 6]> = p
+                .iter()
+                .zip(&r)
+                .map(|(p, r)| [p[0], p[1], p[2], r[0], r[1], r[2]])
+                .collect();
+            rows.sort_by(|a, b| a.partial_cmp(b).unwrap());
+            Some((n.name().unwrap().to_string(), rows))
+        })
+        .collect()
+}
+
+/// tests/blender/author_scene.py's scene, written by hand: the box as relexport's own cube
+/// (Blender's rotation of 30° about +Z is 30° about relexport's +Y), the others from the meshes
+/// the author wrote.
+const AUTHORED_BY_HAND: &str = r#"
+name = "Scene"
+[time]
+start = 0.0
+end = 0.25
+frames = 7
+fps = 24.0
+[observer]
+position = [0.0, 0.5, 0.0]
+velocity = [0.0, 0.0, -0.3]
+look = [0.0, 0.0, -1.0]
+up = [0.0, 1.0, 0.0]
+fov_deg = 32.268802171116
+resolution = [320, 180]
+[accuracy]
+subdivide = false
+[[object]]
+name = "ball"
+mesh = "../scene/meshes/ball.obj"
+position = [3.0, 0.0, -16.0]
+motion = { kind = "accelerated", acceleration = [-0.2, 0.0, 0.0], start_velocity = [0.5, 0.0, 0.0] }
+[[object]]
+name = "box"
+mesh = "builtin:cube"
+rotation_deg = [0.0, 30.0, 0.0]
+position = [-3.0, 0.5, -14.0]
+velocity = [0.8, 0.0, 0.0]
+albedo = [0.8, 0.2, 0.1]
+[[object]]
+name = "cone"
+mesh = "../scene/meshes/cone.obj"
+motion = { kind = "keyframes", keys = [[0.0, -0.2, -1.0, -12.0], [1.0, 0.2, -1.0, -12.0]] }
+[[light]]
+direction = [0.0, 1.0, 0.0]
+spectrum = { blackbody_k = 4500 }
+intensity = 2.0
+"#;
+
+#[test]
+fn a_blender_scene_authors_the_frames_of_its_hand_written_scene_file() {
+    let dir = scratch("author");
+    let blend = dir.join("street.blend");
+    let home = dir.join("blender-home");
+    let mut c = bpy(0, &home);
+    c.arg(repo().join("tests/blender/author_scene.py"))
+        .arg(&blend)
+        .arg("--report")
+        .arg(dir.join("report.json"));
+    run(c, "building the Blender scene");
+    let before = std::fs::read(&blend).unwrap();
+    for seed in [0, 1, 12345] {
+        let out = dir.join(format!("out-{seed}"));
+        let mut c = bpy(seed, &home);
+        c.args(["-m", "relexport_blender", "author"])
+            .arg(&blend)
+            .arg("-o")
+            .arg(&out)
+            .arg("--relexport")
+            .arg(env!("CARGO_BIN_EXE_relexport"));
+        let text = run(c, &format!("author (PYTHONHASHSEED={seed})"));
+        assert!(text.contains("7 frame(s) imported"), "{text}");
+        let hand = out.join("hand");
+        std::fs::create_dir_all(&hand).unwrap();
+        std::fs::write(hand.join("scene.toml"), AUTHORED_BY_HAND).unwrap();
+        let o = relexport()
+            .args(["export", "--quiet"])
+            .arg(hand.join("scene.toml"))
+            .arg("-o")
+            .arg(hand.join("frames"))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        for k in 0..7 {
+            let name = format!("frame_{k:05}.glb");
+            let (a, b) = (
+                glb_rows(&out.join(&name)),
+                glb_rows(&hand.join("frames").join(&name)),
+            );
+            assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+            for (object, rows) in &a {
+                let other = &b[object];
+                assert_eq!(rows.len(), other.len(), "frame {k}, {object}: vertices");
+                for (x, y) in rows.iter().zip(other) {
+                    for i in 0..6 {
+                        assert!(
+                            (x[i] - y[i]).abs() <= 1e-5 * (1.0 + y[i].abs()),
+                            "frame {k}, {object}: {x:?} vs {y:?}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        std::fs::read(&blend).unwrap() == before,
+        "the .blend is never changed"
+    );
+}
+
+#[test]
+fn a_superluminal_velocity_is_refused_with_relexport_s_message_and_nothing_changes() {
+    let dir = scratch("author-superluminal");
+    let blend = dir.join("fast.blend");
+    let home = dir.join("blender-home");
+    let report = dir.join("report.json");
+    let mut c = bpy(0, &home);
+    c.arg(repo().join("tests/blender/author_scene.py"))
+        .arg(&blend)
+        .arg("--superluminal")
+        .arg("--report")
+        .arg(&report);
+    run(c, "building the Blender scene");
+    let before = std::fs::read(&blend).unwrap();
+    let out = dir.join("out");
+    let mut c = bpy(0, &home);
+    c.args(["-m", "relexport_blender", "author"])
+        .arg(&blend)
+        .arg("-o")
+        .arg(&out)
+        .arg("--relexport")
+        .arg(env!("CARGO_BIN_EXE_relexport"));
+    let o = c.output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    // relexport's own message for the same velocity, as `relexport check` gives it.
+    let hand = dir.join("hand.toml");
+    std::fs::write(
+        &hand,
+        "[[object]]\nname = \"box\"\nmesh = \"builtin:cube\"\nvelocity = [1.2000000476837158, 0.0, -0.0]\n",
+    )
+    .unwrap();
+    let check = relexport().arg("check").arg(&hand).output().unwrap();
+    let cli = String::from_utf8_lossy(&check.stderr);
+    let message = cli
+        .split("object \"box\"")
+        .nth(1)
+        .map(|m| format!("object \"box\"{}", m.trim_end()))
+        .unwrap_or_else(|| panic!("no message in {cli}"));
+    assert!(
+        message.contains("not below the speed of light"),
+        "{message}"
+    );
+    assert!(
+        err.contains(&message),
+        "author said {err}, relexport says {message}"
+    );
+    // The panel shows the same message at once.
+    let shown: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    assert_eq!(shown["warning"].as_str(), Some(message.as_str()));
+    // Nothing changed: the .blend, and no frame was written.
+    assert!(std::fs::read(&blend).unwrap() == before);
+    let frames = std::fs::read_dir(&out)
+        .map(|d| {
+            d.flatten()
+                .filter(|e| e.file_name().to_string_lossy().ends_with(".glb"))
+                .count()
+        })
+        .unwrap_or(0);
+    assert_eq!(frames, 0);
+}

@@ -1,4 +1,4 @@
-"""relexport sequence importer for Blender.
+"""relexport for Blender: author relativistic scenes, import relexport sequences.
 
 Reads a folder written by ``relexport export`` (``sequence.json`` beside per-frame ``.glb``
 files and, with ``--bundle``, ``sequence.glb``) and builds an animation that plays the
@@ -17,7 +17,14 @@ Two ways in:
       PYTHONPATH=exporters/blender python -m relexport_blender import DIR --save out.blend
       PYTHONPATH=exporters/blender python -m relexport_blender render DIR -o OUT
 
-The import and render logic lives in :mod:`.importer`; this file only registers the operator.
+Authoring (:mod:`.author`): relativity settings in the object and scene properties
+("Relativity" panels), and File ▸ Export ▸ Relativistic sequence, which writes the scene file
+and meshes, runs ``relexport`` (path in the scene's settings, else on PATH) with progress in the
+status bar and imports the frames into a new collection; relexport's own message when it
+refuses the scene. Headless: ``python -m relexport_blender author scene.blend -o DIR``.
+
+The import, render and authoring logic lives in :mod:`.importer` and :mod:`.author`; this file
+only registers the operators and panels.
 """
 
 from .importer import ImportResult, import_sequence, read_manifest, render_frames  # noqa: F401
@@ -85,15 +92,106 @@ if bpy is not None:
             )
             return {"FINISHED"}
 
+    class EXPORT_SCENE_OT_relexport_author(bpy.types.Operator):
+        """Write the scene for relexport, run it and import the relativistic frames"""
+
+        bl_idname = "export_scene.relexport_author"
+        bl_label = "Export relativistic sequence"
+        bl_options = {"REGISTER"}
+
+        directory: StringProperty(name="Folder", subtype="DIR_PATH",
+                                  description="Folder for the frames (and its scene/ subfolder)")
+
+        def invoke(self, context, event):
+            context.window_manager.fileselect_add(self)
+            return {"RUNNING_MODAL"}
+
+        def execute(self, context):
+            from .author import AuthorError, author
+
+            wm = context.window_manager
+            total = context.scene.frame_end - context.scene.frame_start + 1
+            wm.progress_begin(0, total)
+            try:
+                result = author(context.scene, bpy.path.abspath(self.directory),
+                                progress=lambda done, _total: wm.progress_update(done))
+            except (AuthorError, OSError, ValueError) as e:
+                self.report({"ERROR"}, str(e))
+                return {"CANCELLED"}
+            finally:
+                wm.progress_end()
+            self.report({"INFO"}, f"relexport: {len(result.frames)} frame(s) imported")
+            return {"FINISHED"}
+
+    class OBJECT_PT_relexport(bpy.types.Panel):
+        bl_label = "Relativity"
+        bl_space_type = "PROPERTIES"
+        bl_region_type = "WINDOW"
+        bl_context = "object"
+
+        @classmethod
+        def poll(cls, context):
+            return context.object is not None and context.object.type in ("MESH", "CAMERA", "LIGHT")
+
+        def draw(self, context):
+            s = context.object.relativity
+            col = self.layout.column()
+            if context.object.type == "LIGHT":
+                col.prop(s, "include")
+                col.prop(s, "blackbody_k")
+                return
+            if context.object.type == "MESH":
+                col.prop(s, "include")
+            col.prop(s, "motion")
+            if s.motion == "INERTIAL":
+                col.prop(s, "velocity")
+            elif s.motion == "ACCELERATED":
+                col.prop(s, "acceleration")
+                col.prop(s, "start_velocity")
+            if context.object.type == "MESH":
+                col.prop(s, "emission_k")
+                col.prop(s, "radiance")
+            if "warning" in s:
+                col.label(text=s["warning"], icon="ERROR")
+
+    class SCENE_PT_relexport(bpy.types.Panel):
+        bl_label = "Relativity"
+        bl_space_type = "PROPERTIES"
+        bl_region_type = "WINDOW"
+        bl_context = "scene"
+
+        def draw(self, context):
+            s = context.scene.relativity
+            col = self.layout.column()
+            for name in ("c", "time_scale", "contraction", "light_delay", "doppler", "searchlight",
+                         "illumination_aberration", "subdivide", "tolerance_px", "colour_model",
+                         "exposure", "use_ambient", "ambient", "binary"):
+                col.prop(s, name)
+            col.operator(EXPORT_SCENE_OT_relexport_author.bl_idname)
+
+    _classes = (IMPORT_SCENE_OT_relexport_sequence, EXPORT_SCENE_OT_relexport_author,
+                OBJECT_PT_relexport, SCENE_PT_relexport)
+
     def _menu(self, context):
         self.layout.operator(
             IMPORT_SCENE_OT_relexport_sequence.bl_idname, text="relexport sequence (.json)"
         )
 
+    def _export_menu(self, context):
+        self.layout.operator(EXPORT_SCENE_OT_relexport_author.bl_idname,
+                             text="Relativistic sequence (relexport)")
+
     def register():
-        bpy.utils.register_class(IMPORT_SCENE_OT_relexport_sequence)
+        from .author import register_properties
+
+        register_properties()
+        for cls in _classes:
+            bpy.utils.register_class(cls)
         bpy.types.TOPBAR_MT_file_import.append(_menu)
+        bpy.types.TOPBAR_MT_file_export.append(_export_menu)
 
     def unregister():
+        bpy.types.TOPBAR_MT_file_export.remove(_export_menu)
         bpy.types.TOPBAR_MT_file_import.remove(_menu)
-        bpy.utils.unregister_class(IMPORT_SCENE_OT_relexport_sequence)
+        for cls in reversed(_classes):
+            bpy.utils.unregister_class(cls)

@@ -4,6 +4,8 @@
     python -m relexport_blender render DIR -o OUT.png|OUTDIR [--frame K | --frames A..B]
                                       [--size WxH] [--samples N] [--engine cycles|workbench]
                                       [--keep-hue] [--blink PERIOD]
+    python -m relexport_blender author SCENE.blend -o DIR [--relexport PATH] [--save OUT.blend]
+                                      [--render OUT] [-- extra relexport export options]
 
 (with ``exporters/blender`` on PYTHONPATH). Errors name the file or value and exit with 1.
 """
@@ -68,6 +70,18 @@ def main(argv=None):
         q.add_argument("--blink", type=float, metavar="PERIOD",
                        help="switch each point's emission on and off with its own clock reading "
                             "(_RELATIVITY.y): on for the first half of every PERIOD of proper time")
+    aut = sub.add_parser("author", help="Blender scene -> relexport scene and meshes -> "
+                         "relexport export -> the frames imported into a new collection")
+    aut.add_argument("blend", metavar="SCENE.blend", help="the Blender file to author from")
+    aut.add_argument("-o", "--output", required=True, metavar="DIR",
+                     help="folder for the frames (its scene/ subfolder gets the scene file and meshes)")
+    aut.add_argument("--relexport", metavar="PATH", help="the relexport binary (default: on PATH)")
+    aut.add_argument("--save", metavar="OUT.blend",
+                     help="save the Blender file with the imported frames (the input is never changed)")
+    aut.add_argument("--render", metavar="OUT", help="render the frames too (a folder, or a .png for one frame)")
+    aut.add_argument("--no-import", action="store_true", help="only write the scene and export the frames")
+    aut.add_argument("export_args", nargs="*", metavar="-- OPTION",
+                     help="extra options for relexport export (after --)")
     args = p.parse_args(argv)
 
     try:
@@ -77,6 +91,9 @@ def main(argv=None):
               file=sys.stderr)
         return 1
     from .importer import import_sequence, render_frames
+
+    if args.command == "author":
+        return _author(args)
 
     try:
         if args.command == "import":
@@ -111,6 +128,44 @@ def main(argv=None):
                                   keep_hue=args.keep_hue, blink_period=args.blink)
             print(f"rendered {len(paths)} frame(s) to {args.output}")
     except ValueError as e:
+        print(f"relexport_blender: {e}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _author(args):
+    import bpy
+
+    from .author import AuthorError, author, register_properties
+
+    if not os.path.isfile(args.blend):
+        print(f"relexport_blender: {args.blend}: no such file", file=sys.stderr)
+        return 1
+    try:
+        bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
+        register_properties()
+        scene = bpy.context.scene
+        shown = [-1]
+
+        def progress(done, total):
+            if done != shown[0]:
+                shown[0] = done
+                print(f"\rrelexport: {done}/{total} frames", end="", file=sys.stderr, flush=True)
+
+        result = author(scene, os.path.abspath(args.output), binary=args.relexport,
+                        progress=progress, import_frames=not args.no_import,
+                        extra_args=args.export_args)
+        print(file=sys.stderr)
+        if result is not None and args.save:
+            bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.save), copy=True)
+        if args.render:
+            from .importer import render_frames
+
+            render_frames(os.path.abspath(args.output), args.render)
+        frames = len(result.frames) if result is not None else 0
+        print(f"authored {args.output} from {args.blend}"
+              + (f": {frames} frame(s) imported" if result is not None else ""))
+    except (AuthorError, ValueError, OSError, RuntimeError) as e:
         print(f"relexport_blender: {e}", file=sys.stderr)
         return 1
     return 0

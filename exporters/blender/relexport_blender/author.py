@@ -1,0 +1,410 @@
+"""Author in Blender: a Blender scene → a relexport scene file and meshes → ``relexport export``
+→ the frames imported back.
+
+What relexport needs that Blender has no field for lives in two property groups (registered by
+:func:`register_properties`): ``object.relativity`` on meshes, sun lamps and the camera
+(velocity, motion, emission, light spectrum) and ``scene.relativity`` (c, time scale, effects,
+accuracy, colour, ambient, the ``relexport`` binary). Everything else comes from Blender itself:
+
+* **Axes.** Blender is Z-up, relexport (like glTF) Y-up: a Blender vector (x, y, z) is relexport's
+  (x, z, −y) — the inverse of what Blender's glTF importer does, so imported frames land where
+  the objects were modelled. Velocities and accelerations are given in Blender's world axes.
+* **Meshes** are the evaluated meshes (modifiers applied), written as OBJ in the object's rest
+  frame: local coordinates times the rotation and scale of its world matrix (so ``scale`` and
+  ``rotation_deg`` are 1 and 0 in the scene file), the world translation as ``position``.
+  ``albedo`` is the base colour of the first material's Principled BSDF.
+* **Time**: Blender frame f is scene time f / fps × ``time_scale``; ``[time]`` runs from the
+  scene's first to its last frame, one relexport frame per Blender frame, at the render fps.
+* **The observer** is the active camera: its position, its −Z axis as ``look`` and +Y as ``up``,
+  the vertical field of view from lens, sensor and fit, the render resolution (with its
+  percentage).
+* **Motion** ``ANIMATION``: the object's (or camera's) world location at each of its location
+  keyframes becomes ``motion = { kind = "keyframes" }``; relexport refuses a path that reaches c
+  and names the time (scene time = frame / fps × time scale).
+* **Sun lamps** become ``[[light]]``: the direction towards the sun (its +Z axis), its strength
+  as the intensity, a blackbody spectrum at the lamp's ``blackbody_k``.
+
+Values are checked by relexport itself (``relexport check``) before anything runs or changes in
+Blender, so a refused scene fails with the command line's own message.
+"""
+
+import math
+import os
+import shutil
+import subprocess
+
+AXES_NOTE = "relexport (x, y, z) = Blender (x, z, -y)"
+
+
+class AuthorError(ValueError):
+    """The scene cannot be authored; the message is relexport's own where relexport refused it."""
+
+
+def to_relexport(v):
+    """A Blender world vector in relexport's axes."""
+    return (float(v[0]), float(v[2]), -float(v[1]))
+
+
+def _fmt(x):
+    return repr(float(x))
+
+
+def _vec(v):
+    return "[" + ", ".join(_fmt(x) for x in v) + "]"
+
+
+def _quote(s):
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _settings(id_block):
+    """The relexport property group of an object or scene, or None when not registered."""
+    return getattr(id_block, "relativity", None)
+
+
+def _get(settings, name, default):
+    return default if settings is None else getattr(settings, name, default)
+
+
+def scene_time(scene, frame):
+    """Scene time of Blender frame ``frame``: frame / fps × the scene's time scale."""
+    fps = scene.render.fps / scene.render.fps_base
+    return frame / fps * _get(_settings(scene), "time_scale", 1.0)
+
+
+def vertical_fov_deg(camera_data, width, height):
+    """The vertical field of view of a perspective camera, degrees (lens, sensor and fit)."""
+    fit = camera_data.sensor_fit
+    if fit == "AUTO":
+        fit = "HORIZONTAL" if width >= height else "VERTICAL"
+        size = camera_data.sensor_width
+    else:
+        size = camera_data.sensor_width if fit == "HORIZONTAL" else camera_data.sensor_height
+    half = math.atan(size / (2.0 * camera_data.lens))
+    if fit == "HORIZONTAL":
+        half = math.atan(math.tan(half) * height / width)
+    return math.degrees(2.0 * half)
+
+
+def _albedo(obj):
+    for slot in obj.material_slots:
+        m = slot.material
+        if m is None or not m.use_nodes:
+            continue
+        for node in m.node_tree.nodes:
+            if node.type == "BSDF_PRINCIPLED":
+                c = node.inputs["Base Color"].default_value
+                return (c[0], c[1], c[2])
+    return None
+
+
+def _location_keys(obj, scene):
+    """World locations at the frames of the object's location keyframes (sorted, distinct)."""
+    anim = obj.animation_data
+    if anim is None or anim.action is None:
+        return []
+    frames = set()
+    for fc in _fcurves_of(anim.action):
+        if fc.data_path == "location":
+            frames.update(round(k.co[0]) for k in fc.keyframe_points)
+    keys = []
+    current = scene.frame_current
+    for f in sorted(frames):
+        scene.frame_set(f)
+        keys.append((scene_time(scene, f), to_relexport(obj.matrix_world.translation)))
+    scene.frame_set(current)
+    return keys
+
+
+def _fcurves_of(action):
+    # Blender 4.4+ keeps f-curves in layered actions (slots, strips, channel bags).
+    if hasattr(action, "fcurves") and len(action.fcurves) > 0:
+        return list(action.fcurves)
+    out = []
+    for layer in getattr(action, "layers", []):
+        for strip in layer.strips:
+            for bag in getattr(strip, "channelbags", []):
+                out.extend(bag.fcurves)
+    return out
+
+
+def _motion_lines(obj, scene, owner):
+    """The position/velocity/motion lines of an object or the observer."""
+    s = _settings(obj)
+    kind = _get(s, "motion", "INERTIAL")
+    position = to_relexport(obj.matrix_world.translation)
+    velocity = to_relexport(_get(s, "velocity", (0.0, 0.0, 0.0)))
+    if kind == "INERTIAL":
+        return [f"position = {_vec(position)}", f"velocity = {_vec(velocity)}"]
+    if kind == "ACCELERATED":
+        acc = to_relexport(_get(s, "acceleration", (0.0, 0.0, 0.0)))
+        start = to_relexport(_get(s, "start_velocity", (0.0, 0.0, 0.0)))
+        return [
+            f"position = {_vec(position)}",
+            f"motion = {{ kind = \"accelerated\", acceleration = {_vec(acc)}, "
+            f"start_velocity = {_vec(start)} }}",
+        ]
+    keys = _location_keys(obj, scene)
+    if len(keys) < 2:
+        raise AuthorError(f"{owner}: motion from its animation needs at least two location keyframes")
+    listed = ", ".join("[" + ", ".join(_fmt(x) for x in (t, *p)) + "]" for t, p in keys)
+    return [f"motion = {{ kind = \"keyframes\", keys = [{listed}] }}"]
+
+
+def write_obj(obj, depsgraph, path):
+    """Writes the evaluated mesh of ``obj`` in its rest frame (rotation and scale applied,
+    relexport axes) as OBJ; returns the number of vertices."""
+    evaluated = obj.evaluated_get(depsgraph)
+    mesh = evaluated.to_mesh()
+    try:
+        basis = obj.matrix_world.to_3x3()
+        mirrored = basis.determinant() < 0.0
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(f"# {obj.name}, evaluated, rest frame, {AXES_NOTE}\n")
+            for v in mesh.vertices:
+                f.write("v " + " ".join(_fmt(x) for x in to_relexport(basis @ v.co)) + "\n")
+            for p in mesh.polygons:
+                ids = [i + 1 for i in p.vertices]
+                if mirrored:
+                    ids.reverse()
+                f.write("f " + " ".join(str(i) for i in ids) + "\n")
+        return len(mesh.vertices)
+    finally:
+        evaluated.to_mesh_clear()
+
+
+def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
+    """The relexport scene file of a Blender scene; writes each object's mesh into ``mesh_dir``
+    (named ``<mesh_prefix>/<object>.obj`` in the file). Raises AuthorError for what cannot be
+    expressed (no active camera, too few keyframes)."""
+    import bpy
+
+    s = _settings(scene)
+    camera = scene.camera
+    if camera is None or camera.type != "CAMERA":
+        raise AuthorError(f"scene {scene.name!r}: no active camera (the observer)")
+    fps = scene.render.fps / scene.render.fps_base
+    r = scene.render
+    width = max(1, round(r.resolution_x * r.resolution_percentage / 100))
+    height = max(1, round(r.resolution_y * r.resolution_percentage / 100))
+    basis = camera.matrix_world.to_3x3()
+    look = to_relexport(basis @ _vector((0.0, 0.0, -1.0)))
+    up = to_relexport(basis @ _vector((0.0, 1.0, 0.0)))
+    lines = [
+        f"# Authored in Blender from {os.path.basename(bpy.data.filepath) or 'an unsaved file'}, "
+        f"scene {scene.name!r}; {AXES_NOTE}.",
+        f"name = {_quote(scene.name)}",
+        f"c = {_fmt(_get(s, 'c', 1.0))}",
+        "[time]",
+        f"start = {_fmt(scene_time(scene, scene.frame_start))}",
+        f"end = {_fmt(scene_time(scene, scene.frame_end))}",
+        f"frames = {scene.frame_end - scene.frame_start + 1}",
+        f"fps = {_fmt(fps)}",
+        "[observer]",
+        *_motion_lines(camera, scene, "observer"),
+        f"look = {_vec(look)}",
+        f"up = {_vec(up)}",
+        f"fov_deg = {_fmt(vertical_fov_deg(camera.data, width, height))}",
+        f"resolution = [{width}, {height}]",
+        "[effects]",
+    ]
+    for effect in ("contraction", "light_delay", "doppler", "searchlight", "illumination_aberration"):
+        lines.append(f"{effect} = {'true' if _get(s, effect, True) else 'false'}")
+    lines.append("[accuracy]")
+    if _get(s, "subdivide", True):
+        lines.append(f"tolerance_px = {_fmt(_get(s, 'tolerance_px', 0.5))}")
+    else:
+        lines.append("subdivide = false")
+    lines += ["[colour]", f"model = {_quote(_get(s, 'colour_model', 'SPECTRAL').lower())}",
+              f"exposure = {_fmt(_get(s, 'exposure', 1.0))}"]
+    if _get(s, "use_ambient", False):
+        lines += ["[ambient]", f"intensity = {_fmt(_get(s, 'ambient', 0.0))}"]
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    os.makedirs(mesh_dir, exist_ok=True)
+    objects = sorted(
+        (o for o in scene.objects if o.visible_get() and o.type in ("MESH", "LIGHT")),
+        key=lambda o: o.name,
+    )
+    for o in objects:
+        os_ = _settings(o)
+        if not _get(os_, "include", True):
+            continue
+        if o.type == "LIGHT":
+            if o.data.type != "SUN":
+                continue
+            towards = to_relexport(o.matrix_world.to_3x3() @ _vector((0.0, 0.0, 1.0)))
+            lines += [
+                "[[light]]",
+                f"direction = {_vec(towards)}",
+                f"spectrum = {{ blackbody_k = {_fmt(_get(os_, 'blackbody_k', 5800.0))} }}",
+                f"intensity = {_fmt(o.data.energy)}",
+            ]
+            continue
+        file = f"{o.name}.obj"
+        write_obj(o, depsgraph, os.path.join(mesh_dir, file))
+        lines += [
+            "[[object]]",
+            f"name = {_quote(o.name)}",
+            f"mesh = {_quote(mesh_prefix + '/' + file)}",
+            *_motion_lines(o, scene, f"object {o.name!r}"),
+        ]
+        albedo = _albedo(o)
+        if albedo is not None:
+            lines.append(f"albedo = {_vec(albedo)}")
+        if _get(os_, "emission_k", 0.0) > 0.0:
+            lines.append(
+                f"emission = {{ blackbody_k = {_fmt(_get(os_, 'emission_k', 0.0))}, "
+                f"radiance = {_fmt(_get(os_, 'radiance', 1.0))} }}"
+            )
+    return "\n".join(lines) + "\n"
+
+
+def _vector(v):
+    from mathutils import Vector
+
+    return Vector(v)
+
+
+def find_binary(scene=None):
+    """The ``relexport`` binary: the scene's setting, ``RELEXPORT_BINARY``, else on PATH."""
+    given = _get(_settings(scene), "binary", "") if scene is not None else ""
+    for candidate in (given, os.environ.get("RELEXPORT_BINARY", "")):
+        if candidate:
+            if not os.path.isfile(candidate):
+                raise AuthorError(f"relexport binary {candidate!r}: no such file")
+            return candidate
+    found = shutil.which("relexport")
+    if found is None:
+        raise AuthorError("relexport binary: not on PATH (set it in the scene's relexport settings "
+                          "or RELEXPORT_BINARY)")
+    return found
+
+
+def _first_error(stderr):
+    lines = [line for line in stderr.splitlines() if line.strip()]
+    errors = [line for line in lines if line.startswith("error")]
+    return (errors or lines or ["relexport failed"])[-1]
+
+
+def author(scene, directory, binary=None, progress=None, import_frames=True, extra_args=()):
+    """Writes ``scene`` as ``directory/scene/scene.toml`` (meshes beside it), checks it with
+    ``relexport check`` (nothing else happens when relexport refuses it: AuthorError with
+    relexport's message), exports the frames into ``directory`` and, with ``import_frames``,
+    imports them into a new collection. ``progress(done, total)`` is called as frames are
+    written. Returns the import result (or None)."""
+    binary = binary or find_binary(scene)
+    source_dir = os.path.join(directory, "scene")
+    text = scene_text(scene, os.path.join(source_dir, "meshes"))
+    toml = os.path.join(source_dir, "scene.toml")
+    with open(toml, "w", encoding="utf-8") as f:
+        f.write(text)
+    check = subprocess.run([binary, "check", toml], capture_output=True, text=True)
+    if check.returncode != 0:
+        raise AuthorError(_first_error(check.stderr))
+    cmd = [binary, "export", toml, "-o", directory, "--replace", *extra_args]
+    total = scene.frame_end - scene.frame_start + 1
+    with subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True) as p:
+        err = []
+        for line in p.stderr:
+            err.append(line)
+            if progress is not None:
+                progress(_frames_done(directory), total)
+        code = p.wait()
+    if code != 0:
+        raise AuthorError(_first_error("".join(err)))
+    if progress is not None:
+        progress(total, total)
+    if not import_frames:
+        return None
+    from .importer import import_sequence
+
+    return import_sequence(directory)
+
+
+def _frames_done(directory):
+    try:
+        return sum(1 for n in os.listdir(directory) if n.startswith("frame_") and n.endswith(".glb"))
+    except OSError:
+        return 0
+
+
+def superluminal_message(owner, blender_velocity):
+    """relexport's message for a velocity (Blender axes) that is not below c, else None."""
+    b = to_relexport(blender_velocity)
+    speed = math.sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2])
+    if speed < 1.0:
+        return None
+    return (f"{owner}: velocity [{', '.join(repr(x) for x in b)}] has speed |β| = {speed!r}, "
+            "which is not below the speed of light (velocities are fractions of c and need |β| < 1)")
+
+
+def register_properties():
+    """Registers ``object.relativity`` and ``scene.relativity`` (idempotent)."""
+    import bpy
+    from bpy.props import BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, StringProperty
+
+    if hasattr(bpy.types.Object, "relativity") and hasattr(bpy.types.Scene, "relativity"):
+        return
+
+    def below_c(name):
+        # The message relexport gives (scene rules), shown by the panel at once.
+        def check(self, context):
+            obj = self.id_data
+            owner = "observer" if obj.type == "CAMERA" else f"object {_quote(obj.name)}"
+            message = superluminal_message(owner, getattr(self, name))
+            if message is not None:
+                self["warning"] = message
+            elif "warning" in self:
+                del self["warning"]
+        return check
+
+    motions = [
+        ("INERTIAL", "Inertial", "Constant velocity from the object's place"),
+        ("ACCELERATED", "Accelerated", "Uniform proper acceleration from world time 0"),
+        ("ANIMATION", "Its animation", "Keyframes at the object's location keyframes"),
+    ]
+
+    class RelexportObjectSettings(bpy.types.PropertyGroup):
+        include: BoolProperty(name="Include", default=True,
+                              description="Export this object (mesh) or lamp (sun) to relexport")
+        velocity: FloatVectorProperty(name="Velocity", size=3, default=(0.0, 0.0, 0.0),
+                                      description="World-axes velocity, fraction of c",
+                                      update=below_c("velocity"))
+        motion: EnumProperty(name="Motion", items=motions, default="INERTIAL")
+        acceleration: FloatVectorProperty(name="Proper acceleration", size=3, default=(0.0, 0.0, 0.0),
+                                          description="Fraction of c per scene time unit, world axes")
+        start_velocity: FloatVectorProperty(name="Start velocity", size=3, default=(0.0, 0.0, 0.0),
+                                            description="At world time 0, parallel to the acceleration",
+                                            update=below_c("start_velocity"))
+        emission_k: FloatProperty(name="Emission (K)", default=0.0, min=0.0,
+                                  description="Blackbody emission temperature; 0: none")
+        radiance: FloatProperty(name="Radiance", default=1.0, min=0.0)
+        blackbody_k: FloatProperty(name="Sun spectrum (K)", default=5800.0, min=1.0,
+                                   description="A sun lamp's blackbody temperature")
+
+    class RelexportSceneSettings(bpy.types.PropertyGroup):
+        c: FloatProperty(name="c", default=1.0, min=1e-9,
+                         description="Speed of light in scene length per scene time")
+        time_scale: FloatProperty(name="Time scale", default=1.0, min=1e-9,
+                                  description="Scene time per second of Blender time")
+        contraction: BoolProperty(name="Contraction", default=True)
+        light_delay: BoolProperty(name="Light delay", default=True)
+        doppler: BoolProperty(name="Doppler colour", default=True)
+        searchlight: BoolProperty(name="Searchlight", default=True)
+        illumination_aberration: BoolProperty(name="Illumination aberration", default=True)
+        subdivide: BoolProperty(name="Subdivide", default=True)
+        tolerance_px: FloatProperty(name="Tolerance (px)", default=0.5, min=0.001)
+        colour_model: EnumProperty(name="Colour", items=[
+            ("SPECTRAL", "Spectral", "Smits uplift, Planck and CIE tables"),
+            ("BANDS", "Betts' bands", "Five bands, as Betts (1998)")], default="SPECTRAL")
+        exposure: FloatProperty(name="Exposure", default=1.0, min=0.0)
+        use_ambient: BoolProperty(name="Ambient", default=False,
+                                  description="Set the ambient light (else relexport's default)")
+        ambient: FloatProperty(name="Ambient intensity", default=0.0, min=0.0)
+        binary: StringProperty(name="relexport binary", subtype="FILE_PATH", default="",
+                               description="Path to relexport (empty: found on PATH)")
+
+    for cls in (RelexportObjectSettings, RelexportSceneSettings):
+        bpy.utils.register_class(cls)
+    bpy.types.Object.relativity = bpy.props.PointerProperty(type=RelexportObjectSettings)
+    bpy.types.Scene.relativity = bpy.props.PointerProperty(type=RelexportSceneSettings)
