@@ -634,4 +634,28 @@ fn a_superluminal_velocity_is_refused_with_relexport_s_message_and_nothing_chang
         })
         .unwrap_or(0);
     assert_eq!(frames, 0);
+    // An animation faster than light: relexport's message, and the Blender frame.
+    let fast = dir.join("fast-cone.blend");
+    let mut c = bpy(0, &home);
+    c.arg(repo().join("tests/blender/author_scene.py"))
+        .arg(&fast)
+        .arg("--fast-cone")
+        .arg("--report")
+        .arg(&report);
+    run(c, "building the Blender scene");
+    let mut c = bpy(0, &home);
+    c.args(["-m", "relexport_blender", "author"])
+        .arg(&fast)
+        .arg("-o")
+        .arg(dir.join("out-cone"))
+        .arg("--relexport")
+        .arg(env!("CARGO_BIN_EXE_relexport"));
+    let o = c.output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("object \"cone\": motion.keys: the path reaches speed 30.2")
+            && err.contains("(Blender frame 0)"),
+        "{err}"
+    );
 }

@@ -5,7 +5,7 @@
 A cube moving at 0.8c (Principled base colour), a sphere accelerating from 0.5c, an animated
 cone (location keys at frames 0 and 24, at 24 fps: 0.4c), a sun lamp of strength 2 at 4500 K, the
 active camera looking along +Y with velocity 0.3c along +Y; render 320×180, frames 0..6.
-``--superluminal`` gives the cube 1.2c. The report holds what the Relativity panel would show
+``--superluminal`` gives the cube 1.2c, ``--fast-cone`` the cone 30c. The report holds what the Relativity panel would show
 for the cube's velocity (relexport's message for |β| >= 1, else null).
 """
 import argparse
@@ -24,6 +24,7 @@ def main():
     p = argparse.ArgumentParser()
     p.add_argument("blend")
     p.add_argument("--superluminal", action="store_true")
+    p.add_argument("--fast-cone", action="store_true", help="the cone covers 30 units in 24 frames")
     p.add_argument("--report", required=True)
     a = p.parse_args()
     bpy.ops.wm.read_factory_settings(use_empty=True)
@@ -58,7 +59,7 @@ def main():
     cone.name = "cone"
     cone.relativity.motion = "ANIMATION"
     cone.keyframe_insert("location", frame=0)
-    cone.location = (0.2, 12.0, -1.0)
+    cone.location = (30.0, 12.0, -1.0) if a.fast_cone else (0.2, 12.0, -1.0)
     cone.keyframe_insert("location", frame=24)
 
     bpy.ops.object.light_add(type="SUN", location=(0.0, 0.0, 10.0))

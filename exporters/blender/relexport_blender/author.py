@@ -300,7 +300,7 @@ def author(scene, directory, binary=None, progress=None, import_frames=True, ext
         f.write(text)
     check = subprocess.run([binary, "check", toml], capture_output=True, text=True)
     if check.returncode != 0:
-        raise AuthorError(_first_error(check.stderr))
+        raise AuthorError(_with_frame(scene, _first_error(check.stderr)))
     cmd = [binary, "export", toml, "-o", directory, "--replace", *extra_args]
     total = scene.frame_end - scene.frame_start + 1
     with subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True) as p:
@@ -319,6 +319,19 @@ def author(scene, directory, binary=None, progress=None, import_frames=True, ext
     from .importer import import_sequence
 
     return import_sequence(directory)
+
+
+def _with_frame(scene, message):
+    """relexport names scene times ("at t = 0.5"); a keyframed path also gets its Blender frame."""
+    import re
+
+    m = re.search(r"motion\.keys: .* at t = (-?[0-9.eE+-]+)", message)
+    if m is None:
+        return message
+    t = float(m.group(1))
+    fps = scene.render.fps / scene.render.fps_base
+    frame = t / _get(_settings(scene), "time_scale", 1.0) * fps
+    return f"{message} (Blender frame {frame:.6g})"
 
 
 def _frames_done(directory):
