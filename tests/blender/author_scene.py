@@ -5,8 +5,9 @@
 A cube moving at 0.8c (Principled base colour), a sphere accelerating from 0.5c, an animated
 cone (location keys at frames 0 and 24, at 24 fps: 0.4c), a sun lamp of strength 2 at 4500 K, the
 active camera looking along +Y with velocity 0.3c along +Y; render 320×180, frames 0..6.
-``--superluminal`` gives the cube 1.2c, ``--fast-cone`` the cone 30c. The report holds what the Relativity panel would show
-for the cube's velocity (relexport's message for |β| >= 1, else null).
+``--superluminal`` gives the cube 1.2c, ``--fast-cone`` the cone 30c. The report holds what the
+Relativity panel would show for the cube's velocity (relexport's message for |β| >= 1, else
+null).
 """
 import argparse
 import json
