@@ -18,7 +18,9 @@ mkdir -p "$out"
 "$bin" preview examples/rocket.toml           --frame 60  --side-by-side --size 480x270 -o "$out/rocket.png" --quiet
 "$bin" preview examples/clock_flyby.toml      --frame 62  --side-by-side --size 480x270 -o "$out/clock_flyby.png" --quiet
 "$bin" preview examples/betts_rotating_clock.toml --frame 40 --side-by-side --size 480x270 -o "$out/betts_rotating_clock.png" --quiet
+"$bin" preview examples/braking_observer.toml --frame 10 --side-by-side --size 480x270 -o "$out/braking_observer.png" --quiet
 "$bin" preview examples/plate4_city.toml      --frames 0..160 --gif "$out/plate4_city.gif" --size 320x180 --quiet
+"$bin" preview examples/braking_observer.toml --frames 0..59 --gif "$out/braking_observer.gif" --size 320x180 --quiet
 
 # The same frames through Blender: export the one frame, import it headless, render with Cycles.
 tmp=$(mktemp -d)
