@@ -451,8 +451,9 @@ emission = { blackbody_k = 6500, radiance = 0.5 }
     assert!(centre(1, true) < 10, "clock 1.5 of 2: off");
 }
 
-/// Per object node of a .glb: name → rows of (POSITION, _RELATIVITY), sorted by position.
-fn glb_rows(path: &Path) -> std::collections::BTreeMap<String, Vec<[f32; 6]>> {
+/// Per object node of a .glb: name → rows of (POSITION, _RELATIVITY, _RGB_HDR), sorted by
+/// position.
+fn glb_rows(path: &Path) -> std::collections::BTreeMap<String, Vec<[f32; 9]>> {
     let doc = gltf::Gltf::from_slice(&std::fs::read(path).unwrap()).unwrap();
     doc.nodes()
         .filter_map(|n| {
@@ -460,10 +461,12 @@ fn glb_rows(path: &Path) -> std::collections::BTreeMap<String, Vec<[f32; 6]>> {
             let get = |s: &gltf::Semantic| read_vec3(&doc, &prim.get(s).unwrap());
             let p = get(&gltf::Semantic::Positions);
             let r = get(&gltf::Semantic::Extras("RELATIVITY".to_string()));
-            let mut rows: Vec<[f32; 6]> = p
+            let c = get(&gltf::Semantic::Extras("RGB_HDR".to_string()));
+            let mut rows: Vec<[f32; 9]> = p
                 .iter()
                 .zip(&r)
-                .map(|(p, r)| [p[0], p[1], p[2], r[0], r[1], r[2]])
+                .zip(&c)
+                .map(|((p, r), c)| [p[0], p[1], p[2], r[0], r[1], r[2], c[0], c[1], c[2]])
                 .collect();
             rows.sort_by(|a, b| a.partial_cmp(b).unwrap());
             Some((n.name().unwrap().to_string(), rows))
@@ -472,8 +475,8 @@ fn glb_rows(path: &Path) -> std::collections::BTreeMap<String, Vec<[f32; 6]>> {
 }
 
 /// tests/blender/author_scene.py's scene, written by hand: the box as relexport's own cube
-/// (Blender's rotation of 30° about +Z is 30° about relexport's +Y), the others from the meshes
-/// the author wrote.
+/// (Blender's rotation of 30° about +Z is 30° about relexport's +Y), the others (the ball with
+/// its clock hand) from the meshes the author wrote, both suns.
 const AUTHORED_BY_HAND: &str = r#"
 name = "Scene"
 [time]
@@ -495,6 +498,13 @@ name = "ball"
 mesh = "../scene/meshes/ball.obj"
 position = [3.0, 0.0, -16.0]
 motion = { kind = "accelerated", acceleration = [-0.2, 0.0, 0.0], start_velocity = [0.5, 0.0, 0.0] }
+[[object.pattern]]
+length = 1.2
+width = 0.6
+period = 0.2
+phase_deg = 20.0
+axis = [0.0, 0.0, 1.0]
+emission = { blackbody_k = 6500, radiance = 2.0 }
 [[object]]
 name = "box"
 mesh = "builtin:cube"
@@ -506,6 +516,10 @@ albedo = [0.8, 0.2, 0.1]
 name = "cone"
 mesh = "../scene/meshes/cone.obj"
 motion = { kind = "keyframes", keys = [[0.0, -0.2, -1.0, -12.0], [1.0, 0.2, -1.0, -12.0]] }
+[[light]]
+direction = [0.0, 0.7071067811865476, 0.7071067811865476]
+spectrum = "rayleigh-jeans"
+intensity = 0.5
 [[light]]
 direction = [0.0, 1.0, 0.0]
 spectrum = { blackbody_k = 4500 }
@@ -557,7 +571,7 @@ fn a_blender_scene_authors_the_frames_of_its_hand_written_scene_file() {
                 let other = &b[object];
                 assert_eq!(rows.len(), other.len(), "frame {k}, {object}: vertices");
                 for (x, y) in rows.iter().zip(other) {
-                    for i in 0..6 {
+                    for i in 0..9 {
                         assert!(
                             (x[i] - y[i]).abs() <= 1e-5 * (1.0 + y[i].abs()),
                             "frame {k}, {object}: {x:?} vs {y:?}"

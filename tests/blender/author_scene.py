@@ -4,7 +4,8 @@
 
 A cube moving at 0.8c (Principled base colour), a sphere accelerating from 0.5c, an animated
 cone (location keys at frames 0 and 24, at 24 fps: 0.4c), a sun lamp of strength 2 at 4500 K, the
-active camera looking along +Y with velocity 0.3c along +Y; render 320×180, frames 0..6.
+a second sun "sky" (strength 0.5, Rayleigh-Jeans, tilted 45° about X), a clock hand on the ball
+facing the camera; the active camera looking along +Y with velocity 0.3c along +Y; render 320×180, frames 0..6.
 ``--superluminal`` gives the cube 1.2c, ``--fast-cone`` the cone 30c. The report holds what the
 Relativity panel would show for the cube's velocity (relexport's message for |β| >= 1, else
 null).
@@ -54,6 +55,10 @@ def main():
     ball.relativity.motion = "ACCELERATED"
     ball.relativity.acceleration = (-0.2, 0.0, 0.0)
     ball.relativity.start_velocity = (0.5, 0.0, 0.0)
+    hand = ball.relativity.patterns.add()
+    hand.length, hand.width, hand.period, hand.phase_deg = 1.2, 0.6, 0.2, 20.0
+    hand.axis = (0.0, -1.0, 0.0)
+    hand.emission_k, hand.radiance = 6500.0, 2.0
 
     bpy.ops.mesh.primitive_cone_add(radius1=0.8, depth=1.5, location=(-0.2, 12.0, -1.0))
     cone = bpy.context.object
@@ -68,6 +73,12 @@ def main():
     sun.name = "sun"
     sun.data.energy = 2.0
     sun.relativity.blackbody_k = 4500.0
+
+    bpy.ops.object.light_add(type="SUN", location=(0.0, 0.0, 10.0), rotation=(math.radians(45.0), 0.0, 0.0))
+    sky = bpy.context.object
+    sky.name = "sky"
+    sky.data.energy = 0.5
+    sky.relativity.spectrum = "RAYLEIGH_JEANS"
 
     bpy.ops.object.camera_add(location=(0.0, 0.0, 0.5), rotation=(math.radians(90.0), 0.0, 0.0))
     cam = bpy.context.object

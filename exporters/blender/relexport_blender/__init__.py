@@ -123,6 +123,23 @@ if bpy is not None:
             self.report({"INFO"}, f"relexport: {len(result.frames)} frame(s) imported")
             return {"FINISHED"}
 
+    class OBJECT_OT_relexport_pattern(bpy.types.Operator):
+        """Add a clock hand of lit cells to the object, or remove one"""
+
+        bl_idname = "object.relexport_pattern"
+        bl_label = "Clock hand"
+        bl_options = {"REGISTER", "UNDO"}
+
+        remove: bpy.props.IntProperty(default=-1)
+
+        def execute(self, context):
+            hands = context.object.relativity.patterns
+            if self.remove >= 0:
+                hands.remove(self.remove)
+            else:
+                hands.add()
+            return {"FINISHED"}
+
     class OBJECT_PT_relexport(bpy.types.Panel):
         bl_label = "Relativity"
         bl_space_type = "PROPERTIES"
@@ -138,7 +155,9 @@ if bpy is not None:
             col = self.layout.column()
             if context.object.type == "LIGHT":
                 col.prop(s, "include")
-                col.prop(s, "blackbody_k")
+                col.prop(s, "spectrum")
+                if s.spectrum == "BLACKBODY":
+                    col.prop(s, "blackbody_k")
                 return
             if context.object.type == "MESH":
                 col.prop(s, "include")
@@ -151,6 +170,14 @@ if bpy is not None:
             if context.object.type == "MESH":
                 col.prop(s, "emission_k")
                 col.prop(s, "radiance")
+                for i, hand in enumerate(s.patterns):
+                    box = col.box()
+                    row = box.row()
+                    row.label(text=f"Clock hand {i + 1}")
+                    row.operator(OBJECT_OT_relexport_pattern.bl_idname, text="", icon="X").remove = i
+                    for name in ("length", "width", "period", "phase_deg", "axis", "emission_k", "radiance"):
+                        box.prop(hand, name)
+                col.operator(OBJECT_OT_relexport_pattern.bl_idname, text="Add clock hand", icon="ADD")
             if "warning" in s:
                 col.label(text=s["warning"], icon="ERROR")
 
@@ -170,7 +197,7 @@ if bpy is not None:
             col.operator(EXPORT_SCENE_OT_relexport_author.bl_idname)
 
     _classes = (IMPORT_SCENE_OT_relexport_sequence, EXPORT_SCENE_OT_relexport_author,
-                OBJECT_PT_relexport, SCENE_PT_relexport)
+                OBJECT_OT_relexport_pattern, OBJECT_PT_relexport, SCENE_PT_relexport)
 
     def _menu(self, context):
         self.layout.operator(

@@ -22,7 +22,9 @@ accuracy, colour, ambient, the ``relexport`` binary). Everything else comes from
   keyframes becomes ``motion = { kind = "keyframes" }``; relexport refuses a path that reaches c
   and names the time (scene time = frame / fps × time scale).
 * **Sun lamps** become ``[[light]]``: the direction towards the sun (its +Z axis), its strength
-  as the intensity, a blackbody spectrum at the lamp's ``blackbody_k``.
+  as the intensity, the lamp's ``spectrum`` (blackbody at ``blackbody_k``, Rayleigh–Jeans or
+  flat).
+* **Clock hands** (``patterns``) become ``[[object.pattern]]``, their axis in world axes.
 
 Values are checked by relexport itself (``relexport check``) before anything runs or changes in
 Blender, so a refused scene fails with the command line's own message.
@@ -233,10 +235,15 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
             if o.data.type != "SUN":
                 continue
             towards = to_relexport(o.matrix_world.to_3x3() @ _vector((0.0, 0.0, 1.0)))
+            spectrum = _get(os_, "spectrum", "BLACKBODY")
+            if spectrum == "BLACKBODY":
+                spectrum = f"{{ blackbody_k = {_fmt(_get(os_, 'blackbody_k', 5800.0))} }}"
+            else:
+                spectrum = _quote(spectrum.lower().replace("_", "-"))
             lines += [
                 "[[light]]",
                 f"direction = {_vec(towards)}",
-                f"spectrum = {{ blackbody_k = {_fmt(_get(os_, 'blackbody_k', 5800.0))} }}",
+                f"spectrum = {spectrum}",
                 f"intensity = {_fmt(o.data.energy)}",
             ]
             continue
@@ -256,6 +263,16 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
                 f"emission = {{ blackbody_k = {_fmt(_get(os_, 'emission_k', 0.0))}, "
                 f"radiance = {_fmt(_get(os_, 'radiance', 1.0))} }}"
             )
+        for hand in _get(os_, "patterns", []):
+            lines += [
+                "[[object.pattern]]",
+                f"length = {_fmt(hand.length)}",
+                f"width = {_fmt(hand.width)}",
+                f"period = {_fmt(hand.period)}",
+                f"phase_deg = {_fmt(hand.phase_deg)}",
+                f"axis = {_vec(to_relexport(hand.axis))}",
+                f"emission = {{ blackbody_k = {_fmt(hand.emission_k)}, radiance = {_fmt(hand.radiance)} }}",
+            ]
     return "\n".join(lines) + "\n"
 
 
@@ -377,6 +394,19 @@ def register_properties():
         ("ANIMATION", "Its animation", "Keyframes at the object's location keyframes"),
     ]
 
+    class RelexportPattern(bpy.types.PropertyGroup):
+        """A clock hand of lit cells ([[object.pattern]]), in world axes through the object's origin."""
+
+        length: FloatProperty(name="Length", default=1.0, min=1e-6)
+        width: FloatProperty(name="Width", default=0.2, min=1e-6)
+        period: FloatProperty(name="Period", default=8.0,
+                              description="Proper time per turn (scene time); negative: clockwise")
+        phase_deg: FloatProperty(name="Phase (°)", default=0.0)
+        axis: FloatVectorProperty(name="Axis", size=3, default=(0.0, 0.0, 1.0),
+                                  description="The hand turns about this axis (world axes)")
+        emission_k: FloatProperty(name="Emission (K)", default=6500.0, min=1.0)
+        radiance: FloatProperty(name="Radiance", default=1.0, min=0.0)
+
     class RelexportObjectSettings(bpy.types.PropertyGroup):
         include: BoolProperty(name="Include", default=True,
                               description="Export this object (mesh) or lamp (sun) to relexport")
@@ -392,8 +422,13 @@ def register_properties():
         emission_k: FloatProperty(name="Emission (K)", default=0.0, min=0.0,
                                   description="Blackbody emission temperature; 0: none")
         radiance: FloatProperty(name="Radiance", default=1.0, min=0.0)
-        blackbody_k: FloatProperty(name="Sun spectrum (K)", default=5800.0, min=1.0,
+        spectrum: EnumProperty(name="Sun spectrum", default="BLACKBODY", items=[
+            ("BLACKBODY", "Blackbody", "Planck's law at the temperature below"),
+            ("RAYLEIGH_JEANS", "Rayleigh-Jeans", "relexport's default light"),
+            ("FLAT", "Flat", "Equal energy per wavelength")])
+        blackbody_k: FloatProperty(name="Temperature (K)", default=5800.0, min=1.0,
                                    description="A sun lamp's blackbody temperature")
+        patterns: bpy.props.CollectionProperty(type=RelexportPattern, name="Clock hands")
 
     class RelexportSceneSettings(bpy.types.PropertyGroup):
         c: FloatProperty(name="c", default=1.0, min=1e-9,
@@ -417,7 +452,7 @@ def register_properties():
         binary: StringProperty(name="relexport binary", subtype="FILE_PATH", default="",
                                description="Path to relexport (empty: found on PATH)")
 
-    for cls in (RelexportObjectSettings, RelexportSceneSettings):
+    for cls in (RelexportPattern, RelexportObjectSettings, RelexportSceneSettings):
         bpy.utils.register_class(cls)
     bpy.types.Object.relativity = bpy.props.PointerProperty(type=RelexportObjectSettings)
     bpy.types.Scene.relativity = bpy.props.PointerProperty(type=RelexportSceneSettings)
