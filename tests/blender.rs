@@ -673,3 +673,58 @@ fn a_superluminal_velocity_is_refused_with_relexport_s_message_and_nothing_chang
         "{err}"
     );
 }
+
+#[test]
+fn the_extension_s_export_operator_authors_and_reports_relexport_s_refusal() {
+    let dir = scratch("blender-addon-author");
+    let zip = dir.join("relexport_blender.zip");
+    let mut c = std::process::Command::new("bash");
+    c.arg(repo().join("scripts/blender_addon.sh")).arg(&zip);
+    run(c, "scripts/blender_addon.sh");
+    let home = dir.join("home");
+    let blend = dir.join("street.blend");
+    let mut c = bpy(0, &home);
+    c.arg(repo().join("tests/blender/author_scene.py"))
+        .arg(&blend)
+        .arg("--report")
+        .arg(dir.join("report.json"));
+    run(c, "building the Blender scene");
+    let script = r#"
+import sys, bpy
+zip, blend, binary, out = sys.argv[1:5]
+assert "FINISHED" in bpy.ops.extensions.package_install_files(
+    filepath=zip, repo="user_default", enable_on_install=True)
+bpy.ops.wm.open_mainfile(filepath=blend)
+scene = bpy.context.scene
+scene.relativity.binary = binary
+assert "FINISHED" in bpy.ops.export_scene.relexport_author(directory=out + "/ok")
+frames = sorted(o.name for o in bpy.data.objects if o.name.startswith("frame_"))
+print("FRAMES", len(frames))
+bpy.data.objects["box"].relativity.velocity = (1.2, 0.0, 0.0)
+before = len(bpy.data.objects)
+try:
+    bpy.ops.export_scene.relexport_author(directory=out + "/refused")
+    print("REFUSED no")
+except RuntimeError as e:
+    print("REFUSED", str(e).replace("\n", " "))
+print("UNCHANGED", len(bpy.data.objects) == before)
+"#;
+    let mut c = bpy(0, &home);
+    c.env_remove("PYTHONPATH")
+        .args(["-c", script])
+        .arg(&zip)
+        .arg(&blend)
+        .arg(env!("CARGO_BIN_EXE_relexport"))
+        .arg(dir.join("out"));
+    let stdout = run(c, "authoring through the extension's operator");
+    assert!(stdout.contains("FRAMES 7"), "{stdout}");
+    assert!(
+        stdout.contains("REFUSED")
+            && stdout
+                .contains("object \"box\": velocity [1.2000000476837158, 0.0, -0.0] has speed")
+            && stdout.contains("not below the speed of light"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("UNCHANGED True"), "{stdout}");
+    assert!(dir.join("out/ok/frame_00006.glb").exists());
+}
