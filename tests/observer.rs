@@ -207,3 +207,22 @@ fn bad_observer_motions_are_refused_with_the_line_and_what_is_wrong() {
         "{e}"
     );
 }
+
+#[test]
+fn check_describes_a_flying_observer_by_its_speed_at_the_first_and_last_frame() {
+    let o = relexport()
+        .arg("check")
+        .arg(repo().join("examples/braking_observer.toml"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{text}");
+    // Braking from 0.9c at 0.3 c per unit of proper time: tanh(atanh(0.9) − 0.3 · 4.9) at the end.
+    let last = ((0.9f64).atanh() - 0.3 * 4.9).tanh();
+    assert!(
+        text.contains(&format!(
+            "(accelerated; position and β at world time 0; |β| 0.900000 at the first frame, {last:.6} at the last)"
+        )),
+        "{text}"
+    );
+}

@@ -699,11 +699,26 @@ pub fn describe_plan(loaded: &LoadedScene) -> String {
     ).unwrap();
     let o = &s.observer;
     let motion = match &o.motion {
-        None => "",
-        Some(relexport::kinematics::Motion::Accelerated(_)) => {
-            "  (accelerated; position and β at world time 0)"
+        None => String::new(),
+        Some(m) => {
+            let kind = if matches!(m, relexport::kinematics::Motion::Accelerated(_)) {
+                "accelerated"
+            } else {
+                "keyframed"
+            };
+            let speed = |k: u32| {
+                loaded
+                    .plan
+                    .observation(s.time.observer_time(k))
+                    .beta
+                    .speed()
+            };
+            format!(
+                "  ({kind}; position and β at world time 0; |β| {:.6} at the first frame, {:.6} at the last)",
+                speed(0),
+                speed(s.time.frames - 1)
+            )
         }
-        Some(_) => "  (keyframed; position and β at world time 0)",
     };
     writeln!(
         w,
