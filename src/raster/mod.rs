@@ -194,23 +194,37 @@ fn setup_triangles(camera: &Camera, meshes: &[DrawMesh<'_>]) -> Vec<Chunk> {
             let (p, c) = m.vertex(i);
             ClipVertex { p: clip_of(p), c }
         };
-        // Vertices inside the guard band, projected once (most triangles have all three there).
+        // Vertices inside the guard band, projected once (most triangles have all three
+        // there): their fixed-point positions apart from their 1/w and colour/w, so that the
+        // many triangles that reach no pixel centre are rejected reading 8 bytes a corner.
+        const OUTSIDE: (i32, i32) = (i32::MIN, i32::MIN);
         let project = |i: usize| {
             let v = clip_vertex(i);
-            (v.p.is_finite() && v.c.is_finite() && inside(camera, &v))
-                .then(|| screen_of(camera, &v))
+            if v.p.is_finite() && v.c.is_finite() && inside(camera, &v) {
+                let (x, y, iw, cw) = screen_of(camera, &v);
+                ((x, y), (iw, cw))
+            } else {
+                (OUTSIDE, (0.0, [0.0; 3]))
+            }
         };
         let n = m.positions.len();
-        let screen: Vec<Option<ScreenVertex>> = if n > SETUP_CHUNK {
-            (0..n).into_par_iter().map(project).collect()
+        let (xy, attributes): (Vec<(i32, i32)>, Vec<Attributes>) = if n > SETUP_CHUNK {
+            (0..n).into_par_iter().map(project).unzip()
         } else {
-            (0..n).map(project).collect()
+            (0..n).map(project).unzip()
         };
         let set_up = |chunk: &[[u32; 3]]| {
             let mut part = Vec::with_capacity(chunk.len() / 2);
             for t in chunk {
-                if let [Some(a), Some(b), Some(c)] = t.map(|i| screen[i as usize]) {
-                    emit_screen_triangle(camera, [a, b, c], mi as u32, &mut part);
+                let corners = t.map(|i| xy[i as usize]);
+                if !corners.contains(&OUTSIDE) {
+                    if let Some(bounds) = screen_bounds(camera, corners) {
+                        let v = [0, 1, 2].map(|k| {
+                            let (iw, cw) = attributes[t[k] as usize];
+                            (corners[k].0, corners[k].1, iw, cw)
+                        });
+                        push_setup(v, bounds, mi as u32, &mut part);
+                    }
                     continue;
                 }
                 let tri = t.map(|i| clip_vertex(i as usize));
@@ -257,6 +271,13 @@ fn setup_triangle(camera: &Camera, tri: &[ClipVertex; 3], mi: u32, out: &mut Vec
 /// A vertex on the screen: fixed-point x and y, 1/w, colour/w.
 type ScreenVertex = (i32, i32, f32, [f32; 3]);
 
+/// A screen vertex's 1/w and colour/w.
+type Attributes = (f32, [f32; 3]);
+
+/// Where a screen triangle reaches pixel centres ([`screen_bounds`]): whether corners 1 and 2
+/// swap, its rows and its columns.
+type Bounds = (bool, (u32, u32), (u32, u32));
+
 /// A clip-space vertex projected to the screen.
 fn screen_of(camera: &Camera, v: &ClipVertex) -> ScreenVertex {
     let (w, h) = (f64::from(camera.width), f64::from(camera.height));
@@ -282,42 +303,56 @@ fn emit_fan(camera: &Camera, poly: &[ClipVertex], mi: u32, out: &mut Vec<Setup>)
     }
 }
 
+/// Where a screen triangle of fixed-point corners `xy` reaches pixel centres: whether its
+/// corners 1 and 2 swap to make it counter-clockwise, and its pixel rows and columns; `None`
+/// when it has no area or covers no pixel centre.
+fn screen_bounds(camera: &Camera, xy: [(i32, i32); 3]) -> Option<Bounds> {
+    let (w, h) = (i64::from(camera.width), i64::from(camera.height));
+    let (x, y) = (xy.map(|q| i64::from(q.0)), xy.map(|q| i64::from(q.1)));
+    let area = (x[1] - x[0]) * (y[2] - y[0]) - (y[1] - y[0]) * (x[2] - x[0]);
+    if area == 0 {
+        return None;
+    }
+    // Pixel rows and columns whose centres (k + ½) the triangle's bounds can reach, in fixed
+    // point: ⌈(min − ½)⌉ and ⌊(max − ½)⌋ with ½ pixel = SUBPIXEL/2.
+    let half = 1i64 << (SUBPIXEL_BITS - 1);
+    let one = 1i64 << SUBPIXEL_BITS;
+    let ceil_px = |a: i64| -(half - a).div_euclid(one);
+    let floor_px = |a: i64| (a - half).div_euclid(one);
+    let row_lo = ceil_px(y[0].min(y[1]).min(y[2])).max(0);
+    let row_hi = floor_px(y[0].max(y[1]).max(y[2])).min(h - 1);
+    let col_lo = ceil_px(x[0].min(x[1]).min(x[2])).max(0);
+    let col_hi = floor_px(x[0].max(x[1]).max(x[2])).min(w - 1);
+    if row_lo > row_hi || col_lo > col_hi {
+        return None;
+    }
+    Some((
+        area < 0,
+        (row_lo as u32, row_hi as u32),
+        (col_lo as u32, col_hi as u32),
+    ))
+}
+
+/// A triangle of screen vertices whose bounds are `bounds` ([`screen_bounds`]).
+fn push_setup(mut v: [ScreenVertex; 3], (swap, rows, cols): Bounds, mi: u32, out: &mut Vec<Setup>) {
+    if swap {
+        v.swap(1, 2);
+    }
+    out.push(Setup {
+        x: v.map(|q| q.0),
+        y: v.map(|q| q.1),
+        inv_w: v.map(|q| q.2),
+        color_w: v.map(|q| q.3),
+        rows,
+        cols,
+        mesh: mi,
+    });
+}
+
 /// One screen triangle, unless it has no area or covers no pixel centre.
 fn emit_screen_triangle(camera: &Camera, screen: [ScreenVertex; 3], mi: u32, out: &mut Vec<Setup>) {
-    let (w, h) = (f64::from(camera.width), f64::from(camera.height));
-    {
-        let mut v = screen;
-        let (x, y) = (v.map(|q| i64::from(q.0)), v.map(|q| i64::from(q.1)));
-        let area = (x[1] - x[0]) * (y[2] - y[0]) - (y[1] - y[0]) * (x[2] - x[0]);
-        if area == 0 {
-            return;
-        }
-        if area < 0 {
-            v.swap(1, 2);
-        }
-        // Pixel rows and columns whose centres (k + ½) the triangle's bounds can reach, in
-        // fixed point: ⌈(min − ½)⌉ and ⌊(max − ½)⌋ with ½ pixel = SUBPIXEL/2.
-        let half = 1i64 << (SUBPIXEL_BITS - 1);
-        let one = 1i64 << SUBPIXEL_BITS;
-        let ceil_px = |a: i64| -(half - a).div_euclid(one);
-        let floor_px = |a: i64| (a - half).div_euclid(one);
-        let (ys, xs) = (v.map(|q| i64::from(q.1)), v.map(|q| i64::from(q.0)));
-        let row_lo = ceil_px(ys[0].min(ys[1]).min(ys[2])).max(0);
-        let row_hi = floor_px(ys[0].max(ys[1]).max(ys[2])).min(h as i64 - 1);
-        let col_lo = ceil_px(xs[0].min(xs[1]).min(xs[2])).max(0);
-        let col_hi = floor_px(xs[0].max(xs[1]).max(xs[2])).min(w as i64 - 1);
-        if row_lo > row_hi || col_lo > col_hi {
-            return;
-        }
-        out.push(Setup {
-            x: v.map(|q| q.0),
-            y: v.map(|q| q.1),
-            inv_w: v.map(|q| q.2),
-            color_w: v.map(|q| q.3),
-            rows: (row_lo as u32, row_hi as u32),
-            cols: (col_lo as u32, col_hi as u32),
-            mesh: mi,
-        });
+    if let Some(bounds) = screen_bounds(camera, screen.map(|q| (q.0, q.1))) {
+        push_setup(screen, bounds, mi, out);
     }
 }
 
