@@ -585,6 +585,30 @@ fn a_blender_scene_authors_the_frames_of_its_hand_written_scene_file() {
         std::fs::read(&blend).unwrap() == before,
         "the .blend is never changed"
     );
+    // Animation relexport does not take is named, not silently dropped.
+    let turning = dir.join("turning.blend");
+    let mut c = bpy(0, &home);
+    c.arg(repo().join("tests/blender/author_scene.py"))
+        .arg(&turning)
+        .arg("--turning-camera")
+        .arg("--report")
+        .arg(dir.join("report-turning.json"));
+    run(c, "building the Blender scene");
+    let mut c = bpy(0, &home);
+    c.args(["-m", "relexport_blender", "author"])
+        .arg(&turning)
+        .arg("-o")
+        .arg(dir.join("out-turning"))
+        .arg("--no-import")
+        .arg("--relexport")
+        .arg(env!("CARGO_BIN_EXE_relexport"));
+    let o = c.output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("warning: the camera: rotation_euler keyframes are not used"),
+        "{err}"
+    );
 }
 
 #[test]

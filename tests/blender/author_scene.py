@@ -27,6 +27,7 @@ def main():
     p.add_argument("blend")
     p.add_argument("--superluminal", action="store_true")
     p.add_argument("--fast-cone", action="store_true", help="the cone covers 30 units in 24 frames")
+    p.add_argument("--turning-camera", action="store_true", help="the camera has rotation keys")
     p.add_argument("--report", required=True)
     a = p.parse_args()
     bpy.ops.wm.read_factory_settings(use_empty=True)
@@ -86,6 +87,10 @@ def main():
     cam.data.lens = 35.0
     cam.relativity.velocity = (0.0, 0.3, 0.0)
     scene.camera = cam
+    if a.turning_camera:
+        cam.keyframe_insert("rotation_euler", frame=0)
+        cam.rotation_euler.z = math.radians(10.0)
+        cam.keyframe_insert("rotation_euler", frame=6)
 
     scene.frame_set(0)
     bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(a.blend))

@@ -107,7 +107,7 @@ if bpy is not None:
             return {"RUNNING_MODAL"}
 
         def execute(self, context):
-            from .author import AuthorError, author
+            from .author import AuthorError, author, unused_animation
 
             wm = context.window_manager
             total = context.scene.frame_end - context.scene.frame_start + 1
@@ -120,6 +120,8 @@ if bpy is not None:
                 return {"CANCELLED"}
             finally:
                 wm.progress_end()
+            for note in unused_animation(context.scene):
+                self.report({"WARNING"}, note)
             self.report({"INFO"}, f"relexport: {len(result.frames)} frame(s) imported")
             return {"FINISHED"}
 

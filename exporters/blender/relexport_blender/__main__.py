@@ -136,7 +136,7 @@ def main(argv=None):
 def _author(args):
     import bpy
 
-    from .author import AuthorError, author, register_properties
+    from .author import AuthorError, author, register_properties, unused_animation
 
     if not os.path.isfile(args.blend):
         print(f"relexport_blender: {args.blend}: no such file", file=sys.stderr)
@@ -145,6 +145,8 @@ def _author(args):
         bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend))
         register_properties()
         scene = bpy.context.scene
+        for note in unused_animation(scene):
+            print(f"relexport_blender: warning: {note}", file=sys.stderr)
         shown = [-1]
 
         def progress(done, total):

@@ -130,6 +130,27 @@ def _fcurves_of(action):
     return out
 
 
+def unused_animation(scene):
+    """What of the scene's animation relexport does not take, as messages: rotation and scale
+    keys (look/up stay fixed in the observer's instantaneous rest frame; objects are rigid and do
+    not turn), and location keys on objects whose motion is not from their animation."""
+    notes = []
+    for o in sorted(scene.objects, key=lambda o: o.name):
+        anim = o.animation_data
+        if anim is None or anim.action is None or o.type not in ("MESH", "CAMERA"):
+            continue
+        paths = {fc.data_path for fc in _fcurves_of(anim.action)}
+        who = "the camera" if o == scene.camera else f"object {_quote(o.name)}"
+        turned = sorted(p for p in paths if p.startswith("rotation") or p == "scale")
+        if turned:
+            notes.append(f"{who}: {', '.join(turned)} keyframes are not used (relexport keeps "
+                         "its orientation and shape)")
+        if "location" in paths and _get(_settings(o), "motion", "INERTIAL") != "ANIMATION":
+            notes.append(f"{who}: location keyframes are not used (its motion is not "
+                         "\"Its animation\")")
+    return notes
+
+
 def _motion_lines(obj, scene, owner):
     """The position/velocity/motion lines of an object or the observer."""
     s = _settings(obj)
