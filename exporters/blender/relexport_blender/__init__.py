@@ -193,8 +193,10 @@ if bpy is not None:
             s = context.scene.relativity
             col = self.layout.column()
             for name in ("c", "time_scale", "contraction", "light_delay", "doppler", "searchlight",
-                         "illumination_aberration", "subdivide", "tolerance_px", "colour_model",
-                         "exposure", "use_ambient", "ambient", "binary"):
+                         "illumination_aberration", "subdivide", "tolerance_unit", "tolerance_px",
+                         "tolerance_arcmin", "max_depth", "max_triangles", "doppler_tolerance",
+                         "topology", "colour_model", "exposure", "shift_compress", "white_balance",
+                         "use_ambient", "ambient", "binary"):
                 col.prop(s, name)
             col.operator(EXPORT_SCENE_OT_relexport_author.bl_idname)
 

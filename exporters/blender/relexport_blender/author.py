@@ -235,11 +235,25 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
         lines.append(f"{effect} = {'true' if _get(s, effect, True) else 'false'}")
     lines.append("[accuracy]")
     if _get(s, "subdivide", True):
-        lines.append(f"tolerance_px = {_fmt(_get(s, 'tolerance_px', 0.5))}")
+        if _get(s, "tolerance_unit", "PIXELS") == "PIXELS":
+            lines.append(f"tolerance_px = {_fmt(_get(s, 'tolerance_px', 0.5))}")
+        else:
+            lines.append(f"tolerance_arcmin = {_fmt(_get(s, 'tolerance_arcmin', 1.0))}")
+        lines += [
+            f"max_depth = {_get(s, 'max_depth', 12)}",
+            f"max_triangles = {_get(s, 'max_triangles', 5_000_000)}",
+            f"doppler_tolerance = {_fmt(_get(s, 'doppler_tolerance', 0.05))}",
+            f"topology = {_quote(_get(s, 'topology', 'ADAPTIVE').lower())}",
+        ]
     else:
         lines.append("subdivide = false")
-    lines += ["[colour]", f"model = {_quote(_get(s, 'colour_model', 'SPECTRAL').lower())}",
-              f"exposure = {_fmt(_get(s, 'exposure', 1.0))}"]
+    lines += [
+        "[colour]",
+        f"model = {_quote(_get(s, 'colour_model', 'SPECTRAL').lower())}",
+        f"exposure = {_fmt(_get(s, 'exposure', 1.0))}",
+        f"shift_compress = {_fmt(_get(s, 'shift_compress', 1.0))}",
+        f"white_balance = {_quote('lights' if _get(s, 'white_balance', False) else 'none')}",
+    ]
     if _get(s, "use_ambient", False):
         lines += ["[ambient]", f"intensity = {_fmt(_get(s, 'ambient', 0.0))}"]
     depsgraph = bpy.context.evaluated_depsgraph_get()
@@ -462,11 +476,24 @@ def register_properties():
         searchlight: BoolProperty(name="Searchlight", default=True)
         illumination_aberration: BoolProperty(name="Illumination aberration", default=True)
         subdivide: BoolProperty(name="Subdivide", default=True)
+        tolerance_unit: EnumProperty(name="Tolerance in", default="PIXELS", items=[
+            ("PIXELS", "Pixels", "tolerance_px: on the observer's image"),
+            ("ARCMIN", "Arc minutes", "tolerance_arcmin: of the observer's view")])
         tolerance_px: FloatProperty(name="Tolerance (px)", default=0.5, min=0.001)
+        tolerance_arcmin: FloatProperty(name="Tolerance (arcmin)", default=1.0, min=0.001)
+        max_depth: bpy.props.IntProperty(name="Max depth", default=12, min=0, max=30)
+        max_triangles: bpy.props.IntProperty(name="Max triangles", default=5_000_000, min=1)
+        doppler_tolerance: FloatProperty(name="Doppler tolerance (ln D)", default=0.05, min=0.0)
+        topology: EnumProperty(name="Topology", default="ADAPTIVE", items=[
+            ("ADAPTIVE", "Adaptive", "Each frame refined on its own"),
+            ("FIXED", "Fixed", "One refinement for every frame")])
         colour_model: EnumProperty(name="Colour", items=[
             ("SPECTRAL", "Spectral", "Smits uplift, Planck and CIE tables"),
             ("BANDS", "Betts' bands", "Five bands, as Betts (1998)")], default="SPECTRAL")
         exposure: FloatProperty(name="Exposure", default=1.0, min=0.0)
+        shift_compress: FloatProperty(name="Shift compress", default=1.0, min=0.0,
+                                      description="Scales ln D of the colour shift (1: physical)")
+        white_balance: BoolProperty(name="White balance to the lights", default=False)
         use_ambient: BoolProperty(name="Ambient", default=False,
                                   description="Set the ambient light (else relexport's default)")
         ambient: FloatProperty(name="Ambient intensity", default=0.0, min=0.0)
