@@ -32,8 +32,25 @@ pub struct Camera {
     pub near: f64,
 }
 
+/// The observer's camera rotation at observer proper time `tau`: from `look` and `up`, or
+/// slerped between the keys of a turning camera ([`crate::scene::ObserverSpec::turns`]) and held
+/// beyond them.
+pub fn observer_rotation(o: &crate::scene::ObserverSpec, tau: f64) -> DQuat {
+    let key = |i: usize| camera_rotation(o.turns[i].1, o.turns[i].2);
+    match o.turns.iter().position(|(t, _, _)| *t > tau) {
+        None if o.turns.is_empty() => camera_rotation(o.look, o.up),
+        None => key(o.turns.len() - 1),
+        Some(0) => key(0),
+        Some(i) => {
+            let (t0, t1) = (o.turns[i - 1].0, o.turns[i].0);
+            key(i - 1).slerp(key(i), (tau - t0) / (t1 - t0)).normalize()
+        }
+    }
+}
+
 impl Camera {
-    /// The camera of a scene's observer, at its resolution.
+    /// The camera of a scene's observer, at its resolution, oriented by `look` and `up` (for a
+    /// turning camera, see [`Camera::from_observer_at`]).
     pub fn from_observer(o: &crate::scene::ObserverSpec) -> Camera {
         Camera {
             rotation: camera_rotation(o.look, o.up),
@@ -41,6 +58,14 @@ impl Camera {
             width: o.resolution[0],
             height: o.resolution[1],
             near: 1e-3,
+        }
+    }
+
+    /// The camera of a scene's observer at observer proper time `tau` ([`observer_rotation`]).
+    pub fn from_observer_at(o: &crate::scene::ObserverSpec, tau: f64) -> Camera {
+        Camera {
+            rotation: observer_rotation(o, tau),
+            ..Camera::from_observer(o)
         }
     }
 

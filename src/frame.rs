@@ -601,9 +601,9 @@ impl Plan {
     /// Fixed topology: per object, the union of every frame's refinement, loosened uniformly
     /// until it fits the triangle budget.
     fn fix_topology(&mut self) {
-        let Some(options) = self.subdivision_options() else {
+        if self.subdivision_options().is_none() {
             return;
-        };
+        }
         let mut factor = 1.0;
         let mut frame = Frame::default();
         loop {
@@ -611,6 +611,9 @@ impl Plan {
             let mut complete = true;
             for k in 0..self.scene.time.frames {
                 self.originals_into(k, &mut frame, &mut StageTimes::default());
+                let options = self
+                    .subdivision_options_at(frame.observer_time)
+                    .expect("subdividing");
                 let Some(d) = self.decisions(frame.observer_time, factor, &frame, &options) else {
                     complete = false;
                     break;
@@ -622,7 +625,8 @@ impl Plan {
                 }
             }
             let triangles = self.refined_triangle_count(&union);
-            if (complete && triangles <= options.max_triangles) || factor > 1e15 {
+            let max_triangles = self.scene.accuracy.max_triangles;
+            if (complete && triangles <= max_triangles) || factor > 1e15 {
                 for (o, d) in self.objects.iter_mut().zip(union) {
                     o.fixed = if complete {
                         d
@@ -726,8 +730,15 @@ impl Plan {
 }
 
 impl Plan {
-    /// The subdivision options of the scene, or `None` when it does not subdivide.
+    /// The subdivision options of the scene, or `None` when it does not subdivide (pixel
+    /// tolerances with the camera as `look` and `up` orient it; see
+    /// [`Plan::subdivision_options_at`] for a turning camera).
     pub fn subdivision_options(&self) -> Option<SubdivisionOptions> {
+        self.subdivision_options_at(self.scene.time.start)
+    }
+
+    /// [`Plan::subdivision_options`] for the frame at observer time `tau` (the camera then).
+    pub fn subdivision_options_at(&self, tau: f64) -> Option<SubdivisionOptions> {
         let a = &self.scene.accuracy;
         if !a.subdivide || self.observer.galilean {
             return None;
@@ -735,7 +746,11 @@ impl Plan {
         let tolerance = match a.tolerance {
             ToleranceSpec::Pixels(px) => Tolerance::Pixels {
                 px,
-                camera: Camera::from_observer(&self.scene.observer),
+                camera: if self.scene.observer.turns.is_empty() {
+                    Camera::from_observer(&self.scene.observer)
+                } else {
+                    Camera::from_observer_at(&self.scene.observer, tau)
+                },
             },
             ToleranceSpec::Arcmin(am) => Tolerance::Angle {
                 radians: (am / 60.0).to_radians(),
@@ -839,7 +854,7 @@ impl Plan {
 
     /// Refines every moving object of a computed frame (see [`crate::subdivision`]).
     fn refine(&self, tau: f64, frame: &mut Frame, times: &mut StageTimes) -> SubdivisionReport {
-        let Some(options) = self.subdivision_options() else {
+        let Some(options) = self.subdivision_options_at(tau) else {
             return SubdivisionReport {
                 added_vertices: 0,
                 coarsened: 1.0,

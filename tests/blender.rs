@@ -605,8 +605,29 @@ fn a_blender_scene_authors_the_frames_of_its_hand_written_scene_file() {
     let o = c.output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
+    // The camera's rotation keys become `turns`: at frames 0 and 6 (τ 0 and 0.25), the second
+    // look 10° from the first, each up at right angles to its look.
+    let text = std::fs::read_to_string(dir.join("out-turning/scene/scene.toml")).unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("turns = "))
+        .unwrap_or_else(|| panic!("no turns in\n{text}"));
+    let numbers: Vec<f64> = line["turns = ".len()..]
+        .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-' || c == 'e'))
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse().unwrap())
+        .collect();
+    assert_eq!(numbers.len(), 14, "{line}");
+    let v = |i: usize| glam::DVec3::new(numbers[i], numbers[i + 1], numbers[i + 2]);
+    assert_eq!((numbers[0], numbers[7]), (0.0, 0.25), "{line}");
+    let turned = v(1).angle_between(v(8)).to_degrees();
+    assert!((turned - 10.0).abs() < 1e-4, "{line}: turned {turned}°");
     assert!(
-        err.contains("warning: the camera: rotation_euler keyframes are not used"),
+        v(1).dot(v(4)).abs() < 1e-6 && v(8).dot(v(11)).abs() < 1e-6,
+        "{line}"
+    );
+    assert!(
+        !err.contains("rotation_euler keyframes are not used"),
         "{err}"
     );
 }

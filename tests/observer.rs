@@ -226,3 +226,102 @@ fn check_describes_a_flying_observer_by_its_speed_at_the_first_and_last_frame() 
         "{text}"
     );
 }
+
+/// The street seen by an inertial observer with the camera given by `camera`.
+fn turning(camera: &str) -> relexport::Plan {
+    street(&format!(
+        "position = [0.0, 0.0, 2.0]\nvelocity = [0.0, 0.0, -0.5]\nfov_deg = 50.0\nresolution = [320, 180]\n{camera}"
+    ))
+}
+
+fn coverage_iou(a: &relexport::raster::Image, b: &relexport::raster::Image) -> f64 {
+    let (mut both, mut either) = (0u64, 0u64);
+    for (x, y) in a.coverage.iter().zip(&b.coverage) {
+        both += u64::from(*x != 0 && *y != 0 && x == y);
+        either += u64::from(*x != 0 || *y != 0);
+    }
+    both as f64 / either.max(1) as f64
+}
+
+#[test]
+fn a_turning_camera_sees_what_a_camera_fixed_at_the_slerped_orientation_sees() {
+    // Key look directions: −z, then 24° to the left. Frame times −2, 0, 2, 4, 6.
+    let left = |deg: f64| {
+        let a = deg.to_radians();
+        format!("{}, 0.0, {}", -a.sin(), -a.cos())
+    };
+    let plan = turning(&format!(
+        "turns = [[0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0], [4.0, {}, 0.0, 1.0, 0.0]]",
+        left(24.0)
+    ));
+    let preview = |plan: &relexport::Plan, k: u32| {
+        relexport_exporters::preview::render(
+            plan,
+            None,
+            k,
+            &relexport_exporters::preview::PreviewOptions::default(),
+        )
+    };
+    // Held before the first key (frame 0, τ = −2), at the keys (frames 1 and 3) and halfway
+    // (frame 2: the slerp of a 24° turn about one axis is the 12° turn), held after (frame 4).
+    for (k, deg) in [(0, 0.0), (1, 0.0), (2, 12.0), (3, 24.0), (4, 24.0)] {
+        let fixed = turning(&format!("look = [{}]", left(deg)));
+        let (a, b) = (preview(&plan, k), preview(&fixed, k));
+        let iou = coverage_iou(&a, &b);
+        assert!(a.covered() > 200, "frame {k}: the street is in view");
+        assert!(
+            iou > 0.995,
+            "frame {k}: IoU {iou} against a camera fixed {deg}° left"
+        );
+        // The frame's glTF camera node carries the same orientation.
+        let frame = plan.frame(k);
+        let glb = relexport_exporters::gltf_writer::frame_glb(&plan, &frame).unwrap();
+        let doc = gltf::Gltf::from_slice(&glb).unwrap();
+        let node = doc.nodes().find(|n| n.name() == Some("observer")).unwrap();
+        let q = node.transform().decomposed().1;
+        let forward = glam::Quat::from_array(q) * glam::Vec3::NEG_Z;
+        let expected = glam::Vec3::new(
+            -(deg as f32).to_radians().sin(),
+            0.0,
+            -(deg as f32).to_radians().cos(),
+        );
+        assert!(
+            (forward - expected).length() < 1e-5,
+            "frame {k}: camera node looks {forward:?}"
+        );
+    }
+    // The reference tracer turns the same way.
+    use relexport::trace::{agreement, Geometry, Shading, TraceOptions, Tracer};
+    let tracer = Tracer::new(
+        &plan,
+        &TraceOptions {
+            samples: 1,
+            size: Some([320, 180]),
+            geometry: Geometry::Mesh,
+            shading: Shading::Vertex,
+        },
+    )
+    .unwrap();
+    let a = agreement(&tracer.trace(2, &|| {}), &preview(&plan, 2));
+    assert!(a.object_pixels > 200 && a.coverage_mismatch < 0.03, "{a:?}");
+}
+
+#[test]
+fn bad_camera_turns_are_refused() {
+    let refuse = |turns: &str| -> String {
+        let text = format!("[observer]\nturns = {turns}\n");
+        match relexport::scene::parse(&text, "turns.toml") {
+            Ok(_) => panic!("accepted: {turns}"),
+            Err(e) => e.to_string(),
+        }
+    };
+    let e = refuse("[[1.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0], [1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]]");
+    assert!(
+        e.contains("turns.toml:2:") && e.contains("observer.turns times must increase strictly"),
+        "{e}"
+    );
+    let e = refuse("[[0.0, 0.0, 1.0, 0.0, 0.0, 2.0, 0.0]]");
+    assert!(e.contains("must be non-zero and not parallel"), "{e}");
+    let e = refuse("[[0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0]]");
+    assert!(e.contains("observer.look must be a non-zero vector"), "{e}");
+}

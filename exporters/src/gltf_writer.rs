@@ -27,7 +27,6 @@ use crate::ExportError;
 use glam::DVec3;
 use gltf_json as json;
 use json::validation::{Checked::Valid, USize64};
-use relexport::camera::camera_rotation;
 use relexport::{Frame, ObjectFrame, Plan};
 use serde_json::value::RawValue;
 use std::collections::BTreeMap;
@@ -395,7 +394,9 @@ impl<'a> Builder<'a> {
             extensions: None,
             extras: None,
         });
-        let q = camera_rotation(o.look, o.up);
+        // A turning camera as in this frame (a bundle's camera as in the first frame).
+        let tau = observation.map_or(plan.scene.time.start, |(t, _)| t);
+        let q = relexport::camera::observer_rotation(o, tau);
         self.root.push(json::Node {
             name: Some("observer".to_string()),
             camera: Some(camera),

@@ -10,7 +10,6 @@
 //! `povray -D sequence.ini`.
 
 use crate::ExportError;
-use relexport::camera::camera_rotation;
 use relexport::{Frame, Plan};
 use std::fmt::Write;
 
@@ -26,7 +25,7 @@ fn num(x: f64) -> String {
 /// [`ExportError::NonFinite`] when a value is not finite (nothing is written).
 pub fn frame_pov(plan: &Plan, frame: &Frame) -> Result<String, ExportError> {
     let o = &plan.scene.observer;
-    let to_camera = camera_rotation(o.look, o.up).inverse();
+    let to_camera = relexport::camera::observer_rotation(o, frame.observer_time).inverse();
     let (w, h) = (o.resolution[0], o.resolution[1]);
     let mut s = String::new();
     let _ = writeln!(

@@ -54,12 +54,20 @@ pub fn render_frame(plan: &Plan, frame: &Frame, size: Option<[u32; 2]>) -> Image
             as_f32: true,
         })
         .collect();
-    raster::render(&camera(plan, size), &draw, BACKGROUND)
+    raster::render(
+        &camera(plan, size, Some(frame.observer_time)),
+        &draw,
+        BACKGROUND,
+    )
 }
 
-/// The scene's camera, at `size` when given.
-fn camera(plan: &Plan, size: Option<[u32; 2]>) -> Camera {
-    let camera = Camera::from_observer(&plan.scene.observer);
+/// The scene's camera, at `size` when given, turned as at observer time `tau` when given.
+fn camera(plan: &Plan, size: Option<[u32; 2]>, tau: Option<f64>) -> Camera {
+    let o = &plan.scene.observer;
+    let camera = match tau {
+        Some(tau) if !o.turns.is_empty() => Camera::from_observer_at(o, tau),
+        _ => Camera::from_observer(o),
+    };
     match size {
         Some([w, h]) => camera.with_size(w, h),
         None => camera,
@@ -83,7 +91,7 @@ pub fn render_meshes(
             as_f32: false,
         })
         .collect();
-    raster::render(&camera(plan, size), &draw, BACKGROUND)
+    raster::render(&camera(plan, size, None), &draw, BACKGROUND)
 }
 
 /// Renders frame `k`, with the rest view on the left when asked.

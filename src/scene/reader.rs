@@ -104,6 +104,7 @@ struct RawObserver {
     position: Option<V3>,
     velocity: Option<V3>,
     motion: Option<Spanned<RawMotion>>,
+    turns: Option<Spanned<Vec<[f64; 7]>>>,
     look: Option<V3>,
     up: Option<V3>,
     fov_deg: Option<F>,
@@ -494,6 +495,30 @@ fn parse_observer(
     let look = ctx.at(look_at, rules::look(look))?;
     let up_at = o.up.as_ref().map_or(look_at, |v| v.span().start);
     let up = ctx.at(up_at, rules::up(up, look))?;
+    let mut turns = Vec::new();
+    if let Some(keys) = &o.turns {
+        let at = keys.span().start;
+        for k in keys.get_ref() {
+            if k.iter().any(|x| !x.is_finite()) {
+                return ctx.err(
+                    SceneErrorKind::NonFinite,
+                    at,
+                    format!("observer.turns must be finite, got {k:?}"),
+                );
+            }
+            let t = ctx.at(at, rules::time(k[0], c, "observer.turns time"))?;
+            if turns.last().is_some_and(|(last, _, _)| t <= *last) {
+                return ctx.err(
+                    SceneErrorKind::OutOfRange,
+                    at,
+                    format!("observer.turns times must increase strictly (at τ = {t})"),
+                );
+            }
+            let key_look = ctx.at(at, rules::look(DVec3::new(k[1], k[2], k[3])))?;
+            let key_up = ctx.at(at, rules::up(DVec3::new(k[4], k[5], k[6]), key_look))?;
+            turns.push((t, key_look, key_up));
+        }
+    }
     let fov_deg = match &o.fov_deg {
         Some(f) => ctx.at(f.span().start, rules::fov_deg(*f.get_ref()))?,
         None => d.fov_deg,
@@ -508,6 +533,7 @@ fn parse_observer(
         motion,
         look,
         up,
+        turns,
         fov_deg,
         resolution,
     })

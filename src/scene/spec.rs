@@ -84,6 +84,11 @@ pub struct ObserverSpec {
     pub look: DVec3,
     /// Up direction (unit, orthogonal to `look`).
     pub up: DVec3,
+    /// A turning camera (`[observer] turns`): (observer proper time τ, look, up) keys, τ strictly
+    /// increasing, each look and up as `look` and `up` (unit, orthogonal) in the observer's
+    /// instantaneous rest frame; between keys the camera rotation is slerped, outside them held.
+    /// Empty: `look` and `up` in every frame.
+    pub turns: Vec<(f64, DVec3, DVec3)>,
     /// Vertical field of view in degrees, in (0, 180).
     pub fov_deg: f64,
     /// Image size in pixels (width, height), both ≥ 1.
@@ -406,6 +411,7 @@ impl ObserverSpec {
         motion: None,
         look: DVec3::NEG_Z,
         up: DVec3::Y,
+        turns: Vec::new(),
         fov_deg: 60.0,
         resolution: [1280, 720],
     };

@@ -292,9 +292,14 @@ impl<'a> Tracer<'a> {
         &self.camera
     }
 
-    /// The observer-frame unit direction through image point `p` (pixels, top-left origin).
+    /// The observer-frame unit direction through image point `p` (pixels, top-left origin), the
+    /// camera as `look` and `up` orient it.
     pub fn direction(&self, p: DVec2) -> DVec3 {
-        let c = &self.camera;
+        Self::direction_of(&self.camera, p)
+    }
+
+    /// The observer-frame unit direction through image point `p` of camera `c`.
+    fn direction_of(c: &Camera, p: DVec2) -> DVec3 {
         let f = 1.0 / (c.fov_y / 2.0).tan();
         let aspect = f64::from(c.width) / f64::from(c.height);
         let x = (2.0 * p.x / f64::from(c.width) - 1.0) * aspect / f;
@@ -388,6 +393,11 @@ impl<'a> Tracer<'a> {
     pub fn trace(&self, k: u32, on_row: &(dyn Fn() + Sync)) -> TraceImage {
         let tau = self.plan.scene.time.observer_time(k);
         let observation = self.plan.observation(tau);
+        // A turning camera points where it points in this frame.
+        let camera = Camera {
+            rotation: crate::camera::observer_rotation(&self.plan.scene.observer, tau),
+            ..self.camera
+        };
         let (w, h) = (self.camera.width as usize, self.camera.height as usize);
         let s = self.samples;
         let n = f64::from(s * s);
@@ -403,7 +413,9 @@ impl<'a> Tracer<'a> {
                                     x as f64 + (f64::from(i) + 0.5) / f64::from(s),
                                     y as f64 + (f64::from(j) + 0.5) / f64::from(s),
                                 );
-                                if let Some(hit) = self.ray_from(&observation, self.direction(p)) {
+                                if let Some(hit) =
+                                    self.ray_from(&observation, Self::direction_of(&camera, p))
+                                {
                                     rgb += hit.color;
                                     hits += 1;
                                     d += hit.doppler;

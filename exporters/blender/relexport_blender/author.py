@@ -15,9 +15,9 @@ accuracy, colour, ambient, the ``relexport`` binary). Everything else comes from
   ``albedo`` is the base colour of the first material's Principled BSDF.
 * **Time**: Blender frame f is scene time f / fps × ``time_scale``; ``[time]`` runs from the
   scene's first to its last frame, one relexport frame per Blender frame, at the render fps.
-* **The observer** is the active camera: its position, its −Z axis as ``look`` and +Y as ``up``,
-  the vertical field of view from lens, sensor and fit, the render resolution (with its
-  percentage).
+* **The observer** is the active camera: its position, its −Z axis as ``look`` and +Y as ``up``
+  (and at each of its rotation keyframes as ``turns``), the vertical field of view from lens,
+  sensor and fit, the render resolution (with its percentage).
 * **Motion** ``ANIMATION``: the object's (or camera's) world location at each of its location
   keyframes becomes ``motion = { kind = "keyframes" }``; relexport refuses a path that reaches c
   and names the time (scene time = frame / fps × time scale).
@@ -131,9 +131,9 @@ def _fcurves_of(action):
 
 
 def unused_animation(scene):
-    """What of the scene's animation relexport does not take, as messages: rotation and scale
-    keys (look/up stay fixed in the observer's instantaneous rest frame; objects are rigid and do
-    not turn), and location keys on objects whose motion is not from their animation."""
+    """What of the scene's animation relexport does not take, as messages: an object's rotation
+    and scale keys (objects are rigid and do not turn; the camera's rotation keys become
+    ``turns``), and location keys on objects whose motion is not from their animation."""
     notes = []
     for o in sorted(scene.objects, key=lambda o: o.name):
         anim = o.animation_data
@@ -141,7 +141,8 @@ def unused_animation(scene):
             continue
         paths = {fc.data_path for fc in _fcurves_of(anim.action)}
         who = "the camera" if o == scene.camera else f"object {_quote(o.name)}"
-        turned = sorted(p for p in paths if p.startswith("rotation") or p == "scale")
+        turned = sorted(p for p in paths if (p.startswith("rotation") and o != scene.camera)
+                        or p == "scale")
         if turned:
             notes.append(f"{who}: {', '.join(turned)} keyframes are not used (relexport keeps "
                          "its orientation and shape)")
@@ -172,6 +173,30 @@ def _motion_lines(obj, scene, owner):
         raise AuthorError(f"{owner}: motion from its animation needs at least two location keyframes")
     listed = ", ".join("[" + ", ".join(_fmt(x) for x in (t, *p)) + "]" for t, p in keys)
     return [f"motion = {{ kind = \"keyframes\", keys = [{listed}] }}"]
+
+
+def _turn_lines(camera, scene):
+    """``turns`` from the camera's rotation keyframes: look (−Z) and up (+Y) at each key, at
+    the observer time of its frame."""
+    anim = camera.animation_data
+    if anim is None or anim.action is None:
+        return []
+    frames = set()
+    for fc in _fcurves_of(anim.action):
+        if fc.data_path.startswith("rotation"):
+            frames.update(round(k.co[0]) for k in fc.keyframe_points)
+    if not frames:
+        return []
+    keys = []
+    current = scene.frame_current
+    for f in sorted(frames):
+        scene.frame_set(f)
+        basis = camera.matrix_world.to_3x3()
+        look = to_relexport(basis @ _vector((0.0, 0.0, -1.0)))
+        up = to_relexport(basis @ _vector((0.0, 1.0, 0.0)))
+        keys.append("[" + ", ".join(_fmt(x) for x in (scene_time(scene, f), *look, *up)) + "]")
+    scene.frame_set(current)
+    return [f"turns = [{', '.join(keys)}]"]
 
 
 def write_obj(obj, depsgraph, path):
@@ -227,6 +252,7 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
         *_motion_lines(camera, scene, "observer"),
         f"look = {_vec(look)}",
         f"up = {_vec(up)}",
+        *_turn_lines(camera, scene),
         f"fov_deg = {_fmt(vertical_fov_deg(camera.data, width, height))}",
         f"resolution = [{width}, {height}]",
         "[effects]",
