@@ -474,6 +474,37 @@ fn glb_rows(path: &Path) -> std::collections::BTreeMap<String, Vec<[f32; 9]>> {
         .collect()
 }
 
+/// Runs tests/blender/author_scene.py: the test scene saved as `blend`, with `flags`, the
+/// panel's report in `report`.
+fn build_scene(home: &Path, blend: &Path, flags: &[&str], report: &Path) {
+    let mut c = bpy(0, home);
+    c.arg(repo().join("tests/blender/author_scene.py"))
+        .arg(blend)
+        .args(flags)
+        .arg("--report")
+        .arg(report);
+    run(c, "building the Blender scene");
+}
+
+/// `python -m relexport_blender author BLEND -o OUT` with this build's relexport.
+fn author_cmd(
+    seed: u32,
+    home: &Path,
+    blend: &Path,
+    out: &Path,
+    extra: &[&str],
+) -> std::process::Command {
+    let mut c = bpy(seed, home);
+    c.args(["-m", "relexport_blender", "author"])
+        .arg(blend)
+        .arg("-o")
+        .arg(out)
+        .args(extra)
+        .arg("--relexport")
+        .arg(env!("CARGO_BIN_EXE_relexport"));
+    c
+}
+
 /// tests/blender/author_scene.py's scene, written by hand: the box as relexport's own cube
 /// (Blender's rotation of 30° about +Z is 30° about relexport's +Y), the others (the ball with
 /// its clock hand) from the meshes the author wrote, both suns.
@@ -531,22 +562,11 @@ fn a_blender_scene_authors_the_frames_of_its_hand_written_scene_file() {
     let dir = scratch("author");
     let blend = dir.join("street.blend");
     let home = dir.join("blender-home");
-    let mut c = bpy(0, &home);
-    c.arg(repo().join("tests/blender/author_scene.py"))
-        .arg(&blend)
-        .arg("--report")
-        .arg(dir.join("report.json"));
-    run(c, "building the Blender scene");
+    build_scene(&home, &blend, &[], &dir.join("report.json"));
     let before = std::fs::read(&blend).unwrap();
     for seed in [0, 1, 12345] {
         let out = dir.join(format!("out-{seed}"));
-        let mut c = bpy(seed, &home);
-        c.args(["-m", "relexport_blender", "author"])
-            .arg(&blend)
-            .arg("-o")
-            .arg(&out)
-            .arg("--relexport")
-            .arg(env!("CARGO_BIN_EXE_relexport"));
+        let c = author_cmd(seed, &home, &blend, &out, &[]);
         let text = run(c, &format!("author (PYTHONHASHSEED={seed})"));
         assert!(text.contains("7 frame(s) imported"), "{text}");
         let hand = out.join("hand");
@@ -587,21 +607,19 @@ fn a_blender_scene_authors_the_frames_of_its_hand_written_scene_file() {
     );
     // Animation relexport does not take is named, not silently dropped.
     let turning = dir.join("turning.blend");
-    let mut c = bpy(0, &home);
-    c.arg(repo().join("tests/blender/author_scene.py"))
-        .arg(&turning)
-        .arg("--turning-camera")
-        .arg("--report")
-        .arg(dir.join("report-turning.json"));
-    run(c, "building the Blender scene");
-    let mut c = bpy(0, &home);
-    c.args(["-m", "relexport_blender", "author"])
-        .arg(&turning)
-        .arg("-o")
-        .arg(dir.join("out-turning"))
-        .arg("--no-import")
-        .arg("--relexport")
-        .arg(env!("CARGO_BIN_EXE_relexport"));
+    build_scene(
+        &home,
+        &turning,
+        &["--turning-camera"],
+        &dir.join("report-turning.json"),
+    );
+    let mut c = author_cmd(
+        0,
+        &home,
+        &turning,
+        &dir.join("out-turning"),
+        &["--no-import"],
+    );
     let o = c.output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
@@ -638,22 +656,10 @@ fn a_superluminal_velocity_is_refused_with_relexport_s_message_and_nothing_chang
     let blend = dir.join("fast.blend");
     let home = dir.join("blender-home");
     let report = dir.join("report.json");
-    let mut c = bpy(0, &home);
-    c.arg(repo().join("tests/blender/author_scene.py"))
-        .arg(&blend)
-        .arg("--superluminal")
-        .arg("--report")
-        .arg(&report);
-    run(c, "building the Blender scene");
+    build_scene(&home, &blend, &["--superluminal"], &report);
     let before = std::fs::read(&blend).unwrap();
     let out = dir.join("out");
-    let mut c = bpy(0, &home);
-    c.args(["-m", "relexport_blender", "author"])
-        .arg(&blend)
-        .arg("-o")
-        .arg(&out)
-        .arg("--relexport")
-        .arg(env!("CARGO_BIN_EXE_relexport"));
+    let mut c = author_cmd(0, &home, &blend, &out, &[]);
     let o = c.output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
@@ -695,20 +701,8 @@ fn a_superluminal_velocity_is_refused_with_relexport_s_message_and_nothing_chang
     assert_eq!(frames, 0);
     // An animation faster than light: relexport's message, and the Blender frame.
     let fast = dir.join("fast-cone.blend");
-    let mut c = bpy(0, &home);
-    c.arg(repo().join("tests/blender/author_scene.py"))
-        .arg(&fast)
-        .arg("--fast-cone")
-        .arg("--report")
-        .arg(&report);
-    run(c, "building the Blender scene");
-    let mut c = bpy(0, &home);
-    c.args(["-m", "relexport_blender", "author"])
-        .arg(&fast)
-        .arg("-o")
-        .arg(dir.join("out-cone"))
-        .arg("--relexport")
-        .arg(env!("CARGO_BIN_EXE_relexport"));
+    build_scene(&home, &fast, &["--fast-cone"], &report);
+    let mut c = author_cmd(0, &home, &fast, &dir.join("out-cone"), &[]);
     let o = c.output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
@@ -728,12 +722,7 @@ fn the_extension_s_export_operator_authors_and_reports_relexport_s_refusal() {
     run(c, "scripts/blender_addon.sh");
     let home = dir.join("home");
     let blend = dir.join("street.blend");
-    let mut c = bpy(0, &home);
-    c.arg(repo().join("tests/blender/author_scene.py"))
-        .arg(&blend)
-        .arg("--report")
-        .arg(dir.join("report.json"));
-    run(c, "building the Blender scene");
+    build_scene(&home, &blend, &[], &dir.join("report.json"));
     let script = r#"
 import sys, bpy
 zip, blend, binary, out = sys.argv[1:5]
