@@ -232,6 +232,58 @@ pub struct ObjectFrame {
     /// Triangles when subdivision changed them; `None`: the plan's ([`ObjectPlan::triangles`]).
     /// Vertices the subdivision added follow the original ones.
     pub triangles: Option<Arc<Vec<[u32; 3]>>>,
+    /// The bounds of the original vertices' positions (the first [`ObjectPlan::rest`]`.len()`
+    /// of `positions`), found as they were computed.
+    pub original_bounds: PositionBounds,
+}
+
+/// Component-wise minimum and maximum of some positions, and whether every one was finite.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PositionBounds {
+    /// Component-wise minimum (+∞ of none).
+    pub min: DVec3,
+    /// Component-wise maximum (−∞ of none).
+    pub max: DVec3,
+    /// Every position had finite components.
+    pub finite: bool,
+}
+
+impl Default for PositionBounds {
+    fn default() -> Self {
+        PositionBounds {
+            min: DVec3::INFINITY,
+            max: DVec3::NEG_INFINITY,
+            finite: true,
+        }
+    }
+}
+
+impl PositionBounds {
+    /// The bounds of `points`.
+    pub fn of(points: &[DVec3]) -> PositionBounds {
+        points
+            .iter()
+            .fold(PositionBounds::default(), |b, p| b.with(*p))
+    }
+
+    /// These bounds grown to hold `p`.
+    #[inline]
+    pub fn with(self, p: DVec3) -> PositionBounds {
+        PositionBounds {
+            min: self.min.min(p),
+            max: self.max.max(p),
+            finite: self.finite & p.is_finite(),
+        }
+    }
+
+    /// The bounds of both sets.
+    pub fn union(self, other: PositionBounds) -> PositionBounds {
+        PositionBounds {
+            min: self.min.min(other.min),
+            max: self.max.max(other.max),
+            finite: self.finite & other.finite,
+        }
+    }
 }
 
 impl ObjectFrame {
@@ -503,9 +555,10 @@ impl Plan {
             let rotation = spec.rotation();
             let extent = mesh
                 .positions
-                .iter()
+                .par_iter()
+                .with_min_len(PARALLEL_CHUNK)
                 .map(|p| (rotation * (*p * spec.scale)).abs().max_element())
-                .fold(0.0, f64::max);
+                .reduce(|| 0.0, f64::max);
             if extent > crate::scene::MAX_LENGTH {
                 return Err(PlanError::TooLarge {
                     object,
@@ -709,6 +762,7 @@ impl Plan {
                     out.doppler = f.doppler.clone();
                     out.light_time = f.light_time.clone();
                     out.rgb_hdr = f.rgb_hdr.clone();
+                    out.original_bounds = f.original_bounds;
                     out.clock.clear();
                     out.clock.extend(f.clock.iter().map(|c| c + advance));
                     out.triangles = None;
@@ -1181,10 +1235,17 @@ impl Plan {
 /// transform with the inverse transpose of scale-then-rotate.
 fn rest_normals(spec: &ObjectSpec, mesh: &Mesh) -> Vec<DVec3> {
     let rotation = spec.rotation();
-    mesh.normals
-        .clone()
-        .unwrap_or_else(|| mesh.smooth_normals())
-        .iter()
+    let smooth;
+    let normals = match &mesh.normals {
+        Some(n) => n,
+        None => {
+            smooth = mesh.smooth_normals();
+            &smooth
+        }
+    };
+    normals
+        .par_iter()
+        .with_min_len(PARALLEL_CHUNK)
         .map(|n| {
             (rotation * (*n / spec.scale))
                 .try_normalize()
@@ -1208,7 +1269,8 @@ fn plan_object(
     let dir = beta.direction();
     let rest: Vec<DVec3> = mesh
         .positions
-        .iter()
+        .par_iter()
+        .with_min_len(PARALLEL_CHUNK)
         .map(|p| rotation * (*p * spec.scale))
         .collect();
     let mut triangles = mesh.triangles.clone();
@@ -1285,7 +1347,9 @@ fn plan_object(
 }
 
 /// One vertex's apparent data, internal units: (position in observer frame, D, clock, light time).
-#[inline]
+/// Inlined into the vertex loops, where what depends only on the object and the observation
+/// (β̂, γ, the observer's boost) is computed once, not per vertex.
+#[inline(always)]
 fn apparent_vertex(
     p: DVec3,
     clock_offset: f64,
@@ -1350,8 +1414,9 @@ fn compute_object(
                 dop: &mut [f64],
                 clk: &mut [f64],
                 lt: &mut [f64]|
-     -> usize {
+     -> (usize, PositionBounds) {
         let mut failed = 0;
+        let mut bounds = PositionBounds::default();
         for j in 0..pos.len() {
             let i = start + j;
             let (x, d, tc, l) = if general {
@@ -1371,13 +1436,14 @@ fn compute_object(
                 )
             };
             pos[j] = x;
+            bounds = bounds.with(x);
             dop[j] = d;
             clk[j] = tc / c;
             lt[j] = l / c;
         }
-        failed
+        (failed, bounds)
     };
-    let failed = if n <= PARALLEL_CHUNK {
+    let (failed, bounds) = if n <= PARALLEL_CHUNK {
         fill(0, positions, doppler, clock, light_time)
     } else {
         positions
@@ -1387,8 +1453,12 @@ fn compute_object(
             .zip(light_time.par_chunks_mut(PARALLEL_CHUNK))
             .enumerate()
             .map(|(k, (((pos, dop), clk), lt))| fill(k * PARALLEL_CHUNK, pos, dop, clk, lt))
-            .sum()
+            .reduce(
+                || (0, PositionBounds::default()),
+                |a, b| (a.0 + b.0, a.1.union(b.1)),
+            )
     };
+    out.original_bounds = bounds;
     let solved = Instant::now();
     times.solve += solved - started;
     match &obj.constant {
@@ -1502,6 +1572,37 @@ mod tests {
             DVec3::from(observer),
         );
         (mesh, plan)
+    }
+
+    #[test]
+    fn original_bounds_are_the_bounds_of_the_original_vertices() {
+        // Moving (parallel solve) and static relative to the observer (cached), subdivided.
+        for velocity in [DVec3::new(0.9, 0.0, 0.1), DVec3::ZERO] {
+            let plan = one_object(
+                "sphere",
+                96,
+                DVec3::new(-2.0, 0.5, -8.0),
+                velocity,
+                DVec3::ZERO,
+            );
+            let n = plan.objects[0].vertex_count();
+            assert!(n > PARALLEL_CHUNK, "more than one parallel chunk");
+            for k in 0..3 {
+                let f = plan.frame(k);
+                let o = &f.objects[0];
+                let expected = o.positions[..n].iter().fold(
+                    (DVec3::INFINITY, DVec3::NEG_INFINITY),
+                    |(lo, hi), p| {
+                        (
+                            DVec3::new(lo.x.min(p.x), lo.y.min(p.y), lo.z.min(p.z)),
+                            DVec3::new(hi.x.max(p.x), hi.y.max(p.y), hi.z.max(p.z)),
+                        )
+                    },
+                );
+                assert_eq!((o.original_bounds.min, o.original_bounds.max), expected);
+                assert!(o.original_bounds.finite);
+            }
+        }
     }
 
     #[test]

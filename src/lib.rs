@@ -78,5 +78,5 @@ pub mod spectrum;
 pub mod subdivision;
 pub mod trace;
 
-pub use frame::{Frame, ObjectFrame, Plan};
+pub use frame::{Frame, ObjectFrame, Plan, PositionBounds};
 pub use kinematics::{Beta, Boost, Event};

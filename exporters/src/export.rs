@@ -481,8 +481,12 @@ fn export_into(
         current: gltf_writer::BundleWriter::new(),
         written: Vec::new(),
     });
-    // Frames go in batches so that a bundle receives them in order without holding them all.
-    let batch = 2 * rayon::current_num_threads() as u32;
+    // Frames go in batches so that a bundle receives them in order without holding them all,
+    // and so that the manifest lists finished frames as they come. Frame files need no order:
+    // their batches grow to last about one manifest interval (up to eight frames per thread),
+    // leaving the workers idle at a batch's end less often.
+    let threads = rayon::current_num_threads() as u32;
+    let mut batch = 2 * threads;
     let mut entries: Vec<FrameEntry> = Vec::with_capacity((range.1 - range.0 + 1) as usize);
     let mut timings = ExportTimings::default();
     let pool: std::sync::Mutex<Vec<(relexport::Frame, gltf_writer::EncodedFrame)>> =
@@ -492,6 +496,7 @@ fn export_into(
     let mut last_update = std::time::Instant::now();
     while start <= range.1 {
         let end = range.1.min(start.saturating_add(batch - 1));
+        let batch_started = std::time::Instant::now();
         let done: Vec<(FrameEntry, Option<gltf_writer::EncodedFrame>, ExportTimings)> = (start
             ..=end)
             .into_par_iter()
@@ -575,6 +580,11 @@ fn export_into(
         }
         if end == range.1 {
             break;
+        }
+        if !options.bundle {
+            let per_frame = batch_started.elapsed().as_secs_f64() / f64::from(end - start + 1);
+            let fit = (MANIFEST_INTERVAL.as_secs_f64() / per_frame.max(1e-6)) as u32;
+            batch = fit.clamp(2 * threads, 8 * threads) / threads * threads;
         }
         // Record the frames done so far, at most four times a second: a killed export leaves
         // them listed.

@@ -27,7 +27,7 @@ use crate::ExportError;
 use glam::DVec3;
 use gltf_json as json;
 use json::validation::{Checked::Valid, USize64};
-use relexport::{Frame, ObjectFrame, Plan};
+use relexport::{Frame, ObjectFrame, Plan, PositionBounds};
 use serde_json::value::RawValue;
 use std::collections::BTreeMap;
 
@@ -638,6 +638,13 @@ struct ObjectView<'a> {
 
 type SharedVec3 = std::sync::Arc<Vec<glam::DVec3>>;
 
+/// Where [`convert_shared`] puts a buffer's f32 bounds, and the bounds of its first values known
+/// beforehand (see [`f32_bounds`]).
+struct BoundsOut<'a> {
+    out: &'a mut ([f32; 3], [f32; 3]),
+    known: (usize, PositionBounds),
+}
+
 /// Converts a frame buffer with [`convert_vec3`] unless it is the very buffer `source` holds
 /// (shared buffers cannot change while held); holds it when it is shared (the plan's constant
 /// colours, a static object's geometry), never a frame's own buffer, which frames reuse. With
@@ -649,7 +656,7 @@ fn convert_shared(
     object: &str,
     what: &'static str,
     (data, map): (&SharedVec3, impl Fn(DVec3) -> DVec3 + Sync),
-    mut bounds: Option<&mut ([f32; 3], [f32; 3])>,
+    mut bounds: Option<BoundsOut<'_>>,
     out: &mut Vec<[f32; 3]>,
     source: &mut Option<SharedVec3>,
     stream: bool,
@@ -668,11 +675,11 @@ fn convert_shared(
         // positions).
         out.clear();
         *source = None;
-        match bounds.as_deref_mut() {
+        match bounds.as_mut() {
             None => return Ok(true),
-            Some(bounds) => {
-                if let Some(b) = f32_bounds(values) {
-                    *bounds = b;
+            Some(BoundsOut { out, known }) => {
+                if let Some(b) = f32_bounds(values, *known) {
+                    **out = b;
                     return Ok(true);
                 }
             }
@@ -695,33 +702,27 @@ fn convert_shared(
     *source = (b.is_ok() && shared).then(|| data.clone());
     let b = b?;
     if let Some(bounds) = bounds {
-        *bounds = b;
+        *bounds.out = b;
     }
     Ok(streamed)
 }
 
 /// The bounds of `values` in f32 when every value is finite in f32 (else `None`): the f64
-/// bounds rounded, since rounding to f32 is monotonic.
-fn f32_bounds(values: &[DVec3]) -> Option<([f32; 3], [f32; 3])> {
+/// bounds rounded, since rounding to f32 is monotonic. `known` holds the bounds of the first
+/// `known.0` values, found as they were computed; only the rest are read.
+fn f32_bounds(values: &[DVec3], known: (usize, PositionBounds)) -> Option<([f32; 3], [f32; 3])> {
     use rayon::prelude::*;
-    let part = |chunk: &[DVec3]| {
-        chunk.iter().fold(
-            (DVec3::INFINITY, DVec3::NEG_INFINITY, true),
-            |(lo, hi, finite), p| (lo.min(*p), hi.max(*p), finite & p.is_finite()),
-        )
-    };
-    let merge =
-        |a: (DVec3, DVec3, bool), b: (DVec3, DVec3, bool)| (a.0.min(b.0), a.1.max(b.1), a.2 & b.2);
-    let (lo, hi, finite) = if values.len() <= CONVERT_CHUNK {
-        part(values)
+    let rest = &values[known.0.min(values.len())..];
+    let rest = if rest.len() <= CONVERT_CHUNK {
+        PositionBounds::of(rest)
     } else {
-        values
-            .par_chunks(CONVERT_CHUNK)
-            .map(part)
-            .reduce(|| (DVec3::INFINITY, DVec3::NEG_INFINITY, true), merge)
+        rest.par_chunks(CONVERT_CHUNK)
+            .map(PositionBounds::of)
+            .reduce(PositionBounds::default, PositionBounds::union)
     };
-    let (lo, hi) = (lo.as_vec3().to_array(), hi.as_vec3().to_array());
-    (finite && lo.iter().chain(&hi).all(|x| x.is_finite())).then_some((lo, hi))
+    let b = known.1.union(rest);
+    let (lo, hi) = (b.min.as_vec3().to_array(), b.max.as_vec3().to_array());
+    (b.finite && lo.iter().chain(&hi).all(|x| x.is_finite())).then_some((lo, hi))
 }
 
 /// A computed frame converted to what the glTF files hold.
@@ -806,7 +807,10 @@ fn fill(
             name,
             "position",
             (&data.positions, |p| p),
-            Some(&mut e.position_bounds),
+            Some(BoundsOut {
+                out: &mut e.position_bounds,
+                known: (obj.vertex_count(), data.original_bounds),
+            }),
             &mut e.position,
             sp,
             stream,

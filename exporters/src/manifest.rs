@@ -230,46 +230,47 @@ impl Manifest {
 
 /// A hash (hex) of everything a frame is computed from: the scene's settings (its [`Debug`]
 /// form, without file locations, by 64-bit FNV-1a over bytes) and every mesh's positions,
-/// triangles, colours and normals, bit for bit (FNV-1a's step over 64-bit words, eight times
-/// fewer steps for the same bits). Equal inputs give equal fingerprints on every machine.
+/// triangles, colours and normals, bit for bit. The mesh arrays are hashed in fixed blocks of
+/// [`FINGERPRINT_BLOCK`] items, each by FNV-1a's step over 64-bit words and in parallel, and the
+/// blocks' hashes are hashed in order: equal inputs give equal fingerprints on every machine and
+/// with any number of threads.
 pub fn fingerprint(plan: &Plan) -> String {
+    use rayon::prelude::*;
+    const BASIS: u64 = 0xcbf2_9ce4_8422_2325;
     const PRIME: u64 = 0x0100_0000_01b3;
-    struct Fnv(u64);
-    impl Fnv {
-        fn bytes(&mut self, b: &[u8]) {
-            for &x in b {
-                self.0 = (self.0 ^ u64::from(x)).wrapping_mul(PRIME);
-            }
-        }
-        fn words(&mut self, v: impl IntoIterator<Item = u64>) {
-            for x in v {
-                self.0 = (self.0 ^ x).wrapping_mul(PRIME);
-            }
-        }
-        fn vectors(&mut self, v: &[glam::DVec3]) {
-            self.words(v.iter().flat_map(|p| p.to_array().map(f64::to_bits)));
-        }
+    fn words(h: u64, v: impl IntoIterator<Item = u64>) -> u64 {
+        v.into_iter().fold(h, |h, x| (h ^ x).wrapping_mul(PRIME))
     }
-    let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+    /// The hashes of `items`' blocks, each over the words `to_words` gives.
+    fn blocks<T: Sync, const N: usize>(items: &[T], to_words: fn(&T) -> [u64; N]) -> Vec<u64> {
+        items
+            .par_chunks(FINGERPRINT_BLOCK)
+            .map(|b| words(BASIS, b.iter().flat_map(to_words)))
+            .collect()
+    }
+    let vectors = |v: &[glam::DVec3]| blocks(v, |p| p.to_array().map(f64::to_bits));
     let mut scene = plan.scene.clone();
     for o in &mut scene.objects {
         o.location = None;
     }
-    h.bytes(format!("{scene:?}").as_bytes());
+    let mut h = words(BASIS, format!("{scene:?}").bytes().map(u64::from));
     for i in 0..plan.objects.len() {
         let m = plan.mesh(i);
-        h.words([m.positions.len() as u64, m.triangles.len() as u64]);
-        h.vectors(&m.positions);
-        h.words(m.triangles.iter().flatten().map(|&v| u64::from(v)));
+        h = words(h, [m.positions.len() as u64, m.triangles.len() as u64]);
+        h = words(h, vectors(&m.positions));
+        h = words(h, blocks(&m.triangles, |t| t.map(u64::from)));
         for extra in [&m.colors, &m.normals] {
-            match extra {
-                Some(v) => h.vectors(v),
-                None => h.bytes(b"-"),
-            }
+            h = match extra {
+                Some(v) => words(h, vectors(v)),
+                None => words(h, [u64::from(b'-')]),
+            };
         }
     }
-    format!("{:016x}", h.0)
+    format!("{h:016x}")
 }
+
+/// Items (vertices, triangles) per block of [`fingerprint`].
+pub const FINGERPRINT_BLOCK: usize = 1 << 14;
 
 /// The lock file of an output folder's manifest.
 pub const LOCK_FILE_NAME: &str = ".sequence.lock";
@@ -535,4 +536,102 @@ pub fn bundle_file_name(i: usize, n: usize, range: (u32, u32), frames: u32) -> S
 /// File name of frame `k`: `frame_00000.glb` (zero-padded to five digits, more when needed).
 pub fn frame_file_name(k: u32) -> String {
     format!("frame_{k:05}.glb")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use relexport::mesh::Mesh;
+
+    /// A plan of one builtin sphere of more than two fingerprint blocks, its mesh changed by
+    /// `edit` first.
+    fn plan(edit: impl Fn(&mut Mesh)) -> Plan {
+        let desc = relexport::scene::parse(
+            "[[object]]\nname = \"ball\"\nmesh = \"builtin:sphere\"\nsegments = 400\n",
+            "test",
+        )
+        .expect("scene");
+        let mut mesh = relexport::mesh::Builtin::Sphere.mesh(400).expect("sphere");
+        assert!(mesh.positions.len() > 2 * FINGERPRINT_BLOCK);
+        edit(&mut mesh);
+        Plan::try_new(desc, vec![mesh]).expect("plan")
+    }
+
+    /// The same hash computed the plain way: one block after another on one thread.
+    fn sequential(plan: &Plan) -> String {
+        const BASIS: u64 = 0xcbf2_9ce4_8422_2325;
+        const PRIME: u64 = 0x0100_0000_01b3;
+        let step = |h: u64, x: u64| (h ^ x).wrapping_mul(PRIME);
+        let block_hashes = |words: Vec<Vec<u64>>| -> Vec<u64> {
+            words
+                .iter()
+                .map(|b| b.iter().fold(BASIS, |h, &x| step(h, x)))
+                .collect()
+        };
+        let vector_blocks = |v: &[glam::DVec3]| {
+            block_hashes(
+                v.chunks(FINGERPRINT_BLOCK)
+                    .map(|c| {
+                        c.iter()
+                            .flat_map(|p| [p.x, p.y, p.z].map(f64::to_bits))
+                            .collect()
+                    })
+                    .collect(),
+            )
+        };
+        let mut scene = plan.scene.clone();
+        for o in &mut scene.objects {
+            o.location = None;
+        }
+        let mut h = format!("{scene:?}")
+            .bytes()
+            .fold(BASIS, |h, b| step(h, u64::from(b)));
+        let m = plan.mesh(0);
+        h = step(step(h, m.positions.len() as u64), m.triangles.len() as u64);
+        h = vector_blocks(&m.positions).into_iter().fold(h, step);
+        let triangles = block_hashes(
+            m.triangles
+                .chunks(FINGERPRINT_BLOCK)
+                .map(|c| c.iter().flatten().map(|&v| u64::from(v)).collect())
+                .collect(),
+        );
+        h = triangles.into_iter().fold(h, step);
+        for extra in [&m.colors, &m.normals] {
+            h = match extra {
+                Some(v) => vector_blocks(v).into_iter().fold(h, step),
+                None => step(h, u64::from(b'-')),
+            };
+        }
+        format!("{h:016x}")
+    }
+
+    #[test]
+    fn fingerprint_is_the_sequential_block_hash_with_any_thread_count() {
+        let p = plan(|_| {});
+        let expected = sequential(&p);
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
+            assert_eq!(
+                pool.install(|| fingerprint(&p)),
+                expected,
+                "{threads} thread(s)"
+            );
+        }
+    }
+
+    #[test]
+    fn fingerprint_sees_one_bit_of_one_vertex_and_the_order_of_triangles() {
+        let base = fingerprint(&plan(|_| {}));
+        let last = |m: &mut Mesh| {
+            let p = m.positions.last_mut().expect("vertex");
+            p.x = f64::from_bits(p.x.to_bits() ^ 1);
+        };
+        let swapped = |m: &mut Mesh| m.triangles.swap(0, FINGERPRINT_BLOCK + 1);
+        assert_ne!(fingerprint(&plan(last)), base);
+        assert_ne!(fingerprint(&plan(swapped)), base);
+        assert_eq!(fingerprint(&plan(|_| {})), base);
+    }
 }

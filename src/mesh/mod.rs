@@ -16,6 +16,11 @@ mod builtin;
 pub use builtin::{Builtin, BuiltinError};
 
 use glam::DVec3;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Items per parallel task in the mesh passes: below it a pass runs on the calling thread.
+const PARALLEL_CHUNK: usize = 4096;
 
 /// The crease angle (degrees) of the meshes relexport plans: faces meeting at more than this
 /// are shaded flat, smoother joins are shaded smooth ([`Mesh::with_crease_normals`]).
@@ -139,18 +144,31 @@ impl Mesh {
             }
         }
         let count = self.positions.len();
-        for (triangle, t) in self.triangles.iter().enumerate() {
-            if let Some(&vertex) = t.iter().find(|&&v| v as usize >= count) {
-                return Err(MeshError::IndexOutOfRange {
-                    triangle,
-                    vertex,
-                    count,
-                });
-            }
+        if let Some((triangle, &vertex)) = self
+            .triangles
+            .par_iter()
+            .enumerate()
+            .with_min_len(PARALLEL_CHUNK)
+            .filter_map(|(i, t)| t.iter().find(|&&v| v as usize >= count).map(|v| (i, v)))
+            .find_first(|_| true)
+        {
+            return Err(MeshError::IndexOutOfRange {
+                triangle,
+                vertex,
+                count,
+            });
         }
         let before = self.triangles.len();
         let positions = &self.positions;
-        self.triangles.retain(|t| !is_degenerate(positions, t));
+        let degenerate: Vec<bool> = self
+            .triangles
+            .par_iter()
+            .with_min_len(PARALLEL_CHUNK)
+            .map(|t| is_degenerate(positions, t))
+            .collect();
+        let mut flags = degenerate.iter();
+        self.triangles
+            .retain(|_| !*flags.next().expect("one flag per triangle"));
         let report = MeshReport {
             dropped_degenerate: before - self.triangles.len(),
         };
@@ -189,7 +207,6 @@ impl Mesh {
     /// once per vertex (in parallel) and only the other vertices are worked out corner by corner.
     /// Both routes sum the same faces in the same order, so the result is the same bit for bit.
     pub fn with_crease_normals(self, crease_deg: f64) -> Mesh {
-        use rayon::prelude::*;
         if self.normals.is_some() {
             return self;
         }
@@ -216,7 +233,6 @@ impl Mesh {
     /// angle of their mean, NaN elsewhere. The sums run over the faces in face order, as the
     /// corner-by-corner sums do.
     fn shared_normals(&self, crease_deg: f64) -> Vec<DVec3> {
-        use rayon::prelude::*;
         let not_smooth = DVec3::splat(f64::NAN);
         let half = crease_deg.to_radians() / 2.0 - SMOOTH_MARGIN_RAD;
         if half <= SMOOTH_MARGIN_RAD || crease_deg.to_radians() > std::f64::consts::PI {
@@ -231,17 +247,26 @@ impl Mesh {
         }
         mean.par_iter_mut()
             .for_each(|m| *m = m.try_normalize().unwrap_or(not_smooth));
+        // A vertex is not smooth when any of its faces leaves the cone: an order-free "or", so
+        // the faces are checked in parallel.
         let cos_half = half.cos();
-        for t in &self.triangles {
-            let n = self.face_normal(t);
-            let length = n.length();
-            for &v in t {
-                let m = &mut mean[v as usize];
-                if !(length > 0.0 && n.dot(*m) >= cos_half * length) {
-                    *m = not_smooth;
+        let outside: Vec<AtomicBool> = (0..mean.len()).map(|_| AtomicBool::new(false)).collect();
+        self.triangles
+            .par_iter()
+            .with_min_len(PARALLEL_CHUNK)
+            .for_each(|t| {
+                let n = self.face_normal(t);
+                let length = n.length();
+                for &v in t {
+                    if !(length > 0.0 && n.dot(mean[v as usize]) >= cos_half * length) {
+                        outside[v as usize].store(true, Ordering::Relaxed);
+                    }
                 }
-            }
-        }
+            });
+        mean.par_iter_mut()
+            .zip(&outside)
+            .filter(|(_, o)| o.load(Ordering::Relaxed))
+            .for_each(|(m, _)| *m = not_smooth);
         mean
     }
 
@@ -249,7 +274,6 @@ impl Mesh {
     /// corners first reach them (vertices no triangle uses are dropped): what
     /// [`Mesh::split_along_creases`] gives when no vertex is split.
     fn renumbered(self, normals: Vec<DVec3>) -> Mesh {
-        use rayon::prelude::*;
         let count = self.positions.len();
         let mut order = vec![u32::MAX; count];
         let mut next = 0u32;

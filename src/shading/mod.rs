@@ -38,6 +38,7 @@ use crate::spectrum::{
     LIGHT_SPEED,
 };
 use glam::DVec3;
+use rayon::prelude::*;
 use std::sync::{Arc, OnceLock};
 
 /// The default albedo of an object whose scene entry and mesh give none.
@@ -377,7 +378,13 @@ impl ColourPlan {
         plan.law = law;
         plan.exposure = exposure;
         plan.compress = colour.shift_compress;
-        plan.rest = Arc::new((0..n).map(|v| plan.shifted(v, 1.0)).collect());
+        plan.rest = Arc::new(
+            (0..n)
+                .into_par_iter()
+                .with_min_len(PARALLEL_CHUNK)
+                .map(|v| plan.shifted(v, 1.0))
+                .collect(),
+        );
         plan.constant = !varies;
         plan
     }
@@ -489,16 +496,27 @@ impl ColourPlan {
 }
 
 /// Per vertex: normal and albedo (the object's, or the vertex's own).
-fn vertex_points<'a>(surface: &'a SurfaceInput<'_>) -> impl Iterator<Item = (DVec3, DVec3)> + 'a {
+/// The normal and albedo of every vertex, in parallel (vertex order kept where collected).
+fn vertex_points<'a>(
+    surface: &'a SurfaceInput<'_>,
+) -> impl IndexedParallelIterator<Item = (DVec3, DVec3)> + 'a {
     let uniform = surface.albedo.unwrap_or(DEFAULT_ALBEDO);
-    surface.normals.iter().enumerate().map(move |(v, n)| {
-        let a = match (surface.bands, surface.albedo, surface.vertex_albedo) {
-            (None, None, Some(c)) => c[v],
-            _ => uniform,
-        };
-        (*n, a)
-    })
+    surface
+        .normals
+        .par_iter()
+        .enumerate()
+        .with_min_len(PARALLEL_CHUNK)
+        .map(move |(v, n)| {
+            let a = match (surface.bands, surface.albedo, surface.vertex_albedo) {
+                (None, None, Some(c)) => c[v],
+                _ => uniform,
+            };
+            (*n, a)
+        })
 }
+
+/// Vertices per parallel task in the per-vertex passes.
+const PARALLEL_CHUNK: usize = 4096;
 
 fn spectral(
     surface: &SurfaceInput<'_>,
@@ -551,14 +569,24 @@ fn spectral(
         reflectance,
         terms: candidates.iter().map(|(_, t)| *t).collect(),
     };
-    let mut column = vec![0.0; candidates.len()];
-    let mut used = vec![n == 0; candidates.len()];
-    for (normal, albedo) in vertex_points(surface) {
-        all.weights(normal, albedo, &mut column);
-        for (u, w) in used.iter_mut().zip(&column) {
-            *u |= *w != 0.0;
-        }
-    }
+    // Whether some vertex uses each candidate: an order-free "or" over the vertices.
+    let or = |mut a: Vec<bool>, b: Vec<bool>| {
+        a.iter_mut().zip(b).for_each(|(a, b)| *a |= b);
+        a
+    };
+    let used = vertex_points(surface)
+        .fold(
+            || (vec![false; candidates.len()], vec![0.0; candidates.len()]),
+            |(mut used, mut column), (normal, albedo)| {
+                all.weights(normal, albedo, &mut column);
+                for (u, w) in used.iter_mut().zip(&column) {
+                    *u |= *w != 0.0;
+                }
+                (used, column)
+            },
+        )
+        .map(|(used, _)| used)
+        .reduce(|| vec![n == 0; candidates.len()], or);
     let (bases, terms): (Vec<Spectrum>, Vec<(usize, Source)>) = candidates
         .into_iter()
         .zip(&used)
@@ -568,8 +596,11 @@ fn spectral(
     let terms = Terms { reflectance, terms };
     let k = bases.len();
     let mut weights = vec![0.0; n * k];
-    for (v, (normal, albedo)) in vertex_points(surface).enumerate() {
-        terms.weights(normal, albedo, &mut weights[v * k..(v + 1) * k]);
+    if k > 0 {
+        weights
+            .par_chunks_mut(k)
+            .zip(vertex_points(surface))
+            .for_each(|(w, (normal, albedo))| terms.weights(normal, albedo, w));
     }
     let tables: Vec<Arc<DopplerTable>> = bases.into_iter().map(|s| cache.get(s)).collect();
     let samples = DopplerTable::SAMPLES;
