@@ -5,8 +5,9 @@ use crate::export::write_atomic;
 use crate::ExportError;
 use image::codecs::gif::{GifEncoder, Repeat};
 use image::{Delay, Frame as GifFrame, ImageFormat, Rgb32FImage, RgbImage, RgbaImage};
-use relexport::raster::{self, Camera, DrawMesh, Image};
+use relexport::raster::{self, Camera, DrawMesh, Image, Rasterizer};
 use relexport::{Frame, Plan};
+use std::borrow::Cow;
 use std::io::Cursor;
 use std::path::Path;
 
@@ -43,6 +44,18 @@ impl Default for PreviewOptions {
 /// Rasterizes a computed frame with the scene's camera. Positions and colours are first rounded
 /// to f32 exactly as the .glb stores them, so a preview is the image of the exported frame.
 pub fn render_frame(plan: &Plan, frame: &Frame, size: Option<[u32; 2]>) -> Image {
+    let mut raster = Rasterizer::default();
+    render_frame_into(&mut raster, plan, frame, size);
+    raster.into_image()
+}
+
+/// [`render_frame`] with `raster`'s buffers, which it keeps for the next frame.
+pub fn render_frame_into<'r>(
+    raster: &'r mut Rasterizer,
+    plan: &Plan,
+    frame: &Frame,
+    size: Option<[u32; 2]>,
+) -> &'r Image {
     let draw: Vec<DrawMesh<'_>> = plan
         .objects
         .iter()
@@ -54,7 +67,7 @@ pub fn render_frame(plan: &Plan, frame: &Frame, size: Option<[u32; 2]>) -> Image
             as_f32: true,
         })
         .collect();
-    raster::render(
+    raster.render(
         &camera(plan, size, Some(frame.observer_time)),
         &draw,
         BACKGROUND,
@@ -96,10 +109,29 @@ pub fn render_meshes(
 
 /// Renders frame `k`, with the rest view on the left when asked.
 pub fn render(plan: &Plan, rest: Option<&Plan>, k: u32, options: &PreviewOptions) -> Image {
-    let img = render_frame(plan, &plan.frame(k), options.size);
+    render_with(&mut Rasterizer::default(), plan, rest, k, options).into_owned()
+}
+
+/// [`render`] with `raster`'s buffers, which it keeps for the next frame.
+fn render_with<'r>(
+    raster: &'r mut Rasterizer,
+    plan: &Plan,
+    rest: Option<&Plan>,
+    k: u32,
+    options: &PreviewOptions,
+) -> Cow<'r, Image> {
     match rest {
-        Some(r) => beside(&render_frame(r, &r.frame(k), options.size), &img),
-        None => img,
+        Some(r) => {
+            let left = render_frame_into(raster, r, &r.frame(k), options.size).clone();
+            let img = render_frame_into(raster, plan, &plan.frame(k), options.size);
+            Cow::Owned(beside(&left, img))
+        }
+        None => Cow::Borrowed(render_frame_into(
+            raster,
+            plan,
+            &plan.frame(k),
+            options.size,
+        )),
     }
 }
 
@@ -258,8 +290,8 @@ pub fn write_previews(
     if let Some(((a, b), path)) = &job.gif {
         let images: Vec<Image> = (*a..=*b)
             .into_par_iter()
-            .map(|k| {
-                let img = render(plan, rest.as_ref(), k, options);
+            .map_init(Rasterizer::default, |raster, k| {
+                let img = render_with(raster, plan, rest.as_ref(), k, options).into_owned();
                 tick();
                 img
             })
@@ -273,16 +305,18 @@ pub fn write_previews(
     if let Some(((a, b), dir, exr)) = &job.folder {
         std::fs::create_dir_all(dir).map_err(|e| ExportError::io(dir, e))?;
         let ext = if *exr { "exr" } else { "png" };
-        (*a..=*b).into_par_iter().try_for_each(|k| {
-            let img = render(plan, rest.as_ref(), k, options);
-            save(
-                &dir.join(format!("frame_{k:05}.{ext}")),
-                &img,
-                options.exposure,
-            )?;
-            tick();
-            Ok::<(), ExportError>(())
-        })?;
+        (*a..=*b)
+            .into_par_iter()
+            .try_for_each_init(Rasterizer::default, |raster, k| {
+                let img = render_with(raster, plan, rest.as_ref(), k, options);
+                save(
+                    &dir.join(format!("frame_{k:05}.{ext}")),
+                    &img,
+                    options.exposure,
+                )?;
+                tick();
+                Ok::<(), ExportError>(())
+            })?;
         summary.folder_frames = b - a + 1;
     }
     if let Some((k, path, coverage)) = &job.image {

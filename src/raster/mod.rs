@@ -25,8 +25,11 @@
 //! as in Direct3D and meshoptimizer's rasterizer): every pixel centre on a shared edge belongs to
 //! exactly one of the two triangles. Colour is interpolated perspective-correctly (attributes/w
 //! and 1/w interpolated in screen space); depth is 1/w, nearer wins, ties go to the earlier
-//! triangle. Bands of rows are rendered in parallel, each band drawing every triangle in the same
-//! order, so the image is identical for any thread count.
+//! triangle. A triangle whose bounds reach a single pixel centre (most triangles of a dense mesh)
+//! is shaded at that centre while it is set up, and dropped there when it misses it, so drawing
+//! it is one depth test. Bands of rows are rendered in parallel, each band drawing every triangle
+//! in the same order, so the image is identical for any thread count. A [`Rasterizer`] keeps its
+//! buffers between renders.
 
 pub use crate::camera::Camera;
 use glam::{DVec3, DVec4};
@@ -41,7 +44,7 @@ const SUBPIXEL: f64 = (1u32 << SUBPIXEL_BITS) as f64;
 const GUARD: f64 = 4.0;
 
 /// A rendered image: linear HDR colour and, per pixel, which mesh covers it.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Image {
     /// Width in pixels.
     pub width: u32,
@@ -83,6 +86,10 @@ impl DrawMesh<'_> {
 /// A triangle ready for scanning: fixed-point screen vertices and per-vertex 1/w and colour/w.
 /// Fixed-point coordinates fit i32: the guard band keeps them within 2.5 image widths of the
 /// image, at most 2.5 · 65536 · 256 < 2³¹.
+///
+/// A triangle that can reach only one pixel centre is shaded there as it is set up (exactly as
+/// [`draw`] would shade it) and kept, if it covers that centre, as a `point`: its 1/w in
+/// `inv_w[0]` and its colour in `color_w[0]`.
 #[derive(Debug, Clone, Copy)]
 struct Setup {
     x: [i32; 3],
@@ -92,6 +99,78 @@ struct Setup {
     rows: (u32, u32),
     cols: (u32, u32),
     mesh: u32,
+    point: bool,
+}
+
+/// A screen triangle's edge functions E_k(p) = a_k p_x + b_k p_y + c_k (edge k runs from vertex
+/// k+1 to vertex k+2, zero on it, positive inside), the top-left rule's bias and twice the area.
+struct Edges {
+    a: [i64; 3],
+    b: [i64; 3],
+    c: [i64; 3],
+    bias: [i64; 3],
+    area: f64,
+}
+
+impl Edges {
+    fn of(t: &Setup) -> Edges {
+        let mut a = [0i64; 3];
+        let mut b = [0i64; 3];
+        let mut c = [0i64; 3];
+        let mut bias = [0i64; 3];
+        let (x, y) = (t.x.map(i64::from), t.y.map(i64::from));
+        for k in 0..3 {
+            let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+            let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
+            // E(p) = dx (py − yi) − dy (px − xi) = a px + b py + c
+            a[k] = -dy;
+            b[k] = dx;
+            c[k] = dy * x[i] - dx * y[i];
+            let top_left = dy < 0 || (dy == 0 && dx > 0);
+            bias[k] = if top_left { 0 } else { -1 };
+        }
+        let area = (a[0] * x[0] + b[0] * y[0] + c[0]) as f64;
+        Edges {
+            a,
+            b,
+            c,
+            bias,
+            area,
+        }
+    }
+
+    /// 1/w and colour of `t` where its edge functions are `e`, if that point is inside.
+    #[inline]
+    fn shade(&self, t: &Setup, e: [i64; 3]) -> Option<(f32, [f32; 3])> {
+        let bias = self.bias;
+        if !(e[0] + bias[0] >= 0 && e[1] + bias[1] >= 0 && e[2] + bias[2] >= 0) {
+            return None;
+        }
+        let area = self.area;
+        let l = [e[0] as f64 / area, e[1] as f64 / area, e[2] as f64 / area];
+        let inv_w = (l[0] * f64::from(t.inv_w[0])
+            + l[1] * f64::from(t.inv_w[1])
+            + l[2] * f64::from(t.inv_w[2])) as f32;
+        let mut rgb = [0f32; 3];
+        for (ch, out) in rgb.iter_mut().enumerate() {
+            let v = l[0] * f64::from(t.color_w[0][ch])
+                + l[1] * f64::from(t.color_w[1][ch])
+                + l[2] * f64::from(t.color_w[2][ch]);
+            *out = (v / f64::from(inv_w)) as f32;
+        }
+        Some((inv_w, rgb))
+    }
+
+    /// The edge functions at the centre of pixel (`col`, `row`).
+    #[inline]
+    fn at_pixel(&self, col: usize, row: usize) -> [i64; 3] {
+        let half = 1i64 << (SUBPIXEL_BITS - 1);
+        let (px, py) = (
+            ((col as i64) << SUBPIXEL_BITS) + half,
+            ((row as i64) << SUBPIXEL_BITS) + half,
+        );
+        [0, 1, 2].map(|k| self.a[k] * px + self.b[k] * py + self.c[k])
+    }
 }
 
 #[derive(Clone, Copy)]
@@ -141,6 +220,7 @@ const SETUP_CHUNK: usize = 8192;
 
 /// A chunk of screen triangles, in triangle order, binned by band of rows: band b's triangles
 /// are `triangles[bins[start[b]..start[b + 1]]]`, in order.
+#[derive(Debug, Clone, Default)]
 struct Chunk {
     triangles: Vec<Setup>,
     start: Vec<u32>,
@@ -148,10 +228,13 @@ struct Chunk {
 }
 
 impl Chunk {
-    fn new(triangles: Vec<Setup>, bands: usize) -> Chunk {
+    /// Bins `self.triangles` anew, reusing the bins' buffers.
+    fn bin(&mut self, bands: usize) {
         let band_range = |t: &Setup| t.rows.0 as usize / BAND_ROWS..=t.rows.1 as usize / BAND_ROWS;
-        let mut start = vec![0u32; bands + 2];
-        for t in &triangles {
+        let start = &mut self.start;
+        start.clear();
+        start.resize(bands + 2, 0);
+        for t in &self.triangles {
             for b in band_range(t) {
                 start[b + 2] += 1;
             }
@@ -159,20 +242,16 @@ impl Chunk {
         for b in 2..start.len() {
             start[b] += start[b - 1];
         }
-        let mut bins = vec![0u32; start[bands + 1] as usize];
-        for (i, t) in triangles.iter().enumerate() {
+        self.bins.clear();
+        self.bins.resize(start[bands + 1] as usize, 0);
+        for (i, t) in self.triangles.iter().enumerate() {
             for b in band_range(t) {
                 let slot = &mut start[b + 1];
-                bins[*slot as usize] = i as u32;
+                self.bins[*slot as usize] = i as u32;
                 *slot += 1;
             }
         }
         start.pop();
-        Chunk {
-            triangles,
-            start,
-            bins,
-        }
     }
 
     fn band(&self, b: usize) -> impl Iterator<Item = &Setup> {
@@ -182,63 +261,136 @@ impl Chunk {
     }
 }
 
-/// The screen triangles of every mesh, in parallel chunks of triangles kept in triangle order
-/// (the image does not depend on the thread count): the chunks in order are the triangles in
-/// order.
-fn setup_triangles(camera: &Camera, meshes: &[DrawMesh<'_>]) -> Vec<Chunk> {
-    let bands = (camera.height as usize).div_ceil(BAND_ROWS);
-    let mut out = Vec::new();
-    for (mi, m) in meshes.iter().enumerate() {
-        let clip_of = camera.clipper();
-        let clip_vertex = |i: usize| {
-            let (p, c) = m.vertex(i);
-            ClipVertex { p: clip_of(p), c }
-        };
-        // Vertices inside the guard band, projected once (most triangles have all three
-        // there): their fixed-point positions apart from their 1/w and colour/w, so that the
-        // many triangles that reach no pixel centre are rejected reading 8 bytes a corner.
-        const OUTSIDE: (i32, i32) = (i32::MIN, i32::MIN);
-        let project = |i: usize| {
-            let v = clip_vertex(i);
-            if v.p.is_finite() && v.c.is_finite() && inside(camera, &v) {
-                let (x, y, iw, cw) = screen_of(camera, &v);
-                ((x, y), (iw, cw))
-            } else {
-                (OUTSIDE, (0.0, [0.0; 3]))
-            }
-        };
-        let n = m.positions.len();
-        let (xy, attributes): (Vec<(i32, i32)>, Vec<Attributes>) = if n > SETUP_CHUNK {
-            (0..n).into_par_iter().map(project).unzip()
-        } else {
-            (0..n).map(project).unzip()
-        };
-        let set_up = |chunk: &[[u32; 3]]| {
-            let mut part = Vec::with_capacity(chunk.len() / 2);
-            for t in chunk {
-                let corners = t.map(|i| xy[i as usize]);
-                if !corners.contains(&OUTSIDE) {
-                    if let Some(bounds) = screen_bounds(camera, corners) {
-                        let v = [0, 1, 2].map(|k| {
-                            let (iw, cw) = attributes[t[k] as usize];
-                            (corners[k].0, corners[k].1, iw, cw)
-                        });
-                        push_setup(v, bounds, mi as u32, &mut part);
+/// The rasterizer's working buffers, kept between renders so that a sequence of frames (or a
+/// repeated render) allocates nothing once they have grown: the projected vertices, the screen
+/// triangles binned per band, the depth buffer and the image.
+#[derive(Debug, Clone, Default)]
+pub struct Rasterizer {
+    xy: Vec<(i32, i32)>,
+    attributes: Vec<Attributes>,
+    chunks: Vec<Chunk>,
+    depth: Vec<f32>,
+    image: Image,
+}
+
+impl Rasterizer {
+    /// Renders meshes over `background` (linear RGB); the same image as [`render`].
+    pub fn render(
+        &mut self,
+        camera: &Camera,
+        meshes: &[DrawMesh<'_>],
+        background: [f32; 3],
+    ) -> &Image {
+        let (w, h) = (camera.width as usize, camera.height as usize);
+        let used = self.set_up(camera, meshes);
+        let chunks = &self.chunks[..used];
+        let image = &mut self.image;
+        image.width = camera.width;
+        image.height = camera.height;
+        refill(&mut image.color, w * h, background);
+        refill(&mut image.coverage, w * h, 0);
+        refill(&mut self.depth, w * h, 0.0);
+        image
+            .color
+            .par_chunks_mut(BAND_ROWS * w)
+            .zip(image.coverage.par_chunks_mut(BAND_ROWS * w))
+            .zip(self.depth.par_chunks_mut(BAND_ROWS * w))
+            .enumerate()
+            .for_each(|(band, ((col, cov), dep))| {
+                let row0 = band * BAND_ROWS;
+                let row1 = (row0 + BAND_ROWS).min(h) - 1;
+                for chunk in chunks {
+                    for t in chunk.band(band) {
+                        draw(t, row0, row1, w, col, cov, dep);
                     }
-                    continue;
                 }
-                let tri = t.map(|i| clip_vertex(i as usize));
-                setup_triangle(camera, &tri, mi as u32, &mut part);
-            }
-            Chunk::new(part, bands)
-        };
-        if m.triangles.len() > SETUP_CHUNK {
-            out.par_extend(m.triangles.par_chunks(SETUP_CHUNK).map(set_up));
-        } else {
-            out.push(set_up(m.triangles));
-        }
+            });
+        &self.image
     }
-    out
+
+    /// The image of the last render, kept by the caller.
+    pub fn into_image(self) -> Image {
+        self.image
+    }
+
+    /// The screen triangles of every mesh into the first chunks (returns how many), each chunk
+    /// [`SETUP_CHUNK`] triangles of one mesh in triangle order, set up in parallel: the chunks in
+    /// order are the triangles in order, so the image does not depend on the thread count.
+    fn set_up(&mut self, camera: &Camera, meshes: &[DrawMesh<'_>]) -> usize {
+        let bands = (camera.height as usize).div_ceil(BAND_ROWS);
+        let needed: usize = meshes
+            .iter()
+            .map(|m| m.triangles.len().div_ceil(SETUP_CHUNK))
+            .sum();
+        if self.chunks.len() < needed {
+            self.chunks.resize_with(needed, Chunk::default);
+        }
+        let mut first = 0;
+        for (mi, m) in meshes.iter().enumerate() {
+            let clip_of = camera.clipper();
+            let clip_vertex = |i: usize| {
+                let (p, c) = m.vertex(i);
+                ClipVertex { p: clip_of(p), c }
+            };
+            // Vertices inside the guard band, projected once (most triangles have all three
+            // there): their fixed-point positions apart from their 1/w and colour/w, so that
+            // the many triangles that reach no pixel centre are rejected reading 8 bytes a
+            // corner.
+            const OUTSIDE: (i32, i32) = (i32::MIN, i32::MIN);
+            let project = |(i, (xy, attributes)): (usize, (&mut (i32, i32), &mut Attributes))| {
+                let v = clip_vertex(i);
+                (*xy, *attributes) = if v.p.is_finite() && v.c.is_finite() && inside(camera, &v) {
+                    let (x, y, iw, cw) = screen_of(camera, &v);
+                    ((x, y), (iw, cw))
+                } else {
+                    (OUTSIDE, (0.0, [0.0; 3]))
+                };
+            };
+            let n = m.positions.len();
+            // Every entry is written below: only the length matters.
+            self.xy.resize(n, OUTSIDE);
+            self.attributes.resize(n, (0.0, [0.0; 3]));
+            let targets = self.xy.par_iter_mut().zip(self.attributes.par_iter_mut());
+            targets
+                .enumerate()
+                .with_min_len(SETUP_CHUNK)
+                .for_each(project);
+            let (xy, attributes) = (&self.xy, &self.attributes);
+            let set_up = |(chunk, triangles): (&mut Chunk, &[[u32; 3]])| {
+                let part = &mut chunk.triangles;
+                part.clear();
+                for t in triangles {
+                    let corners = t.map(|i| xy[i as usize]);
+                    if !corners.contains(&OUTSIDE) {
+                        if let Some(bounds) = screen_bounds(camera, corners) {
+                            let v = [0, 1, 2].map(|k| {
+                                let (iw, cw) = attributes[t[k] as usize];
+                                (corners[k].0, corners[k].1, iw, cw)
+                            });
+                            push_setup(v, bounds, mi as u32, part);
+                        }
+                        continue;
+                    }
+                    let tri = t.map(|i| clip_vertex(i as usize));
+                    setup_triangle(camera, &tri, mi as u32, part);
+                }
+                chunk.bin(bands);
+            };
+            let count = m.triangles.len().div_ceil(SETUP_CHUNK);
+            self.chunks[first..first + count]
+                .par_iter_mut()
+                .zip(m.triangles.par_chunks(SETUP_CHUNK))
+                .for_each(set_up);
+            first += count;
+        }
+        first
+    }
+}
+
+/// `v` made `n` copies of `value`, in its own allocation when that is large enough.
+fn refill<T: Copy + Send + Sync>(v: &mut Vec<T>, n: usize, value: T) {
+    v.clear();
+    v.resize(n, value);
 }
 
 /// Whether a clip-space vertex is in front of the near plane and inside the guard band.
@@ -333,12 +485,13 @@ fn screen_bounds(camera: &Camera, xy: [(i32, i32); 3]) -> Option<Bounds> {
     ))
 }
 
-/// A triangle of screen vertices whose bounds are `bounds` ([`screen_bounds`]).
+/// A triangle of screen vertices whose bounds are `bounds` ([`screen_bounds`]); one that can
+/// reach a single pixel centre is shaded there now and kept only if it covers it.
 fn push_setup(mut v: [ScreenVertex; 3], (swap, rows, cols): Bounds, mi: u32, out: &mut Vec<Setup>) {
     if swap {
         v.swap(1, 2);
     }
-    out.push(Setup {
+    let mut t = Setup {
         x: v.map(|q| q.0),
         y: v.map(|q| q.1),
         inv_w: v.map(|q| q.2),
@@ -346,7 +499,19 @@ fn push_setup(mut v: [ScreenVertex; 3], (swap, rows, cols): Bounds, mi: u32, out
         rows,
         cols,
         mesh: mi,
-    });
+        point: false,
+    };
+    if rows.0 == rows.1 && cols.0 == cols.1 {
+        let edges = Edges::of(&t);
+        let Some((inv_w, rgb)) = edges.shade(&t, edges.at_pixel(cols.0 as usize, rows.0 as usize))
+        else {
+            return;
+        };
+        t.point = true;
+        t.inv_w[0] = inv_w;
+        t.color_w[0] = rgb;
+    }
+    out.push(t);
 }
 
 /// One screen triangle, unless it has no area or covers no pixel centre.
@@ -356,33 +521,12 @@ fn emit_screen_triangle(camera: &Camera, screen: [ScreenVertex; 3], mi: u32, out
     }
 }
 
-/// Renders meshes into a new image over `background` (linear RGB).
+/// Renders meshes into a new image over `background` (linear RGB). [`Rasterizer::render`] gives
+/// the same image and keeps its buffers for the next one.
 pub fn render(camera: &Camera, meshes: &[DrawMesh<'_>], background: [f32; 3]) -> Image {
-    let (w, h) = (camera.width as usize, camera.height as usize);
-    let chunks = setup_triangles(camera, meshes);
-    let mut color = vec![background; w * h];
-    let mut coverage = vec![0u32; w * h];
-    let mut depth = vec![0f32; w * h];
-    color
-        .par_chunks_mut(BAND_ROWS * w)
-        .zip(coverage.par_chunks_mut(BAND_ROWS * w))
-        .zip(depth.par_chunks_mut(BAND_ROWS * w))
-        .enumerate()
-        .for_each(|(band, ((col, cov), dep))| {
-            let row0 = band * BAND_ROWS;
-            let row1 = (row0 + BAND_ROWS).min(h) - 1;
-            for chunk in &chunks {
-                for t in chunk.band(band) {
-                    draw(t, row0, row1, w, col, cov, dep);
-                }
-            }
-        });
-    Image {
-        width: camera.width,
-        height: camera.height,
-        color,
-        coverage,
-    }
+    let mut r = Rasterizer::default();
+    r.render(camera, meshes, background);
+    r.into_image()
 }
 
 fn draw(
@@ -394,55 +538,29 @@ fn draw(
     cov: &mut [u32],
     dep: &mut [f32],
 ) {
-    // Edge k runs from vertex k+1 to vertex k+2 and is zero on it; positive inside.
-    let mut a = [0i64; 3];
-    let mut b = [0i64; 3];
-    let mut c = [0i64; 3];
-    let mut bias = [0i64; 3];
-    let (x, y) = (t.x.map(i64::from), t.y.map(i64::from));
-    for k in 0..3 {
-        let (i, j) = ((k + 1) % 3, (k + 2) % 3);
-        let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
-        // E(p) = dx (py − yi) − dy (px − xi) = a px + b py + c
-        a[k] = -dy;
-        b[k] = dx;
-        c[k] = dy * x[i] - dx * y[i];
-        let top_left = dy < 0 || (dy == 0 && dx > 0);
-        bias[k] = if top_left { 0 } else { -1 };
+    let mut put = |idx: usize, (inv_w, rgb): (f32, [f32; 3])| {
+        if inv_w > dep[idx] {
+            dep[idx] = inv_w;
+            cov[idx] = t.mesh + 1;
+            col[idx] = rgb;
+        }
+    };
+    if t.point {
+        let idx = (t.rows.0 as usize - row0) * w + t.cols.0 as usize;
+        put(idx, (t.inv_w[0], t.color_w[0]));
+        return;
     }
-    let area = (a[0] * x[0] + b[0] * y[0] + c[0]) as f64;
-    let half = 1i64 << (SUBPIXEL_BITS - 1);
+    let edges = Edges::of(t);
     let r0 = (t.rows.0 as usize).max(row0);
     let r1 = (t.rows.1 as usize).min(row1);
     let cols = (t.cols.0 as usize, t.cols.1 as usize);
+    let step = edges.a.map(|ak| ak << SUBPIXEL_BITS);
     for row in r0..=r1 {
-        let py = ((row as i64) << SUBPIXEL_BITS) + half;
-        let px0 = ((cols.0 as i64) << SUBPIXEL_BITS) + half;
-        let mut e = [0i64; 3];
-        for k in 0..3 {
-            e[k] = a[k] * px0 + b[k] * py + c[k];
-        }
-        let step = a.map(|ak| ak << SUBPIXEL_BITS);
+        let mut e = edges.at_pixel(cols.0, row);
         let base = (row - row0) * w;
         for colx in cols.0..=cols.1 {
-            if e[0] + bias[0] >= 0 && e[1] + bias[1] >= 0 && e[2] + bias[2] >= 0 {
-                let l = [e[0] as f64 / area, e[1] as f64 / area, e[2] as f64 / area];
-                let inv_w = (l[0] * f64::from(t.inv_w[0])
-                    + l[1] * f64::from(t.inv_w[1])
-                    + l[2] * f64::from(t.inv_w[2])) as f32;
-                let idx = base + colx;
-                if inv_w > dep[idx] {
-                    dep[idx] = inv_w;
-                    cov[idx] = t.mesh + 1;
-                    let mut rgb = [0f32; 3];
-                    for (ch, out) in rgb.iter_mut().enumerate() {
-                        let v = l[0] * f64::from(t.color_w[0][ch])
-                            + l[1] * f64::from(t.color_w[1][ch])
-                            + l[2] * f64::from(t.color_w[2][ch]);
-                        *out = (v / f64::from(inv_w)) as f32;
-                    }
-                    col[idx] = rgb;
-                }
+            if let Some(shaded) = edges.shade(t, e) {
+                put(base + colx, shaded);
             }
             for k in 0..3 {
                 e[k] += step[k];
@@ -573,6 +691,117 @@ mod tests {
         )
         .covered();
         assert_eq!(a + b, 37 * 37);
+    }
+
+    /// A triangle of about a tenth of a pixel around the centre of pixel (`col`, `row`) of a
+    /// `size`-pixel square image of [`camera`], at depth `z`.
+    fn speck(col: u32, row: u32, size: u32, z: f64) -> [DVec3; 3] {
+        let ndc = |px: f64, py: f64| {
+            let (x, y) = (
+                2.0 * px / f64::from(size) - 1.0,
+                1.0 - 2.0 * py / f64::from(size),
+            );
+            DVec3::new(x * -z, y * -z, z)
+        };
+        let (cx, cy) = (f64::from(col) + 0.5, f64::from(row) + 0.5);
+        [
+            ndc(cx - 0.1, cy + 0.1),
+            ndc(cx + 0.1, cy + 0.1),
+            ndc(cx, cy - 0.1),
+        ]
+    }
+
+    #[test]
+    fn sub_pixel_triangles_keep_the_depth_and_order_rules() {
+        let size = 32;
+        let big = [
+            DVec3::new(-1.0, -1.0, -1.0),
+            DVec3::new(1.0, -1.0, -1.0),
+            DVec3::new(0.0, 1.0, -1.0),
+        ];
+        let (same, nearer) = (speck(16, 16, size, -1.0), speck(16, 16, size, -0.5));
+        let colors = [DVec3::ONE; 3];
+        let mesh = |p: &[DVec3; 3]| -> Vec<DVec3> { p.to_vec() };
+        let (big, same, nearer) = (mesh(&big), mesh(&same), mesh(&nearer));
+        let draw = |order: &[&Vec<DVec3>]| {
+            let meshes: Vec<DrawMesh<'_>> = order
+                .iter()
+                .map(|p| DrawMesh {
+                    positions: p,
+                    colors: &colors,
+                    triangles: &[[0, 1, 2]],
+                    as_f32: false,
+                })
+                .collect();
+            render(&camera(size, size), &meshes, [0.0; 3]).coverage[(16 * size + 16) as usize]
+        };
+        // At equal depth the earlier triangle keeps the pixel, whichever is the sub-pixel one.
+        assert_eq!(draw(&[&big, &same]), 1);
+        assert_eq!(draw(&[&same, &big]), 1);
+        // A nearer one wins, before or after.
+        assert_eq!(draw(&[&big, &nearer]), 2);
+        assert_eq!(draw(&[&nearer, &big]), 1);
+        // Alone, the speck covers its pixel and nothing else.
+        let img = render(
+            &camera(size, size),
+            &[DrawMesh {
+                positions: &same,
+                colors: &colors,
+                triangles: &[[0, 1, 2]],
+                as_f32: false,
+            }],
+            [0.0; 3],
+        );
+        assert_eq!(img.covered(), 1);
+        assert!((img.color[(16 * size + 16) as usize][0] - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_reused_rasterizer_draws_what_a_new_one_draws() {
+        // A fan of many thin triangles (some sub-pixel) and a single large one, at two sizes.
+        let fan: Vec<DVec3> = (0..400)
+            .map(|i| {
+                let a = f64::from(i) * 0.0157;
+                DVec3::new(0.9 * a.cos(), 0.9 * a.sin(), -1.0 - 0.001 * f64::from(i))
+            })
+            .chain([DVec3::new(0.0, 0.0, -1.5)])
+            .collect();
+        let fan_colors: Vec<DVec3> = (0..fan.len())
+            .map(|i| DVec3::new(i as f64 / 400.0, 0.5, 1.0))
+            .collect();
+        let fan_triangles: Vec<[u32; 3]> = (0..399).map(|i| [400, i, i + 1]).collect();
+        let quad = [
+            DVec3::new(-2.0, -2.0, -3.0),
+            DVec3::new(2.0, -2.0, -3.0),
+            DVec3::new(0.0, 2.0, -3.0),
+        ];
+        let quad_colors = [DVec3::X; 3];
+        let both = [
+            DrawMesh {
+                positions: &quad,
+                colors: &quad_colors,
+                triangles: &[[0, 1, 2]],
+                as_f32: false,
+            },
+            DrawMesh {
+                positions: &fan,
+                colors: &fan_colors,
+                triangles: &fan_triangles,
+                as_f32: true,
+            },
+        ];
+        let (large, small) = (camera(96, 64), camera(40, 40));
+        let mut r = Rasterizer::default();
+        for (cam, meshes) in [
+            (&large, &both[..]),
+            (&small, &both[..1]),
+            (&large, &both[..]),
+            (&small, &both[1..]),
+        ] {
+            let fresh = render(cam, meshes, [0.1, 0.2, 0.3]);
+            assert!(fresh.covered() > 0);
+            assert_eq!(r.render(cam, meshes, [0.1, 0.2, 0.3]), &fresh);
+        }
     }
 
     #[test]

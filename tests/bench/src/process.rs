@@ -398,11 +398,14 @@ pub fn preview(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         100.0 * share_a,
         100.0 * share_b
     );
-    // The rasterizer alone, in process, on the same frame.
+    // The rasterizer alone, in process, on the same frame, re-rendered with its buffers kept
+    // (as VTK's re-render keeps its own).
     let loaded = relexport_exporters::export::load_scene(&scene)?;
     let frame = loaded.plan.frame(0);
+    let mut raster = relexport::raster::Rasterizer::default();
     let t_raster = crate::sections::median_secs(repeats, || {
-        std::hint::black_box(relexport_exporters::preview::render_frame(
+        std::hint::black_box(relexport_exporters::preview::render_frame_into(
+            &mut raster,
             &loaded.plan,
             &frame,
             Some([1280, 720]),
