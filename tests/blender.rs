@@ -453,7 +453,7 @@ emission = { blackbody_k = 6500, radiance = 0.5 }
 
 /// Per object node of a .glb: name → rows of (POSITION, _RELATIVITY, _RGB_HDR), sorted by
 /// position.
-fn glb_rows(path: &Path) -> std::collections::BTreeMap<String, Vec<[f32; 9]>> {
+fn glb_rows(path: &Path, sorted: bool) -> std::collections::BTreeMap<String, Vec<[f32; 9]>> {
     let doc = gltf::Gltf::from_slice(&std::fs::read(path).unwrap()).unwrap();
     doc.nodes()
         .filter_map(|n| {
@@ -468,10 +468,36 @@ fn glb_rows(path: &Path) -> std::collections::BTreeMap<String, Vec<[f32; 9]>> {
                 .zip(&c)
                 .map(|((p, r), c)| [p[0], p[1], p[2], r[0], r[1], r[2], c[0], c[1], c[2]])
                 .collect();
-            rows.sort_by(|a, b| a.partial_cmp(b).unwrap());
+            if sorted {
+                rows.sort_by(|a, b| a.partial_cmp(b).unwrap());
+            }
             Some((n.name().unwrap().to_string(), rows))
         })
         .collect()
+}
+
+/// The objects of two .glb frames have the same names and vertex counts, and every position,
+/// `_RELATIVITY` and `_RGB_HDR` value agrees to 1e-5 relative (of values above 1, else absolute);
+/// vertices compared in their order, or sorted when the two files may order them differently.
+fn assert_frames_close(a: &Path, b: &Path, sorted: bool, what: &str) {
+    let (a, b) = (glb_rows(a, sorted), glb_rows(b, sorted));
+    assert_eq!(
+        a.keys().collect::<Vec<_>>(),
+        b.keys().collect::<Vec<_>>(),
+        "{what}"
+    );
+    for (object, rows) in &a {
+        let other = &b[object];
+        assert_eq!(rows.len(), other.len(), "{what}, {object}: vertices");
+        for (x, y) in rows.iter().zip(other) {
+            for i in 0..9 {
+                assert!(
+                    (x[i] - y[i]).abs() <= 1e-5 * (1.0 + y[i].abs()),
+                    "{what}, {object}: {x:?} vs {y:?}"
+                );
+            }
+        }
+    }
 }
 
 /// Runs tests/blender/author_scene.py: the test scene saved as `blend`, with `flags`, the
@@ -499,9 +525,9 @@ fn author_cmd(
         .arg(blend)
         .arg("-o")
         .arg(out)
-        .args(extra)
         .arg("--relexport")
-        .arg(env!("CARGO_BIN_EXE_relexport"));
+        .arg(env!("CARGO_BIN_EXE_relexport"))
+        .args(extra);
     c
 }
 
@@ -582,23 +608,12 @@ fn a_blender_scene_authors_the_frames_of_its_hand_written_scene_file() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         for k in 0..7 {
             let name = format!("frame_{k:05}.glb");
-            let (a, b) = (
-                glb_rows(&out.join(&name)),
-                glb_rows(&hand.join("frames").join(&name)),
+            assert_frames_close(
+                &out.join(&name),
+                &hand.join("frames").join(&name),
+                true,
+                &format!("frame {k}"),
             );
-            assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
-            for (object, rows) in &a {
-                let other = &b[object];
-                assert_eq!(rows.len(), other.len(), "frame {k}, {object}: vertices");
-                for (x, y) in rows.iter().zip(other) {
-                    for i in 0..9 {
-                        assert!(
-                            (x[i] - y[i]).abs() <= 1e-5 * (1.0 + y[i].abs()),
-                            "frame {k}, {object}: {x:?} vs {y:?}"
-                        );
-                    }
-                }
-            }
         }
     }
     assert!(
@@ -761,4 +776,59 @@ print("UNCHANGED", len(bpy.data.objects) == before)
     );
     assert!(stdout.contains("UNCHANGED True"), "{stdout}");
     assert!(dir.join("out/ok/frame_00006.glb").exists());
+}
+
+#[test]
+fn every_bundled_example_round_trips_through_blender() {
+    // TOML → `python -m relexport_blender build` → author → the example's own frames. Three
+    // frames each (the first, and two that test the time mapping), under three hash seeds.
+    let dir = scratch("round-trip");
+    let home = dir.join("blender-home");
+    let mut examples: Vec<PathBuf> = std::fs::read_dir(repo().join("examples"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    examples.sort();
+    assert!(examples.len() >= 10, "{examples:?}");
+    for (i, example) in examples.iter().enumerate() {
+        let name = example.file_stem().unwrap().to_string_lossy().into_owned();
+        let seed = [0, 1, 12345][i % 3];
+        let blend = dir.join(format!("{name}.blend"));
+        let mut c = bpy(seed, &home);
+        c.args(["-m", "relexport_blender", "build"])
+            .arg(example)
+            .arg("-o")
+            .arg(&blend)
+            .arg("--relexport")
+            .arg(env!("CARGO_BIN_EXE_relexport"));
+        run(c, &format!("building {name} in Blender"));
+        let out = dir.join(format!("{name}-authored"));
+        let c = author_cmd(
+            seed,
+            &home,
+            &blend,
+            &out,
+            &["--no-import", "--", "--frames", "0..2"],
+        );
+        run(c, &format!("authoring {name}"));
+        let reference = dir.join(format!("{name}-exported"));
+        let o = relexport()
+            .args(["export", "--quiet", "--frames", "0..2"])
+            .arg(example)
+            .arg("-o")
+            .arg(&reference)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        for k in 0..3 {
+            let file = format!("frame_{k:05}.glb");
+            assert_frames_close(
+                &out.join(&file),
+                &reference.join(&file),
+                false,
+                &format!("{name}, frame {k}"),
+            );
+        }
+    }
 }

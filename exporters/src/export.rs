@@ -53,8 +53,53 @@ pub fn load_scene(path: &Path) -> Result<LoadedScene, ExportError> {
     let started = std::time::Instant::now();
     let text = read_scene_text(path)?;
     let desc = scene::parse(&text, &path.display().to_string())?;
-    let dir = path.parent().unwrap_or(Path::new("."));
     let mut warnings = Vec::new();
+    let (meshes, sources) = load_meshes(&desc, path, &mut warnings)?;
+    let loaded = std::time::Instant::now();
+    // Validation, crease normals (faces meeting at more than 45° flat, smooth elsewhere) and the
+    // motion checks happen in the core; here they only gain the mesh's file.
+    let plan = Plan::try_new(desc, meshes).map_err(|e| match e.object() {
+        Some((i, name)) => ExportError::Mesh {
+            object: name.to_string(),
+            path: sources[i].clone(),
+            message: e.detail(),
+        },
+        None => ExportError::Usage(e.to_string()),
+    })?;
+    for ((spec, report), source) in plan
+        .scene
+        .objects
+        .iter()
+        .zip(plan.mesh_reports())
+        .zip(&sources)
+    {
+        if report.dropped_degenerate > 0 {
+            warnings.push(format!(
+                "object {}: dropped {} degenerate triangle(s) of {}",
+                relexport::scene::quoted(&spec.name),
+                report.dropped_degenerate,
+                source.display()
+            ));
+        }
+    }
+    Ok(LoadedScene {
+        path: path.to_path_buf(),
+        plan,
+        warnings,
+        load_time: loaded - started,
+        plan_time: loaded.elapsed(),
+    })
+}
+
+/// Every object's mesh as its scene gives it (a builtin built, a file read; a file used twice is
+/// read once), before validation, scale and rotation, with where each came from. Warnings about
+/// the files go to `warnings`.
+fn load_meshes(
+    desc: &scene::SceneDescription,
+    scene_path: &Path,
+    warnings: &mut Vec<String>,
+) -> Result<(Vec<Mesh>, Vec<PathBuf>), ExportError> {
+    let dir = scene_path.parent().unwrap_or(Path::new("."));
     let mut cache: HashMap<PathBuf, Mesh> = HashMap::new();
     let mut meshes = Vec::with_capacity(desc.objects.len());
     let mut sources = Vec::with_capacity(desc.objects.len());
@@ -103,40 +148,60 @@ pub fn load_scene(path: &Path) -> Result<LoadedScene, ExportError> {
         meshes.push(mesh);
         sources.push(source);
     }
-    let loaded = std::time::Instant::now();
-    // Validation, crease normals (faces meeting at more than 45° flat, smooth elsewhere) and the
-    // motion checks happen in the core; here they only gain the mesh's file.
-    let plan = Plan::try_new(desc, meshes).map_err(|e| match e.object() {
-        Some((i, name)) => ExportError::Mesh {
-            object: name.to_string(),
-            path: sources[i].clone(),
-            message: e.detail(),
-        },
-        None => ExportError::Usage(e.to_string()),
-    })?;
-    for ((spec, report), source) in plan
-        .scene
-        .objects
-        .iter()
-        .zip(plan.mesh_reports())
-        .zip(&sources)
-    {
-        if report.dropped_degenerate > 0 {
-            warnings.push(format!(
-                "object {}: dropped {} degenerate triangle(s) of {}",
-                relexport::scene::quoted(&spec.name),
-                report.dropped_degenerate,
-                source.display()
-            ));
+    Ok((meshes, sources))
+}
+
+/// The file [`write_meshes`] writes for object `index`.
+pub fn mesh_file_name(index: usize) -> String {
+    format!("object_{index:03}.obj")
+}
+
+/// Writes every object's mesh of the scene at `scene_path` into `out` as OBJ
+/// ([`mesh_file_name`]): the mesh as the scene gives it (builtins built), before scale and
+/// rotation, in relexport's axes, vertex colours as `v x y z r g b` where the mesh has them, and
+/// its normals as `vn` where it carries its own. Returns each object's name and file.
+///
+/// # Errors
+/// The scene's and the meshes' errors; I/O errors with the path.
+pub fn write_meshes(scene_path: &Path, out: &Path) -> Result<Vec<(String, PathBuf)>, ExportError> {
+    use std::fmt::Write as _;
+    let text = read_scene_text(scene_path)?;
+    let desc = scene::parse(&text, &scene_path.display().to_string())?;
+    let (meshes, sources) = load_meshes(&desc, scene_path, &mut Vec::new())?;
+    std::fs::create_dir_all(out).map_err(|e| ExportError::io(out, e))?;
+    let mut written = Vec::with_capacity(meshes.len());
+    for (i, ((obj, mesh), source)) in desc.objects.iter().zip(&meshes).zip(&sources).enumerate() {
+        let mut t = String::new();
+        let _ = writeln!(
+            t,
+            "# object {} of {}: {}, before scale and rotation, relexport axes (+Y up)",
+            scene::quoted(&obj.name),
+            scene_path.display(),
+            source.display()
+        );
+        for (v, p) in mesh.positions.iter().enumerate() {
+            let _ = write!(t, "v {} {} {}", p.x, p.y, p.z);
+            if let Some(c) = &mesh.colors {
+                let _ = write!(t, " {} {} {}", c[v].x, c[v].y, c[v].z);
+            }
+            t.push('\n');
         }
+        for n in mesh.normals.iter().flatten() {
+            let _ = writeln!(t, "vn {} {} {}", n.x, n.y, n.z);
+        }
+        for f in &mesh.triangles {
+            let [a, b, c] = f.map(|v| v + 1);
+            if mesh.normals.is_some() {
+                let _ = writeln!(t, "f {a}//{a} {b}//{b} {c}//{c}");
+            } else {
+                let _ = writeln!(t, "f {a} {b} {c}");
+            }
+        }
+        let path = out.join(mesh_file_name(i));
+        write_atomic(&path, t.as_bytes())?;
+        written.push((obj.name.clone(), path));
     }
-    Ok(LoadedScene {
-        path: path.to_path_buf(),
-        plan,
-        warnings,
-        load_time: loaded - started,
-        plan_time: loaded.elapsed(),
-    })
+    Ok(written)
 }
 
 /// Splits frames `0..frames` into `count` consecutive ranges (inclusive) of sizes that differ by

@@ -125,6 +125,16 @@ enum Command {
         /// The scene file (TOML).
         scene: PathBuf,
     },
+    /// Write every object's mesh as OBJ (builtins built, files read; before scale and rotation,
+    /// relexport axes): DIR/object_000.obj, object_001.obj, … in scene order, one line per
+    /// object printed. The Blender add-on builds a scene file's objects from them.
+    Meshes {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Output folder.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
     /// Print the frame ranges of N shards of a scene, one `A..B` per line, for `export --frames`
     /// on N machines or cluster tasks (scripts/slurm has a Slurm job array that does this).
     Shards {
@@ -520,6 +530,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     format!(", {} bundle file(s)", m.bundle.len())
                 }
             );
+            Ok(())
+        }
+        Command::Meshes { scene, output } => {
+            for (name, path) in relexport_exporters::export::write_meshes(&scene, &output)? {
+                println!("{}\t{}", path.display(), name);
+            }
             Ok(())
         }
         Command::Check { scene } => {

@@ -6,6 +6,7 @@
                                       [--keep-hue] [--blink PERIOD]
     python -m relexport_blender author SCENE.blend -o DIR [--relexport PATH] [--save OUT.blend]
                                       [--render OUT] [-- extra relexport export options]
+    python -m relexport_blender build SCENE.toml -o OUT.blend [--relexport PATH]
 
 (with ``exporters/blender`` on PYTHONPATH). Errors name the file or value and exit with 1.
 """
@@ -82,7 +83,20 @@ def main(argv=None):
     aut.add_argument("--no-import", action="store_true", help="only write the scene and export the frames")
     aut.add_argument("export_args", nargs="*", metavar="-- OPTION",
                      help="extra options for relexport export (after --)")
+    bld = sub.add_parser("build", help="relexport scene file -> a Blender scene to author from "
+                         "(objects, camera, suns and the Relativity settings)")
+    bld.add_argument("scene", metavar="SCENE.toml", help="the relexport scene file")
+    bld.add_argument("-o", "--output", required=True, metavar="OUT.blend", help="the Blender file to write")
+    bld.add_argument("--relexport", metavar="PATH", help="the relexport binary (default: on PATH)")
+    # Everything after "--" goes to relexport export as it is (argparse would take it apart).
+    argv = list(sys.argv[1:] if argv is None else argv)
+    extra = argv[argv.index("--") + 1:] if "--" in argv else []
+    argv = argv[:argv.index("--")] if "--" in argv else argv
     args = p.parse_args(argv)
+    if args.command == "author":
+        args.export_args = [*args.export_args, *extra]
+    elif extra:
+        p.error(f"options after -- are for author only: {' '.join(extra)}")
 
     try:
         import bpy
@@ -94,6 +108,8 @@ def main(argv=None):
 
     if args.command == "author":
         return _author(args)
+    if args.command == "build":
+        return _build(args)
 
     try:
         if args.command == "import":
@@ -169,6 +185,30 @@ def _author(args):
               + (f": {frames} frame(s) imported" if result is not None else ""))
     except (AuthorError, ValueError, OSError, RuntimeError) as e:
         print(f"relexport_blender: {e}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _build(args):
+    import tomllib
+
+    import bpy
+
+    from .author import AuthorError
+    from .build import build
+
+    if not os.path.isfile(args.scene):
+        print(f"relexport_blender: {args.scene}: no such file", file=sys.stderr)
+        return 1
+    try:
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+        out = os.path.abspath(args.output)
+        mesh_dir = os.path.splitext(out)[0] + ".meshes"
+        scene = build(os.path.abspath(args.scene), binary=args.relexport, mesh_dir=mesh_dir)
+        bpy.ops.wm.save_as_mainfile(filepath=out)
+        print(f"built {args.output} from {args.scene}: {len(scene.objects)} Blender object(s)")
+    except (AuthorError, ValueError, OSError, RuntimeError, KeyError, tomllib.TOMLDecodeError) as e:
+        print(f"relexport_blender: {args.scene}: {e}", file=sys.stderr)
         return 1
     return 0
 

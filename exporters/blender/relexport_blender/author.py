@@ -13,7 +13,7 @@ accuracy, colour, ambient, the ``relexport`` binary). Everything else comes from
   frame: local coordinates times the rotation and scale of its world matrix (so ``scale`` and
   ``rotation_deg`` are 1 and 0 in the scene file), the world translation as ``position``.
   ``albedo`` is the base colour of the first material's Principled BSDF.
-* **Time**: Blender frame f is scene time f / fps × ``time_scale``; ``[time]`` runs from the
+* **Time**: Blender frame f is scene time f / fps × ``time_scale`` + ``time_offset``; ``[time]`` runs from the
   scene's first to its last frame, one relexport frame per Blender frame, at the render fps.
 * **The observer** is the active camera: its position, its −Z axis as ``look`` and +Y as ``up``
   (and at each of its rotation keyframes as ``turns``), the vertical field of view from lens,
@@ -69,9 +69,11 @@ def _get(settings, name, default):
 
 
 def scene_time(scene, frame):
-    """Scene time of Blender frame ``frame``: frame / fps × the scene's time scale."""
+    """Scene time of Blender frame ``frame``: frame / fps × the scene's time scale + its time
+    offset (the scene time at frame 0)."""
     fps = scene.render.fps / scene.render.fps_base
-    return frame / fps * _get(_settings(scene), "time_scale", 1.0)
+    s = _settings(scene)
+    return frame / fps * _get(s, "time_scale", 1.0) + _get(s, "time_offset", 0.0)
 
 
 def vertical_fov_deg(camera_data, width, height):
@@ -406,7 +408,7 @@ def _with_frame(scene, message):
     m = re.search(r"motion\.keys: .* at t = (-?[0-9.eE+-]+)", message)
     if m is None:
         return message
-    t = float(m.group(1))
+    t = float(m.group(1)) - _get(_settings(scene), "time_offset", 0.0)
     fps = scene.render.fps / scene.render.fps_base
     frame = t / _get(_settings(scene), "time_scale", 1.0) * fps
     return f"{message} (Blender frame {frame:.6g})"
@@ -496,6 +498,9 @@ def register_properties():
                          description="Speed of light in scene length per scene time")
         time_scale: FloatProperty(name="Time scale", default=1.0, min=1e-9,
                                   description="Scene time per second of Blender time")
+        time_offset: FloatProperty(name="Time at frame 0", default=0.0,
+                                   description="Scene time of Blender frame 0 (a scene may start "
+                                               "before its frame 0, e.g. at t = -30)")
         contraction: BoolProperty(name="Contraction", default=True)
         light_delay: BoolProperty(name="Light delay", default=True)
         doppler: BoolProperty(name="Doppler colour", default=True)

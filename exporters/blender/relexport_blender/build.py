@@ -1,0 +1,239 @@
+"""A relexport scene file → a Blender scene to author from: the inverse of :mod:`.author`.
+
+Every ``[[object]]`` becomes a mesh object (its mesh from ``relexport meshes``: builtins built,
+files read, before scale and rotation), placed at ``position`` with its ``rotation_deg`` and
+``scale`` as the object's transform, its ``albedo`` as a Principled BSDF base colour and the rest
+(velocity, accelerated motion, emission, clock hands) in its ``relativity`` settings. The observer
+becomes the active camera (position, ``look``/``up``, vertical field of view, resolution, velocity
+or accelerated motion), every ``[[light]]`` a sun lamp, and ``[time]``, ``[effects]``,
+``[accuracy]``, ``[colour]``, ``[ambient]`` and ``c`` the scene's settings. Authoring the result
+(:func:`.author.author`) writes the same scene again, up to Blender's single-precision storage.
+
+Not expressible in the panel (refused with the key named): keyframed motions, turning cameras,
+Betts' colour bands per object, and meshes with their own normals.
+"""
+
+import math
+import os
+import subprocess
+import tomllib
+
+from .author import AuthorError, find_binary, register_properties
+
+# relexport's defaults where a scene file leaves a value out (crates' scene::spec).
+DEFAULT_FPS = 24.0
+DEFAULT_FOV_DEG = 60.0
+DEFAULT_RESOLUTION = (1280, 720)
+DEFAULT_LIGHT_INTENSITY = 1.0
+DEFAULT_LIGHT_SPECTRUM = "rayleigh-jeans"
+DEFAULT_PATTERN_AXIS = (0.0, 1.0, 0.0)
+SENSOR_MM = 24.0
+
+
+def to_blender(v):
+    """A relexport vector in Blender's axes: (x, y, z) → (x, −z, y)."""
+    return (float(v[0]), -float(v[2]), float(v[1]))
+
+
+def _euler_xyz_deg(angles):
+    """relexport's rotation_deg as a matrix (relexport axes): Rz · Ry · Rx."""
+    from mathutils import Matrix
+
+    x, y, z = (math.radians(a) for a in angles)
+    return Matrix.Rotation(z, 3, "Z") @ Matrix.Rotation(y, 3, "Y") @ Matrix.Rotation(x, 3, "X")
+
+
+def _to_blender_matrix(m):
+    """A linear map in relexport axes as the same map in Blender axes (A · M · A⁻¹)."""
+    from mathutils import Matrix
+
+    a = Matrix(((1.0, 0.0, 0.0), (0.0, 0.0, -1.0), (0.0, 1.0, 0.0)))
+    return a @ m @ a.inverted()
+
+
+def _look_up_rotation(look, up):
+    """The camera rotation (Blender axes) whose −Z is ``look`` and whose +Y is ``up`` made
+    perpendicular to it."""
+    from mathutils import Matrix, Vector
+
+    back = -Vector(to_blender(look)).normalized()
+    right = Vector(to_blender(up)).cross(back).normalized()
+    true_up = back.cross(right)
+    return Matrix((right, true_up, back)).transposed()
+
+
+def _refuse(where, what):
+    raise AuthorError(f"{where}: {what} cannot be built in Blender by relexport_blender")
+
+
+def _read_obj(path):
+    """Vertices, vertex colours (or None) and triangles of a file ``relexport meshes`` wrote."""
+    verts, colors, faces, normals = [], [], [], False
+    with open(path, encoding="utf-8") as f:
+        for line in f:
+            parts = line.split()
+            if not parts:
+                continue
+            if parts[0] == "v":
+                verts.append(tuple(float(x) for x in parts[1:4]))
+                if len(parts) >= 7:
+                    colors.append(tuple(float(x) for x in parts[4:7]))
+            elif parts[0] == "vn":
+                normals = True
+            elif parts[0] == "f":
+                faces.append(tuple(int(p.split("/")[0]) - 1 for p in parts[1:]))
+    return verts, (colors if len(colors) == len(verts) and colors else None), faces, normals
+
+
+def _material(name, albedo):
+    import bpy
+
+    m = bpy.data.materials.new(name)
+    m.use_nodes = True
+    bsdf = next(n for n in m.node_tree.nodes if n.type == "BSDF_PRINCIPLED")
+    bsdf.inputs["Base Color"].default_value = (*albedo, 1.0)
+    return m
+
+
+def _set_motion(settings, spec, where):
+    """An object's or the observer's velocity or accelerated motion into its settings."""
+    motion = spec.get("motion")
+    if motion is None:
+        settings.motion = "INERTIAL"
+        settings.velocity = to_blender(spec.get("velocity", (0.0, 0.0, 0.0)))
+        return
+    if motion.get("kind") != "accelerated":
+        _refuse(where, f"motion of kind {motion.get('kind')!r}")
+    settings.motion = "ACCELERATED"
+    settings.acceleration = to_blender(motion.get("acceleration", (0.0, 0.0, 0.0)))
+    settings.start_velocity = to_blender(motion.get("start_velocity", (0.0, 0.0, 0.0)))
+
+
+def build(toml_path, binary=None, mesh_dir=None, scene=None):
+    """Builds the scene file at ``toml_path`` into ``scene`` (default: the current one); the
+    meshes go to ``mesh_dir`` (default: a ``meshes`` folder beside where Blender can read them,
+    next to the scene file's name with ``.meshes``). Returns the Blender scene."""
+    import bpy
+    from mathutils import Matrix, Vector
+
+    register_properties()
+    with open(toml_path, "rb") as f:
+        data = tomllib.load(f)
+    scene = scene or bpy.context.scene
+    binary = binary or find_binary(scene)
+    mesh_dir = mesh_dir or os.path.splitext(os.path.abspath(toml_path))[0] + ".meshes"
+    listed = subprocess.run([binary, "meshes", toml_path, "-o", mesh_dir],
+                            capture_output=True, text=True)
+    if listed.returncode != 0:
+        raise AuthorError(listed.stderr.strip().splitlines()[-1] if listed.stderr.strip()
+                          else "relexport meshes failed")
+    files = [line.split("\t", 1)[0] for line in listed.stdout.splitlines() if line.strip()]
+
+    s = scene.relativity
+    scene.name = data.get("name", scene.name)
+    s.c = data.get("c", 1.0)
+    # Time: frames 0..frames−1, scene time = frame / fps × time_scale + time_offset.
+    t = data.get("time", {})
+    frames = int(t.get("frames", 1))
+    fps = float(t.get("fps", DEFAULT_FPS))
+    start, end = float(t.get("start", 0.0)), float(t.get("end", 0.0))
+    scene.render.fps = max(1, round(fps))
+    scene.render.fps_base = scene.render.fps / fps
+    scene.frame_start, scene.frame_end = 0, frames - 1
+    s.time_offset = start
+    s.time_scale = (end - start) / (frames - 1) * fps if frames > 1 and end != start else 1.0
+
+    for key in ("contraction", "light_delay", "doppler", "searchlight", "illumination_aberration"):
+        setattr(s, key, bool(data.get("effects", {}).get(key, True)))
+    acc = data.get("accuracy", {})
+    s.subdivide = bool(acc.get("subdivide", True))
+    if "tolerance_arcmin" in acc:
+        s.tolerance_unit, s.tolerance_arcmin = "ARCMIN", acc["tolerance_arcmin"]
+    else:
+        s.tolerance_unit, s.tolerance_px = "PIXELS", acc.get("tolerance_px", 0.5)
+    s.max_depth = acc.get("max_depth", 12)
+    s.max_triangles = acc.get("max_triangles", 5_000_000)
+    s.doppler_tolerance = acc.get("doppler_tolerance", 0.05)
+    s.topology = acc.get("topology", "adaptive").upper()
+    col = data.get("colour", {})
+    s.colour_model = col.get("model", "spectral").upper()
+    s.exposure = col.get("exposure", 1.0)
+    s.shift_compress = col.get("shift_compress", 1.0)
+    s.white_balance = col.get("white_balance", "none") == "lights"
+    if "ambient" in data:
+        s.use_ambient, s.ambient = True, data["ambient"].get("intensity", 0.0)
+
+    # The observer: the active camera.
+    o = data.get("observer", {})
+    if "turns" in o:
+        _refuse("observer", "turns")
+    cam_data = bpy.data.cameras.new("observer")
+    cam_data.sensor_fit = "VERTICAL"
+    cam_data.sensor_height = SENSOR_MM
+    cam_data.lens = SENSOR_MM / (2.0 * math.tan(math.radians(o.get("fov_deg", DEFAULT_FOV_DEG)) / 2.0))
+    cam_data.clip_end = 1e6
+    camera = bpy.data.objects.new("observer", cam_data)
+    scene.collection.objects.link(camera)
+    rotation = _look_up_rotation(o.get("look", (0.0, 0.0, -1.0)), o.get("up", (0.0, 1.0, 0.0)))
+    camera.matrix_world = Matrix.Translation(Vector(to_blender(o.get("position", (0, 0, 0))))) @ \
+        rotation.to_4x4()
+    _set_motion(camera.relativity, o, "observer")
+    scene.camera = camera
+    width, height = o.get("resolution", DEFAULT_RESOLUTION)
+    scene.render.resolution_x, scene.render.resolution_y = width, height
+    scene.render.resolution_percentage = 100
+
+    for i, light in enumerate(data.get("light", [])):
+        lamp_data = bpy.data.lights.new(f"light {i}", "SUN")
+        lamp_data.energy = light.get("intensity", DEFAULT_LIGHT_INTENSITY)
+        lamp = bpy.data.objects.new(f"light {i:03}", lamp_data)
+        scene.collection.objects.link(lamp)
+        towards = Vector(to_blender(light["direction"])).normalized()
+        lamp.matrix_world = Vector((0.0, 0.0, 1.0)).rotation_difference(towards).to_matrix().to_4x4()
+        spectrum = light.get("spectrum", DEFAULT_LIGHT_SPECTRUM)
+        if isinstance(spectrum, dict):
+            lamp.relativity.spectrum = "BLACKBODY"
+            lamp.relativity.blackbody_k = spectrum["blackbody_k"]
+        else:
+            lamp.relativity.spectrum = spectrum.upper().replace("-", "_")
+
+    for i, spec in enumerate(data.get("object", [])):
+        name = spec["name"]
+        where = f"object {name!r}"
+        for key in ("bands",):
+            if key in spec:
+                _refuse(where, key)
+        verts, colors, faces, normals = _read_obj(files[i])
+        if normals:
+            _refuse(where, "a mesh with its own normals")
+        mesh = bpy.data.meshes.new(name)
+        mesh.from_pydata([to_blender(v) for v in verts], [], faces)
+        if colors is not None:
+            attr = mesh.color_attributes.new("Col", "FLOAT_COLOR", "POINT")
+            for c, value in zip(attr.data, colors, strict=True):
+                c.color = (*value, 1.0)
+        obj = bpy.data.objects.new(name, mesh)
+        scene.collection.objects.link(obj)
+        scale = spec.get("scale", (1.0, 1.0, 1.0))
+        if isinstance(scale, (int, float)):
+            scale = (scale, scale, scale)
+        linear = _to_blender_matrix(_euler_xyz_deg(spec.get("rotation_deg", (0.0, 0.0, 0.0)))
+                                    @ Matrix.Diagonal(Vector(scale)))
+        obj.matrix_world = Matrix.Translation(Vector(to_blender(spec.get("position", (0, 0, 0))))) \
+            @ linear.to_4x4()
+        if "albedo" in spec:
+            obj.data.materials.append(_material(name, spec["albedo"]))
+        r = obj.relativity
+        _set_motion(r, spec, where)
+        emission = spec.get("emission")
+        if emission is not None:
+            r.emission_k = emission["blackbody_k"]
+            r.radiance = emission.get("radiance", 1.0)
+        for p in spec.get("pattern", []):
+            hand = r.patterns.add()
+            hand.length, hand.width, hand.period = p["length"], p["width"], p["period"]
+            hand.phase_deg = p.get("phase_deg", 0.0)
+            hand.axis = to_blender(p.get("axis", DEFAULT_PATTERN_AXIS))
+            hand.emission_k = p["emission"]["blackbody_k"]
+            hand.radiance = p["emission"].get("radiance", 1.0)
+    return scene
