@@ -597,3 +597,62 @@ fn a_frame_streamed_to_its_file_refuses_a_value_not_finite_in_f32_and_leaves_no_
     .unwrap();
     assert!(std::fs::read(&path).unwrap() == converted, "same bytes");
 }
+
+#[test]
+fn meshes_writes_each_object_s_mesh_as_the_scene_loads_it() {
+    // The OBJ files `relexport meshes` writes, used in place of the builtins and the ship file,
+    // give a plan with the same rest meshes; a missing mesh file is named, nothing written.
+    let dir = scratch("meshes");
+    let example = repo().join("examples/plate2_two_ships.toml");
+    let o = relexport()
+        .arg("meshes")
+        .arg(&example)
+        .arg("-o")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let listed = String::from_utf8_lossy(&o.stdout).into_owned();
+    let original = load_scene(&example).unwrap();
+    assert_eq!(
+        listed.lines().count(),
+        original.plan.objects.len(),
+        "{listed}"
+    );
+    let text = std::fs::read_to_string(&example).unwrap();
+    let mut rewritten = String::new();
+    let mut index = 0;
+    for line in text.lines() {
+        if line.trim_start().starts_with("mesh = ") {
+            let file = dir.join("out").join(format!("object_{index:03}.obj"));
+            rewritten += &format!("mesh = {:?}\n", file.display().to_string());
+            index += 1;
+        } else {
+            rewritten += &format!("{line}\n");
+        }
+    }
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, rewritten).unwrap();
+    let again = load_scene(&scene).unwrap();
+    for i in 0..original.plan.objects.len() {
+        let (a, b) = (&original.plan.objects[i], &again.plan.objects[i]);
+        assert_eq!(a.rest_positions(), b.rest_positions(), "object {i}");
+        assert_eq!(a.triangles(), b.triangles(), "object {i}");
+    }
+    let bad = dir.join("bad.toml");
+    std::fs::write(
+        &bad,
+        "[[object]]\nname = \"ghost\"\nmesh = \"no_such.obj\"\n",
+    )
+    .unwrap();
+    let o = relexport()
+        .arg("meshes")
+        .arg(&bad)
+        .arg("-o")
+        .arg(dir.join("bad-out"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("no_such.obj"), "{err}");
+    assert!(!dir.join("bad-out").exists());
+}
