@@ -232,8 +232,8 @@ pub struct ObjectFrame {
     /// Triangles when subdivision changed them; `None`: the plan's ([`ObjectPlan::triangles`]).
     /// Vertices the subdivision added follow the original ones.
     pub triangles: Option<Arc<Vec<[u32; 3]>>>,
-    /// The bounds of the original vertices' positions (the first [`ObjectPlan::rest`]`.len()`
-    /// of `positions`), found as they were computed.
+    /// The bounds of the original vertices' positions (the first
+    /// [`ObjectPlan::vertex_count`] of `positions`), found as they were computed.
     pub original_bounds: PositionBounds,
 }
 
