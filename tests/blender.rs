@@ -791,6 +791,17 @@ fn every_bundled_example_round_trips_through_blender() {
         .collect();
     examples.sort();
     assert!(examples.len() >= 10, "{examples:?}");
+    // And what no example has: Betts' bands on an object, under the bands colour model.
+    let bands = dir.join("bands.toml");
+    std::fs::write(
+        &bands,
+        "name = \"bands\"\n[time]\nstart = 1.0\nend = 3.0\nframes = 3\n[colour]\nmodel = \"bands\"\n\
+         [[light]]\ndirection = [0.0, 1.0, 1.0]\n\
+         [[object]]\nname = \"banded\"\nmesh = \"builtin:sphere\"\nsegments = 24\n\
+         position = [0.0, 0.0, -6.0]\nvelocity = [0.5, 0.0, 0.3]\nbands = [0.1, 0.2, 0.4, 0.6, 0.9]\n",
+    )
+    .unwrap();
+    examples.push(bands);
     for (i, example) in examples.iter().enumerate() {
         let name = example.file_stem().unwrap().to_string_lossy().into_owned();
         let seed = [0, 1, 12345][i % 3];

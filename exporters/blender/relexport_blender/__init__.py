@@ -170,6 +170,9 @@ if bpy is not None:
                 col.prop(s, "acceleration")
                 col.prop(s, "start_velocity")
             if context.object.type == "MESH":
+                col.prop(s, "colour")
+                if s.colour == "BANDS":
+                    col.prop(s, "bands")
                 col.prop(s, "emission_k")
                 col.prop(s, "radiance")
                 for i, hand in enumerate(s.patterns):

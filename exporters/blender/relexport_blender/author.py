@@ -12,7 +12,8 @@ accuracy, colour, ambient, the ``relexport`` binary). Everything else comes from
 * **Meshes** are the evaluated meshes (modifiers applied), written as OBJ in the object's rest
   frame: local coordinates times the rotation and scale of its world matrix (so ``scale`` and
   ``rotation_deg`` are 1 and 0 in the scene file), the world translation as ``position``.
-  ``albedo`` is the base colour of the first material's Principled BSDF.
+  ``albedo`` is the base colour of the first material's Principled BSDF, or the object's Betts'
+  ``bands`` when its colour says so.
 * **Time**: Blender frame f is scene time f / fps × ``time_scale`` + ``time_offset``; ``[time]`` runs from the
   scene's first to its last frame, one relexport frame per Blender frame, at the render fps.
 * **The observer** is the active camera: its position, its −Z axis as ``look`` and +Y as ``up``
@@ -318,9 +319,12 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
             f"mesh = {_quote(mesh_prefix + '/' + file)}",
             *_motion_lines(o, scene, f"object {o.name!r}"),
         ]
-        albedo = _albedo(o)
-        if albedo is not None:
-            lines.append(f"albedo = {_vec(albedo)}")
+        if _get(os_, "colour", "MATERIAL") == "BANDS":
+            lines.append(f"bands = {_vec(_get(os_, 'bands', (0.5,) * 5))}")
+        else:
+            albedo = _albedo(o)
+            if albedo is not None:
+                lines.append(f"albedo = {_vec(albedo)}")
         if _get(os_, "emission_k", 0.0) > 0.0:
             lines.append(
                 f"emission = {{ blackbody_k = {_fmt(_get(os_, 'emission_k', 0.0))}, "
@@ -482,6 +486,11 @@ def register_properties():
         start_velocity: FloatVectorProperty(name="Start velocity", size=3, default=(0.0, 0.0, 0.0),
                                             description="At world time 0, parallel to the acceleration",
                                             update=below_c("start_velocity"))
+        colour: EnumProperty(name="Colour", default="MATERIAL", items=[
+            ("MATERIAL", "Material albedo", "The base colour of the first material's Principled BSDF"),
+            ("BANDS", "Betts' bands", "Five band reflectances: infrared, red, green, blue, ultraviolet")])
+        bands: FloatVectorProperty(name="Bands (IR, R, G, B, UV)", size=5, default=(0.5,) * 5, min=0.0,
+                                   description="Betts' five-band reflectance (bands)")
         emission_k: FloatProperty(name="Emission (K)", default=0.0, min=0.0,
                                   description="Blackbody emission temperature; 0: none")
         radiance: FloatProperty(name="Radiance", default=1.0, min=0.0)

@@ -9,8 +9,8 @@ or accelerated motion), every ``[[light]]`` a sun lamp, and ``[time]``, ``[effec
 ``[accuracy]``, ``[colour]``, ``[ambient]`` and ``c`` the scene's settings. Authoring the result
 (:func:`.author.author`) writes the same scene again, up to Blender's single-precision storage.
 
-Not expressible in the panel (refused with the key named): keyframed motions, turning cameras,
-Betts' colour bands per object, and meshes with their own normals.
+Not expressible in the panel (refused with the key named): keyframed motions, turning cameras
+and meshes with their own normals.
 """
 
 import math
@@ -200,9 +200,6 @@ def build(toml_path, binary=None, mesh_dir=None, scene=None):
     for i, spec in enumerate(data.get("object", [])):
         name = spec["name"]
         where = f"object {name!r}"
-        for key in ("bands",):
-            if key in spec:
-                _refuse(where, key)
         verts, colors, faces, normals = _read_obj(files[i])
         if normals:
             _refuse(where, "a mesh with its own normals")
@@ -224,6 +221,8 @@ def build(toml_path, binary=None, mesh_dir=None, scene=None):
         if "albedo" in spec:
             obj.data.materials.append(_material(name, spec["albedo"]))
         r = obj.relativity
+        if "bands" in spec:
+            r.colour, r.bands = "BANDS", spec["bands"]
         _set_motion(r, spec, where)
         emission = spec.get("emission")
         if emission is not None:
