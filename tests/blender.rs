@@ -843,3 +843,61 @@ fn every_bundled_example_round_trips_through_blender() {
         }
     }
 }
+
+#[test]
+fn a_cancelled_export_stops_relexport_and_imports_nothing() {
+    // The city (161 frames, seconds of work), built in Blender, authored with a cancel request
+    // as soon as its first frame is written: relexport stops (no frame appears afterwards),
+    // the message says so, nothing is imported and the .blend is unchanged.
+    let dir = scratch("author-cancel");
+    let home = dir.join("blender-home");
+    let blend = dir.join("city.blend");
+    let mut c = bpy(0, &home);
+    c.args(["-m", "relexport_blender", "build"])
+        .arg(repo().join("examples/plate4_city.toml"))
+        .arg("-o")
+        .arg(&blend)
+        .arg("--relexport")
+        .arg(env!("CARGO_BIN_EXE_relexport"));
+    run(c, "building the city in Blender");
+    let before = std::fs::read(&blend).unwrap();
+    let script = r#"
+import os, sys, time, bpy
+from relexport_blender.author import AuthorError, author, register_properties
+blend, binary, out = sys.argv[1:4]
+bpy.ops.wm.open_mainfile(filepath=blend)
+register_properties()
+objects = len(bpy.data.objects)
+frames = lambda: sorted(n for n in os.listdir(out) if n.startswith("frame_") and n.endswith(".glb"))
+try:
+    author(bpy.context.scene, out, binary=binary, cancelled=lambda: len(frames()) > 0)
+    print("CANCELLED no")
+except AuthorError as e:
+    print("CANCELLED", e)
+written = len(frames())
+time.sleep(1.5)
+print("WRITTEN", written, "LATER", len(frames()))
+print("UNCHANGED", len(bpy.data.objects) == objects)
+"#;
+    let mut c = bpy(0, &home);
+    c.args(["-c", script])
+        .arg(&blend)
+        .arg(env!("CARGO_BIN_EXE_relexport"))
+        .arg(dir.join("out"));
+    let stdout = run(c, "authoring with a cancel");
+    assert!(
+        stdout.contains("CANCELLED export cancelled after") && stdout.contains("of 161 frame(s)"),
+        "{stdout}"
+    );
+    let line = stdout.lines().find(|l| l.starts_with("WRITTEN")).unwrap();
+    let n: Vec<usize> = line
+        .split_whitespace()
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    assert!(n[0] >= 1 && n[0] < 161 && n[0] == n[1], "{line}");
+    assert!(stdout.contains("UNCHANGED True"), "{stdout}");
+    assert!(
+        std::fs::read(&blend).unwrap() == before,
+        "the .blend is never changed"
+    );
+}

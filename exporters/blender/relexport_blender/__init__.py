@@ -19,9 +19,9 @@ Two ways in:
 
 Authoring (:mod:`.author`): relativity settings in the object and scene properties
 ("Relativity" panels), and File ▸ Export ▸ Relativistic sequence, which writes the scene file
-and meshes, runs ``relexport`` (path in the scene's settings, else on PATH) with progress in the
-status bar and imports the frames into a new collection; relexport's own message when it
-refuses the scene. Headless: ``python -m relexport_blender author scene.blend -o DIR``.
+and meshes, runs ``relexport`` (path in the scene's settings, else on PATH) in the background with
+progress in the status bar (Esc cancels it) and imports the frames into a new collection;
+relexport's own message when it refuses the scene. Headless: ``python -m relexport_blender author scene.blend -o DIR``.
 
 The import, render and authoring logic lives in :mod:`.importer` and :mod:`.author`; this file
 only registers the operators and panels.
@@ -107,19 +107,72 @@ if bpy is not None:
             return {"RUNNING_MODAL"}
 
         def execute(self, context):
-            from .author import AuthorError, author, unused_animation
+            from .author import AuthorError, ExportJob
 
-            wm = context.window_manager
-            total = context.scene.frame_end - context.scene.frame_start + 1
-            wm.progress_begin(0, total)
             try:
-                result = author(context.scene, bpy.path.abspath(self.directory),
-                                progress=lambda done, _total: wm.progress_update(done))
+                self._job = ExportJob(context.scene, bpy.path.abspath(self.directory))
             except (AuthorError, OSError, ValueError) as e:
                 self.report({"ERROR"}, str(e))
                 return {"CANCELLED"}
-            finally:
-                wm.progress_end()
+            if bpy.app.background or context.window is None:
+                # No event loop (headless Blender, the bpy module): wait for the export here.
+                import time
+
+                while True:
+                    try:
+                        if self._job.poll():
+                            break
+                    except AuthorError as e:
+                        self.report({"ERROR"}, str(e))
+                        return {"CANCELLED"}
+                    time.sleep(0.1)
+                return self._finish(context)
+            wm = context.window_manager
+            wm.progress_begin(0, self._job.total)
+            self._timer = wm.event_timer_add(0.2, window=context.window)
+            wm.modal_handler_add(self)
+            return {"RUNNING_MODAL"}
+
+        def modal(self, context, event):
+            from .author import AuthorError
+
+            if event.type == "ESC":
+                self._job.cancel()
+                self._stop(context)
+                self.report({"WARNING"}, f"relexport: {self._job._message(None)}")
+                return {"CANCELLED"}
+            if event.type != "TIMER":
+                return {"PASS_THROUGH"}
+            try:
+                finished = self._job.poll()
+            except AuthorError as e:
+                self._stop(context)
+                self.report({"ERROR"}, str(e))
+                return {"CANCELLED"}
+            done = self._job.done()
+            context.window_manager.progress_update(done)
+            context.workspace.status_text_set(
+                f"relexport: {done}/{self._job.total} frames (Esc cancels)")
+            if not finished:
+                return {"RUNNING_MODAL"}
+            self._stop(context)
+            return self._finish(context)
+
+        def _stop(self, context):
+            wm = context.window_manager
+            wm.event_timer_remove(self._timer)
+            wm.progress_end()
+            context.workspace.status_text_set(None)
+
+        def _finish(self, context):
+            from .author import unused_animation
+            from .importer import import_sequence
+
+            try:
+                result = import_sequence(self._job.directory)
+            except (OSError, ValueError) as e:
+                self.report({"ERROR"}, str(e))
+                return {"CANCELLED"}
             for note in unused_animation(context.scene):
                 self.report({"WARNING"}, note)
             self.report({"INFO"}, f"relexport: {len(result.frames)} frame(s) imported")

@@ -370,34 +370,95 @@ def _first_error(stderr):
     return (errors or lines or ["relexport failed"])[-1]
 
 
-def author(scene, directory, binary=None, progress=None, import_frames=True, extra_args=()):
+class ExportJob:
+    """``relexport export`` of a Blender scene, running in the background: the scene file and
+    meshes are written and checked first (AuthorError with relexport's message when it refuses
+    them, and nothing starts), then the export runs while the caller polls it — the operator from
+    a timer, :func:`author` in a loop — and may cancel it."""
+
+    def __init__(self, scene, directory, binary=None, extra_args=()):
+        import tempfile
+
+        binary = binary or find_binary(scene)
+        self.directory = directory
+        source_dir = os.path.join(directory, "scene")
+        text = scene_text(scene, os.path.join(source_dir, "meshes"))
+        toml = os.path.join(source_dir, "scene.toml")
+        with open(toml, "w", encoding="utf-8") as f:
+            f.write(text)
+        check = subprocess.run([binary, "check", toml], capture_output=True, text=True)
+        if check.returncode != 0:
+            raise AuthorError(_with_frame(scene, _first_error(check.stderr)))
+        self.total = scene.frame_end - scene.frame_start + 1
+        for a in extra_args:
+            # `--frames A..B` exports part of the scene: the count to wait for is that part's.
+            if a.startswith("--frames="):
+                a = a.split("=", 1)[1]
+            if ".." in a:
+                first, _, last = a.partition("..")
+                if first.isdigit() and last.isdigit():
+                    self.total = int(last) - int(first) + 1
+        self._stderr = tempfile.TemporaryFile(mode="w+", encoding="utf-8")
+        cmd = [binary, "export", toml, "-o", directory, "--replace", *extra_args]
+        self.process = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=self._stderr)
+        self.cancelled = False
+
+    def done(self):
+        """Frames written so far."""
+        return min(self.total, _frames_done(self.directory))
+
+    def poll(self):
+        """True once the export has finished; AuthorError with relexport's message if it failed
+        (or was cancelled)."""
+        code = self.process.poll()
+        if code is None:
+            return False
+        if code != 0 or self.cancelled:
+            raise AuthorError(self._message(code))
+        return True
+
+    def cancel(self):
+        """Stops relexport (the frames it completed stay in the folder, listed in its
+        sequence.json); nothing is imported."""
+        if self.process.poll() is None:
+            self.cancelled = True
+            self.process.terminate()
+            try:
+                self.process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+
+    def _message(self, code):
+        if self.cancelled:
+            return (f"export cancelled after {self.done()} of {self.total} frame(s); the frames "
+                    f"written stay in {self.directory}")
+        self._stderr.seek(0)
+        return _first_error(self._stderr.read())
+
+
+def author(scene, directory, binary=None, progress=None, import_frames=True, extra_args=(),
+           cancelled=None, interval=0.1):
     """Writes ``scene`` as ``directory/scene/scene.toml`` (meshes beside it), checks it with
     ``relexport check`` (nothing else happens when relexport refuses it: AuthorError with
     relexport's message), exports the frames into ``directory`` and, with ``import_frames``,
-    imports them into a new collection. ``progress(done, total)`` is called as frames are
-    written. Returns the import result (or None)."""
-    binary = binary or find_binary(scene)
-    source_dir = os.path.join(directory, "scene")
-    text = scene_text(scene, os.path.join(source_dir, "meshes"))
-    toml = os.path.join(source_dir, "scene.toml")
-    with open(toml, "w", encoding="utf-8") as f:
-        f.write(text)
-    check = subprocess.run([binary, "check", toml], capture_output=True, text=True)
-    if check.returncode != 0:
-        raise AuthorError(_with_frame(scene, _first_error(check.stderr)))
-    cmd = [binary, "export", toml, "-o", directory, "--replace", *extra_args]
-    total = scene.frame_end - scene.frame_start + 1
-    with subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True) as p:
-        err = []
-        for line in p.stderr:
-            err.append(line)
+    imports them into a new collection. ``progress(done, total)`` is called every ``interval``
+    seconds while frames are written; when ``cancelled()`` turns true relexport is stopped and
+    AuthorError says so (nothing imported). Returns the import result (or None)."""
+    import time
+
+    job = ExportJob(scene, directory, binary=binary, extra_args=extra_args)
+    try:
+        while not job.poll():
             if progress is not None:
-                progress(_frames_done(directory), total)
-        code = p.wait()
-    if code != 0:
-        raise AuthorError(_first_error("".join(err)))
+                progress(job.done(), job.total)
+            if cancelled is not None and cancelled():
+                job.cancel()
+            time.sleep(interval)
+    finally:
+        job.cancel()
     if progress is not None:
-        progress(total, total)
+        progress(job.total, job.total)
     if not import_frames:
         return None
     from .importer import import_sequence
