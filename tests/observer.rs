@@ -93,6 +93,36 @@ fn the_observer_clock_reads_each_frame_s_time_at_its_observation() {
     }
 }
 
+#[test]
+fn a_bundle_names_the_flying_observer_s_velocity_at_each_frame() {
+    let (plan, _) = star_field();
+    let mut bundle = relexport_exporters::gltf_writer::BundleWriter::new();
+    for k in 0..5 {
+        let mut e = relexport_exporters::gltf_writer::EncodedFrame::default();
+        relexport_exporters::gltf_writer::encode_into(&plan, &plan.frame(k), &mut e).unwrap();
+        bundle.push(e);
+    }
+    let mut bytes = Vec::new();
+    bundle.write(&plan, &mut bytes).unwrap();
+    let doc = gltf::Gltf::from_slice(&bytes).unwrap();
+    for k in 0..5u32 {
+        let node = doc
+            .nodes()
+            .find(|n| n.name() == Some(&format!("frame_{k:05}")))
+            .unwrap();
+        let extras: serde_json::Value =
+            serde_json::from_str(node.extras().as_ref().unwrap().get()).unwrap();
+        let got: Vec<f64> = serde_json::from_value(extras["observer_beta"].clone()).unwrap();
+        let tau = plan.frame(k).observer_time;
+        // On the hyperbola the velocity at proper time τ is tanh(ατ).
+        let expected = (ALPHA * tau).tanh();
+        assert!(
+            (got[0] - expected).abs() < 1e-12 && got[1] == 0.0 && got[2] == 0.0,
+            "frame {k}: {got:?}, expected [{expected}, 0, 0]"
+        );
+    }
+}
+
 /// A moving sphere and a static block seen by an observer given as `observer`.
 fn street(observer: &str) -> relexport::Plan {
     plan(&format!(
@@ -288,6 +318,50 @@ fn a_turning_camera_sees_what_a_camera_fixed_at_the_slerped_orientation_sees() {
         assert!(
             (forward - expected).length() < 1e-5,
             "frame {k}: camera node looks {forward:?}"
+        );
+    }
+    // A bundle's camera turns frame by frame: one step key per frame, from when the frame
+    // shows, at that frame's orientation.
+    let mut bundle = relexport_exporters::gltf_writer::BundleWriter::new();
+    for k in 0..5 {
+        let mut e = relexport_exporters::gltf_writer::EncodedFrame::default();
+        relexport_exporters::gltf_writer::encode_into(&plan, &plan.frame(k), &mut e).unwrap();
+        bundle.push(e);
+    }
+    let mut bytes = Vec::new();
+    bundle.write(&plan, &mut bytes).unwrap();
+    let file = scratch("turning-bundle").join("sequence.glb");
+    std::fs::write(&file, &bytes).unwrap();
+    assert_valid_gltf(&[file]);
+    let doc = gltf::Gltf::from_slice(&bytes).unwrap();
+    let blob = doc.blob.clone().unwrap();
+    let channel = doc
+        .animations()
+        .flat_map(|a| a.channels())
+        .find(|c| {
+            c.target().node().name() == Some("observer")
+                && c.target().property() == gltf::animation::Property::Rotation
+        })
+        .expect("the bundle's camera has a rotation channel");
+    let reader = channel.reader(|_| Some(&blob));
+    let times: Vec<f32> = reader.read_inputs().unwrap().collect();
+    let Some(gltf::animation::util::ReadOutputs::Rotations(r)) = reader.read_outputs() else {
+        panic!("rotations expected");
+    };
+    let rotations: Vec<[f32; 4]> = r.into_f32().collect();
+    let fps = plan.scene.time.fps;
+    assert_eq!(times.len(), 5);
+    for (k, deg) in [(0, 0.0), (1, 0.0), (2, 12.0), (3, 24.0), (4, 24.0)] {
+        let shown = if k == 0 { 0.0 } else { (k as f64 - 0.5) / fps };
+        assert!(
+            (f64::from(times[k]) - shown).abs() < 1e-6,
+            "key {k}: {times:?}"
+        );
+        let forward = glam::Quat::from_array(rotations[k]) * glam::Vec3::NEG_Z;
+        let a = (deg as f32).to_radians();
+        assert!(
+            (forward - glam::Vec3::new(-a.sin(), 0.0, -a.cos())).length() < 1e-5,
+            "key {k}: looks {forward:?}"
         );
     }
     // The reference tracer turns the same way.

@@ -284,7 +284,8 @@ impl<'a> Builder<'a> {
     fn animation_data(
         &mut self,
         times: &'a [f32],
-        scales: &'a [[f32; 3]],
+        values: &'a [f32],
+        kind: json::accessor::Type,
     ) -> [json::Index<json::Accessor>; 2] {
         let lo = times.iter().copied().fold(f32::INFINITY, f32::min);
         let hi = times.iter().copied().fold(f32::NEG_INFINITY, f32::max);
@@ -297,14 +298,45 @@ impl<'a> Builder<'a> {
             Some((vec![lo], vec![hi])),
         );
         let output = self.accessor(
-            Piece::F32(scales.as_flattened()),
-            scales.len(),
+            Piece::F32(values),
+            times.len(),
             json::accessor::ComponentType::F32,
-            json::accessor::Type::Vec3,
+            kind,
             None,
             None,
         );
         [input, output]
+    }
+
+    /// A step-interpolated channel of `node`'s `path` with keys `times` and `values`.
+    fn step_channel(
+        &mut self,
+        node: json::Index<json::Node>,
+        path: json::animation::Property,
+        (times, values, kind): (&'a [f32], &'a [f32], json::accessor::Type),
+        samplers: &mut Vec<json::animation::Sampler>,
+        channels: &mut Vec<json::animation::Channel>,
+    ) {
+        let [input, output] = self.animation_data(times, values, kind);
+        let sampler = json::Index::new(samplers.len() as u32);
+        samplers.push(json::animation::Sampler {
+            input,
+            output,
+            interpolation: Valid(json::animation::Interpolation::Step),
+            extensions: None,
+            extras: None,
+        });
+        channels.push(json::animation::Channel {
+            sampler,
+            target: json::animation::Target {
+                node,
+                path: Valid(path),
+                extensions: None,
+                extras: None,
+            },
+            extensions: None,
+            extras: None,
+        });
     }
 
     /// One object's mesh and node.
@@ -394,7 +426,8 @@ impl<'a> Builder<'a> {
             extensions: None,
             extras: None,
         });
-        // A turning camera as in this frame (a bundle's camera as in the first frame).
+        // A turning camera as in this frame (a bundle's at the scene's start; its animation
+        // turns it frame by frame).
         let tau = observation.map_or(plan.scene.time.start, |(t, _)| t);
         let q = relexport::camera::observer_rotation(o, tau);
         self.root.push(json::Node {
@@ -993,6 +1026,22 @@ impl BundleWriter {
                 (times, scales)
             })
             .collect();
+        // A turning camera: its rotation at each frame's observation, from when the frame shows.
+        let turn_times: Vec<f32> = keys
+            .iter()
+            .map(|(times, scales)| {
+                let shown = scales.iter().position(|s| *s == show).expect("shown");
+                times[shown]
+            })
+            .collect();
+        let turn_rotations: Vec<f32> = self
+            .frames
+            .iter()
+            .flat_map(|f| {
+                let q = relexport::camera::observer_rotation(&plan.scene.observer, f.observer_time);
+                [q.x as f32, q.y as f32, q.z as f32, q.w as f32]
+            })
+            .collect();
         let mut b = Builder::new();
         let mut nodes = Vec::with_capacity(self.frames.len() + 1);
         let mut channels = Vec::new();
@@ -1013,33 +1062,38 @@ impl BundleWriter {
                 name: Some(bundle_node_name(frame.index)),
                 children: Some(children),
                 scale: (i > 0).then_some([0.0; 3]),
-                extras: raw(serde_json::json!({
-                    "frame": frame.index,
-                    "observer_time": frame.observer_time,
-                })),
+                extras: raw({
+                    let mut extras = serde_json::json!({
+                        "frame": frame.index,
+                        "observer_time": frame.observer_time,
+                    });
+                    if plan.scene.observer.motion.is_some() {
+                        extras["observer_beta"] =
+                            serde_json::json!(frame.observer_beta.vector().to_array());
+                    }
+                    extras
+                }),
                 ..Default::default()
             });
             nodes.push(node);
-            let [input, output] = b.animation_data(times, scales);
-            let sampler = json::Index::new(samplers.len() as u32);
-            samplers.push(json::animation::Sampler {
-                input,
-                output,
-                interpolation: Valid(json::animation::Interpolation::Step),
-                extensions: None,
-                extras: None,
-            });
-            channels.push(json::animation::Channel {
-                sampler,
-                target: json::animation::Target {
-                    node,
-                    path: Valid(json::animation::Property::Scale),
-                    extensions: None,
-                    extras: None,
-                },
-                extensions: None,
-                extras: None,
-            });
+            b.step_channel(
+                node,
+                json::animation::Property::Scale,
+                (times, scales.as_flattened(), json::accessor::Type::Vec3),
+                &mut samplers,
+                &mut channels,
+            );
+        }
+        let camera = b.camera_node(plan, None);
+        nodes.push(camera);
+        if !plan.scene.observer.turns.is_empty() {
+            b.step_channel(
+                camera,
+                json::animation::Property::Rotation,
+                (&turn_times, &turn_rotations, json::accessor::Type::Vec4),
+                &mut samplers,
+                &mut channels,
+            );
         }
         b.root.push(json::Animation {
             name: Some("relexport frames".to_string()),
@@ -1048,7 +1102,6 @@ impl BundleWriter {
             extensions: None,
             extras: None,
         });
-        nodes.push(b.camera_node(plan, None));
         b.finish(
             &plan.scene.name,
             nodes,
