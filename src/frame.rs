@@ -43,8 +43,8 @@ use crate::scene::{Effects, ObjectSpec, PatternSpec, SceneDescription};
 use crate::scene::{ToleranceSpec, Topology};
 use crate::shading::{ColourPlan, SurfaceInput, TableCache};
 use crate::subdivision::{
-    build, decide_shared, Decisions, InteriorCheck, MeshEdges, RestMesh, SubdivisionOptions,
-    Tolerance,
+    build, decide_shared, Decisions, InteriorCheck, MeshEdges, NewVertex, RestMesh,
+    SubdivisionOptions, Tolerance,
 };
 use glam::DVec3;
 use rayon::prelude::*;
@@ -990,31 +990,50 @@ impl Plan {
                 Arc::make_mut(&mut out.light_time),
             );
             let rgb = Arc::make_mut(&mut out.rgb_hdr);
-            positions.truncate(n);
-            doppler.truncate(n);
-            light_time.truncate(n);
-            out.clock.truncate(n);
-            rgb.truncate(n);
-            for v in &refined.vertices {
+            let total = n + added;
+            positions.resize(total, DVec3::ZERO);
+            doppler.resize(total, 0.0);
+            light_time.resize(total, 0.0);
+            out.clock.resize(total, 0.0);
+            rgb.resize(total, DVec3::ZERO);
+            // The added vertices in parallel, each written to its own place.
+            let new = |(v, (((x, dop), (clock, light)), colour)): (
+                &NewVertex,
+                (((&mut DVec3, &mut f64), (&mut f64, &mut f64)), &mut DVec3),
+            )| {
                 let r: DVec3 = (0..3)
                     .map(|k| obj.rest[v.corners[k] as usize] * v.weights[k])
                     .sum();
-                let ((x, dop, clock, light), ok) = ctx.apparent_status(obj, r, light_delay);
-                unconverged += usize::from(!ok);
-                positions.push(x);
-                doppler.push(dop);
-                out.clock.push(clock / c);
-                light_time.push(light / c);
+                let ((p, d, tc, l), ok) = ctx.apparent_status(obj, r, light_delay);
+                (*x, *dop, *clock, *light) = (p, d, tc / c, l / c);
                 // Colour is linear in each vertex's rest-frame data at a given D: interpolate the
                 // corners' colours seen with this vertex's own D.
-                let mut colour: DVec3 = (0..3)
-                    .map(|k| obj.colour.observed(v.corners[k] as usize, dop) * v.weights[k])
+                let mut seen: DVec3 = (0..3)
+                    .map(|k| obj.colour.observed(v.corners[k] as usize, d) * v.weights[k])
                     .sum();
                 if !obj.patterns.is_empty() {
-                    colour += obj.pattern_colour(r, clock / c, dop);
+                    seen += obj.pattern_colour(r, tc / c, d);
                 }
-                rgb.push(colour);
-            }
+                *colour = seen;
+                usize::from(!ok)
+            };
+            unconverged += refined
+                .vertices
+                .par_iter()
+                .zip(
+                    positions[n..]
+                        .par_iter_mut()
+                        .zip(doppler[n..].par_iter_mut())
+                        .zip(
+                            out.clock[n..]
+                                .par_iter_mut()
+                                .zip(light_time[n..].par_iter_mut()),
+                        )
+                        .zip(rgb[n..].par_iter_mut()),
+                )
+                .with_min_len(PARALLEL_CHUNK / 4)
+                .map(new)
+                .sum::<usize>();
             out.triangles = Some(Arc::new(refined.triangles));
             (added, unconverged)
         }

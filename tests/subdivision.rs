@@ -529,3 +529,31 @@ fn fixed_topology_gives_every_frame_the_same_connectivity() {
     let counts: Vec<usize> = (0..4).map(|k| adaptive.frame(k).vertex_count()).collect();
     assert!(counts.iter().any(|&c| c != counts[0]), "{counts:?}");
 }
+
+#[test]
+fn a_refined_frame_is_the_same_with_any_number_of_threads() {
+    // Faces are re-triangulated in parallel and numbered afterwards in face order: the city's
+    // heavily split ground and blocks come out bit-identical with 1, 2 and 3 threads.
+    let loaded =
+        relexport_exporters::export::load_scene(&repo().join("examples/plate4_city.toml")).unwrap();
+    let frame = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| loaded.plan.frame(80))
+    };
+    let one = frame(1);
+    assert!(
+        one.subdivision.added_vertices > 10_000,
+        "the frame is split"
+    );
+    for threads in [2, 3] {
+        let other = frame(threads);
+        for (a, b) in one.objects.iter().zip(&other.objects) {
+            assert_eq!(a.triangles, b.triangles, "{threads} threads: triangles");
+            assert_eq!(a.positions, b.positions, "{threads} threads: positions");
+            assert_eq!(a.rgb_hdr, b.rgb_hdr, "{threads} threads: colours");
+        }
+    }
+}

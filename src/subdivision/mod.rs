@@ -1084,14 +1084,20 @@ pub struct InteriorCheck<'a, M: Mapping> {
 /// those out of tolerance are added (interior edges belong to one face, so this adds no cracks).
 ///
 /// New vertices on an edge are shared by the faces that share the edge's vertex indices; they
-/// are numbered in the order faces first reach them.
-pub fn build<M: Mapping>(
+/// are numbered in the order faces first reach them. The faces are re-triangulated in parallel
+/// and numbered afterwards in face order, so the result does not depend on the thread count.
+pub fn build<M: Mapping + Sync>(
     mesh: RestMesh<'_>,
     decisions: &Decisions,
     check: Option<&InteriorCheck<'_, M>>,
 ) -> Refined {
-    let (rest, triangles) = (mesh.positions, mesh.triangles);
-    let n = rest.len() as u32;
+    let triangles = mesh.triangles;
+    let n = mesh.positions.len() as u32;
+    let faces: Vec<Option<FaceRefinement>> = (0..triangles.len())
+        .into_par_iter()
+        .with_min_len(64)
+        .map(|f| refine_face(mesh, decisions, check, f))
+        .collect();
     let mut out = Refined {
         vertices: Vec::with_capacity(decisions.new_points()),
         triangles: Vec::with_capacity(decisions.triangle_count(mesh.edges)),
@@ -1099,30 +1105,23 @@ pub fn build<M: Mapping>(
     // Per (first, second) vertex pair of a split edge: the number of its first new vertex, and
     // whether its points were numbered against the canonical direction.
     let mut edge_vertices: FxHashMap<(u32, u32), (u32, bool)> = FxHashMap::default();
-    let mut boundary: Vec<(u32, [f64; 3])> = Vec::new();
-    for (f, t) in triangles.iter().enumerate() {
-        let interior = decisions.face_points(f);
-        let gained = (0..3).any(|k| !decisions.edge_points(mesh.edges.side(f, k).0).is_empty());
-        if !gained && interior.is_empty() {
+    let mut ids: Vec<u32> = Vec::new();
+    for (f, (t, face)) in triangles.iter().zip(faces).enumerate() {
+        let Some(face) = face else {
             out.triangles.push(*t);
             continue;
-        }
-        // Boundary loop: corner, its edge's points in order, next corner, ...
-        boundary.clear();
+        };
+        // The edges' points first (numbered by the first face to reach them), then the face's
+        // own points, as the face lists them.
         for k in 0..3 {
-            let (i, j) = (t[k], t[(k + 1) % 3]);
-            let mut corner = [0.0; 3];
-            corner[k] = 1.0;
-            boundary.push((i, corner));
             let (e, flipped) = mesh.edges.side(f, k);
             let ts = decisions.edge_points(e);
             if ts.is_empty() {
                 continue;
             }
-            // Parameters run from the edge's canonical (geometric) first end, so every copy of
-            // the edge — both faces, and both sides of a crease — computes bit-identical points.
+            let (i, j) = (t[k], t[(k + 1) % 3]);
             let (first, second) = if flipped { (j, i) } else { (i, j) };
-            let (base, reversed) = *edge_vertices.entry((first, second)).or_insert_with(|| {
+            edge_vertices.entry((first, second)).or_insert_with(|| {
                 let base = n + out.vertices.len() as u32;
                 let mut push = |u: f64| {
                     out.vertices.push(NewVertex {
@@ -1137,65 +1136,128 @@ pub fn build<M: Mapping>(
                 }
                 (base, flipped)
             });
-            let last = ts.len() as u32 - 1;
-            let id = |p: usize| {
-                let p = p as u32;
-                base + if reversed { last - p } else { p }
-            };
-            let mut along = |p: usize| {
-                let u = ts[p];
-                let s = if flipped { 1.0 - u } else { u };
-                let mut b = [0.0; 3];
-                b[k] = 1.0 - s;
-                b[(k + 1) % 3] = s;
-                boundary.push((id(p), b));
-            };
-            if flipped {
-                (0..ts.len()).rev().for_each(&mut along);
-            } else {
-                (0..ts.len()).for_each(&mut along);
-            }
         }
-        let mut points = boundary.clone();
-        for b in interior {
-            out.vertices.push(NewVertex {
+        let local = n + out.vertices.len() as u32;
+        out.vertices
+            .extend(face.vertices.iter().map(|&weights| NewVertex {
                 corners: *t,
-                weights: *b,
-            });
-            points.push((n + out.vertices.len() as u32 - 1, *b));
-        }
-        let r = t.map(|i| rest[i as usize]);
-        let mut rounds = check.map_or(0, |c| c.rounds);
-        let mut checked = InteriorChecked::default();
-        loop {
-            let Some(tris) = triangulate_face(&r, &points, boundary.len()) else {
-                // Degenerate face: a fan over the boundary keeps the mesh closed.
-                for k in 1..boundary.len() - 1 {
-                    out.triangles
-                        .push([boundary[0].0, boundary[k].0, boundary[k + 1].0]);
-                }
-                break;
-            };
-            let added = match (check, rounds) {
-                (Some(c), 1..) => interior_midpoints(&r, &points, &tris, c, &mut checked),
-                _ => Vec::new(),
-            };
-            if added.is_empty() {
-                out.triangles
-                    .extend(tris.iter().map(|tri| tri.map(|k| points[k].0)));
-                break;
+                weights,
+            }));
+        ids.clear();
+        ids.extend(face.points.iter().map(|p| match *p {
+            FacePoint::Corner(k) => t[k as usize],
+            FacePoint::Edge { key, p, last } => {
+                let (base, reversed) = edge_vertices[&key];
+                base + if reversed { last - p } else { p }
             }
-            for b in added {
-                out.vertices.push(NewVertex {
-                    corners: *t,
-                    weights: b,
-                });
-                points.push((n + out.vertices.len() as u32 - 1, b));
-            }
-            rounds -= 1;
-        }
+            FacePoint::Own(k) => local + k,
+        }));
+        out.triangles
+            .extend(face.triangles.iter().map(|tri| tri.map(|k| ids[k])));
     }
     out
+}
+
+/// A point of a re-triangulated face, before the refinement numbers it: corner k of the face,
+/// point p (of the `last + 1` points, in the decisions' order) of the split edge `key`, or the
+/// face's own k-th new point.
+#[derive(Debug, Clone, Copy)]
+enum FacePoint {
+    Corner(u32),
+    Edge { key: (u32, u32), p: u32, last: u32 },
+    Own(u32),
+}
+
+/// One face re-triangulated: its points, its own new vertices' weights (interior points, then
+/// those the interior check added) and its triangles as indices into `points`.
+struct FaceRefinement {
+    points: Vec<FacePoint>,
+    vertices: Vec<[f64; 3]>,
+    triangles: Vec<[usize; 3]>,
+}
+
+/// Face `f` re-triangulated, or `None` when it gains no point.
+fn refine_face<M: Mapping>(
+    mesh: RestMesh<'_>,
+    decisions: &Decisions,
+    check: Option<&InteriorCheck<'_, M>>,
+    f: usize,
+) -> Option<FaceRefinement> {
+    let t = mesh.triangles[f];
+    let interior = decisions.face_points(f);
+    let gained = (0..3).any(|k| !decisions.edge_points(mesh.edges.side(f, k).0).is_empty());
+    if !gained && interior.is_empty() {
+        return None;
+    }
+    // Boundary loop: corner, its edge's points in order, next corner, ...
+    let mut points: Vec<(FacePoint, [f64; 3])> = Vec::new();
+    for k in 0..3 {
+        let (i, j) = (t[k], t[(k + 1) % 3]);
+        let mut corner = [0.0; 3];
+        corner[k] = 1.0;
+        points.push((FacePoint::Corner(k as u32), corner));
+        let (e, flipped) = mesh.edges.side(f, k);
+        let ts = decisions.edge_points(e);
+        if ts.is_empty() {
+            continue;
+        }
+        // Parameters run from the edge's canonical (geometric) first end, so every copy of the
+        // edge — both faces, and both sides of a crease — computes bit-identical points.
+        let key = if flipped { (j, i) } else { (i, j) };
+        let last = ts.len() as u32 - 1;
+        let mut along = |p: usize| {
+            let u = ts[p];
+            let s = if flipped { 1.0 - u } else { u };
+            let mut b = [0.0; 3];
+            b[k] = 1.0 - s;
+            b[(k + 1) % 3] = s;
+            points.push((
+                FacePoint::Edge {
+                    key,
+                    p: p as u32,
+                    last,
+                },
+                b,
+            ));
+        };
+        if flipped {
+            (0..ts.len()).rev().for_each(&mut along);
+        } else {
+            (0..ts.len()).for_each(&mut along);
+        }
+    }
+    let boundary = points.len();
+    let mut vertices: Vec<[f64; 3]> = Vec::new();
+    for b in interior {
+        points.push((FacePoint::Own(vertices.len() as u32), *b));
+        vertices.push(*b);
+    }
+    let r = t.map(|i| mesh.positions[i as usize]);
+    let mut rounds = check.map_or(0, |c| c.rounds);
+    let mut checked = InteriorChecked::default();
+    let triangles = loop {
+        let Some(tris) = triangulate_face(&r, &points, boundary) else {
+            // Degenerate face: a fan over the boundary keeps the mesh closed.
+            break (1..boundary - 1).map(|k| [0, k, k + 1]).collect();
+        };
+        let added = match (check, rounds) {
+            (Some(c), 1..) => interior_midpoints(&r, &points, &tris, c, &mut checked),
+            _ => Vec::new(),
+        };
+        if added.is_empty() {
+            break tris;
+        }
+        for b in added {
+            points.push((FacePoint::Own(vertices.len() as u32), b));
+            vertices.push(b);
+        }
+        rounds -= 1;
+    };
+    Some(FaceRefinement {
+        points: points.into_iter().map(|(p, _)| p).collect(),
+        vertices,
+        triangles,
+    })
 }
 
 /// What the interior check of one face already knows, kept between its rounds: the images of
@@ -1210,9 +1272,9 @@ struct InteriorChecked {
 
 /// Midpoints (barycentric) of the interior edges of a face's triangulation whose image deviates
 /// from their chord by more than the tolerance, in the order the triangles reach them.
-fn interior_midpoints<M: Mapping>(
+fn interior_midpoints<M: Mapping, P>(
     r: &[DVec3; 3],
-    points: &[(u32, [f64; 3])],
+    points: &[(P, [f64; 3])],
     tris: &[[usize; 3]],
     check: &InteriorCheck<'_, M>,
     known: &mut InteriorChecked,
@@ -1254,9 +1316,9 @@ fn interior_midpoints<M: Mapping>(
 /// The parameter space is the reference triangle (0, 0), (1, 0), (0, 1) with coordinates
 /// (b₁, b₂): split parameters are dyadic, so boundary points lie *exactly* on the reference
 /// edges and spade's exact predicates see them as collinear — no sliver can form along an edge.
-fn triangulate_face(
+fn triangulate_face<P>(
     r: &[DVec3; 3],
-    points: &[(u32, [f64; 3])],
+    points: &[(P, [f64; 3])],
     boundary: usize,
 ) -> Option<Vec<[usize; 3]>> {
     use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
