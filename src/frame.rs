@@ -997,10 +997,7 @@ impl Plan {
             out.clock.resize(total, 0.0);
             rgb.resize(total, DVec3::ZERO);
             // The added vertices in parallel, each written to its own place.
-            let new = |(v, (((x, dop), (clock, light)), colour)): (
-                &NewVertex,
-                (((&mut DVec3, &mut f64), (&mut f64, &mut f64)), &mut DVec3),
-            )| {
+            let new = |(v, (((x, dop), (clock, light)), colour)): (&NewVertex, AddedOut<'_>)| {
                 let r: DVec3 = (0..3)
                     .map(|k| obj.rest[v.corners[k] as usize] * v.weights[k])
                     .sum();
@@ -1039,6 +1036,12 @@ impl Plan {
         }
     }
 }
+
+/// Where an added vertex's position, D, clock, light time and colour go.
+type AddedOut<'a> = (
+    ((&'a mut DVec3, &'a mut f64), (&'a mut f64, &'a mut f64)),
+    &'a mut DVec3,
+);
 
 /// What a frame fixes for one object: the observation and the object's origin relative to the
 /// observer then.
