@@ -971,7 +971,7 @@ impl Plan {
                 out.triangles = None;
                 return (0, 0);
             }
-            let map = self.mapper(obj, tau);
+            let map = self.apparent_mapping(obj, tau);
             let check = InteriorCheck {
                 map: &map,
                 tolerance,
@@ -1693,6 +1693,50 @@ mod tests {
         }
         // The cases do need points: a bound that skipped them would fail above.
         assert!(split > 50, "{split}");
+    }
+
+    #[test]
+    fn interior_checks_with_the_bound_equal_the_exact_checks() {
+        use crate::subdivision::{build, InteriorCheck};
+        let mut added = 0;
+        for case in CASES {
+            let (mesh, plan) = case_plan(case);
+            let obj = &plan.objects[0];
+            let options = plan.subdivision_options().unwrap();
+            for k in 0..3 {
+                let tau = plan.scene.time.observer_time(k);
+                let frame = plan.frame(k);
+                let seen = &frame.objects[0].positions[..obj.vertex_count()];
+                let bounded = plan.apparent_mapping(obj, tau);
+                let exact = Unbounded(plan.apparent_mapping(obj, tau));
+                let Ok(d) = decide(
+                    obj.rest_mesh(),
+                    seen,
+                    None,
+                    &bounded,
+                    &options,
+                    &mut (1 << 24),
+                ) else {
+                    continue;
+                };
+                let (tolerance, rounds) = (options.tolerance, 6);
+                let with_bound = InteriorCheck {
+                    map: &bounded,
+                    tolerance,
+                    rounds,
+                };
+                let without = InteriorCheck {
+                    map: &exact,
+                    tolerance,
+                    rounds,
+                };
+                let a = build(obj.rest_mesh(), &d, Some(&with_bound));
+                let b = build(obj.rest_mesh(), &d, Some(&without));
+                assert_eq!(a, b, "{mesh}, frame {k}");
+                added += a.vertices.len();
+            }
+        }
+        assert!(added > 50, "{added}");
     }
 
     fn parsed(body: &str) -> SceneDescription {

@@ -870,17 +870,20 @@ fn whole_mesh_within(
 type SparseRows<T> = (Vec<(u32, u32)>, Vec<T>);
 
 /// Runs `decide(row, items)` for every row in parallel chunks and gathers the rows that gained
-/// items, in row order.
+/// items, in row order. A few rows can hold most of the work (the faces nearest the observer
+/// split deepest), so a mesh of few rows is still cut into several chunks per thread; the result
+/// does not depend on the chunks.
 fn decide_rows<T: Send + Copy>(
     rows: usize,
     work: &Work<'_>,
     decide: impl Fn(usize, &mut Vec<T>) -> Result<(), BudgetExceeded> + Sync,
 ) -> Result<Rows<T>, BudgetExceeded> {
+    let size = (rows / (16 * rayon::current_num_threads())).clamp(16, CHUNK);
     let chunk = |c: usize| -> Result<SparseRows<T>, BudgetExceeded> {
         let mut runs = Vec::new();
         let mut items = Vec::new();
         let mut row_items = Vec::new();
-        for r in c * CHUNK..rows.min((c + 1) * CHUNK) {
+        for r in c * size..rows.min((c + 1) * size) {
             if work.exhausted.load(Ordering::Relaxed) {
                 return Err(BudgetExceeded);
             }
@@ -893,7 +896,7 @@ fn decide_rows<T: Send + Copy>(
         }
         Ok((runs, items))
     };
-    let chunks = rows.div_ceil(CHUNK);
+    let chunks = rows.div_ceil(size);
     let parts: Vec<SparseRows<T>> = if chunks <= 1 {
         (0..chunks).map(chunk).collect::<Result<_, _>>()?
     } else {
@@ -1095,7 +1098,7 @@ pub fn build<M: Mapping + Sync>(
     let n = mesh.positions.len() as u32;
     let faces: Vec<Option<FaceRefinement>> = (0..triangles.len())
         .into_par_iter()
-        .with_min_len(64)
+        .with_min_len(4)
         .map(|f| refine_face(mesh, decisions, check, f))
         .collect();
     let mut out = Refined {
@@ -1261,17 +1264,22 @@ fn refine_face<M: Mapping>(
 }
 
 /// What the interior check of one face already knows, kept between its rounds: the images of
-/// its points so far, and the edges found within tolerance (an edge keeps its two points, so it
-/// stays within tolerance in every later triangulation that has it).
+/// its points so far (and, where the mapping bounds its bending, their bending reach and view
+/// coordinates), and the edges found within tolerance (an edge keeps its two points, so it stays
+/// within tolerance in every later triangulation that has it).
 #[derive(Default)]
 struct InteriorChecked {
     seen: Vec<DVec3>,
+    reach: Vec<f64>,
+    view: Vec<DVec3>,
     within: FxHashSet<(usize, usize)>,
     tested: FxHashSet<(usize, usize)>,
 }
 
 /// Midpoints (barycentric) of the interior edges of a face's triangulation whose image deviates
-/// from their chord by more than the tolerance, in the order the triangles reach them.
+/// from their chord by more than the tolerance, in the order the triangles reach them. Where
+/// the mapping bounds its bending, an edge whose bound lies well inside the tolerance is within
+/// it without being mapped, as in [`decide_shared`].
 fn interior_midpoints<M: Mapping, P>(
     r: &[DVec3; 3],
     points: &[(P, [f64; 3])],
@@ -1279,10 +1287,18 @@ fn interior_midpoints<M: Mapping, P>(
     check: &InteriorCheck<'_, M>,
     known: &mut InteriorChecked,
 ) -> Vec<[f64; 3]> {
+    let bending = check.map.bending_scale();
+    let bounder = Bounder::new(&check.tolerance);
     let new = &points[known.seen.len()..];
-    known
-        .seen
-        .extend(new.iter().map(|(_, b)| check.map.map(at(r, *b))));
+    for (_, b) in new {
+        let rest = at(r, *b);
+        let x = check.map.map(rest);
+        known.seen.push(x);
+        if bending.is_some() {
+            known.reach.push(check.map.bending_reach(rest));
+            known.view.push(bounder.view(x));
+        }
+    }
     let tol = check.tolerance.prepared();
     known.tested.clear();
     let mut out: Vec<[f64; 3]> = Vec::new();
@@ -1296,6 +1312,22 @@ fn interior_midpoints<M: Mapping, P>(
             // On the face's boundary when both ends lie on one side (a zero coordinate).
             if (0..3).any(|c| bi[c] == 0.0 && bj[c] == 0.0) {
                 continue;
+            }
+            if let Some(c) = bending {
+                // The bound of decide_shared: chord error ≤ K|b − a|²/8 with ρ ≥ (ρ_a + ρ_b −
+                // |b − a|)/2 along the edge.
+                let l2 = at(r, bi).distance_squared(at(r, bj));
+                let nearest = 0.5 * (known.reach[i] + known.reach[j] - l2.sqrt());
+                let bound = (nearest > 0.0)
+                    .then(|| {
+                        let chord = 0.5 * (known.view[i] + known.view[j]);
+                        bounder.bound(chord, c / nearest * l2 / 8.0)
+                    })
+                    .flatten();
+                if bound.is_some_and(|u| u <= SKIP_BOUND) {
+                    known.within.insert((i, j));
+                    continue;
+                }
             }
             let m = [0, 1, 2].map(|c| 0.5 * (bi[c] + bj[c]));
             let xm = check.map.map(at(r, m));
