@@ -96,7 +96,7 @@ impl Builtin {
         let mut w = Welder::default();
         let n = segments as usize;
         match self {
-            Builtin::Sphere => sphere(&mut w, n),
+            Builtin::Sphere => return Ok(sphere(n)),
             Builtin::Cube => cube(&mut w, n),
             Builtin::Plane => plane(&mut w, n),
             Builtin::Cylinder => cylinder(&mut w, n),
@@ -123,12 +123,6 @@ impl Welder {
             self.mesh.positions.push(p);
             next
         })
-    }
-
-    /// A new vertex that no other corner welds to.
-    fn unwelded_vertex(&mut self, p: DVec3) -> u32 {
-        self.mesh.positions.push(p + DVec3::ZERO);
-        self.mesh.positions.len() as u32 - 1
     }
 
     fn triangle(&mut self, a: DVec3, b: DVec3, c: DVec3, outward: DVec3) {
@@ -162,14 +156,22 @@ impl Welder {
     }
 }
 
-fn sphere(w: &mut Welder, segments: usize) {
-    let rings = (segments / 2).max(2);
+/// The UV sphere: the welding of its grid's quads (each split into (q0, q1, q2), (q0, q2, q3),
+/// oriented outwards from the quad's centre), built row by row in parallel. Each grid point gets
+/// its vertex the first time a quad reaches it, in quad order; the first and the last row are
+/// one point each (the poles) and no two other grid points coincide, so the numbering is closed:
+/// the north pole 0, ring r's column j 1 + (r − 1)·S + j, the south pole last
+/// (`sphere_is_its_welded_quads` checks it against welding every corner by position).
+fn sphere(segments: usize) -> Mesh {
+    use rayon::prelude::*;
+    let s = segments;
+    let rings = (s / 2).max(2);
     // sin and cos of every ring's polar angle and every column's azimuth, once each.
     let theta: Vec<(f64, f64)> = (0..=rings)
         .map(|i| (PI * i as f64 / rings as f64).sin_cos())
         .collect();
-    let phi: Vec<(f64, f64)> = (0..segments)
-        .map(|j| (2.0 * PI * j as f64 / segments as f64).sin_cos())
+    let phi: Vec<(f64, f64)> = (0..s)
+        .map(|j| (2.0 * PI * j as f64 / s as f64).sin_cos())
         .collect();
     let point = |i: usize, j: usize| -> DVec3 {
         if i == 0 {
@@ -178,33 +180,74 @@ fn sphere(w: &mut Welder, segments: usize) {
         if i == rings {
             return -DVec3::Y;
         }
-        let ((sin_t, cos_t), (sin_p, cos_p)) = (theta[i], phi[j % segments]);
+        let ((sin_t, cos_t), (sin_p, cos_p)) = (theta[i], phi[j % s]);
         DVec3::new(sin_t * cos_p, cos_t, -sin_t * sin_p)
     };
-    // Each grid point gets its vertex the first time a quad reaches it, in quad order; the
-    // points of the first and the last row are one point each (the poles), and no two other grid
-    // points coincide, so this is the welding of all corners without a hash map
-    // (`sphere_is_its_welded_quads` checks it).
-    let mut welded = vec![u32::MAX; (rings + 1) * segments];
-    let index = |i: usize, j: usize| i * segments + j % segments;
+    let south = (1 + (rings - 1) * s) as u32;
+    let id = |i: usize, j: usize| -> u32 {
+        match i {
+            0 => 0,
+            i if i == rings => south,
+            i => (1 + (i - 1) * s + j % s) as u32,
+        }
+    };
+    let mut positions = vec![DVec3::ZERO; south as usize + 1];
+    positions[0] = DVec3::Y + DVec3::ZERO;
+    positions[south as usize] = -DVec3::Y + DVec3::ZERO;
+    positions[1..south as usize]
+        .par_chunks_mut(s)
+        .enumerate()
+        .for_each(|(r, ring)| {
+            for (j, p) in ring.iter_mut().enumerate() {
+                // +0.0 turns −0.0 into 0.0, as the welder does.
+                *p = point(r + 1, j) + DVec3::ZERO;
+            }
+        });
+    // The pole rows keep one triangle of each quad (the other has two corners at the pole).
+    let row_triangles = |i: usize| if i == 0 || i == rings - 1 { s } else { 2 * s };
+    let mut starts = Vec::with_capacity(rings);
+    let mut total = 0;
     for i in 0..rings {
-        for j in 0..segments {
+        starts.push(total);
+        total += row_triangles(i);
+    }
+    let mut triangles = vec![[0u32; 3]; total];
+    let mut rows: Vec<&mut [[u32; 3]]> = Vec::with_capacity(rings);
+    let mut rest = triangles.as_mut_slice();
+    for i in 0..rings {
+        let (row, tail) = rest.split_at_mut(row_triangles(i));
+        rows.push(row);
+        rest = tail;
+    }
+    rows.into_par_iter().enumerate().for_each(|(i, row)| {
+        let mut out = row.iter_mut();
+        for j in 0..s {
             let corners = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
             let q = corners.map(|(i, j)| point(i, j));
-            let ids = corners.map(|(i, j)| {
-                let k = index(i, j);
-                if welded[k] == u32::MAX {
-                    let shared = if i == 0 || i == rings { index(i, 0) } else { k };
-                    if welded[shared] == u32::MAX {
-                        welded[shared] = w.unwelded_vertex(point(i, j));
-                    }
-                    welded[k] = welded[shared];
+            let ids = corners.map(|(i, j)| id(i, j));
+            let outward = (q[0] + q[1] + q[2] + q[3]) / 4.0;
+            for (t, p) in [
+                ([0, 1, 2], [q[0], q[1], q[2]]),
+                ([0, 2, 3], [q[0], q[2], q[3]]),
+            ] {
+                let t = t.map(|k| ids[k]);
+                if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+                    continue;
                 }
-                welded[k]
-            });
-            let centre = (q[0] + q[1] + q[2] + q[3]) / 4.0;
-            w.welded_quad(ids, q, centre);
+                let n = (p[1] - p[0]).cross(p[2] - p[0]);
+                *out.next().expect("row size") = if n.dot(outward) >= 0.0 {
+                    t
+                } else {
+                    [t[0], t[2], t[1]]
+                };
+            }
         }
+        debug_assert!(out.next().is_none(), "row {i} filled");
+    });
+    Mesh {
+        positions,
+        triangles,
+        ..Mesh::default()
     }
 }
 
