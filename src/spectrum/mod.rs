@@ -393,10 +393,13 @@ impl DopplerTable {
         2f64.powi(Self::FIRST_OCTAVE + octave as i32) * (1.0 + j as f64 / Self::PER_OCTAVE as f64)
     }
 
-    /// Builds the table of `s`.
+    /// Builds the table of `s` (its samples in parallel).
     pub fn new(s: &Spectrum) -> DopplerTable {
+        use rayon::prelude::*;
         DopplerTable {
             values: (0..Self::SAMPLES)
+                .into_par_iter()
+                .with_min_len(256)
                 .map(|i| shifted_xyz(s, Self::sample_d(i)))
                 .collect(),
         }
