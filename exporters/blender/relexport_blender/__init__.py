@@ -139,7 +139,7 @@ if bpy is not None:
             if event.type == "ESC":
                 self._job.cancel()
                 self._stop(context)
-                self.report({"WARNING"}, f"relexport: {self._job._message(None)}")
+                self.report({"WARNING"}, f"relexport: {self._job.message()}")
                 return {"CANCELLED"}
             if event.type != "TIMER":
                 return {"PASS_THROUGH"}

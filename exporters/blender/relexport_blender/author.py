@@ -414,7 +414,7 @@ class ExportJob:
         if code is None:
             return False
         if code != 0 or self.cancelled:
-            raise AuthorError(self._message(code))
+            raise AuthorError(self.message())
         return True
 
     def cancel(self):
@@ -429,7 +429,9 @@ class ExportJob:
                 self.process.kill()
                 self.process.wait()
 
-    def _message(self, code):
+    def message(self):
+        """What ended the export: that it was cancelled (and how far it got), else relexport's
+        own message."""
         if self.cancelled:
             return (f"export cancelled after {self.done()} of {self.total} frame(s); the frames "
                     f"written stay in {self.directory}")
