@@ -1345,9 +1345,13 @@ fn interior_midpoints<M: Mapping, P>(
 /// boundary loop (counter-clockwise). Returns triangles as indices into `points`, wound like the
 /// face.
 ///
-/// The parameter space is the reference triangle (0, 0), (1, 0), (0, 1) with coordinates
-/// (b₁, b₂): split parameters are dyadic, so boundary points lie *exactly* on the reference
-/// edges and spade's exact predicates see them as collinear — no sliver can form along an edge.
+/// The parameter space is the triangle (0, 0), (2, 0), (1, 7/4) — nearly equilateral — at
+/// (2b₁ + b₂, 7/4 · b₂): split parameters are dyadic and the map's coefficients too, so boundary
+/// points lie *exactly* on its edges and spade's exact predicates see them as collinear (no
+/// sliver can form along an edge). In the right-angled reference triangle a regular refinement
+/// puts four points on one circle in every grid square, a tie the Delaunay test can only settle
+/// by exact arithmetic and then settles arbitrarily; in the near-equilateral one such ties are
+/// rare and the triangles are better shaped.
 fn triangulate_face<P>(
     r: &[DVec3; 3],
     points: &[(P, [f64; 3])],
@@ -1362,7 +1366,9 @@ fn triangulate_face<P>(
     for (k, (_, b)) in points.iter().enumerate() {
         // Vertices are numbered in insertion order; a point at the place of an earlier one
         // returns the earlier one's handle.
-        let h = cdt.insert(Point2::new(b[1], b[2])).ok()?;
+        let h = cdt
+            .insert(Point2::new(2.0 * b[1] + b[2], 1.75 * b[2]))
+            .ok()?;
         if h.index() != k {
             return None; // two points at one place
         }
