@@ -1005,9 +1005,9 @@ impl Plan {
                 (*x, *dop, *clock, *light) = (p, d, tc / c, l / c);
                 // Colour is linear in each vertex's rest-frame data at a given D: interpolate the
                 // corners' colours seen with this vertex's own D.
-                let mut seen: DVec3 = (0..3)
-                    .map(|k| obj.colour.observed(v.corners[k] as usize, d) * v.weights[k])
-                    .sum();
+                let mut seen = obj
+                    .colour
+                    .observed_mix(v.corners.map(|c| c as usize), v.weights, d);
                 if !obj.patterns.is_empty() {
                     seen += obj.pattern_colour(r, tc / c, d);
                 }
@@ -1737,6 +1737,51 @@ mod tests {
             }
         }
         assert!(added > 50, "{added}");
+    }
+
+    #[test]
+    fn an_added_vertex_s_colour_is_its_corners_seen_separately_bit_for_bit() {
+        // Lit, Doppler on, compressed shift and not; the bands model; D below, at and above 1
+        // and outside the tables.
+        for (colour, extra) in [
+            ("", ""),
+            ("[colour]\nshift_compress = 2.0\n", ""),
+            ("[colour]\nmodel = \"bands\"\n", ""),
+            ("", "bands = [0.1, 0.2, 0.4, 0.6, 0.9]\n"),
+        ] {
+            let text = format!(
+                "[[light]]\ndirection = [0.3, 1.0, 0.5]\nspectrum = {{ blackbody_k = 5800 }}\n\
+                 [ambient]\nintensity = 0.2\n{colour}\
+                 [[object]]\nname = \"o\"\nmesh = \"builtin:sphere\"\nsegments = 12\n{extra}\
+                 velocity = [0.5, 0.0, 0.3]\n"
+            );
+            let desc = crate::scene::parse(&text, "test.toml").unwrap();
+            let mesh = crate::mesh::Builtin::Sphere.mesh(12).unwrap();
+            let plan = Plan::try_new(desc, vec![mesh]).unwrap();
+            let c = plan.objects[0].colour();
+            let n = plan.objects[0].vertex_count();
+            let mut x = 0.618_033_988_7f64;
+            let mut next = || {
+                x = (x * 997.0 + 0.314_159).fract();
+                x
+            };
+            for d in [0.05, 0.5, 0.999_999, 1.0, 1.7, 40.0, 1e9] {
+                for _ in 0..20 {
+                    let corners = [0, 1, 2].map(|_| (next() * n as f64) as usize % n);
+                    let (a, b) = (next(), next());
+                    let weights = [1.0 - a, a * (1.0 - b), a * b];
+                    let separate = (0..3).fold(DVec3::ZERO, |sum, k| {
+                        sum + c.observed(corners[k], d) * weights[k]
+                    });
+                    let mixed = c.observed_mix(corners, weights, d);
+                    assert_eq!(
+                        mixed.to_array().map(f64::to_bits),
+                        separate.to_array().map(f64::to_bits),
+                        "{colour}{extra} D = {d}: {mixed:?} against {separate:?}"
+                    );
+                }
+            }
+        }
     }
 
     fn parsed(body: &str) -> SceneDescription {

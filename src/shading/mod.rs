@@ -446,6 +446,62 @@ impl ColourPlan {
         self.apply_law(self.rest[v], d, |dc| self.shifted(v, dc))
     }
 
+    /// Σₖ `weights[k]` · [`ColourPlan::observed`]`(corners[k], d)`, bit for bit, with what the
+    /// corners share at one D (the Doppler tables' values there) looked up once: the colour of
+    /// a vertex the subdivision added.
+    pub fn observed_mix(&self, corners: [usize; 3], weights: [f64; 3], d: f64) -> DVec3 {
+        let separately = || {
+            (0..3).fold(DVec3::ZERO, |sum, k| {
+                sum + self.observed(corners[k], d) * weights[k]
+            })
+        };
+        let Model::Spectral {
+            k,
+            table,
+            weights: w,
+            ..
+        } = &self.model
+        else {
+            return separately();
+        };
+        if self.constant || *k > 64 {
+            return separately();
+        }
+        let dc = if self.compress == 1.0 {
+            d
+        } else {
+            d.powf(1.0 / self.compress)
+        };
+        let Law::Shift { power } = self.law else {
+            return separately();
+        };
+        if dc == 1.0 {
+            return separately();
+        }
+        // The tables at dc, as `spectral_shifted` interpolates them.
+        let k = *k;
+        let mut at = [DVec3::ZERO; 64];
+        if let Some((i, t)) = DopplerTable::locate(dc) {
+            let (lo, hi) = (&table[i * k..(i + 1) * k], &table[(i + 1) * k..(i + 2) * k]);
+            for b in 0..k {
+                at[b] = lo[b] + (hi[b] - lo[b]) * t;
+            }
+        } else {
+            return separately();
+        }
+        let scale = dc.powi(power);
+        (0..3).fold(DVec3::ZERO, |sum, c| {
+            let wv = &w[corners[c] * k..(corners[c] + 1) * k];
+            let mut rgb = DVec3::ZERO;
+            for b in 0..k {
+                rgb += wv[b] * at[b];
+            }
+            let seen = rgb * scale;
+            let seen = if seen.is_finite() { seen } else { DVec3::ZERO };
+            sum + seen * weights[c]
+        })
+    }
+
     /// The observed colour of any surface point of the object, given its rest-frame unit normal
     /// and (for objects coloured per vertex) its RGB albedo, seen with Doppler factor `d`: the
     /// same model as [`ColourPlan::observed`], evaluated where no vertex is (the reference ray
