@@ -1658,9 +1658,19 @@ mod tests {
         }
     }
 
-    #[test]
-    fn decisions_with_the_bound_equal_the_exact_decisions() {
-        let mut split = 0;
+    /// Calls `f(case, frame, object, its seen vertices, the bounded mapping, the same mapping
+    /// without its bound, the options)` for three frames of every case.
+    fn with_bound_cases(
+        mut f: impl FnMut(
+            &str,
+            u32,
+            &ObjectPlan,
+            &[DVec3],
+            &ApparentMapping<'_>,
+            &Unbounded<'_>,
+            &SubdivisionOptions,
+        ),
+    ) {
         for case in CASES {
             let (mesh, plan) = case_plan(case);
             let obj = &plan.objects[0];
@@ -1671,26 +1681,27 @@ mod tests {
                 let seen = &frame.objects[0].positions[..obj.vertex_count()];
                 let bounded = plan.apparent_mapping(obj, tau);
                 let exact = Unbounded(plan.apparent_mapping(obj, tau));
-                let a = decide(
-                    obj.rest_mesh(),
-                    seen,
-                    None,
-                    &bounded,
-                    &options,
-                    &mut (1 << 24),
-                );
-                let b = decide(
-                    obj.rest_mesh(),
-                    seen,
-                    None,
-                    &exact,
-                    &options,
-                    &mut (1 << 24),
-                );
-                assert_eq!(a, b, "{mesh}, frame {k}");
-                split += b.map_or(0, |d| d.new_points());
+                f(mesh, k, obj, seen, &bounded, &exact, &options);
             }
         }
+    }
+
+    #[test]
+    fn decisions_with_the_bound_equal_the_exact_decisions() {
+        let mut split = 0;
+        with_bound_cases(|mesh, k, obj, seen, bounded, exact, options| {
+            let a = decide(
+                obj.rest_mesh(),
+                seen,
+                None,
+                bounded,
+                options,
+                &mut (1 << 24),
+            );
+            let b = decide(obj.rest_mesh(), seen, None, exact, options, &mut (1 << 24));
+            assert_eq!(a, b, "{mesh}, frame {k}");
+            split += b.map_or(0, |d| d.new_points());
+        });
         // The cases do need points: a bound that skipped them would fail above.
         assert!(split > 50, "{split}");
     }
@@ -1699,43 +1710,33 @@ mod tests {
     fn interior_checks_with_the_bound_equal_the_exact_checks() {
         use crate::subdivision::{build, InteriorCheck};
         let mut added = 0;
-        for case in CASES {
-            let (mesh, plan) = case_plan(case);
-            let obj = &plan.objects[0];
-            let options = plan.subdivision_options().unwrap();
-            for k in 0..3 {
-                let tau = plan.scene.time.observer_time(k);
-                let frame = plan.frame(k);
-                let seen = &frame.objects[0].positions[..obj.vertex_count()];
-                let bounded = plan.apparent_mapping(obj, tau);
-                let exact = Unbounded(plan.apparent_mapping(obj, tau));
-                let Ok(d) = decide(
-                    obj.rest_mesh(),
-                    seen,
-                    None,
-                    &bounded,
-                    &options,
-                    &mut (1 << 24),
-                ) else {
-                    continue;
-                };
-                let (tolerance, rounds) = (options.tolerance, 6);
-                let with_bound = InteriorCheck {
-                    map: &bounded,
-                    tolerance,
-                    rounds,
-                };
-                let without = InteriorCheck {
-                    map: &exact,
-                    tolerance,
-                    rounds,
-                };
-                let a = build(obj.rest_mesh(), &d, Some(&with_bound));
-                let b = build(obj.rest_mesh(), &d, Some(&without));
-                assert_eq!(a, b, "{mesh}, frame {k}");
-                added += a.vertices.len();
-            }
-        }
+        with_bound_cases(|mesh, k, obj, seen, bounded, exact, options| {
+            let Ok(d) = decide(
+                obj.rest_mesh(),
+                seen,
+                None,
+                bounded,
+                options,
+                &mut (1 << 24),
+            ) else {
+                return;
+            };
+            let (tolerance, rounds) = (options.tolerance, 6);
+            let with_bound = InteriorCheck {
+                map: bounded,
+                tolerance,
+                rounds,
+            };
+            let without = InteriorCheck {
+                map: exact,
+                tolerance,
+                rounds,
+            };
+            let a = build(obj.rest_mesh(), &d, Some(&with_bound));
+            let b = build(obj.rest_mesh(), &d, Some(&without));
+            assert_eq!(a, b, "{mesh}, frame {k}");
+            added += a.vertices.len();
+        });
         assert!(added > 50, "{added}");
     }
 

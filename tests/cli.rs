@@ -603,14 +603,17 @@ fn meshes_writes_each_object_s_mesh_as_the_scene_loads_it() {
     // The OBJ files `relexport meshes` writes, used in place of the builtins and the ship file,
     // give a plan with the same rest meshes; a missing mesh file is named, nothing written.
     let dir = scratch("meshes");
+    let meshes = |scene: &Path, out: &str| {
+        relexport()
+            .arg("meshes")
+            .arg(scene)
+            .arg("-o")
+            .arg(dir.join(out))
+            .output()
+            .unwrap()
+    };
     let example = repo().join("examples/plate2_two_ships.toml");
-    let o = relexport()
-        .arg("meshes")
-        .arg(&example)
-        .arg("-o")
-        .arg(dir.join("out"))
-        .output()
-        .unwrap();
+    let o = meshes(&example, "out");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let listed = String::from_utf8_lossy(&o.stdout).into_owned();
     let original = load_scene(&example).unwrap();
@@ -645,13 +648,7 @@ fn meshes_writes_each_object_s_mesh_as_the_scene_loads_it() {
         "[[object]]\nname = \"ghost\"\nmesh = \"no_such.obj\"\n",
     )
     .unwrap();
-    let o = relexport()
-        .arg("meshes")
-        .arg(&bad)
-        .arg("-o")
-        .arg(dir.join("bad-out"))
-        .output()
-        .unwrap();
+    let o = meshes(&bad, "bad-out");
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("no_such.obj"), "{err}");
     assert!(!dir.join("bad-out").exists());

@@ -93,17 +93,24 @@ fn the_observer_clock_reads_each_frame_s_time_at_its_observation() {
     }
 }
 
-#[test]
-fn a_bundle_names_the_flying_observer_s_velocity_at_each_frame() {
-    let (plan, _) = star_field();
-    let mut bundle = relexport_exporters::gltf_writer::BundleWriter::new();
-    for k in 0..5 {
-        let mut e = relexport_exporters::gltf_writer::EncodedFrame::default();
-        relexport_exporters::gltf_writer::encode_into(&plan, &plan.frame(k), &mut e).unwrap();
+/// The .glb bundle of every frame of `plan`.
+fn bundle_of(plan: &relexport::Plan) -> Vec<u8> {
+    use relexport_exporters::gltf_writer::{encode_into, BundleWriter, EncodedFrame};
+    let mut bundle = BundleWriter::new();
+    for k in 0..plan.scene.time.frames {
+        let mut e = EncodedFrame::default();
+        encode_into(plan, &plan.frame(k), &mut e).unwrap();
         bundle.push(e);
     }
     let mut bytes = Vec::new();
-    bundle.write(&plan, &mut bytes).unwrap();
+    bundle.write(plan, &mut bytes).unwrap();
+    bytes
+}
+
+#[test]
+fn a_bundle_names_the_flying_observer_s_velocity_at_each_frame() {
+    let (plan, _) = star_field();
+    let bytes = bundle_of(&plan);
     let doc = gltf::Gltf::from_slice(&bytes).unwrap();
     for k in 0..5u32 {
         let node = doc
@@ -322,14 +329,7 @@ fn a_turning_camera_sees_what_a_camera_fixed_at_the_slerped_orientation_sees() {
     }
     // A bundle's camera turns frame by frame: one step key per frame, from when the frame
     // shows, at that frame's orientation.
-    let mut bundle = relexport_exporters::gltf_writer::BundleWriter::new();
-    for k in 0..5 {
-        let mut e = relexport_exporters::gltf_writer::EncodedFrame::default();
-        relexport_exporters::gltf_writer::encode_into(&plan, &plan.frame(k), &mut e).unwrap();
-        bundle.push(e);
-    }
-    let mut bytes = Vec::new();
-    bundle.write(&plan, &mut bytes).unwrap();
+    let bytes = bundle_of(&plan);
     let file = scratch("turning-bundle").join("sequence.glb");
     std::fs::write(&file, &bytes).unwrap();
     assert_valid_gltf(&[file]);
