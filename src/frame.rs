@@ -1405,6 +1405,234 @@ fn apparent_vertex(
     (rel.x, doppler, (t_o + dt) / gamma + clock_offset, light)
 }
 
+/// Vertices per block of [`InertialKernel`].
+const LANES: usize = 8;
+
+/// [`apparent_vertex`] for the original vertices of an inertial object, taken [`LANES`] at a
+/// time as structure-of-arrays blocks so that the compiler keeps a block in vector registers
+/// (the divisions and square roots of several vertices in one instruction). Every operation is
+/// the scalar one, in the same order, so every result is the same bit for bit (tested against
+/// [`apparent_vertex`]).
+struct InertialKernel {
+    /// Offset of the object origin from the observer at the observation time.
+    base: DVec3,
+    /// Contraction axis β̂ and its coefficient 1 − 1/γ (0 without contraction).
+    axis: DVec3,
+    axis_k: f64,
+    /// The object's β, |β|/2, 1 − |β|, 1 − β², γ.
+    beta: DVec3,
+    beta_dir: DVec3,
+    beta_half_speed: f64,
+    beta_one_minus_speed: f64,
+    beta_moving: bool,
+    one_minus_b2: f64,
+    gamma: f64,
+    /// The observer's β (for D) and the boost into its frame (for positions).
+    observer_beta: DVec3,
+    observer_dir: DVec3,
+    observer_half_speed: f64,
+    observer_one_minus_speed: f64,
+    observer_moving: bool,
+    boosted: bool,
+    boost_beta: DVec3,
+    boost_gamma: f64,
+    boost_longitudinal: f64,
+    /// 1 − β_o·β, the denominator of [`simultaneous_offset`].
+    simultaneous_denominator: f64,
+    t_o: f64,
+    c: f64,
+}
+
+impl InertialKernel {
+    fn new(obj: &ObjectPlan, observer: &Observation, c: f64) -> InertialKernel {
+        let (axis, axis_k) = obj.contraction_axis;
+        let (beta, beta_o) = (obj.beta, observer.beta);
+        InertialKernel {
+            base: obj.origin + beta.vector() * observer.event.t - observer.event.x,
+            axis,
+            axis_k,
+            beta: beta.vector(),
+            beta_dir: beta.direction(),
+            beta_half_speed: 0.5 * beta.speed(),
+            beta_one_minus_speed: beta.one_minus_speed(),
+            beta_moving: !beta.is_zero(),
+            one_minus_b2: beta.one_minus_speed_squared(),
+            gamma: obj.gamma,
+            observer_beta: beta_o.vector(),
+            observer_dir: beta_o.direction(),
+            observer_half_speed: 0.5 * beta_o.speed(),
+            observer_one_minus_speed: beta_o.one_minus_speed(),
+            observer_moving: !beta_o.is_zero(),
+            boosted: !observer.boost.beta().is_zero(),
+            boost_beta: observer.boost.beta().vector(),
+            boost_gamma: observer.boost.lorentz_factor(),
+            boost_longitudinal: observer.boost.longitudinal(),
+            simultaneous_denominator: 1.0 - beta_o.vector().dot(beta.vector()),
+            t_o: observer.event.t,
+            c,
+        }
+    }
+
+    /// Fills `pos`, `dop`, `clk` and `lt` for the vertices `rest` (all of equal length): what
+    /// [`compute_object`] stores, the clock and light time divided by c. Returns their bounds.
+    fn fill(
+        &self,
+        light_delay: bool,
+        rest: &[DVec3],
+        pos: &mut [DVec3],
+        dop: &mut [f64],
+        clk: &mut [f64],
+        lt: &mut [f64],
+    ) -> PositionBounds {
+        match (light_delay, self.boosted) {
+            (true, true) => self.fill_as::<true, true>(rest, pos, dop, clk, lt),
+            (true, false) => self.fill_as::<true, false>(rest, pos, dop, clk, lt),
+            (false, true) => self.fill_as::<false, true>(rest, pos, dop, clk, lt),
+            (false, false) => self.fill_as::<false, false>(rest, pos, dop, clk, lt),
+        }
+    }
+
+    fn fill_as<const DELAY: bool, const BOOSTED: bool>(
+        &self,
+        rest: &[DVec3],
+        pos: &mut [DVec3],
+        dop: &mut [f64],
+        clk: &mut [f64],
+        lt: &mut [f64],
+    ) -> PositionBounds {
+        let mut bounds = PositionBounds::default();
+        let mut start = 0;
+        while start < rest.len() {
+            let m = LANES.min(rest.len() - start);
+            let mut block = [DVec3::ZERO; LANES];
+            block[..m].copy_from_slice(&rest[start..start + m]);
+            let v = self.block::<DELAY, BOOSTED>(&block);
+            for l in 0..m {
+                let x = DVec3::new(v.x[l], v.y[l], v.z[l]);
+                pos[start + l] = x;
+                bounds = bounds.with(x);
+                dop[start + l] = v.doppler[l];
+                clk[start + l] = v.clock[l];
+                lt[start + l] = v.light[l];
+            }
+            start += m;
+        }
+        bounds
+    }
+
+    /// One block: [`apparent_vertex`] written stage by stage over the lanes (short loops
+    /// over arrays, which the compiler turns into vector instructions).
+    #[inline(always)]
+    fn block<const DELAY: bool, const BOOSTED: bool>(&self, rest: &[DVec3; LANES]) -> Lanes {
+        use std::array::from_fn;
+        type L = [f64; LANES];
+        let (a, b) = (self.axis, self.beta);
+        let rx: L = from_fn(|l| rest[l].x);
+        let ry: L = from_fn(|l| rest[l].y);
+        let rz: L = from_fn(|l| rest[l].z);
+        // p = base + (r − β̂ (r·β̂) k): the contracted offset from the observer.
+        let s: L = from_fn(|l| (rx[l] * a.x + ry[l] * a.y + rz[l] * a.z) * self.axis_k);
+        let px: L = from_fn(|l| self.base.x + (rx[l] - a.x * s[l]));
+        let py: L = from_fn(|l| self.base.y + (ry[l] - a.y * s[l]));
+        let pz: L = from_fn(|l| self.base.z + (rz[l] - a.z * s[l]));
+        let dt: L = if DELAY {
+            // retarded_offset(p, β), both branches computed, one kept.
+            let p2: L = from_fn(|l| px[l] * px[l] + py[l] * py[l] + pz[l] * pz[l]);
+            let pb: L = from_fn(|l| px[l] * b.x + py[l] * b.y + pz[l] * b.z);
+            let root: L = from_fn(|l| (pb[l] * pb[l] + self.one_minus_b2 * p2[l]).sqrt());
+            let ahead: L = from_fn(|l| -p2[l] / (pb[l] + root[l]));
+            let behind: L = from_fn(|l| (pb[l] - root[l]) / self.one_minus_b2);
+            from_fn(|l| {
+                if p2[l] == 0.0 {
+                    0.0
+                } else if pb[l] >= 0.0 {
+                    ahead[l]
+                } else {
+                    behind[l]
+                }
+            })
+        } else {
+            let o = self.observer_beta;
+            from_fn(|l| (o.x * px[l] + o.y * py[l] + o.z * pz[l]) / self.simultaneous_denominator)
+        };
+        let dx: L = from_fn(|l| px[l] + b.x * dt[l]);
+        let dy: L = from_fn(|l| py[l] + b.y * dt[l]);
+        let dz: L = from_fn(|l| pz[l] + b.z * dt[l]);
+        let dist: L = from_fn(|l| (dx[l] * dx[l] + dy[l] * dy[l] + dz[l] * dz[l]).sqrt());
+        let nx: L = from_fn(|l| dx[l] / dist[l]);
+        let ny: L = from_fn(|l| dy[l] / dist[l]);
+        let nz: L = from_fn(|l| dz[l] / dist[l]);
+        // 1 + β·n̂ in the cancellation-free form of Beta::one_plus_dot_unit.
+        let one_plus_dot = |moving: bool, dir: DVec3, one_minus_speed: f64, half_speed: f64| -> L {
+            if !moving {
+                return [1.0; LANES];
+            }
+            let sx: L = from_fn(|l| dir.x + nx[l]);
+            let sy: L = from_fn(|l| dir.y + ny[l]);
+            let sz: L = from_fn(|l| dir.z + nz[l]);
+            from_fn(|l| {
+                one_minus_speed + half_speed * (sx[l] * sx[l] + sy[l] * sy[l] + sz[l] * sz[l])
+            })
+        };
+        let observer_term = one_plus_dot(
+            self.observer_moving,
+            self.observer_dir,
+            self.observer_one_minus_speed,
+            self.observer_half_speed,
+        );
+        let object_term = one_plus_dot(
+            self.beta_moving,
+            self.beta_dir,
+            self.beta_one_minus_speed,
+            self.beta_half_speed,
+        );
+        let seen: L =
+            from_fn(|l| self.boost_gamma * observer_term[l] / (self.gamma * object_term[l]));
+        let at_observer = self.boost_gamma / self.gamma;
+        let (x, y, z) = if BOOSTED {
+            let o = self.boost_beta;
+            let f: L = from_fn(|l| {
+                self.boost_longitudinal * (o.x * dx[l] + o.y * dy[l] + o.z * dz[l])
+                    - self.boost_gamma * dt[l]
+            });
+            (
+                from_fn(|l| dx[l] + f[l] * o.x),
+                from_fn(|l| dy[l] + f[l] * o.y),
+                from_fn(|l| dz[l] + f[l] * o.z),
+            )
+        } else {
+            (dx, dy, dz)
+        };
+        let light: L = if !DELAY {
+            [0.0; LANES]
+        } else if BOOSTED {
+            from_fn(|l| (x[l] * x[l] + y[l] * y[l] + z[l] * z[l]).sqrt())
+        } else {
+            dist
+        };
+        let clock_offset: L = from_fn(|l| -(b.x * rx[l] + b.y * ry[l] + b.z * rz[l]));
+        Lanes {
+            x,
+            y,
+            z,
+            doppler: from_fn(|l| if dist[l] > 0.0 { seen[l] } else { at_observer }),
+            clock: from_fn(|l| ((self.t_o + dt[l]) / self.gamma + clock_offset[l]) / self.c),
+            light: from_fn(|l| light[l] / self.c),
+        }
+    }
+}
+
+/// One block of [`InertialKernel`] results, structure of arrays.
+#[derive(Default)]
+struct Lanes {
+    x: [f64; LANES],
+    y: [f64; LANES],
+    z: [f64; LANES],
+    doppler: [f64; LANES],
+    clock: [f64; LANES],
+    light: [f64; LANES],
+}
+
 /// Computes every original vertex of `obj` at observer time `tau`; returns how many general
 /// light-cone solves did not converge.
 fn compute_object(
@@ -1431,25 +1659,29 @@ fn compute_object(
         reuse(&mut out.light_time, n),
         &mut out.clock,
     );
+    let kernel = (!general && !observer.galilean).then(|| InertialKernel::new(obj, observer, c));
     let fill = |start: usize,
                 pos: &mut [DVec3],
                 dop: &mut [f64],
                 clk: &mut [f64],
                 lt: &mut [f64]|
      -> (usize, PositionBounds) {
+        let rest = &obj.rest[start..start + pos.len()];
+        if let Some(kernel) = &kernel {
+            return (0, kernel.fill(light_delay, rest, pos, dop, clk, lt));
+        }
         let mut failed = 0;
         let mut bounds = PositionBounds::default();
-        for j in 0..pos.len() {
-            let i = start + j;
+        for (j, &r) in rest.iter().enumerate() {
             let (x, d, tc, l) = if general {
-                let (v, ok) = apparent_general(obj, observer, obj.rest[i], light_delay);
+                let (v, ok) = apparent_general(obj, observer, r, light_delay);
                 failed += usize::from(!ok);
                 v
             } else {
+                // The rest view: no relativity.
                 apparent_vertex(
-                    // The contracted world-frame offset r⊥ + r∥/γ and the clock offset −β·r.
-                    base + (obj.rest[i] - dir * (obj.rest[i].dot(dir) * k)),
-                    -obj.beta.vector().dot(obj.rest[i]),
+                    base + (r - dir * (r.dot(dir) * k)),
+                    -obj.beta.vector().dot(r),
                     t_o,
                     obj.beta,
                     obj.gamma,
@@ -1543,6 +1775,75 @@ mod tests {
         let desc = crate::scene::parse(&text, "test.toml").unwrap();
         let shape = crate::mesh::Builtin::from_name(mesh).unwrap();
         Plan::try_with(desc, vec![shape.mesh(segments).unwrap()], &SMOOTH).unwrap()
+    }
+
+    /// The lane kernel gives every original vertex exactly (bit for bit) what the scalar
+    /// [`apparent_vertex`] gives, for objects and observers at rest and moving, with and without
+    /// light delay, at vertices that coincide with the observer and at large distances.
+    #[test]
+    fn lane_kernel_is_the_scalar_kernel_bit_for_bit() {
+        let cases = [
+            (DVec3::new(0.9, 0.0, 0.1), DVec3::ZERO),
+            (DVec3::new(-0.3, 0.5, -0.7), DVec3::new(0.2, -0.4, 0.1)),
+            (DVec3::ZERO, DVec3::new(0.0, 0.0, -0.95)),
+            (DVec3::new(0.0, 0.0, 0.999_999), DVec3::new(0.6, 0.0, 0.0)),
+            (DVec3::ZERO, DVec3::ZERO),
+        ];
+        for (velocity, observer) in cases {
+            let plan = one_object(
+                "sphere",
+                24,
+                DVec3::new(-2.0, 1.0, -9.0),
+                velocity,
+                observer,
+            );
+            let obj = &plan.objects[0];
+            for tau in [-3.0, 0.0, 2.5] {
+                let o = plan.observer.at(tau);
+                let kernel = InertialKernel::new(obj, &o, plan.scene.c);
+                let base = kernel.base;
+                // The mesh, far and near points, and (without contraction) the observer's own
+                // position: p = 0 there.
+                let mut rest = obj.rest.clone();
+                rest.extend([DVec3::new(3e7, -2e7, 1e6), DVec3::splat(1e-9)]);
+                if velocity == DVec3::ZERO {
+                    rest.push(-base);
+                }
+                let n = rest.len();
+                for delay in [true, false] {
+                    let (mut pos, mut dop, mut clk, mut lt) = (
+                        vec![DVec3::NAN; n],
+                        vec![0.0; n],
+                        vec![0.0; n],
+                        vec![0.0; n],
+                    );
+                    let bounds = kernel.fill(delay, &rest, &mut pos, &mut dop, &mut clk, &mut lt);
+                    let mut expected = PositionBounds::default();
+                    let (dir, k) = obj.contraction_axis;
+                    for (i, &r) in rest.iter().enumerate() {
+                        let (x, d, tc, l) = apparent_vertex(
+                            base + (r - dir * (r.dot(dir) * k)),
+                            -obj.beta.vector().dot(r),
+                            o.event.t,
+                            obj.beta,
+                            obj.gamma,
+                            &o,
+                            delay,
+                        );
+                        expected = expected.with(x);
+                        let got = [pos[i].x, pos[i].y, pos[i].z, dop[i], clk[i], lt[i]];
+                        let want = [x.x, x.y, x.z, d, tc / plan.scene.c, l / plan.scene.c];
+                        assert_eq!(
+                            got.map(f64::to_bits),
+                            want.map(f64::to_bits),
+                            "vertex {i} of {n}, β {velocity}, observer {observer}, τ {tau}, \
+                             delay {delay}: {got:?} against {want:?}"
+                        );
+                    }
+                    assert_eq!(format!("{bounds:?}"), format!("{expected:?}"));
+                }
+            }
+        }
     }
 
     /// The same mapping without its bending bound: every edge and face is tested exactly.

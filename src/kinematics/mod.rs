@@ -281,6 +281,11 @@ impl Boost {
         self.gamma
     }
 
+    /// γ²/(γ+1) = (γ−1)/β², the coefficient of the longitudinal term in [`Boost::apply`].
+    pub fn longitudinal(&self) -> f64 {
+        self.longitudinal
+    }
+
     /// The inverse boost (velocity −β).
     pub fn inverse(&self) -> Boost {
         Boost {
