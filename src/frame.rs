@@ -38,6 +38,7 @@
 use crate::camera::Camera;
 use crate::kinematics::{Beta, Boost, Event, Motion};
 use crate::lightcone::{retarded_offset, simultaneous_offset};
+use crate::mesh::Texture;
 use crate::mesh::{Mesh, MeshReport};
 use crate::scene::{Effects, ObjectSpec, PatternSpec, SceneDescription};
 use crate::scene::{ToleranceSpec, Topology};
@@ -46,7 +47,7 @@ use crate::subdivision::{
     build, decide_shared, Decisions, InteriorCheck, MeshEdges, NewVertex, RestMesh,
     SubdivisionOptions, Tolerance,
 };
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 use std::sync::atomic::AtomicUsize;
 use std::sync::Arc;
@@ -102,6 +103,24 @@ pub struct ObjectPlan {
     contracted: bool,
     /// Clock-hand patterns, each with its emission's colour plan.
     patterns: Vec<(PatternSpec, ColourPlan)>,
+    /// What a textured object bakes from.
+    texture: Option<TexturePlan>,
+}
+
+/// A textured object's texture, its coordinates and normals, and its colour model for surface
+/// points.
+#[derive(Debug, Clone)]
+struct TexturePlan {
+    /// The albedo texture.
+    albedo: Arc<Texture>,
+    /// The object's `albedo`, multiplying every texel (white without one).
+    factor: DVec3,
+    uvs: Arc<Vec<DVec2>>,
+    normals: Arc<Vec<DVec3>>,
+    /// The colour model at any surface point ([`ColourPlan::observed_at`]).
+    point: ColourPlan,
+    /// The baked texture when colours cannot change between frames.
+    constant: Option<Arc<Texture>>,
 }
 
 impl ObjectPlan {
@@ -128,6 +147,14 @@ impl ObjectPlan {
     /// Position of the object's origin at world time 0 (internal units).
     pub fn origin(&self) -> DVec3 {
         self.origin
+    }
+
+    /// A textured object's albedo texture, its vertices' texture coordinates and the factor
+    /// multiplying every texel (the object's `albedo`, or white).
+    pub fn texture(&self) -> Option<(&Arc<Texture>, &[DVec2], DVec3)> {
+        self.texture
+            .as_ref()
+            .map(|t| (&t.albedo, t.uvs.as_slice(), t.factor))
     }
 
     /// The colour plan.
@@ -235,6 +262,14 @@ pub struct ObjectFrame {
     /// The bounds of the original vertices' positions (the first
     /// [`ObjectPlan::vertex_count`] of `positions`), found as they were computed.
     pub original_bounds: PositionBounds,
+    /// A textured object's texture coordinates, one per vertex (added vertices interpolate
+    /// their corners'); `None` for an untextured object.
+    pub uvs: Option<Arc<Vec<DVec2>>>,
+    /// A textured object's rest-frame unit normals, one per vertex, as the bake reads them.
+    pub rest_normals: Option<Arc<Vec<DVec3>>>,
+    /// A textured object's observed texture: unclamped linear sRGB radiance per texel, baked
+    /// from this frame's D ([`crate::shading::bake`]).
+    pub texture: Option<Arc<Texture>>,
 }
 
 /// Component-wise minimum and maximum of some positions, and whether every one was finite.
@@ -331,6 +366,8 @@ pub struct StageTimes {
     /// Re-triangulation of the faces that gained points, and the solve and colour of the
     /// vertices added.
     pub refinement: Duration,
+    /// Baking the observed textures of textured objects ([`crate::shading::bake`]).
+    pub bake: Duration,
 }
 
 impl std::ops::AddAssign for StageTimes {
@@ -339,6 +376,7 @@ impl std::ops::AddAssign for StageTimes {
         self.colour += o.colour;
         self.decisions += o.decisions;
         self.refinement += o.refinement;
+        self.bake += o.bake;
     }
 }
 
@@ -575,6 +613,15 @@ impl Plan {
                     horizon,
                 });
             }
+            if let (Some(texture), Some(uvs)) = (&mesh.texture, &mesh.uvs) {
+                let factor = spec.albedo.unwrap_or(DVec3::ONE);
+                mesh.colors = Some(
+                    uvs.par_iter()
+                        .with_min_len(PARALLEL_CHUNK)
+                        .map(|uv| texture.sample(*uv) * factor)
+                        .collect(),
+                );
+            }
             reports.push(report);
             ready.push(match options.crease_deg {
                 Some(angle) => mesh.with_crease_normals(angle),
@@ -740,6 +787,26 @@ impl Plan {
         let mut times = StageTimes::default();
         self.originals_into(k, frame, &mut times);
         frame.subdivision = self.refine(frame.observer_time, frame, &mut times);
+        let started = Instant::now();
+        for (obj, out) in self.objects.iter().zip(&mut frame.objects) {
+            let Some(t) = &obj.texture else {
+                out.uvs = None;
+                out.rest_normals = None;
+                out.texture = None;
+                continue;
+            };
+            out.texture = Some(match &t.constant {
+                Some(baked) => baked.clone(),
+                None => {
+                    let (uvs, normals) = (
+                        out.uvs.as_deref().expect("a textured object's coordinates"),
+                        out.rest_normals.as_deref().expect("its normals"),
+                    );
+                    Arc::new(t.bake(out.triangles(obj), uvs, normals, &out.doppler))
+                }
+            });
+        }
+        times.bake += started.elapsed();
         times
     }
 
@@ -755,6 +822,10 @@ impl Plan {
         frame.observer_beta = observation.beta;
         let mut unconverged = 0;
         for (obj, out) in self.objects.iter().zip(&mut frame.objects) {
+            if let Some(t) = &obj.texture {
+                out.uvs = Some(t.uvs.clone());
+                out.rest_normals = Some(t.normals.clone());
+            }
             match &obj.cached {
                 Some((reference, f)) => {
                     let advance = tau - reference;
@@ -1031,6 +1102,23 @@ impl Plan {
                 .with_min_len(PARALLEL_CHUNK / 4)
                 .map(new)
                 .sum::<usize>();
+            if obj.texture.is_some() {
+                let (uvs, normals) = (
+                    Arc::make_mut(out.uvs.as_mut().expect("a textured object's coordinates")),
+                    Arc::make_mut(out.rest_normals.as_mut().expect("its normals")),
+                );
+                uvs.truncate(n);
+                normals.truncate(n);
+                for v in &refined.vertices {
+                    let (mut uv, mut normal) = (DVec2::ZERO, DVec3::ZERO);
+                    for k in 0..3 {
+                        uv += uvs[v.corners[k] as usize] * v.weights[k];
+                        normal += normals[v.corners[k] as usize] * v.weights[k];
+                    }
+                    uvs.push(uv);
+                    normals.push(normal.try_normalize().unwrap_or(DVec3::Y));
+                }
+            }
             out.triangles = Some(Arc::new(refined.triangles));
             (added, unconverged)
         }
@@ -1207,7 +1295,10 @@ fn reuse<T: Clone + Default>(buffer: &mut Arc<Vec<T>>, n: usize) -> &mut Vec<T> 
 /// The colour plan's inputs for an object: its own albedo, bands or emission, else the mesh's
 /// per-vertex colours, else [`crate::shading::DEFAULT_ALBEDO`].
 fn surface_input<'a>(spec: &ObjectSpec, mesh: &'a Mesh, normals: &'a [DVec3]) -> SurfaceInput<'a> {
-    let uniform = spec.albedo.is_some() || spec.bands.is_some() || mesh.colors.is_none();
+    // A textured mesh's colours are its texture at its vertices (times the albedo).
+    let uniform = (spec.albedo.is_some() && mesh.texture.is_none())
+        || spec.bands.is_some()
+        || mesh.colors.is_none();
     SurfaceInput {
         normals,
         albedo: if uniform && spec.bands.is_none() {
@@ -1303,6 +1394,41 @@ fn plan_object(
     let normals = rest_normals(spec, mesh);
     let surface = surface_input(spec, mesh, &normals);
     let colour = ColourPlan::new(&surface, &scene.lighting, &scene.colour, effects, cache);
+    let texture = match (&mesh.texture, &mesh.uvs) {
+        (Some(albedo), Some(uvs)) => {
+            let point = ColourPlan::new(
+                &SurfaceInput {
+                    normals: &[],
+                    vertex_albedo: Some(&[]),
+                    ..surface
+                },
+                &scene.lighting,
+                &scene.colour,
+                effects,
+                cache,
+            );
+            let mut plan = TexturePlan {
+                albedo: albedo.clone(),
+                factor: spec.albedo.unwrap_or(DVec3::ONE),
+                uvs: Arc::new(uvs.clone()),
+                normals: Arc::new(normals.clone()),
+                point,
+                constant: None,
+            };
+            if plan.point.is_constant() {
+                // D does not matter: bake once, at D = 1.
+                let ones = vec![1.0; normals.len()];
+                plan.constant = Some(Arc::new(plan.bake(
+                    &triangles,
+                    &plan.uvs,
+                    &plan.normals,
+                    &ones,
+                )));
+            }
+            Some(plan)
+        }
+        _ => None,
+    };
     // Each pattern's emission, seen like any emitter (lights do not light it).
     let dark = crate::scene::Lighting {
         lights: Vec::new(),
@@ -1365,6 +1491,31 @@ fn plan_object(
         motion: spec.motion.clone(),
         contracted: effects.contraction,
         patterns,
+        texture,
+    }
+}
+
+impl TexturePlan {
+    /// The observed texture of a mesh of `triangles` over `uvs` with per-vertex `normals` and
+    /// Doppler factors `doppler`.
+    fn bake(
+        &self,
+        triangles: &[[u32; 3]],
+        uvs: &[DVec2],
+        normals: &[DVec3],
+        doppler: &[f64],
+    ) -> Texture {
+        crate::shading::bake(
+            &crate::shading::BakeInput {
+                albedo: &self.albedo,
+                factor: self.factor,
+                uvs,
+                normals,
+                doppler,
+                triangles,
+            },
+            &self.point,
+        )
     }
 }
 

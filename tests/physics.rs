@@ -257,6 +257,7 @@ fn penrose_sphere_outline_is_a_circle() {
             colors: None,
             normals: None,
             triangles,
+            ..Mesh::default()
         };
         let text = format!(
             "{}{}",

@@ -1,7 +1,7 @@
 //! Loading a scene with its meshes, and writing a frame sequence.
 
 use crate::manifest::{self, FrameEntry, Manifest};
-use crate::{gltf_writer, mesh_import, ExportError};
+use crate::{gltf_writer, mesh_import, texture_import, ExportError};
 use relexport::mesh::Mesh;
 use relexport::scene::{self, MeshSource};
 use relexport::Plan;
@@ -100,13 +100,19 @@ fn load_meshes(
     warnings: &mut Vec<String>,
 ) -> Result<(Vec<Mesh>, Vec<PathBuf>), ExportError> {
     let dir = scene_path.parent().unwrap_or(Path::new("."));
-    let mut cache: HashMap<PathBuf, Mesh> = HashMap::new();
+    let mut cache: HashMap<(PathBuf, bool), Mesh> = HashMap::new();
+    let mut textures: HashMap<PathBuf, std::sync::Arc<relexport::mesh::Texture>> = HashMap::new();
     let mut meshes = Vec::with_capacity(desc.objects.len());
     let mut sources = Vec::with_capacity(desc.objects.len());
     for obj in &desc.objects {
         let (mesh, source) = match &obj.mesh {
             MeshSource::Builtin { shape, segments } => (
-                shape.mesh(*segments).map_err(|e| ExportError::Mesh {
+                if obj.texture.is_some() {
+                    shape.textured_mesh(*segments)
+                } else {
+                    shape.mesh(*segments)
+                }
+                .map_err(|e| ExportError::Mesh {
                     object: obj.name.clone(),
                     path: PathBuf::from(format!("builtin:{}", shape.name())),
                     message: e.to_string(),
@@ -115,15 +121,17 @@ fn load_meshes(
             ),
             MeshSource::File(rel) => {
                 let p = dir.join(rel);
-                let mesh = match cache.get(&p) {
+                let key = (p.clone(), obj.texture.is_some());
+                let mesh = match cache.get(&key) {
                     Some(m) => m.clone(),
                     None => {
-                        let (m, report) =
-                            mesh_import::load(&p).map_err(|message| ExportError::Mesh {
+                        let (m, report) = mesh_import::load_with(&p, key.1).map_err(|message| {
+                            ExportError::Mesh {
                                 object: obj.name.clone(),
                                 path: p.clone(),
                                 message,
-                            })?;
+                            }
+                        })?;
                         if report.fan_polygons > 0 {
                             warnings.push(format!(
                                 "{}: {} self-intersecting polygon(s) triangulated as fans",
@@ -138,13 +146,42 @@ fn load_meshes(
                                 report.skipped_primitives
                             ));
                         }
-                        cache.insert(p.clone(), m.clone());
+                        cache.insert(key, m.clone());
                         m
                     }
                 };
                 (mesh, p)
             }
         };
+        let mut mesh = mesh;
+        if let Some(rel) = &obj.texture {
+            let p = dir.join(rel);
+            let texture = match textures.get(&p) {
+                Some(t) => std::sync::Arc::clone(t),
+                None => {
+                    let t = std::sync::Arc::new(texture_import::load(&p).map_err(|message| {
+                        ExportError::Mesh {
+                            object: obj.name.clone(),
+                            path: p.clone(),
+                            message: format!("texture: {message}"),
+                        }
+                    })?);
+                    textures.insert(p.clone(), t.clone());
+                    t
+                }
+            };
+            if mesh.uvs.is_none() {
+                return Err(ExportError::Mesh {
+                    object: obj.name.clone(),
+                    path: source,
+                    message: format!(
+                        "the scene gives it the texture {} but the mesh has no texture coordinates (OBJ vt, glTF TEXCOORD_0)",
+                        p.display()
+                    ),
+                });
+            }
+            mesh.texture = Some(texture);
+        }
         meshes.push(mesh);
         sources.push(source);
     }
@@ -703,6 +740,7 @@ pub fn timings_table(
         ("colour", s.colour),
         ("subdivision decisions", s.decisions),
         ("refinement", s.refinement),
+        ("texture bake", s.bake),
         ("encode", t.encode),
         ("write", t.write),
     ];

@@ -47,6 +47,8 @@ enum Piece<'a> {
     Vec3(&'a [DVec3], bool, Checked<'a>),
     /// Per vertex (D, clock at emission, light travel time).
     Relativity(&'a [f64], &'a [f64], &'a [f64], Checked<'a>),
+    /// Raw bytes (an image), padded with zeros to a multiple of 4.
+    Bytes(&'a [u8]),
 }
 
 /// What a streamed piece names when a value is not finite in f32.
@@ -61,6 +63,7 @@ impl Piece<'_> {
     fn byte_len(&self) -> usize {
         match self {
             Piece::F32(v) => 4 * v.len(),
+            Piece::Bytes(b) => b.len().next_multiple_of(4),
             Piece::U32(v) => 4 * v.len(),
             Piece::Vec3(v, ..) => 12 * v.len(),
             Piece::Relativity(d, ..) => 12 * d.len(),
@@ -81,6 +84,10 @@ impl Piece<'_> {
             Piece::Relativity(d, c, l, check) => {
                 return write_converted(w, d.len(), |i| [d[i], c[i], l[i]], check);
             }
+            Piece::Bytes(b) => {
+                w.write_all(b)?;
+                return w.write_all(&[0u8; 3][..b.len().next_multiple_of(4) - b.len()]);
+            }
             Piece::F32(_) | Piece::U32(_) => {}
         }
         #[cfg(target_endian = "little")]
@@ -95,7 +102,9 @@ impl Piece<'_> {
                 Piece::U32(v) => unsafe {
                     std::slice::from_raw_parts(v.as_ptr().cast::<u8>(), 4 * v.len())
                 },
-                Piece::Vec3(..) | Piece::Relativity(..) => unreachable!("converted above"),
+                Piece::Vec3(..) | Piece::Relativity(..) | Piece::Bytes(_) => {
+                    unreachable!("written above")
+                }
             };
             w.write_all(bytes)
         }
@@ -103,7 +112,9 @@ impl Piece<'_> {
         match self {
             Piece::F32(v) => write_words(w, v.iter().map(|x| x.to_le_bytes())),
             Piece::U32(v) => write_words(w, v.iter().map(|x| x.to_le_bytes())),
-            Piece::Vec3(..) | Piece::Relativity(..) => unreachable!("converted above"),
+            Piece::Vec3(..) | Piece::Relativity(..) | Piece::Bytes(_) => {
+                unreachable!("written above")
+            }
         }
     }
 }
@@ -347,10 +358,28 @@ impl<'a> Builder<'a> {
             Valid(json::mesh::Semantic::Positions),
             self.vec3(obj.position, n, Some(obj.position_bounds)),
         );
-        attributes.insert(
-            Valid(json::mesh::Semantic::Colors(0)),
-            self.vec3(obj.color, n, None),
-        );
+        let mut material = self.material;
+        match obj.texture {
+            Some((uv, png)) => {
+                // The baked texture replaces COLOR_0, which a viewer would multiply it by.
+                let uv = self.accessor(
+                    Piece::F32(uv.as_flattened()),
+                    n,
+                    json::accessor::ComponentType::F32,
+                    json::accessor::Type::Vec2,
+                    Some(json::buffer::Target::ArrayBuffer),
+                    None,
+                );
+                attributes.insert(Valid(json::mesh::Semantic::TexCoords(0)), uv);
+                material = self.textured_material(png, &name);
+            }
+            None => {
+                attributes.insert(
+                    Valid(json::mesh::Semantic::Colors(0)),
+                    self.vec3(obj.color, n, None),
+                );
+            }
+        }
         attributes.insert(
             Valid(json::mesh::Semantic::Extras("RGB_HDR".to_string())),
             self.vec3(obj.rgb_hdr, n, None),
@@ -372,7 +401,7 @@ impl<'a> Builder<'a> {
             primitives: vec![json::mesh::Primitive {
                 attributes,
                 indices: Some(indices),
-                material: Some(self.material),
+                material: Some(material),
                 mode: Valid(json::mesh::Mode::Triangles),
                 extensions: None,
                 extras: None,
@@ -390,6 +419,57 @@ impl<'a> Builder<'a> {
                 "beta": obj.beta,
                 "gamma": obj.gamma,
             })),
+            ..Default::default()
+        })
+    }
+
+    /// An unlit material showing the PNG image `png` (a baked texture) through TEXCOORD_0,
+    /// sampled bilinearly and clamped to its edges.
+    fn textured_material(&mut self, png: &'a [u8], name: &str) -> json::Index<json::Material> {
+        let view = self.view(Piece::Bytes(png), None);
+        let image = self.root.push(json::Image {
+            buffer_view: Some(view),
+            mime_type: Some(json::image::MimeType("image/png".to_string())),
+            name: Some(format!("{name} observed")),
+            uri: None,
+            extensions: None,
+            extras: None,
+        });
+        let sampler = self.root.push(json::texture::Sampler {
+            mag_filter: Some(Valid(json::texture::MagFilter::Linear)),
+            min_filter: Some(Valid(json::texture::MinFilter::Linear)),
+            name: None,
+            wrap_s: Valid(json::texture::WrappingMode::ClampToEdge),
+            wrap_t: Valid(json::texture::WrappingMode::ClampToEdge),
+            extensions: None,
+            extras: None,
+        });
+        let texture = self.root.push(json::Texture {
+            name: None,
+            sampler: Some(sampler),
+            source: image,
+            extensions: None,
+            extras: None,
+        });
+        self.root.push(json::Material {
+            name: Some(format!("relexport unlit texture ({name})")),
+            pbr_metallic_roughness: json::material::PbrMetallicRoughness {
+                base_color_factor: json::material::PbrBaseColorFactor([1.0, 1.0, 1.0, 1.0]),
+                base_color_texture: Some(json::texture::Info {
+                    index: texture,
+                    tex_coord: 0,
+                    extensions: None,
+                    extras: None,
+                }),
+                metallic_factor: json::material::StrengthFactor(0.0),
+                roughness_factor: json::material::StrengthFactor(1.0),
+                ..Default::default()
+            },
+            double_sided: true,
+            extensions: Some(json::extensions::material::Material {
+                unlit: Some(json::extensions::material::Unlit {}),
+                ..Default::default()
+            }),
             ..Default::default()
         })
     }
@@ -602,6 +682,14 @@ pub struct EncodedObject {
     pub relativity: Vec<[f32; 3]>,
     /// Triangles, shared with the frame or the plan.
     pub indices: std::sync::Arc<Vec<[u32; 3]>>,
+    /// A textured object's `TEXCOORD_0` (else empty).
+    pub uv: Vec<[f32; 2]>,
+    /// A textured object's baked texture and its PNG encoding ([`texture_png`]); the same
+    /// texture again (one that cannot change between frames) is not encoded again.
+    pub texture: Option<(
+        std::sync::Arc<relexport::mesh::Texture>,
+        std::sync::Arc<Vec<u8>>,
+    )>,
     /// The shared (unchangeable) frame buffers `position`, `color` (from the HDR colours) and
     /// `rgb_hdr` were last converted from, if they were shared: the same buffer again needs no
     /// conversion.
@@ -651,6 +739,10 @@ impl EncodedObject {
                 held(&self.relativity)
             },
             indices: &self.indices,
+            texture: self
+                .texture
+                .as_ref()
+                .map(|(_, png)| (self.uv.as_slice(), png.as_slice())),
         }
     }
 }
@@ -667,6 +759,8 @@ struct ObjectView<'a> {
     rgb_hdr: Piece<'a>,
     relativity: Piece<'a>,
     indices: &'a [[u32; 3]],
+    /// A textured object's TEXCOORD_0 and its baked texture as PNG.
+    texture: Option<(&'a [[f32; 2]], &'a [u8])>,
 }
 
 type SharedVec3 = std::sync::Arc<Vec<glam::DVec3>>;
@@ -776,7 +870,13 @@ impl EncodedFrame {
     pub fn byte_size(&self) -> usize {
         self.objects
             .iter()
-            .map(|o| 48 * o.count + 12 * o.indices.len())
+            .map(|o| {
+                48 * o.count
+                    + 12 * o.indices.len()
+                    + o.texture
+                        .as_ref()
+                        .map_or(0, |(_, png)| 8 * o.count + png.len())
+            })
             .sum()
     }
 }
@@ -886,8 +986,50 @@ fn fill(
             )?;
         }
         e.indices = data.shared_triangles(obj);
+        match (&data.uvs, &data.texture) {
+            (Some(uvs), Some(baked)) => {
+                e.uv.clear();
+                e.uv.extend(uvs.iter().map(|uv| uv.as_vec2().to_array()));
+                let same = e
+                    .texture
+                    .as_ref()
+                    .is_some_and(|(t, _)| std::sync::Arc::ptr_eq(t, baked));
+                if !same {
+                    e.texture = Some((baked.clone(), std::sync::Arc::new(texture_png(baked))));
+                }
+            }
+            _ => {
+                e.uv.clear();
+                e.texture = None;
+            }
+        }
     }
     Ok(())
+}
+
+/// A baked texture as the PNG image a frame carries: each texel's display colour (hue kept,
+/// [`relexport::spectrum::display_color`]) in 8-bit sRGB.
+pub fn texture_png(texture: &relexport::mesh::Texture) -> Vec<u8> {
+    use image::ImageEncoder;
+    let rgb: Vec<u8> = texture
+        .texels()
+        .iter()
+        .flat_map(|t| relexport::raster::display_srgb8(*t, 1.0))
+        .collect();
+    let mut out = Vec::new();
+    image::codecs::png::PngEncoder::new_with_quality(
+        &mut out,
+        image::codecs::png::CompressionType::Fast,
+        image::codecs::png::FilterType::Adaptive,
+    )
+    .write_image(
+        &rgb,
+        texture.width(),
+        texture.height(),
+        image::ExtendedColorType::Rgb8,
+    )
+    .expect("encoding a PNG in memory");
+    out
 }
 
 /// Encodes a computed frame as .glb bytes.

@@ -47,6 +47,7 @@ pub mod manifest;
 pub mod mesh_import;
 pub mod pov_writer;
 pub mod preview;
+pub mod texture_import;
 pub mod trace;
 
 pub use error::ExportError;

@@ -61,6 +61,12 @@ pub struct ImportReport {
 /// Loads a mesh file (.obj, .gltf or .glb, by extension). Errors are plain messages; the caller
 /// adds the object and path.
 pub fn load(path: &Path) -> Result<(Mesh, ImportReport), String> {
+    load_with(path, false)
+}
+
+/// [`load`], reading texture coordinates also when the file names no texture of its own
+/// (`uvs`: a scene gives the object a texture).
+pub fn load_with(path: &Path, uvs: bool) -> Result<(Mesh, ImportReport), String> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -68,13 +74,13 @@ pub fn load(path: &Path) -> Result<(Mesh, ImportReport), String> {
         .to_ascii_lowercase();
     let bytes = read_regular(path, MESH_FILE_LIMIT)?;
     match ext.as_str() {
-        "obj" => load_obj(&bytes, path),
-        "gltf" | "glb" => load_gltf(&bytes, path),
+        "obj" => load_obj(&bytes, path, uvs),
+        "gltf" | "glb" => load_gltf(&bytes, path, uvs),
         _ => Err("unsupported mesh file type (use .obj, .gltf or .glb)".to_string()),
     }
 }
 
-fn load_obj(bytes: &[u8], path: &Path) -> Result<(Mesh, ImportReport), String> {
+fn load_obj(bytes: &[u8], path: &Path, want_uvs: bool) -> Result<(Mesh, ImportReport), String> {
     let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     let options = tobj::LoadOptions {
         triangulate: false,
@@ -118,18 +124,74 @@ fn load_obj(bytes: &[u8], path: &Path) -> Result<(Mesh, ImportReport), String> {
         return Err(m);
     }
     let materials = materials.unwrap_or_default();
+    // One diffuse texture (map_Kd) for the mesh, if its materials give one.
+    let mut texture_file: Option<&str> = None;
+    for model in &models {
+        let Some(file) = model
+            .mesh
+            .material_id
+            .and_then(|i| materials.get(i))
+            .and_then(|mat| mat.diffuse_texture.as_deref())
+        else {
+            continue;
+        };
+        match texture_file {
+            Some(f) if f != file => {
+                return Err(format!(
+                    "its materials use two diffuse textures (map_Kd {f} and {file}); relexport reads one texture per mesh"
+                ))
+            }
+            _ => texture_file = Some(file),
+        }
+    }
     let mut mesh = Mesh::default();
+    let mut uvs: Vec<glam::DVec2> = Vec::new();
     let mut report = ImportReport::default();
     let mut any_color = false;
     let mut colors: Vec<Option<DVec3>> = Vec::new();
     for model in &models {
         let m = &model.mesh;
         let offset = mesh.positions.len() as u32;
-        let positions: Vec<DVec3> = m
+        let mut positions: Vec<DVec3> = m
             .positions
             .chunks_exact(3)
             .map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64))
             .collect();
+        // With a texture, one vertex per (position, texture coordinate) pair met in the faces.
+        let mut indices = std::borrow::Cow::Borrowed(&m.indices);
+        let mut source: Vec<usize> = (0..positions.len()).collect();
+        if texture_file.is_some() || want_uvs {
+            if m.texcoord_indices.len() != m.indices.len() {
+                return Err(format!(
+                    "object {}: faces without texture coordinates (vt), but the mesh has a texture",
+                    model.name
+                ));
+            }
+            let mut pairs: std::collections::HashMap<(u32, u32), u32> = Default::default();
+            let mut remapped = Vec::with_capacity(m.indices.len());
+            let mut split = Vec::new();
+            source.clear();
+            for (&v, &t) in m.indices.iter().zip(&m.texcoord_indices) {
+                let next = source.len() as u32;
+                let id = *pairs.entry((v, t)).or_insert_with(|| {
+                    source.push(v as usize);
+                    let uv = m.texcoords.get(2 * t as usize..2 * t as usize + 2).map_or(
+                        glam::DVec2::ZERO,
+                        |c| {
+                            // OBJ's v runs up the image, glTF's down.
+                            glam::DVec2::new(f64::from(c[0]), 1.0 - f64::from(c[1]))
+                        },
+                    );
+                    split.push(uv);
+                    next
+                });
+                remapped.push(id);
+            }
+            positions = source.iter().map(|&v| positions[v]).collect();
+            uvs.extend(split);
+            indices = std::borrow::Cow::Owned(remapped);
+        }
+        let indices: &[u32] = &indices;
         let material_color = m
             .material_id
             .and_then(|i| materials.get(i))
@@ -142,7 +204,7 @@ fn load_obj(bytes: &[u8], path: &Path) -> Result<(Mesh, ImportReport), String> {
                     .map(|c| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64))
                     .collect()
             });
-        for (i, _) in positions.iter().enumerate() {
+        for &i in &source {
             let c = vertex_colors.as_ref().map(|v| v[i]).or(material_color);
             any_color |= c.is_some();
             colors.push(c);
@@ -155,7 +217,7 @@ fn load_obj(bytes: &[u8], path: &Path) -> Result<(Mesh, ImportReport), String> {
         };
         let mut start = 0usize;
         for arity in arities {
-            let face = &m.indices[start..start + arity];
+            let face = &indices[start..start + arity];
             start += arity;
             if arity == 3 {
                 mesh.triangles
@@ -179,6 +241,15 @@ fn load_obj(bytes: &[u8], path: &Path) -> Result<(Mesh, ImportReport), String> {
                 }
             }
         }
+    }
+    if want_uvs || texture_file.is_some() {
+        mesh.uvs = Some(std::mem::take(&mut uvs));
+    }
+    if let Some(file) = texture_file {
+        let p = dir.join(file);
+        let texture =
+            crate::texture_import::load(&p).map_err(|e| format!("map_Kd {}: {e}", p.display()))?;
+        mesh.texture = Some(std::sync::Arc::new(texture));
     }
     if any_color {
         mesh.colors = Some(
@@ -409,7 +480,7 @@ fn node_matrix(node: &gltf_json::Node) -> DMat4 {
     )
 }
 
-fn load_gltf(bytes: &[u8], path: &Path) -> Result<(Mesh, ImportReport), String> {
+fn load_gltf(bytes: &[u8], path: &Path, want_uvs: bool) -> Result<(Mesh, ImportReport), String> {
     use ComponentType::{F32, U16, U32, U8};
     let (json, blob) = split_glb(bytes)?;
     let root: gltf_json::Root =
@@ -453,6 +524,14 @@ fn load_gltf(bytes: &[u8], path: &Path) -> Result<(Mesh, ImportReport), String> 
     let mut report = ImportReport::default();
     let mut colors: Vec<DVec3> = Vec::new();
     let mut any_color = false;
+    // The base colour texture (one per mesh), and every primitive's texture coordinates.
+    let mut texture: Option<(usize, relexport::mesh::Texture)> = None;
+    let mut uvs: Vec<glam::DVec2> = Vec::new();
+    let textured = want_uvs
+        || root
+            .materials
+            .iter()
+            .any(|m| m.pbr_metallic_roughness.base_color_texture.is_some());
     let scene = root
         .scene
         .map(|s| s.value())
@@ -551,6 +630,49 @@ fn load_gltf(bytes: &[u8], path: &Path) -> Result<(Mesh, ImportReport), String> 
                         colors.extend(std::iter::repeat_n(base, n));
                     }
                 }
+                let material = prim.material.and_then(|m| root.materials.get(m.value()));
+                if let Some(info) =
+                    material.and_then(|m| m.pbr_metallic_roughness.base_color_texture.as_ref())
+                {
+                    let ti = info.index.value();
+                    match &texture {
+                        Some((t, _)) if *t != ti => {
+                            return Err(format!(
+                                "{what}: a second base colour texture ({ti}, after {t}); relexport reads one texture per mesh"
+                            ))
+                        }
+                        Some(_) => {}
+                        None => {
+                            texture = Some((ti, gltf_texture(&root, &buffers, dir, ti)?));
+                        }
+                    }
+                }
+                if textured {
+                    let Some(tc) = prim
+                        .attributes
+                        .get(&Checked::Valid(gltf_json::mesh::Semantic::TexCoords(0)))
+                    else {
+                        return Err(format!("{what}: no TEXCOORD_0, but the mesh has a texture"));
+                    };
+                    let tc = elements(
+                        &root,
+                        &buffers,
+                        tc.value(),
+                        &format!("{what} TEXCOORD_0"),
+                        &[
+                            (F32, Type::Vec2, false),
+                            (U8, Type::Vec2, true),
+                            (U16, Type::Vec2, true),
+                        ],
+                    )?;
+                    if tc.count != n {
+                        return Err(format!(
+                            "{what}: TEXCOORD_0 has {} elements for {n} positions",
+                            tc.count
+                        ));
+                    }
+                    uvs.extend((0..n).map(|i| glam::DVec2::new(tc.get(i, 0), tc.get(i, 1))));
+                }
                 let indices: Vec<u32> = match prim.indices {
                     Some(ix) => {
                         let ix = elements(
@@ -594,7 +716,62 @@ fn load_gltf(bytes: &[u8], path: &Path) -> Result<(Mesh, ImportReport), String> 
         colors.resize(mesh.positions.len(), relexport::shading::DEFAULT_ALBEDO);
         mesh.colors = Some(colors);
     }
+    if textured {
+        mesh.uvs = Some(uvs);
+    }
+    mesh.texture = texture.map(|(_, t)| std::sync::Arc::new(t));
     Ok((mesh, report))
+}
+
+/// Texture `index`'s image: from a buffer view, a data: URI or a file beside the glTF file.
+fn gltf_texture(
+    root: &gltf_json::Root,
+    buffers: &[Vec<u8>],
+    dir: &Path,
+    index: usize,
+) -> Result<relexport::mesh::Texture, String> {
+    let what = format!("texture {index}");
+    let t = root
+        .textures
+        .get(index)
+        .ok_or_else(|| format!("{what} does not exist"))?;
+    let ii = t.source.value();
+    let image = root
+        .images
+        .get(ii)
+        .ok_or_else(|| format!("{what}: image {ii} does not exist"))?;
+    let what = format!("{what} (image {ii})");
+    let owned;
+    let bytes: &[u8] = match (&image.buffer_view, &image.uri) {
+        (Some(v), _) => {
+            let view = root
+                .buffer_views
+                .get(v.value())
+                .ok_or_else(|| format!("{what}: buffer view {} does not exist", v.value()))?;
+            let data = buffers
+                .get(view.buffer.value())
+                .ok_or_else(|| format!("{what}: buffer {} does not exist", view.buffer.value()))?;
+            let start = view.byte_offset.map_or(0, |o| o.0) as usize;
+            let end = start.saturating_add(view.byte_length.0 as usize);
+            data.get(start..end)
+                .ok_or_else(|| format!("{what}: its buffer view runs past its buffer"))?
+        }
+        (None, Some(uri)) => {
+            owned = if let Some(rest) = uri.strip_prefix("data:") {
+                let (_, b64) = rest
+                    .split_once(";base64,")
+                    .ok_or_else(|| format!("{what}: data URI is not base64"))?;
+                decode_base64(b64).ok_or_else(|| format!("{what}: data URI is not valid base64"))?
+            } else {
+                let p = dir.join(uri);
+                read_regular(&p, crate::texture_import::TEXTURE_FILE_LIMIT)
+                    .map_err(|e| format!("{what} {}: {e}", p.display()))?
+            };
+            &owned
+        }
+        (None, None) => return Err(format!("{what} has neither a buffer view nor a uri")),
+    };
+    crate::texture_import::decode(bytes).map_err(|e| format!("{what}: {e}"))
 }
 
 /// Standard base64 (RFC 4648) with optional padding; `None` on any invalid character.

@@ -65,6 +65,11 @@ pub fn render_frame_into<'r>(
             colors: &f.rgb_hdr,
             triangles: f.triangles(o),
             as_f32: true,
+            texture: f
+                .uvs
+                .as_deref()
+                .map(|uvs| uvs.as_slice())
+                .zip(f.texture.as_deref()),
         })
         .collect();
     raster.render(
@@ -102,6 +107,7 @@ pub fn render_meshes(
             colors: c,
             triangles: t,
             as_f32: false,
+            texture: None,
         })
         .collect();
     raster::render(&camera(plan, size, None), &draw, BACKGROUND)

@@ -4,7 +4,7 @@
 //! edge belongs to exactly two triangles.
 
 use super::Mesh;
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 use std::f64::consts::PI;
 
 /// The builtin shapes, named in scene files as `builtin:<name>`.
@@ -103,6 +103,164 @@ impl Builtin {
         }
         Ok(w.mesh)
     }
+}
+
+impl Builtin {
+    /// Whether [`Builtin::textured_mesh`] can give this shape texture coordinates (all but the
+    /// cylinder).
+    pub fn has_uvs(self) -> bool {
+        self != Builtin::Cylinder
+    }
+
+    /// The mesh with texture coordinates (glTF convention, [`super::Texture`]), for a texture
+    /// over it:
+    ///
+    /// * sphere: the equirectangular map, u = φ/2π (φ the azimuth from +X towards −Z, the
+    ///   sphere's own column order), v = θ/π (θ from the north pole +Y); the seam column is
+    ///   doubled (u = 0 and u = 1) and each pole is one vertex per column, at the column's
+    ///   middle;
+    /// * plane: u = (x + 1)/2, v = (z + 1)/2 (the image seen from above, its top towards −Z);
+    /// * cube: each face the whole image, u along the face's first axis and v against its
+    ///   second (the axes after the face's own, cyclically), the faces' vertices apart.
+    ///
+    /// The same surface as [`Builtin::mesh`], with vertices doubled along the seams.
+    ///
+    /// # Errors
+    /// `segments` out of range, as [`Builtin::mesh`].
+    ///
+    /// # Panics
+    /// For the cylinder ([`Builtin::has_uvs`] is false); scene validation refuses a texture on
+    /// one.
+    pub fn textured_mesh(self, segments: u32) -> Result<Mesh, BuiltinError> {
+        self.mesh_check(segments)?;
+        let n = segments as usize;
+        Ok(match self {
+            Builtin::Sphere => textured_sphere(n),
+            Builtin::Plane => {
+                let mut m = self.mesh(segments)?;
+                m.uvs = Some(
+                    m.positions
+                        .iter()
+                        .map(|p| DVec2::new((p.x + 1.0) / 2.0, (p.z + 1.0) / 2.0))
+                        .collect(),
+                );
+                m
+            }
+            Builtin::Cube => textured_cube(n),
+            Builtin::Cylinder => panic!("builtin:cylinder has no texture coordinates"),
+        })
+    }
+}
+
+/// [`Builtin::textured_mesh`] of the sphere: grid points (ring i, column j ≤ S) with the seam
+/// doubled, the poles one vertex per column.
+fn textured_sphere(s: usize) -> Mesh {
+    let rings = (s / 2).max(2);
+    let point = |i: usize, j: usize| -> DVec3 {
+        match i {
+            0 => DVec3::Y,
+            i if i == rings => -DVec3::Y,
+            _ => {
+                let theta = PI * i as f64 / rings as f64;
+                let phi = 2.0 * PI * (j % s) as f64 / s as f64;
+                DVec3::new(
+                    theta.sin() * phi.cos(),
+                    theta.cos(),
+                    -theta.sin() * phi.sin(),
+                )
+            }
+        }
+    };
+    let mut mesh = Mesh::default();
+    let mut uvs = Vec::new();
+    // Vertex of grid point (i, j) as corner of the quad in column `quad`.
+    let row_start = |i: usize| -> usize {
+        match i {
+            0 => 0,
+            i if i == rings => s + (rings - 1) * (s + 1),
+            i => s + (i - 1) * (s + 1),
+        }
+    };
+    for i in 0..=rings {
+        let pole = i == 0 || i == rings;
+        for j in 0..if pole { s } else { s + 1 } {
+            let u = if pole {
+                (j as f64 + 0.5) / s as f64
+            } else {
+                j as f64 / s as f64
+            };
+            mesh.positions.push(point(i, j) + DVec3::ZERO);
+            uvs.push(DVec2::new(u, i as f64 / rings as f64));
+        }
+    }
+    let id = |i: usize, j: usize, quad: usize| -> u32 {
+        let pole = i == 0 || i == rings;
+        (row_start(i) + if pole { quad } else { j }) as u32
+    };
+    for i in 0..rings {
+        for j in 0..s {
+            let corners = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
+            let q = corners.map(|(i, j)| point(i, j));
+            let ids = corners.map(|(i, c)| id(i, c, j));
+            let outward = (q[0] + q[1] + q[2] + q[3]) / 4.0;
+            for t in [[0, 1, 2], [0, 2, 3]] {
+                let v = t.map(|k| ids[k]);
+                let p = t.map(|k| q[k]);
+                if v[0] == v[1] || v[1] == v[2] || v[0] == v[2] {
+                    continue;
+                }
+                let n = (p[1] - p[0]).cross(p[2] - p[0]);
+                mesh.triangles.push(if n.dot(outward) >= 0.0 {
+                    v
+                } else {
+                    [v[0], v[2], v[1]]
+                });
+            }
+        }
+    }
+    mesh.uvs = Some(uvs);
+    mesh
+}
+
+/// [`Builtin::textured_mesh`] of the cube: six faces, each welded on its own.
+fn textured_cube(n: usize) -> Mesh {
+    let mut mesh = Mesh::default();
+    let mut uvs = Vec::new();
+    for axis in 0..3 {
+        for sign in [-1.0, 1.0] {
+            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+            let mut face = Welder::default();
+            let mut outward = DVec3::ZERO;
+            outward[axis] = sign;
+            for i in 0..n {
+                for j in 0..n {
+                    let corner = |di: usize, dj: usize| {
+                        let mut p = DVec3::ZERO;
+                        p[axis] = sign;
+                        p[u] = grid(n, i + di);
+                        p[v] = grid(n, j + dj);
+                        p
+                    };
+                    face.quad(
+                        [corner(0, 0), corner(1, 0), corner(1, 1), corner(0, 1)],
+                        outward,
+                    );
+                }
+            }
+            let offset = mesh.positions.len() as u32;
+            uvs.extend(
+                face.mesh
+                    .positions
+                    .iter()
+                    .map(|p| DVec2::new((p[u] + 1.0) / 2.0, (1.0 - p[v]) / 2.0)),
+            );
+            mesh.positions.extend(face.mesh.positions);
+            mesh.triangles
+                .extend(face.mesh.triangles.iter().map(|t| t.map(|k| k + offset)));
+        }
+    }
+    mesh.uvs = Some(uvs);
+    mesh
 }
 
 /// Collects triangles given by corner positions, welding bit-identical positions into one vertex
@@ -392,6 +550,62 @@ mod tests {
                     .collect()
             };
             assert_eq!(bits(&built), bits(&welded), "segments {s}");
+        }
+    }
+
+    /// The textured builtins are the untextured surfaces: the same triangles once vertices that
+    /// share a position are merged, texture coordinates in [0, 1], and each triangle's
+    /// coordinates a map of its own corners (no triangle wraps round the seam).
+    #[test]
+    fn textured_builtins_cover_the_same_surface() {
+        for (b, s) in [
+            (Builtin::Sphere, 3),
+            (Builtin::Sphere, 16),
+            (Builtin::Plane, 3),
+            (Builtin::Cube, 2),
+        ] {
+            let plain = b.mesh(s).unwrap();
+            let textured = b.textured_mesh(s).unwrap();
+            let uvs = textured.uvs.as_ref().unwrap();
+            assert_eq!(uvs.len(), textured.positions.len());
+            assert!(uvs
+                .iter()
+                .all(|uv| (0.0..=1.0).contains(&uv.x) && (0.0..=1.0).contains(&uv.y)));
+            let key = |p: DVec3| (p + DVec3::ZERO).to_array().map(f64::to_bits);
+            let index: HashMap<[u64; 3], u32> = plain
+                .positions
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (key(*p), i as u32))
+                .collect();
+            let merged: Vec<[u32; 3]> = textured
+                .triangles
+                .iter()
+                .map(|t| t.map(|v| index[&key(textured.positions[v as usize])]))
+                .collect();
+            assert_eq!(merged, plain.triangles, "{b:?}/{s}");
+            for t in &textured.triangles {
+                let [a, c, d] = t.map(|v| uvs[v as usize]);
+                // A triangle's texture span stays within one grid cell (wrapping would span ~1).
+                let span = (a - c).abs().max(a - d).max((c - d).abs());
+                assert!(
+                    span.x.abs() <= 1.0 / (s as f64 / 2.0).max(1.0) + 1e-12,
+                    "{b:?}/{s}: {t:?}"
+                );
+            }
+        }
+        // On the sphere, u follows the azimuth and v the polar angle.
+        let m = Builtin::Sphere.textured_mesh(16).unwrap();
+        for (p, uv) in m.positions.iter().zip(m.uvs.as_ref().unwrap()) {
+            assert!((uv.y - p.y.clamp(-1.0, 1.0).acos() / PI).abs() < 1e-12);
+            if p.y.abs() < 1.0 - 1e-9 {
+                let phi = (-p.z).atan2(p.x).rem_euclid(2.0 * PI);
+                let u = phi / (2.0 * PI);
+                assert!(
+                    (uv.x - u).abs() < 1e-12 || (uv.x - 1.0).abs() < 1e-12 && u < 1e-12,
+                    "{p} {uv}"
+                );
+            }
         }
     }
 

@@ -12,12 +12,15 @@
 //! triangulation would not.
 
 mod builtin;
+mod texture;
 
 pub use builtin::{Builtin, BuiltinError};
+pub use texture::{Texture, TextureError, MAX_TEXTURE_SIDE, UV_SLACK};
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 /// Items per parallel task in the mesh passes: below it a pass runs on the calling thread.
 const PARALLEL_CHUNK: usize = 4096;
@@ -47,6 +50,11 @@ pub struct Mesh {
     pub normals: Option<Vec<DVec3>>,
     /// Triangles as vertex indices, counter-clockwise from outside.
     pub triangles: Vec<[u32; 3]>,
+    /// Optional per-vertex texture coordinates (glTF convention, [`Texture`]); same length as
+    /// `positions`. A vertex on a texture seam is one vertex per side.
+    pub uvs: Option<Vec<DVec2>>,
+    /// The albedo texture over `uvs`; it replaces `colors`.
+    pub texture: Option<Arc<Texture>>,
 }
 
 /// Why a mesh was rejected by [`Mesh::validate`].
@@ -80,6 +88,23 @@ pub enum MeshError {
         normals: usize,
         /// Number of positions.
         positions: usize,
+    },
+    /// The texture-coordinate array has the wrong length or a non-finite entry, or a texture
+    /// comes without coordinates.
+    #[error("mesh has {uvs} texture coordinates for {positions} vertices, or a non-finite one (a texture needs one per vertex)")]
+    Uvs {
+        /// Number of texture coordinates.
+        uvs: usize,
+        /// Number of positions.
+        positions: usize,
+    },
+    /// A textured mesh has texture coordinates outside [0, 1] (tiling is not supported).
+    #[error("vertex {index} has texture coordinates {uv:?} outside [0, 1]: relexport bakes each texel once, so textures cannot tile or repeat")]
+    UvOutOfRange {
+        /// The vertex index.
+        index: usize,
+        /// Its coordinates.
+        uv: [f64; 2],
     },
     /// The colour array length differs from the vertex count.
     #[error("mesh has {colors} vertex colours for {positions} vertices")]
@@ -140,6 +165,33 @@ impl Mesh {
                 return Err(MeshError::Normals {
                     normals: n.len(),
                     positions: self.positions.len(),
+                });
+            }
+        }
+        if let Some(uvs) = &self.uvs {
+            if uvs.len() != self.positions.len() || uvs.iter().any(|v| !v.is_finite()) {
+                return Err(MeshError::Uvs {
+                    uvs: uvs.len(),
+                    positions: self.positions.len(),
+                });
+            }
+        }
+        if self.texture.is_some() {
+            let Some(uvs) = &self.uvs else {
+                return Err(MeshError::Uvs {
+                    uvs: 0,
+                    positions: self.positions.len(),
+                });
+            };
+            let range = -UV_SLACK..=1.0 + UV_SLACK;
+            if let Some((index, uv)) = uvs
+                .iter()
+                .enumerate()
+                .find(|(_, uv)| !range.contains(&uv.x) || !range.contains(&uv.y))
+            {
+                return Err(MeshError::UvOutOfRange {
+                    index,
+                    uv: uv.to_array(),
                 });
             }
         }
@@ -311,6 +363,11 @@ impl Mesh {
                 .par_iter()
                 .map(|t| t.map(|v| order[v as usize]))
                 .collect(),
+            uvs: self
+                .uvs
+                .as_deref()
+                .map(|uvs| origin.par_iter().map(|&v| uvs[v]).collect()),
+            texture: self.texture.clone(),
         }
     }
 
@@ -358,11 +415,16 @@ impl Mesh {
             colors: self.colors.as_ref().map(|_| Vec::with_capacity(count)),
             normals: Some(Vec::with_capacity(count)),
             triangles: Vec::with_capacity(self.triangles.len()),
+            uvs: self.uvs.as_ref().map(|_| Vec::with_capacity(count)),
+            texture: self.texture.clone(),
         };
         let mut normals = Vec::with_capacity(count);
         let add = |out: &mut Mesh, normals: &mut Vec<DVec3>, v: usize, n: DVec3| {
             out.positions.push(self.positions[v]);
             if let (Some(c), Some(src)) = (&mut out.colors, &self.colors) {
+                c.push(src[v]);
+            }
+            if let (Some(c), Some(src)) = (&mut out.uvs, &self.uvs) {
                 c.push(src[v]);
             }
             normals.push(n);
@@ -684,6 +746,7 @@ mod tests {
             colors: None,
             normals: None,
             triangles: vec![[0, 1, 2], [0, 1, 3], [0, 0, 2]],
+            ..Mesh::default()
         };
         let r = m.validate().unwrap();
         assert_eq!(r.dropped_degenerate, 2);

@@ -32,7 +32,8 @@
 //! buffers between renders.
 
 pub use crate::camera::Camera;
-use glam::{DVec3, DVec4};
+use crate::mesh::Texture;
+use glam::{DVec2, DVec3, DVec4};
 use rayon::prelude::*;
 
 /// Rows per parallel band.
@@ -68,13 +69,23 @@ pub struct DrawMesh<'a> {
     /// Round positions and colours to f32 before drawing, as a written .glb holds them (so an
     /// image of a frame is the image of its file).
     pub as_f32: bool,
+    /// Texture coordinates (one per vertex) and a texture of linear HDR colour: when given,
+    /// each pixel's colour is the texture's bilinear sample at its perspective-correct
+    /// coordinates, and `colors` is not read.
+    pub texture: Option<(&'a [DVec2], &'a Texture)>,
 }
 
 impl DrawMesh<'_> {
     /// Vertex `i`, rounded as asked.
     #[inline]
     fn vertex(&self, i: usize) -> (DVec3, DVec3) {
-        let (p, c) = (self.positions[i], self.colors[i]);
+        // A textured mesh carries its coordinates where colours go; the texture is sampled once
+        // the image is drawn.
+        let c = match self.texture {
+            Some((uvs, _)) => DVec3::new(uvs[i].x, uvs[i].y, 0.0),
+            None => self.colors[i],
+        };
+        let p = self.positions[i];
         if self.as_f32 {
             (p.as_vec3().as_dvec3(), c.as_vec3().as_dvec3())
         } else {
@@ -284,6 +295,7 @@ impl Rasterizer {
         let (w, h) = (camera.width as usize, camera.height as usize);
         let used = self.set_up(camera, meshes);
         let chunks = &self.chunks[..used];
+        let textured = meshes.iter().any(|m| m.texture.is_some());
         let image = &mut self.image;
         image.width = camera.width;
         image.height = camera.height;
@@ -302,6 +314,16 @@ impl Rasterizer {
                 for chunk in chunks {
                     for t in chunk.band(band) {
                         draw(t, row0, row1, w, col, cov, dep);
+                    }
+                }
+                if textured {
+                    for (c, m) in col.iter_mut().zip(cov.iter()) {
+                        if let Some(Some((_, tex))) =
+                            m.checked_sub(1).map(|m| meshes[m as usize].texture)
+                        {
+                            let uv = DVec2::new(f64::from(c[0]), f64::from(c[1]));
+                            *c = tex.sample(uv).as_vec3().to_array();
+                        }
                     }
                 }
             });
@@ -578,6 +600,16 @@ pub fn srgb_encode(x: f64) -> f64 {
     }
 }
 
+/// The sRGB transfer function's inverse: an sRGB-encoded value in [0, 1] as linear light
+/// (IEC 61966-2-1).
+pub fn srgb_decode(x: f64) -> f64 {
+    if x <= 0.040_45 {
+        x / 12.92
+    } else {
+        ((x + 0.055) / 1.055).powf(2.4)
+    }
+}
+
 /// Display encoding of a linear HDR colour: × `exposure`, hue-preserving clamp
 /// ([`crate::spectrum::display_color`]), sRGB transfer, 8 bits.
 pub fn display_srgb8(rgb: [f32; 3], exposure: f64) -> [u8; 3] {
@@ -663,6 +695,7 @@ mod tests {
                 colors: &c,
                 triangles: &t,
                 as_f32: false,
+                texture: None,
             }],
             [0.0; 3],
         );
@@ -675,6 +708,7 @@ mod tests {
                 colors: &c,
                 triangles: &t[..1],
                 as_f32: false,
+                texture: None,
             }],
             [0.0; 3],
         )
@@ -686,6 +720,7 @@ mod tests {
                 colors: &c,
                 triangles: &t[1..],
                 as_f32: false,
+                texture: None,
             }],
             [0.0; 3],
         )
@@ -731,6 +766,7 @@ mod tests {
                     colors: &colors,
                     triangles: &[[0, 1, 2]],
                     as_f32: false,
+                    texture: None,
                 })
                 .collect();
             render(&camera(size, size), &meshes, [0.0; 3]).coverage[(16 * size + 16) as usize]
@@ -749,6 +785,7 @@ mod tests {
                 colors: &colors,
                 triangles: &[[0, 1, 2]],
                 as_f32: false,
+                texture: None,
             }],
             [0.0; 3],
         );
@@ -782,12 +819,14 @@ mod tests {
                 colors: &quad_colors,
                 triangles: &[[0, 1, 2]],
                 as_f32: false,
+                texture: None,
             },
             DrawMesh {
                 positions: &fan,
                 colors: &fan_colors,
                 triangles: &fan_triangles,
                 as_f32: true,
+                texture: None,
             },
         ];
         let (large, small) = (camera(96, 64), camera(40, 40));
@@ -821,6 +860,7 @@ mod tests {
                 colors: &c,
                 triangles: &[[0, 1, 2]],
                 as_f32: false,
+                texture: None,
             }],
             [0.0; 3],
         );

@@ -131,6 +131,7 @@ struct RawObject {
     albedo: Option<V3>,
     bands: Option<Spanned<[f64; 5]>>,
     emission: Option<Spanned<RawEmission>>,
+    texture: Option<Spanned<String>>,
     motion: Option<Spanned<RawMotion>>,
     pattern: Option<Vec<Spanned<RawPattern>>>,
 }
@@ -613,6 +614,16 @@ fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>, c: f64) -> Result<ObjectS
         )?),
         None => None,
     };
+    let texture = match &o.texture {
+        Some(t) => {
+            ctx.at(
+                t.span().start,
+                rules::texture(t.get_ref(), &mesh, bands.is_some(), &owner),
+            )?;
+            Some(t.get_ref().clone())
+        }
+        None => None,
+    };
     let given = Given {
         motion: o.motion.as_ref(),
         position: o.position.is_some(),
@@ -633,6 +644,7 @@ fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>, c: f64) -> Result<ObjectS
         albedo,
         bands,
         emission,
+        texture,
         motion,
         patterns,
         location: Some(location),

@@ -328,6 +328,41 @@ pub(crate) fn mesh_file(path: &str, owner: &str) -> Checked<()> {
     Ok(())
 }
 
+/// An object's `texture`: a .png or .jpg file, on a mesh that can carry texture coordinates,
+/// without Betts' bands (a band reflectance has no RGB texel to uplift).
+pub(crate) fn texture(
+    path: &str,
+    mesh: &crate::scene::MeshSource,
+    with_bands: bool,
+    owner: &str,
+) -> Checked<()> {
+    let lower = path.to_ascii_lowercase();
+    if !(lower.ends_with(".png") || lower.ends_with(".jpg") || lower.ends_with(".jpeg")) {
+        return broken(
+            SceneErrorKind::BadMesh,
+            format!(
+                "{owner}: texture {} is not a .png or .jpg file",
+                quoted(path)
+            ),
+        );
+    }
+    if let crate::scene::MeshSource::Builtin { shape, .. } = mesh {
+        if !shape.has_uvs() {
+            return broken(
+                SceneErrorKind::BadMesh,
+                format!(
+                    "{owner}: builtin:{} has no texture coordinates (sphere, cube and plane do)",
+                    shape.name()
+                ),
+            );
+        }
+    }
+    if with_bands {
+        return out_of_range(format!("{owner}: give either a texture or bands, not both"));
+    }
+    Ok(())
+}
+
 pub(crate) fn scale(v: DVec3, owner: &str) -> Checked<DVec3> {
     if !v.is_finite() || v.x == 0.0 || v.y == 0.0 || v.z == 0.0 {
         return out_of_range(format!(

@@ -136,6 +136,10 @@ pub struct ObjectSpec {
     pub bands: Option<[f64; 5]>,
     /// Self-luminous blackbody emission, added to reflected light.
     pub emission: Option<EmissionSpec>,
+    /// An albedo texture (.png or .jpg path, relative to the scene file) over the mesh's
+    /// texture coordinates; it replaces the mesh file's own texture and, multiplied by `albedo`
+    /// when that is given, its colours.
+    pub texture: Option<String>,
     /// How the object moves (internal units). Default: inertial from `position` with `beta`.
     /// For the other kinds `position` and `beta` are the reference point's at world time 0.
     pub motion: Motion,
@@ -477,6 +481,7 @@ impl ObjectSpec {
             albedo: None,
             bands: None,
             emission: None,
+            texture: None,
             motion: Motion::Inertial(Inertial {
                 origin: DVec3::ZERO,
                 beta: Beta::ZERO,
@@ -530,6 +535,9 @@ impl ObjectSpec {
         }
         if let Some(e) = self.emission {
             rules::emission(e.temperature_k, e.radiance, &format!("{owner}: emission"))?;
+        }
+        if let Some(t) = &self.texture {
+            rules::texture(t, &self.mesh, self.bands.is_some(), &owner)?;
         }
         let mut patterns = Vec::with_capacity(self.patterns.len());
         for p in self.patterns {

@@ -29,6 +29,10 @@
 //! between bands and reading red, green and blue at their own frequencies; there the
 //! per-frequency law L_ν,obs(ν) = D³ L_ν(ν/D) applies.
 
+mod bake;
+
+pub use bake::{bake, BakeInput, DILATION};
+
 use crate::kinematics::{Beta, Boost, Event};
 use crate::scene::{
     ColourModel, ColourSpec, Effects, EmissionSpec, LightSpec, LightSpectrum, Lighting,

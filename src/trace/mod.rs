@@ -195,6 +195,8 @@ struct TraceObject {
     triangles: Vec<[u32; 3]>,
     normals: Vec<DVec3>,
     albedo: Option<Vec<DVec3>>,
+    /// A textured object's albedo texture, texture coordinates and texel factor.
+    texture: Option<(std::sync::Arc<crate::mesh::Texture>, Vec<DVec2>, DVec3)>,
     colour: ColourPlan,
 }
 
@@ -237,7 +239,9 @@ impl<'a> Tracer<'a> {
             .enumerate()
             .map(|(i, obj)| {
                 let spec = &plan.scene.objects[i];
+                // A texture is looked up through the mesh's own coordinates.
                 let exact = match (&spec.mesh, options.geometry) {
+                    _ if obj.texture().is_some() => None,
                     (
                         MeshSource::Builtin {
                             shape: shape @ (Builtin::Sphere | Builtin::Cube),
@@ -274,6 +278,9 @@ impl<'a> Tracer<'a> {
                     albedo: plan
                         .colours_per_vertex(i)
                         .then(|| plan.mesh(i).colors.clone().unwrap_or_default()),
+                    texture: obj
+                        .texture()
+                        .map(|(t, uvs, factor)| (t.clone(), uvs.to_vec(), factor)),
                     colour: plan.point_colour_plan(i),
                 }
             })
@@ -358,8 +365,13 @@ impl<'a> Tracer<'a> {
                 })
                 .sum(),
             _ => {
-                let albedo = match (&obj.albedo, hit.corners) {
-                    (Some(colors), Some((t, w))) => {
+                let albedo = match (&obj.texture, &obj.albedo, hit.corners) {
+                    // The texture at the hit's own coordinates.
+                    (Some((texture, uvs, factor)), _, Some((t, w))) => {
+                        let uv: DVec2 = (0..3).map(|k| uvs[t[k] as usize] * w[k]).sum();
+                        texture.sample(uv) * *factor
+                    }
+                    (None, Some(colors), Some((t, w))) => {
                         (0..3).map(|k| colors[t[k] as usize] * w[k]).sum()
                     }
                     _ => crate::shading::DEFAULT_ALBEDO,

@@ -48,6 +48,7 @@ pub fn speck(s: f64) -> Mesh {
         colors: None,
         normals: None,
         triangles: vec![[0, 1, 2]],
+        ..Mesh::default()
     }
 }
 
