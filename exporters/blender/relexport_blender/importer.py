@@ -173,6 +173,37 @@ def emission_material(keep_hue=False, blink_period=None):
     return mat
 
 
+def texture_material(image):
+    """A textured object's material: emission = its baked texture (the observed colour of every
+    texel, as relexport wrote it in 8-bit sRGB) through its TEXCOORD_0, sampled linearly and
+    clamped at the edges, strength 1. Textures bake the colour per texel, so per-vertex
+    ``_RGB_HDR`` is not used."""
+    import bpy
+
+    name = f"relexport emission (texture {image.name})"
+    mat = bpy.data.materials.get(name)
+    if mat is not None:
+        return mat
+    mat = bpy.data.materials.new(name)
+    mat.use_nodes = True
+    nodes, links = mat.node_tree.nodes, mat.node_tree.links
+    nodes.clear()
+    uv = nodes.new("ShaderNodeUVMap")
+    tex = nodes.new("ShaderNodeTexImage")
+    tex.image = image
+    tex.interpolation = "Linear"
+    tex.extension = "EXTEND"
+    image.colorspace_settings.name = "sRGB"
+    emit = nodes.new("ShaderNodeEmission")
+    emit.inputs["Strength"].default_value = 1.0
+    out = nodes.new("ShaderNodeOutputMaterial")
+    links.new(uv.outputs["UV"], tex.inputs["Vector"])
+    links.new(tex.outputs["Color"], emit.inputs["Color"])
+    links.new(emit.outputs["Emission"], out.inputs["Surface"])
+    uv.location, tex.location, emit.location, out.location = (-700, 0), (-450, 0), (100, 0), (350, 0)
+    return mat
+
+
 def _black_world():
     import bpy
 
@@ -302,13 +333,20 @@ def import_sequence(directory, source="auto", frames=None, keep_hue=False, blink
     result.camera = camera
     _relink(created, collection)
 
-    # Every mesh emits its _RGB_HDR; the importer's own unlit materials go.
+    # Every mesh emits its _RGB_HDR, a textured one its baked texture; the importer's own
+    # unlit materials go.
     replaced = set()
     for o in created:
         if o.type == "MESH":
-            replaced.update(s.material for s in o.material_slots if s.material)
+            mats = [s.material for s in o.material_slots if s.material]
+            replaced.update(mats)
+            image = next(
+                (n.image for m in mats if m.node_tree for n in m.node_tree.nodes
+                 if n.type == "TEX_IMAGE" and n.image is not None),
+                None,
+            )
             o.data.materials.clear()
-            o.data.materials.append(material)
+            o.data.materials.append(texture_material(image) if image is not None else material)
     for mat in replaced:
         if mat is not material and mat.users == 0:
             bpy.data.materials.remove(mat)
