@@ -451,6 +451,81 @@ emission = { blackbody_k = 6500, radiance = 0.5 }
     assert!(centre(1, true) < 10, "clock 1.5 of 2: off");
 }
 
+/// The textured globe passing at 0.9c, rendered by Cycles from its frames (the baked texture
+/// through the imported material) and by the preview: the same image inside the silhouette.
+#[test]
+fn cycles_renders_a_textured_globe_as_the_preview_draws_it() {
+    let dir = scratch("blender-texture");
+    std::fs::create_dir_all(dir.join("meshes")).unwrap();
+    std::fs::copy(
+        repo().join("examples/meshes/globe.png"),
+        dir.join("meshes/globe.png"),
+    )
+    .unwrap();
+    let scene = dir.join("globe.toml");
+    std::fs::copy(repo().join("examples/textured_globe.toml"), &scene).unwrap();
+    let out = dir.join("out");
+    let mut c = relexport();
+    c.arg("export")
+        .arg(&scene)
+        .arg("-o")
+        .arg(&out)
+        .args(["--quiet", "--frames", "5..7"]);
+    run(c, "export");
+    let (w, h) = (320u32, 180u32);
+    let png = out.join("cycles.png");
+    let mut c = bpy(0, &dir.join("blender-home"));
+    c.args(["-m", "relexport_blender", "render"])
+        .arg(&out)
+        .args([
+            "--frame",
+            "6",
+            "--size",
+            &format!("{w}x{h}"),
+            "--samples",
+            "16",
+        ])
+        .arg("-o")
+        .arg(&png);
+    run(c, "render");
+    let cycles = image::open(&png).unwrap().to_rgb8();
+    let loaded = relexport_exporters::export::load_scene(&scene).unwrap();
+    let preview = relexport_exporters::preview::render(
+        &loaded.plan,
+        None,
+        6,
+        &relexport_exporters::preview::PreviewOptions {
+            size: Some([w, h]),
+            ..Default::default()
+        },
+    );
+    let srgb = preview.to_srgb8(1.0);
+    let inside = |x: u32, y: u32| {
+        (0..3).all(|dy| {
+            (0..3).all(|dx| preview.coverage[((y + dy - 1) * w + x + dx - 1) as usize] != 0)
+        })
+    };
+    let (mut sum, mut n, mut worst) = (0u64, 0u64, 0u8);
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            if inside(x, y) {
+                let i = 3 * (y * w + x) as usize;
+                for ch in 0..3 {
+                    let d = cycles.get_pixel(x, y)[ch].abs_diff(srgb[i + ch]);
+                    sum += u64::from(d);
+                    worst = worst.max(d);
+                }
+                n += 3;
+            }
+        }
+    }
+    assert!(n > 3 * 1500, "the globe in view: {n} values");
+    let mean = sum as f64 / n as f64;
+    // Measured 2.8 (Cycles' pixel filter blurs the 1-2 px graticule lines the preview samples
+    // at pixel centres); per-vertex _RGB_HDR instead of the texture gives 8.9.
+    assert!(mean < 4.5, "mean difference {mean} (of 255), worst {worst}");
+}
+
 /// Per object node of a .glb: name → rows of (POSITION, _RELATIVITY, _RGB_HDR), sorted by
 /// position.
 fn glb_rows(path: &Path, sorted: bool) -> std::collections::BTreeMap<String, Vec<[f32; 9]>> {

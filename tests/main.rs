@@ -18,5 +18,6 @@ mod scene_errors;
 mod shards;
 mod slurm;
 mod subdivision;
+mod texture;
 mod trace;
 mod worldlines;
