@@ -1,6 +1,10 @@
 """Writes the example textures into the folder given (examples/meshes): a 6 x 6 chessboard and a
 stylised globe (equirectangular, the layout of builtin:sphere's texture coordinates)."""
-import math, struct, sys, zlib
+import math
+import struct
+import sys
+import zlib
+
 
 def png(path, w, h, rows):
     raw = b"".join(b"\x00" + bytes(r) for r in rows)

@@ -175,3 +175,51 @@ fn pyvista_writes_an_mp4_that_reads_back() {
         "{text}"
     );
 }
+
+/// A textured object: pyvista shows the baked texture through TEXCOORD_0 as the preview does.
+#[test]
+fn pyvista_shows_a_textured_globe_as_the_preview_draws_it() {
+    let k = 6u32;
+    let out = export_frames("textured_globe.toml", &k.to_string());
+    let png = out.join("pyvista.png");
+    let o = std::process::Command::new(python())
+        .arg(script())
+        .arg("render")
+        .arg(out.join(format!("frame_{k:05}.glb")))
+        .arg("-o")
+        .arg(&png)
+        .args(["--size", "320x180"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rendered = image::open(&png).unwrap().to_rgb8();
+    let loaded =
+        relexport_exporters::export::load_scene(&repo().join("examples/textured_globe.toml"))
+            .unwrap();
+    let preview = relexport_exporters::preview::render(
+        &loaded.plan,
+        None,
+        k,
+        &relexport_exporters::preview::PreviewOptions {
+            size: Some([320, 180]),
+            ..Default::default()
+        },
+    )
+    .to_srgb8(1.0);
+    let (mut sum, mut n) = (0u64, 0u64);
+    for (a, b) in rendered.as_raw().chunks(3).zip(preview.chunks(3)) {
+        let lit = |p: &[u8]| p.iter().map(|&c| u32::from(c)).sum::<u32>() > 10;
+        if lit(a) && lit(b) {
+            sum += a
+                .iter()
+                .zip(b)
+                .map(|(x, y)| u64::from(x.abs_diff(*y)))
+                .sum::<u64>();
+            n += 3;
+        }
+    }
+    assert!(n > 3 * 1500, "the globe in both images: {n} values");
+    let mean = sum as f64 / n as f64;
+    // Measured 0.7 levels at 480 × 270; the texture upside down gives 8.1.
+    assert!(mean < 2.5, "mean difference {mean} of 255");
+}

@@ -5,12 +5,14 @@
   python relexport_pyvista.py sequence DIR -o out.gif|out.mp4 [--size 320x180] [--hdr]
   python relexport_pyvista.py turntable FRAME.glb -o out.gif|out.mp4 [--steps 36] [--elevation 20]
 
-The camera is the frame's own `observer` camera (position at the origin, orientation and vertical
-field of view from the .glb). Colours are emitted, so lighting is off. VTK takes 8-bit colours as
-sRGB-encoded, so the linear COLOR_0 (or, with --hdr, exposure × _RGB_HDR, clamped keeping hue) is
-sRGB-encoded first. A sequence is rendered frame by frame from sequence.json into an animated GIF
-or an H.264 mp4 at the scene's fps. A turntable orbits a camera around one frame's apparent
-geometry (the shape the observer's eye reconstructs, seen from outside) in --steps views.
+The camera is the frame's own `observer` camera (position at the origin, orientation and
+vertical field of view from the .glb). Colours are emitted, so lighting is off. VTK takes 8-bit
+colours as sRGB-encoded, so the linear COLOR_0 (or, with --hdr, exposure × _RGB_HDR, clamped
+keeping hue) is sRGB-encoded first. A textured object (one with TEXCOORD_0 and no COLOR_0) shows
+the observed texture relexport baked into the frame, an 8-bit sRGB PNG, as it is. A sequence is
+rendered frame by frame from sequence.json into an animated GIF or an H.264 mp4 at the scene's
+fps. A turntable orbits a camera around one frame's apparent geometry (the shape the observer's
+eye reconstructs, seen from outside) in --steps views.
 
 It reads the output format `relexport-sequence` version 1 (exporters/OUTPUT_FORMAT.md): a
 sequence.json of another format or version is refused, also the one beside a single frame.
@@ -63,6 +65,33 @@ def glb_json(path):
         return json.loads(f.read(length))
 
 
+def glb_images(path):
+    """The images embedded in a .glb, in the order of its textured meshes' materials (decoded as
+    (H, W, 3) uint8 arrays)."""
+    import io
+
+    from PIL import Image
+
+    doc = glb_json(path)
+    with open(path, "rb") as f:
+        data = f.read()
+    json_len = struct.unpack("<I", data[12:16])[0]
+    bin_start = 20 + json_len + 8
+    out = []
+    for mesh in doc.get("meshes", []):
+        for prim in mesh["primitives"]:
+            material = doc["materials"][prim.get("material", 0)]
+            info = material.get("pbrMetallicRoughness", {}).get("baseColorTexture")
+            if info is None:
+                continue
+            image = doc["images"][doc["textures"][info["index"]]["source"]]
+            view = doc["bufferViews"][image["bufferView"]]
+            start = bin_start + view.get("byteOffset", 0)
+            png = data[start:start + view["byteLength"]]
+            out.append(np.asarray(Image.open(io.BytesIO(png)).convert("RGB")))
+    return out
+
+
 def quat_rotate(q, v):
     x, y, z, w = q
     qv = np.array([x, y, z])
@@ -107,7 +136,16 @@ def scene_plotter(path, size, hdr=False, exposure=1.0):
     """An off-screen plotter holding the frame's meshes with their sRGB-encoded colours."""
     plotter = pv.Plotter(off_screen=True, window_size=size)
     plotter.set_background("black")
+    images = iter(glb_images(path))
     for mesh in meshes(pv.read(path)):
+        if "COLOR_0" not in mesh.point_data and "TEXCOORD_0" in mesh.point_data:
+            # glTF's v runs down the image, VTK's texture coordinate t up from its first row.
+            uv = np.asarray(mesh.point_data["TEXCOORD_0"], dtype=np.float64)
+            mesh.active_texture_coordinates = np.column_stack([uv[:, 0], 1.0 - uv[:, 1]])
+            texture = pv.Texture(next(images))
+            texture.interpolate = True
+            plotter.add_mesh(mesh, texture=texture, lighting=False, show_scalar_bar=False)
+            continue
         if hdr:
             colours = display(np.asarray(mesh.point_data["_RGB_HDR"], dtype=np.float64) * exposure)
         else:
