@@ -86,3 +86,13 @@ pair.save(f"{out}/trace_plate6_board.png")
 PY
 rm -f "$out/povray_plate6_board.png" "$out/pyvista_plate6_board.png"
 ls -la "$out"
+# Textured examples: the preview, the reference tracer and Blender (Cycles) on the same frame.
+for spec in textured_globe:6 plate6_textured_board:48; do
+  name=${spec%%:*}; k=${spec##*:}
+  "$bin" preview "examples/$name.toml" --frame "$k" --size 480x270 -o "$out/${name}_preview.png" --quiet
+  "$bin" trace "examples/$name.toml" --frame "$k" --size 480x270 -o "$out/${name}_trace.png" --quiet
+  "$bin" export "examples/$name.toml" -o "$tmp/$name" --frames "$k" --quiet
+  PYTHONPATH=exporters/blender "$RELEXPORT_BLENDER_PYTHON" -m relexport_blender render "$tmp/$name" \
+    --frame "$k" --size 480x270 --samples 32 -o "$out/${name}_blender.png" >/dev/null 2>&1
+  echo "gallery: $out/${name}_{preview,trace,blender}.png"
+done

@@ -407,3 +407,41 @@ fn the_textured_examples_load_and_bake() {
         assert_eq!(textured.len(), 1, "{name}");
     }
 }
+
+/// Betts' board as one textured plane draws as the 36 tiles it replaces: per-texel colour of a
+/// chessboard texture against per-vertex colour of uniformly coloured tiles, the same everywhere
+/// but on the squares' edges (bilinear filtering across them).
+#[test]
+fn one_textured_plane_draws_as_the_tiles_it_replaces() {
+    let render = |name: &str| {
+        let loaded =
+            relexport_exporters::export::load_scene(&repo().join("examples").join(name)).unwrap();
+        relexport_exporters::preview::render(
+            &loaded.plan,
+            None,
+            60,
+            &relexport_exporters::preview::PreviewOptions {
+                size: Some([480, 270]),
+                ..Default::default()
+            },
+        )
+        .to_srgb8(1.0)
+    };
+    let (tiles, textured) = (
+        render("plate6_board.toml"),
+        render("plate6_textured_board.toml"),
+    );
+    let diffs: Vec<u8> = tiles
+        .chunks(3)
+        .zip(textured.chunks(3))
+        .map(|(a, b)| (0..3).map(|c| a[c].abs_diff(b[c])).max().unwrap())
+        .collect();
+    let lit = tiles.chunks(3).filter(|p| p.iter().any(|&c| c > 8)).count();
+    assert!(lit > 20_000, "the board in view: {lit} pixels");
+    let mean = diffs.iter().map(|&d| f64::from(d)).sum::<f64>() / diffs.len() as f64;
+    let far = diffs.iter().filter(|&&d| d > 30).count() as f64 / lit as f64;
+    assert!(
+        mean < 1.0 && far < 0.02,
+        "mean {mean} levels, {far} of the lit pixels off by > 30"
+    );
+}
