@@ -447,7 +447,7 @@ impl ColourPlan {
         if self.constant {
             return self.rest[v];
         }
-        self.apply_law(self.rest[v], d, |dc| self.shifted(v, dc))
+        self.apply_law(|| self.rest[v], d, |dc| self.shifted(v, dc))
     }
 
     /// Σₖ `weights[k]` · [`ColourPlan::observed`]`(corners[k], d)`, bit for bit, with what the
@@ -521,27 +521,31 @@ impl ColourPlan {
             }
             Model::Bands { terms, .. } => self.bands_shifted(&terms.emitted(normal, albedo), dc),
         };
-        let rest = at(1.0);
         if self.constant {
-            return rest;
+            return at(1.0);
         }
-        self.apply_law(rest, d, at)
+        self.apply_law(|| at(1.0), d, at)
     }
 
     /// Colour Doppler factor, then the law: `rest` is the colour at D = 1, `shifted(dc)` the
     /// spectrum shifted by D_c without any power of D.
     #[inline]
-    fn apply_law(&self, rest: DVec3, d: f64, shifted: impl Fn(f64) -> DVec3) -> DVec3 {
+    fn apply_law(
+        &self,
+        rest: impl FnOnce() -> DVec3,
+        d: f64,
+        shifted: impl Fn(f64) -> DVec3,
+    ) -> DVec3 {
         let dc = if self.compress == 1.0 {
             d
         } else {
             d.powf(1.0 / self.compress)
         };
         let c = match self.law {
-            Law::Brightness => rest * (dc * dc) * (dc * dc),
+            Law::Brightness => rest() * (dc * dc) * (dc * dc),
             Law::Shift { power } => {
                 if dc == 1.0 {
-                    rest * dc.powi(power)
+                    rest() * dc.powi(power)
                 } else {
                     shifted(dc) * dc.powi(power)
                 }

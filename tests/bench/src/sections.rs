@@ -945,6 +945,95 @@ fn motion(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
 }
 
 /// Runs the chosen sections; returns the Markdown report.
+/// The `texture` section: per-texel colour (the bake) against per-vertex colour on the textured
+/// globe example, at its own texture size and at larger ones (the same map, texels repeated).
+fn texture(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
+    use relexport::mesh::Texture;
+    use relexport_exporters::gltf_writer::{frame_glb, texture_png};
+    let loaded = relexport_exporters::export::load_scene(
+        &crate::repo().join("examples/textured_globe.toml"),
+    )?;
+    let base = &loaded.plan;
+    let source = base.meshes()[0].texture.clone().expect("a textured globe");
+    let k = 6;
+    let threads = rayon::current_num_threads();
+    let _ = writeln!(
+        report,
+        "\n## Texture cost: the textured globe (examples/textured_globe.toml, frame {k}), {threads} threads\n\n\
+         Per-vertex colour: the same mesh with the texture's colour at each vertex as its albedo \
+         (no texture in the frame). Per-texel: the observed texture baked every frame \
+         (`relexport export --timings` calls it `texture bake`) and written as a PNG into the \
+         frame.\n"
+    );
+    let _ = writeln!(
+        report,
+        "| colour | texture | median frame | of which bake | PNG encode | .glb bytes |"
+    );
+    let _ = writeln!(report, "|---|---|---|---|---|---|");
+    let mut rows = Vec::new();
+    // Per vertex: the mesh without its texture, coloured by it at the vertices.
+    let mut untextured = base.meshes();
+    untextured[0].texture = None;
+    untextured[0].uvs = None;
+    let per_vertex = plan_meshes_of(base, untextured)?;
+    let mut f = per_vertex.frame(k);
+    let t = median_secs(o.repeats, || {
+        per_vertex.frame_into(k, &mut f);
+        std::hint::black_box(&f);
+    });
+    let bytes = frame_glb(&per_vertex, &f)?.len();
+    let _ = writeln!(
+        report,
+        "| per vertex | none | {:.2} ms | — | — | {bytes} |",
+        t * 1e3
+    );
+    rows.push(format!("per vertex,0,0,{t:.6},0,0,{bytes}"));
+    for scale in [1u32, 2, 4] {
+        let (w, h) = (source.width() * scale, source.height() * scale);
+        let texels: Vec<[f32; 3]> = (0..h)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .map(|(x, y)| source.texels()[((y / scale) * source.width() + x / scale) as usize])
+            .collect();
+        let mut meshes = base.meshes();
+        meshes[0].texture = Some(std::sync::Arc::new(Texture::new(w, h, texels)?));
+        let plan = plan_meshes_of(base, meshes)?;
+        let mut f = plan.frame(k);
+        let mut bake = Vec::new();
+        let t = median_secs(o.repeats, || {
+            bake.push(plan.frame_timed(k, &mut f).bake.as_secs_f64());
+            std::hint::black_box(&f);
+        });
+        bake.sort_by(f64::total_cmp);
+        let bake = bake[bake.len() / 2];
+        let baked = f.objects[0].texture.clone().expect("baked");
+        let encode = median_secs(o.repeats, || {
+            std::hint::black_box(texture_png(&baked));
+        });
+        let bytes = frame_glb(&plan, &f)?.len();
+        let _ = writeln!(
+            report,
+            "| per texel | {w} × {h} | {:.2} ms | {:.2} ms | {:.2} ms | {bytes} |",
+            t * 1e3,
+            bake * 1e3,
+            encode * 1e3
+        );
+        rows.push(format!(
+            "per texel,{w},{h},{t:.6},{bake:.6},{encode:.6},{bytes}"
+        ));
+    }
+    write_csv(
+        &o.out,
+        "texture.csv",
+        "colour,width,height,frame_s,bake_s,png_s,glb_bytes",
+        &rows,
+    )
+}
+
+/// `base`'s scene planned anew with `meshes`.
+fn plan_meshes_of(base: &Plan, meshes: Vec<relexport::mesh::Mesh>) -> anyhow::Result<Plan> {
+    Ok(Plan::try_new(base.scene.clone(), meshes)?)
+}
+
 pub fn run(o: &BenchOptions) -> anyhow::Result<String> {
     std::fs::create_dir_all(&o.out)
         .with_context(|| format!("cannot create {}", o.out.display()))?;
@@ -981,10 +1070,11 @@ pub fn run(o: &BenchOptions) -> anyhow::Result<String> {
             "raster" => raster(o, &mut report)?,
             "scale" => scale(o, &mut report)?,
             "motion" => motion(o, &mut report)?,
+            "texture" => texture(o, &mut report)?,
             "process" => crate::process::process(o, &mut report)?,
             "preview" => crate::process::preview(o, &mut report)?,
             other => anyhow::bail!(
-                "unknown bench section \"{other}\" (kernel, colour, effects, accuracy, raster, scale, motion, process, preview)"
+                "unknown bench section \"{other}\" (kernel, colour, effects, accuracy, raster, scale, motion, texture, process, preview)"
             ),
         }
     }
