@@ -949,6 +949,20 @@ pub fn describe_plan(loaded: &LoadedScene) -> String {
             }
         )
         .unwrap();
+        if let Some((texture, _, _)) = obj.texture() {
+            writeln!(
+                w,
+                "      texture {} × {}: the observed texture baked per texel {}",
+                texture.width(),
+                texture.height(),
+                if obj.colour().is_constant() {
+                    "once"
+                } else {
+                    "every frame"
+                }
+            )
+            .unwrap();
+        }
     }
     let workers = rayon::current_num_threads();
     let memory = MemoryEstimate::of(&loaded.plan, workers);
@@ -982,13 +996,28 @@ impl MemoryEstimate {
     /// Bytes per vertex of the scene for each worker's frame.
     pub const FRAME_BYTES_PER_VERTEX: u64 = 80;
 
+    /// Bytes per texel of a textured object's albedo texture, held by the plan.
+    pub const PLAN_BYTES_PER_TEXEL: u64 = 12;
+    /// Bytes per texel for each worker's bake: the observed texture (f32 RGB), its coverage
+    /// flags and their copies while dilating, the 8-bit image and its PNG (counted from the
+    /// buffers, not measured).
+    pub const FRAME_BYTES_PER_TEXEL: u64 = 40;
+
     /// The estimate for `plan` exported with `workers` threads.
     pub fn of(plan: &Plan, workers: usize) -> MemoryEstimate {
         let vertices: usize = plan.objects.iter().map(|o| o.vertex_count()).sum();
+        let texels: u64 = plan
+            .objects
+            .iter()
+            .filter_map(|o| o.texture())
+            .map(|(t, _, _)| u64::from(t.width()) * u64::from(t.height()))
+            .sum();
+        let texture_bytes = texels
+            * (Self::PLAN_BYTES_PER_TEXEL + workers.max(1) as u64 * Self::FRAME_BYTES_PER_TEXEL);
         MemoryEstimate {
             vertices,
             workers,
-            bytes: Self::peak(vertices as u64, workers as u64),
+            bytes: Self::peak(vertices as u64, workers as u64) + texture_bytes,
             available: available_memory(),
         }
     }
