@@ -21,6 +21,8 @@ fn povray_renders_the_same_silhouette_and_colour_as_the_preview() {
         ("terrell_cube.toml", 40u32),
         ("plate6_board.toml", 60),
         ("plate2_two_ships.toml", 220),
+        // A textured object: its baked texture as an image map beside the scene.
+        ("textured_globe.toml", 6),
     ] {
         let scene = repo().join("examples").join(name);
         let out = scratch("pov");

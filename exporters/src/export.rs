@@ -641,9 +641,13 @@ fn export_into(
                         }
                         Format::Pov => {
                             let file = manifest::frame_file_name(k).replace(".glb", ".pov");
-                            let text = crate::pov_writer::frame_pov(plan, frame)?;
+                            let pov = crate::pov_writer::frame_pov(plan, frame)?;
                             times.encode = started.elapsed();
-                            write_atomic(&out.join(&file), text.as_bytes())?;
+                            // The images first: a scene on disk finds what it reads.
+                            for (name, png) in &pov.images {
+                                write_atomic(&out.join(name), png)?;
+                            }
+                            write_atomic(&out.join(&file), pov.scene.as_bytes())?;
                             (file, None)
                         }
                     };

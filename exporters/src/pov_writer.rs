@@ -5,7 +5,11 @@
 //! negated, so the POV-Ray camera sits at the origin looking along +z with `up y`,
 //! `right x·W/H` and `direction z·0.5/tan(φ/2)` — the same vertical field of view φ. Each object
 //! is a `mesh2` with one texture per vertex (its display colour, COLOR_0, as an `emission`
-//! finish), which POV-Ray interpolates across faces; `assumed_gamma 1.0` keeps colours linear.
+//! finish), which POV-Ray interpolates across faces; `assumed_gamma 1.0` keeps colours linear. A
+//! textured object is a `mesh2` with `uv_vectors` and one `uv_mapping` texture: its observed
+//! texture baked for the frame, an 8-bit sRGB PNG beside the scene
+//! (`frame_NNNNN_texture_III.png`, III the object's index; POV-Ray's image v runs up, glTF's
+//! down), interpolated bilinearly, as an `emission` finish.
 //! Render a frame with `povray -D +W640 +H360 frame_00000.pov`, the sequence with
 //! `povray -D sequence.ini`.
 
@@ -19,11 +23,26 @@ fn num(x: f64) -> String {
     format!("{v:?}")
 }
 
+/// One frame for POV-Ray: the scene and the images it reads (file name, PNG bytes).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PovFrame {
+    /// The scene (`frame_NNNNN.pov`).
+    pub scene: String,
+    /// The baked textures of its textured objects, named as the scene names them.
+    pub images: Vec<(String, Vec<u8>)>,
+}
+
+/// The file a frame's scene reads object `object`'s baked texture from.
+pub fn texture_file_name(frame: u32, object: usize) -> String {
+    format!("frame_{frame:05}_texture_{object:03}.png")
+}
+
 /// The POV-Ray scene of a computed frame.
 ///
 /// # Errors
 /// [`ExportError::NonFinite`] when a value is not finite (nothing is written).
-pub fn frame_pov(plan: &Plan, frame: &Frame) -> Result<String, ExportError> {
+pub fn frame_pov(plan: &Plan, frame: &Frame) -> Result<PovFrame, ExportError> {
+    let mut images = Vec::new();
     let o = &plan.scene.observer;
     let to_camera = relexport::camera::observer_rotation(o, frame.observer_time).inverse();
     let (w, h) = (o.resolution[0], o.resolution[1]);
@@ -39,7 +58,7 @@ pub fn frame_pov(plan: &Plan, frame: &Frame) -> Result<String, ExportError> {
         num(f64::from(w) / f64::from(h)),
         num(0.5 / (o.fov_deg.to_radians() / 2.0).tan()),
     );
-    for (obj, data) in plan.objects.iter().zip(&frame.objects) {
+    for (i, (obj, data)) in plan.objects.iter().zip(&frame.objects).enumerate() {
         let tris = data.triangles(obj);
         let _ = writeln!(
             s,
@@ -59,6 +78,23 @@ pub fn frame_pov(plan: &Plan, frame: &Frame) -> Result<String, ExportError> {
                 });
             }
             let _ = writeln!(s, "    <{}, {}, {}>,", num(c.x), num(c.y), num(-c.z));
+        }
+        if let (Some(uvs), Some(texture)) = (&data.uvs, &data.texture) {
+            let _ = writeln!(s, "  }}\n  uv_vectors {{\n    {},", uvs.len());
+            for uv in uvs.iter() {
+                let _ = writeln!(s, "    <{}, {}>,", num(uv.x), num(1.0 - uv.y));
+            }
+            let _ = writeln!(s, "  }}\n  face_indices {{\n    {},", tris.len());
+            for t in tris {
+                let _ = writeln!(s, "    <{}, {}, {}>,", t[0], t[1], t[2]);
+            }
+            let name = texture_file_name(frame.index, i);
+            let _ = writeln!(
+                s,
+                "  }}\n  uv_mapping\n  texture {{ pigment {{ image_map {{ png \"{name}\" interpolate 2 }} }} finish {{ emission 1 diffuse 0 ambient 0 }} }}\n}}"
+            );
+            images.push((name, crate::gltf_writer::texture_png(texture)));
+            continue;
         }
         let _ = writeln!(s, "  }}\n  texture_list {{\n    {},", data.rgb_hdr.len());
         for c in (0..data.rgb_hdr.len()).map(|i| data.display_color(i)) {
@@ -80,7 +116,7 @@ pub fn frame_pov(plan: &Plan, frame: &Frame) -> Result<String, ExportError> {
         }
         let _ = writeln!(s, "  }}\n}}");
     }
-    Ok(s)
+    Ok(PovFrame { scene: s, images })
 }
 
 /// `sequence.pov`: includes the frame file named by POV-Ray's `frame_number`.
