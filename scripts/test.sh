@@ -27,7 +27,8 @@ step "cargo clippy" cargo clippy --workspace --all-targets --quiet -- -D warning
 step "cargo doc" env RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 step "ruff" "$RELEXPORT_RUFF" check --config scripts/ruff.toml --exclude target .
 log=$(mktemp)
-step "cargo test" bash -c "cargo test --workspace 2>&1 | tee '$log'"
+# Every test binary runs (no fail-fast) and cargo's own status counts, not tee's.
+step "cargo test" bash -c "cargo test --workspace --no-fail-fast 2>&1 | tee '$log'; exit \${PIPESTATUS[0]}"
 
 counts=$(awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i } }
              END { printf "%d %d", p, f }' "$log")
@@ -56,4 +57,5 @@ pytests "relexport_pyvista" "$RELEXPORT_PYTHON" "test_pyvista*.py"
 rm -f "$log"
 echo
 echo "summary: $passed passed, $failed failed"
+if [ "$failed" -gt 0 ]; then status=1; fi
 exit $status

@@ -11,7 +11,9 @@
 //! ```text
 //! scene text ─► scene::SceneDescription (validated, with file locations)
 //!            ─► frame::Plan (per object, once: rest-frame offsets, contraction, what runs)
-//!            ─► per frame: kinematics → lightcone solve → frame::Frame (observer-frame vertices)
+//!            ─► per frame: kinematics → lightcone solve → subdivision → colour
+//!                          (→ shading::bake: a textured object's observed texture, per texel)
+//!                          → frame::Frame (observer-frame vertices)
 //! ```
 //!
 //! ## Method

@@ -226,13 +226,19 @@ pub fn write_meshes(scene_path: &Path, out: &Path) -> Result<Vec<(String, PathBu
         for n in mesh.normals.iter().flatten() {
             let _ = writeln!(t, "vn {} {} {}", n.x, n.y, n.z);
         }
+        // Texture coordinates one per vertex, OBJ's v running up the image.
+        for uv in mesh.uvs.iter().flatten() {
+            let _ = writeln!(t, "vt {} {}", uv.x, 1.0 - uv.y);
+        }
+        let uv = mesh.uvs.is_some();
         for f in &mesh.triangles {
             let [a, b, c] = f.map(|v| v + 1);
-            if mesh.normals.is_some() {
-                let _ = writeln!(t, "f {a}//{a} {b}//{b} {c}//{c}");
-            } else {
-                let _ = writeln!(t, "f {a} {b} {c}");
-            }
+            let _ = match (uv, mesh.normals.is_some()) {
+                (true, true) => writeln!(t, "f {a}/{a}/{a} {b}/{b}/{b} {c}/{c}/{c}"),
+                (true, false) => writeln!(t, "f {a}/{a} {b}/{b} {c}/{c}"),
+                (false, true) => writeln!(t, "f {a}//{a} {b}//{b} {c}//{c}"),
+                (false, false) => writeln!(t, "f {a} {b} {c}"),
+            };
         }
         let path = out.join(mesh_file_name(i));
         write_atomic(&path, t.as_bytes())?;

@@ -167,26 +167,34 @@ fn load_obj(bytes: &[u8], path: &Path, want_uvs: bool) -> Result<(Mesh, ImportRe
                     model.name
                 ));
             }
-            let mut pairs: std::collections::HashMap<(u32, u32), u32> = Default::default();
-            let mut remapped = Vec::with_capacity(m.indices.len());
-            let mut split = Vec::new();
+            // The pairs numbered in order of position, then of texture coordinate: a mesh whose
+            // every position has one texture coordinate keeps its vertex order.
+            let mut pairs: std::collections::BTreeMap<(u32, u32), u32> = m
+                .indices
+                .iter()
+                .zip(&m.texcoord_indices)
+                .map(|(&v, &t)| ((v, t), 0))
+                .collect();
+            let mut split = Vec::with_capacity(pairs.len());
             source.clear();
-            for (&v, &t) in m.indices.iter().zip(&m.texcoord_indices) {
-                let next = source.len() as u32;
-                let id = *pairs.entry((v, t)).or_insert_with(|| {
-                    source.push(v as usize);
-                    let uv = m.texcoords.get(2 * t as usize..2 * t as usize + 2).map_or(
-                        glam::DVec2::ZERO,
-                        |c| {
-                            // OBJ's v runs up the image, glTF's down.
-                            glam::DVec2::new(f64::from(c[0]), 1.0 - f64::from(c[1]))
-                        },
-                    );
-                    split.push(uv);
-                    next
-                });
-                remapped.push(id);
+            for (next, ((v, t), id)) in pairs.iter_mut().enumerate() {
+                *id = next as u32;
+                source.push(*v as usize);
+                let uv = m
+                    .texcoords
+                    .get(2 * *t as usize..2 * *t as usize + 2)
+                    .map_or(glam::DVec2::ZERO, |c| {
+                        // OBJ's v runs up the image, glTF's down.
+                        glam::DVec2::new(f64::from(c[0]), 1.0 - f64::from(c[1]))
+                    });
+                split.push(uv);
             }
+            let remapped: Vec<u32> = m
+                .indices
+                .iter()
+                .zip(&m.texcoord_indices)
+                .map(|(&v, &t)| pairs[&(v, t)])
+                .collect();
             positions = source.iter().map(|&v| positions[v]).collect();
             uvs.extend(split);
             indices = std::borrow::Cow::Owned(remapped);

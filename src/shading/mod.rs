@@ -1,4 +1,5 @@
-//! Rest-frame illumination and the colour the observer sees, per vertex.
+//! Rest-frame illumination and the colour the observer sees, per vertex — and per texel of a
+//! textured surface ([`bake`], same model at every texel).
 //!
 //! ## Illumination (once per object while its velocity is constant)
 //!

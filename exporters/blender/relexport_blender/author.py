@@ -103,6 +103,29 @@ def _albedo(obj):
     return None
 
 
+def _texture(obj):
+    """The image a textured object's first material feeds into its Principled base colour
+    (directly, or multiplied by a colour in a Mix node): (absolute file path, that colour or
+    None), or None. An image without a file on disk is saved as PNG beside the meshes first
+    (see ``scene_text``)."""
+    for slot in obj.material_slots:
+        m = slot.material
+        if m is None or not m.use_nodes:
+            continue
+        for node in m.node_tree.nodes:
+            if node.type != "BSDF_PRINCIPLED" or not node.inputs["Base Color"].is_linked:
+                continue
+            source = node.inputs["Base Color"].links[0].from_node
+            factor = None
+            if source.type == "MIX" and getattr(source, "blend_type", "") == "MULTIPLY":
+                factor = tuple(source.inputs[7].default_value[:3])
+                linked = source.inputs[6].links
+                source = linked[0].from_node if linked else None
+            if source is not None and source.type == "TEX_IMAGE" and source.image is not None:
+                return source.image, factor
+    return None
+
+
 def _location_keys(obj, scene):
     """World locations at the frames of the object's location keyframes (sorted, distinct)."""
     anim = obj.animation_data
@@ -202,23 +225,46 @@ def _turn_lines(camera, scene):
     return [f"turns = [{', '.join(keys)}]"]
 
 
-def write_obj(obj, depsgraph, path):
+def write_obj(obj, depsgraph, path, uvs=False):
     """Writes the evaluated mesh of ``obj`` in its rest frame (rotation and scale applied,
-    relexport axes) as OBJ; returns the number of vertices."""
+    relexport axes) as OBJ; returns the number of vertices. With ``uvs``, its active UV map as
+    ``vt`` too: one per vertex where every corner of a vertex has the same coordinates (the
+    vertex order survives), else one per corner."""
     evaluated = obj.evaluated_get(depsgraph)
     mesh = evaluated.to_mesh()
     try:
         basis = obj.matrix_world.to_3x3()
         mirrored = basis.determinant() < 0.0
+        layer = mesh.uv_layers.active if uvs else None
+        if uvs and layer is None:
+            raise AuthorError(f"object {obj.name!r}: a texture but no UV map")
         with open(path, "w", encoding="utf-8") as f:
             f.write(f"# {obj.name}, evaluated, rest frame, {AXES_NOTE}\n")
             for v in mesh.vertices:
                 f.write("v " + " ".join(_fmt(x) for x in to_relexport(basis @ v.co)) + "\n")
+            corner_uv = None
+            if layer is not None:
+                per_vertex = {}
+                for loop, uv in zip(mesh.loops, layer.data, strict=True):
+                    per_vertex.setdefault(loop.vertex_index, set()).add(tuple(uv.uv))
+                shared = all(len(c) == 1 for c in per_vertex.values())
+                if shared:
+                    for i in range(len(mesh.vertices)):
+                        u, v = next(iter(per_vertex.get(i, {(0.0, 0.0)})))
+                        f.write(f"vt {_fmt(u)} {_fmt(v)}\n")
+                    corner_uv = [loop.vertex_index + 1 for loop in mesh.loops]
+                else:
+                    for uv in layer.data:
+                        f.write(f"vt {_fmt(uv.uv[0])} {_fmt(uv.uv[1])}\n")
+                    corner_uv = list(range(1, len(mesh.loops) + 1))
             for p in mesh.polygons:
-                ids = [i + 1 for i in p.vertices]
+                loops = list(p.loop_indices)
                 if mirrored:
-                    ids.reverse()
-                f.write("f " + " ".join(str(i) for i in ids) + "\n")
+                    loops.reverse()
+                refs = [str(mesh.loops[k].vertex_index + 1) for k in loops]
+                if corner_uv is not None:
+                    refs = [f"{r}/{corner_uv[k]}" for r, k in zip(refs, loops, strict=True)]
+                f.write("f " + " ".join(refs) + "\n")
         return len(mesh.vertices)
     finally:
         evaluated.to_mesh_clear()
@@ -312,15 +358,27 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
             ]
             continue
         file = f"{o.name}.obj"
-        write_obj(o, depsgraph, os.path.join(mesh_dir, file))
+        bands = _get(os_, "colour", "MATERIAL") == "BANDS"
+        texture = None if bands else _texture(o)
+        write_obj(o, depsgraph, os.path.join(mesh_dir, file), uvs=texture is not None)
         lines += [
             "[[object]]",
             f"name = {_quote(o.name)}",
             f"mesh = {_quote(mesh_prefix + '/' + file)}",
             *_motion_lines(o, scene, f"object {o.name!r}"),
         ]
-        if _get(os_, "colour", "MATERIAL") == "BANDS":
+        if bands:
             lines.append(f"bands = {_vec(_get(os_, 'bands', (0.5,) * 5))}")
+        elif texture is not None:
+            image, factor = texture
+            path = bpy.path.abspath(image.filepath) if image.filepath else ""
+            if not path or not os.path.isfile(path):
+                # A packed or generated image: saved beside the meshes.
+                path = os.path.join(mesh_dir, f"{o.name}.png")
+                image.save_render(path)
+            lines.append(f"texture = {_quote(os.path.abspath(path))}")
+            if factor is not None:
+                lines.append(f"albedo = {_vec(factor)}")
         else:
             albedo = _albedo(o)
             if albedo is not None:

@@ -67,8 +67,10 @@ def _refuse(where, what):
 
 
 def _read_obj(path):
-    """Vertices, vertex colours (or None) and triangles of a file ``relexport meshes`` wrote."""
-    verts, colors, faces, normals = [], [], [], False
+    """Vertices, vertex colours (or None), triangles, whether it has normals, and texture
+    coordinates (OBJ's, v up, or None) with each face corner's index into them, of a file
+    ``relexport meshes`` wrote."""
+    verts, colors, faces, normals, uvs, corners = [], [], [], False, [], []
     with open(path, encoding="utf-8") as f:
         for line in f:
             parts = line.split()
@@ -80,9 +82,39 @@ def _read_obj(path):
                     colors.append(tuple(float(x) for x in parts[4:7]))
             elif parts[0] == "vn":
                 normals = True
+            elif parts[0] == "vt":
+                uvs.append((float(parts[1]), float(parts[2])))
             elif parts[0] == "f":
-                faces.append(tuple(int(p.split("/")[0]) - 1 for p in parts[1:]))
-    return verts, (colors if len(colors) == len(verts) and colors else None), faces, normals
+                refs = [p.split("/") for p in parts[1:]]
+                faces.append(tuple(int(r[0]) - 1 for r in refs))
+                if uvs:
+                    corners.extend(int(r[1]) - 1 for r in refs)
+    colors = colors if len(colors) == len(verts) and colors else None
+    return verts, colors, faces, normals, (uvs, corners) if uvs else None
+
+
+def _texture_material(name, image_path, albedo):
+    """A material whose Principled base colour is the image at ``image_path`` (what ``author``
+    writes back as the object's ``texture``); an ``albedo`` multiplies it."""
+    import bpy
+
+    m = bpy.data.materials.new(name)
+    m.use_nodes = True
+    nodes, links = m.node_tree.nodes, m.node_tree.links
+    bsdf = next(n for n in nodes if n.type == "BSDF_PRINCIPLED")
+    tex = nodes.new("ShaderNodeTexImage")
+    tex.image = bpy.data.images.load(image_path, check_existing=True)
+    tex.location = (-600, 300)
+    colour = tex.outputs["Color"]
+    if albedo is not None:
+        mix = nodes.new("ShaderNodeMix")
+        mix.data_type, mix.blend_type = "RGBA", "MULTIPLY"
+        mix.inputs["Factor"].default_value = 1.0
+        links.new(colour, mix.inputs[6])
+        mix.inputs[7].default_value = (*albedo, 1.0)
+        colour = mix.outputs[2]
+    links.new(colour, bsdf.inputs["Base Color"])
+    return m
 
 
 def _material(name, albedo):
@@ -200,11 +232,16 @@ def build(toml_path, binary=None, mesh_dir=None, scene=None):
     for i, spec in enumerate(data.get("object", [])):
         name = spec["name"]
         where = f"object {name!r}"
-        verts, colors, faces, normals = _read_obj(files[i])
+        verts, colors, faces, normals, uvs = _read_obj(files[i])
         if normals:
             _refuse(where, "a mesh with its own normals")
         mesh = bpy.data.meshes.new(name)
         mesh.from_pydata([to_blender(v) for v in verts], [], faces)
+        if uvs is not None:
+            layer = mesh.uv_layers.new(name="UVMap")
+            coords, corners = uvs
+            for loop, k in zip(layer.data, corners, strict=True):
+                loop.uv = coords[k]
         if colors is not None:
             attr = mesh.color_attributes.new("Col", "FLOAT_COLOR", "POINT")
             for c, value in zip(attr.data, colors, strict=True):
@@ -218,7 +255,10 @@ def build(toml_path, binary=None, mesh_dir=None, scene=None):
                                     @ Matrix.Diagonal(Vector(scale)))
         obj.matrix_world = Matrix.Translation(Vector(to_blender(spec.get("position", (0, 0, 0))))) \
             @ linear.to_4x4()
-        if "albedo" in spec:
+        if "texture" in spec:
+            image = os.path.join(os.path.dirname(os.path.abspath(toml_path)), spec["texture"])
+            obj.data.materials.append(_texture_material(name, image, spec.get("albedo")))
+        elif "albedo" in spec:
             obj.data.materials.append(_material(name, spec["albedo"]))
         r = obj.relativity
         if "bands" in spec:
