@@ -907,7 +907,7 @@ impl Plan {
     pub fn mapper<'a>(&'a self, obj: &'a ObjectPlan, tau: f64) -> impl Fn(DVec3) -> DVec3 + 'a {
         let ctx = FrameContext::new(obj, self.observation(tau));
         let light_delay = self.scene.effects.light_delay;
-        move |r| ctx.apparent(obj, r, light_delay).0
+        move |r| ctx.apparent_position(obj, r, light_delay, false).0
     }
 
     /// The apparent mapping with the Doppler factor of each point, for subdivision.
@@ -1085,23 +1085,67 @@ impl Plan {
                 *colour = seen;
                 usize::from(!ok)
             };
-            unconverged += refined
-                .vertices
-                .par_iter()
-                .zip(
-                    positions[n..]
-                        .par_iter_mut()
-                        .zip(doppler[n..].par_iter_mut())
-                        .zip(
-                            out.clock[n..]
-                                .par_iter_mut()
-                                .zip(light_time[n..].par_iter_mut()),
-                        )
-                        .zip(rgb[n..].par_iter_mut()),
-                )
-                .with_min_len(PARALLEL_CHUNK / 4)
-                .map(new)
-                .sum::<usize>();
+            let observation = &ctx.observation;
+            if obj.motion.is_inertial() && !observation.galilean {
+                // The lane kernel on the added vertices' rest points, then their colours: the
+                // same values as `new` gives, bit for bit.
+                let kernel = InertialKernel::new(obj, observation, c);
+                let rest: Vec<DVec3> = refined
+                    .vertices
+                    .par_iter()
+                    .with_min_len(PARALLEL_CHUNK / 4)
+                    .map(|v| {
+                        (0..3)
+                            .map(|k| obj.rest[v.corners[k] as usize] * v.weights[k])
+                            .sum()
+                    })
+                    .collect();
+                const CHUNK: usize = PARALLEL_CHUNK / 4;
+                positions[n..]
+                    .par_chunks_mut(CHUNK)
+                    .zip(doppler[n..].par_chunks_mut(CHUNK))
+                    .zip(out.clock[n..].par_chunks_mut(CHUNK))
+                    .zip(light_time[n..].par_chunks_mut(CHUNK))
+                    .enumerate()
+                    .for_each(|(i, (((x, dop), clock), light))| {
+                        let r = &rest[i * CHUNK..i * CHUNK + x.len()];
+                        kernel.fill(light_delay, r, x, dop, clock, light);
+                    });
+                let (doppler, clock) = (&doppler[n..], &out.clock[n..]);
+                rgb[n..]
+                    .par_iter_mut()
+                    .zip(&refined.vertices)
+                    .enumerate()
+                    .with_min_len(CHUNK)
+                    .for_each(|(i, (colour, v))| {
+                        let d = doppler[i];
+                        let mut seen =
+                            obj.colour
+                                .observed_mix(v.corners.map(|c| c as usize), v.weights, d);
+                        if !obj.patterns.is_empty() {
+                            seen += obj.pattern_colour(rest[i], clock[i], d);
+                        }
+                        *colour = seen;
+                    });
+            } else {
+                unconverged += refined
+                    .vertices
+                    .par_iter()
+                    .zip(
+                        positions[n..]
+                            .par_iter_mut()
+                            .zip(doppler[n..].par_iter_mut())
+                            .zip(
+                                out.clock[n..]
+                                    .par_iter_mut()
+                                    .zip(light_time[n..].par_iter_mut()),
+                            )
+                            .zip(rgb[n..].par_iter_mut()),
+                    )
+                    .with_min_len(PARALLEL_CHUNK / 4)
+                    .map(new)
+                    .sum::<usize>();
+            }
             if obj.texture.is_some() {
                 let (uvs, normals) = (
                     Arc::make_mut(out.uvs.as_mut().expect("a textured object's coordinates")),
@@ -1147,12 +1191,37 @@ impl FrameContext {
         }
     }
 
-    /// The apparent data of a rest-frame point r of the object (internal units).
-    fn apparent(&self, obj: &ObjectPlan, r: DVec3, light_delay: bool) -> (DVec3, f64, f64, f64) {
-        self.apparent_status(obj, r, light_delay).0
+    /// The apparent position alone of rest point r (what [`FrameContext::apparent_status`]
+    /// gives, bit for bit, without the clock and the light time), and D when asked (else 1).
+    #[inline]
+    fn apparent_position(
+        &self,
+        obj: &ObjectPlan,
+        r: DVec3,
+        light_delay: bool,
+        with_doppler: bool,
+    ) -> (DVec3, f64) {
+        let observer = &self.observation;
+        if !obj.motion.is_inertial() {
+            let ((x, d, _, _), _) = apparent_general(obj, observer, r, light_delay);
+            return (x, d);
+        }
+        let (dir, k) = obj.contraction_axis;
+        let p = self.base + (r - dir * (r.dot(dir) * k));
+        if observer.galilean {
+            return (p, 1.0);
+        }
+        let (dt, d) = emission(p, obj.beta, observer, light_delay);
+        let doppler = if with_doppler {
+            seen_doppler(d, obj.beta, obj.gamma, observer)
+        } else {
+            1.0
+        };
+        (seen_position(observer, dt, d), doppler)
     }
 
-    /// [`FrameContext::apparent`] and whether its light-cone solve converged.
+    /// The apparent data of a rest-frame point r of the object (internal units), and whether its
+    /// light-cone solve converged.
     fn apparent_status(
         &self,
         obj: &ObjectPlan,
@@ -1251,12 +1320,14 @@ struct ApparentMapping<'a> {
 
 impl crate::subdivision::Mapping for ApparentMapping<'_> {
     fn map(&self, rest: DVec3) -> DVec3 {
-        self.map_doppler(rest).0
+        self.ctx
+            .apparent_position(self.obj, rest, self.light_delay, false)
+            .0
     }
 
     fn map_doppler(&self, rest: DVec3) -> (DVec3, f64) {
-        let (x, d, _, _) = self.ctx.apparent(self.obj, rest, self.light_delay);
-        (x, d)
+        self.ctx
+            .apparent_position(self.obj, rest, self.light_delay, true)
     }
 
     /// For inertial motion the apparent position is f(r) = A P + w Δt(P), P = base + Q r the
@@ -1536,24 +1607,42 @@ fn apparent_vertex(
         // The rest view has no relativity: every clock shows the world time.
         return (p, 1.0, t_o, 0.0);
     }
-    let beta_o = observer.beta;
+    let (dt, d) = emission(p, beta, observer, light_delay);
+    let x = seen_position(observer, dt, d);
+    let doppler = seen_doppler(d, beta, gamma, observer);
+    let light = if light_delay { x.length() } else { 0.0 };
+    (x, doppler, (t_o + dt) / gamma + clock_offset, light)
+}
+
+/// The emission event of a point at contracted offset `p` from the observer (not the rest
+/// view): Δt from the observation and the world-frame displacement d = p + βΔt.
+#[inline(always)]
+fn emission(p: DVec3, beta: Beta, observer: &Observation, light_delay: bool) -> (f64, DVec3) {
     let dt = if light_delay {
         retarded_offset(p, beta)
     } else {
-        simultaneous_offset(p, beta, beta_o)
+        simultaneous_offset(p, beta, observer.beta)
     };
-    let d = p + beta.vector() * dt;
-    let rel = observer.boost.apply(Event::new(dt, d));
+    (dt, p + beta.vector() * dt)
+}
+
+/// Where the emission event (Δt, d) lies in the observer frame.
+#[inline(always)]
+fn seen_position(observer: &Observation, dt: f64, d: DVec3) -> DVec3 {
+    observer.boost.apply(Event::new(dt, d)).x
+}
+
+/// D of light emitted at world displacement `d` from the observation by a point moving with β.
+#[inline(always)]
+fn seen_doppler(d: DVec3, beta: Beta, gamma: f64, observer: &Observation) -> f64 {
     let dist = d.length();
-    let doppler = if dist > 0.0 {
+    if dist > 0.0 {
         let n = d / dist;
-        observer.boost.lorentz_factor() * beta_o.one_plus_dot_unit(n)
+        observer.boost.lorentz_factor() * observer.beta.one_plus_dot_unit(n)
             / (gamma * beta.one_plus_dot_unit(n))
     } else {
         observer.boost.lorentz_factor() / gamma
-    };
-    let light = if light_delay { rel.x.length() } else { 0.0 };
-    (rel.x, doppler, (t_o + dt) / gamma + clock_offset, light)
+    }
 }
 
 /// Vertices per block of [`InertialKernel`].

@@ -1301,6 +1301,10 @@ fn interior_midpoints<M: Mapping, P>(
     }
     let tol = check.tolerance.prepared();
     known.tested.clear();
+    // A triangulation of a disc has at most 3T/2 + 2 edges: room for all, no rehash.
+    let edges = 3 * tris.len() / 2 + 2;
+    known.tested.reserve(edges);
+    known.within.reserve(edges.saturating_sub(known.within.len()));
     let mut out: Vec<[f64; 3]> = Vec::new();
     for tri in tris {
         for k in 0..3 {
