@@ -367,6 +367,12 @@ fn bad_textures_are_refused_naming_the_object_and_the_file() {
     );
     let e = refused("tex-bands", &banded, &[]);
     assert!(e.contains("either a texture or bands"), "{e}");
+    let clock = format!(
+        "{}[[object.pattern]]\nlength = 1.0\nwidth = 0.1\nperiod = 4.0\nemission = {{ blackbody_k = 3000 }}\n",
+        with("chessboard.png")
+    );
+    let e = refused("tex-pattern", &clock, &[]);
+    assert!(e.contains("cannot carry clock patterns"), "{e}");
     // Texture coordinates that tile.
     let obj = "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nvt 0 0\nvt 2.5 0\nvt 1 1\nf 1/1 3/3 2/2\n";
     let text = with("small.png").replace(

@@ -618,7 +618,13 @@ fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>, c: f64) -> Result<ObjectS
         Some(t) => {
             ctx.at(
                 t.span().start,
-                rules::texture(t.get_ref(), &mesh, bands.is_some(), &owner),
+                rules::texture(
+                    t.get_ref(),
+                    &mesh,
+                    bands.is_some(),
+                    o.pattern.as_ref().is_some_and(|p| !p.is_empty()),
+                    &owner,
+                ),
             )?;
             Some(t.get_ref().clone())
         }

@@ -329,11 +329,13 @@ pub(crate) fn mesh_file(path: &str, owner: &str) -> Checked<()> {
 }
 
 /// An object's `texture`: a .png or .jpg file, on a mesh that can carry texture coordinates,
-/// without Betts' bands (a band reflectance has no RGB texel to uplift).
+/// without Betts' bands (a band reflectance has no RGB texel to uplift) and without clock
+/// patterns (the bake does not draw them).
 pub(crate) fn texture(
     path: &str,
     mesh: &crate::scene::MeshSource,
     with_bands: bool,
+    with_patterns: bool,
     owner: &str,
 ) -> Checked<()> {
     let lower = path.to_ascii_lowercase();
@@ -359,6 +361,11 @@ pub(crate) fn texture(
     }
     if with_bands {
         return out_of_range(format!("{owner}: give either a texture or bands, not both"));
+    }
+    if with_patterns {
+        return out_of_range(format!(
+            "{owner}: a textured object cannot carry clock patterns (the baked texture does not draw them)"
+        ));
     }
     Ok(())
 }

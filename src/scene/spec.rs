@@ -537,7 +537,13 @@ impl ObjectSpec {
             rules::emission(e.temperature_k, e.radiance, &format!("{owner}: emission"))?;
         }
         if let Some(t) = &self.texture {
-            rules::texture(t, &self.mesh, self.bands.is_some(), &owner)?;
+            rules::texture(
+                t,
+                &self.mesh,
+                self.bands.is_some(),
+                !self.patterns.is_empty(),
+                &owner,
+            )?;
         }
         let mut patterns = Vec::with_capacity(self.patterns.len());
         for p in self.patterns {

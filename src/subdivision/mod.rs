@@ -1304,7 +1304,9 @@ fn interior_midpoints<M: Mapping, P>(
     // A triangulation of a disc has at most 3T/2 + 2 edges: room for all, no rehash.
     let edges = 3 * tris.len() / 2 + 2;
     known.tested.reserve(edges);
-    known.within.reserve(edges.saturating_sub(known.within.len()));
+    known
+        .within
+        .reserve(edges.saturating_sub(known.within.len()));
     let mut out: Vec<[f64; 3]> = Vec::new();
     for tri in tris {
         for k in 0..3 {
