@@ -381,8 +381,9 @@ fn sphere(segments: usize) -> Mesh {
         let mut out = row.iter_mut();
         for j in 0..s {
             let corners = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
-            let q = corners.map(|(i, j)| point(i, j));
             let ids = corners.map(|(i, j)| id(i, j));
+            // The grid points as built above (−0.0 made 0.0 there, which no sign test sees).
+            let q = ids.map(|v| positions[v as usize]);
             let outward = (q[0] + q[1] + q[2] + q[3]) / 4.0;
             for (t, p) in [
                 ([0, 1, 2], [q[0], q[1], q[2]]),
