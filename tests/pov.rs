@@ -113,3 +113,48 @@ fn the_sequence_ini_renders_every_frame() {
         .count();
     assert_eq!(pngs, 3);
 }
+
+/// A textured object's POV-Ray frame reads its baked texture beside it: `verify` checks the image
+/// is there, and replacing the folder's sequence removes it with its frame.
+#[test]
+fn pov_texture_images_are_verified_and_replaced_with_their_frames() {
+    let out = scratch("pov-texture");
+    let export = |scene: &str, extra: &[&str]| {
+        let o = relexport()
+            .args(["export", "--format", "pov", "--quiet", "--frames", "5..6"])
+            .args(extra)
+            .arg(repo().join("examples").join(scene))
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    export("textured_globe.toml", &[]);
+    let verify = || {
+        relexport()
+            .args(["verify", "--partial"])
+            .arg(&out)
+            .output()
+            .unwrap()
+    };
+    assert!(verify().status.success());
+    let image = out.join("frame_00005_texture_000.png");
+    let pov = std::fs::read_to_string(out.join("frame_00005.pov")).unwrap();
+    assert!(
+        pov.contains("image_map { png \"frame_00005_texture_000.png\""),
+        "{pov}"
+    );
+    std::fs::remove_file(&image).unwrap();
+    let v = verify();
+    let e = String::from_utf8_lossy(&v.stderr);
+    assert!(!v.status.success(), "verified without its texture");
+    assert!(
+        e.contains("frame_00005.pov") && e.contains("frame_00005_texture_000.png"),
+        "{e}"
+    );
+    // Another scene replaces the sequence: the old frames go, and the textures they read.
+    export("terrell_cube.toml", &["--replace"]);
+    assert!(!out.join("frame_00006_texture_000.png").exists());
+    assert!(out.join("frame_00006.pov").exists());
+}

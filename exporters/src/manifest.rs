@@ -388,7 +388,8 @@ impl Verified {
 
 /// Checks a sequence folder, under its lock: `sequence.json` is a relexport manifest, every file
 /// it lists is there and complete (a .glb whose header is glTF 2.0 and whose length is the
-/// file's size, a non-empty .pov), and which frames of the scene it does not list.
+/// file's size, a non-empty .pov with the texture images it reads), and which frames of the
+/// scene it does not list.
 ///
 /// # Errors
 /// [`ExportError::Folder`] for a missing or foreign manifest; I/O errors.
@@ -453,8 +454,29 @@ fn file_problem(path: &Path) -> Option<String> {
         }
     } else if meta.len() == 0 {
         return Some("is empty".to_string());
+    } else if path.extension().is_some_and(|e| e == "pov") {
+        let dir = path.parent().unwrap_or(Path::new("."));
+        for image in pov_images(path) {
+            if let Some(why) = file_problem(&dir.join(&image)) {
+                return Some(format!("reads the texture {image}, which {why}"));
+            }
+        }
     }
     None
+}
+
+/// The images a POV-Ray frame scene reads (`image_map { png "NAME" … }`, the baked textures of
+/// its textured objects), plain file names only.
+fn pov_images(path: &Path) -> Vec<String> {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Vec::new();
+    };
+    text.lines()
+        .filter_map(|l| l.split_once("image_map { png \""))
+        .filter_map(|(_, rest)| rest.split_once('"'))
+        .map(|(name, _)| name.to_string())
+        .filter(|n| !n.contains(['/', '\\']) && !n.starts_with('.') && n.ends_with(".png"))
+        .collect()
 }
 
 /// Holds the exclusive lock on `dir/.sequence.lock` until the returned file is dropped (blocking
@@ -501,8 +523,8 @@ fn parse_own(path: &Path, bytes: &[u8]) -> Result<Manifest, ExportError> {
         .map_err(|e| foreign(format!("is not a complete relexport manifest ({e})")))
 }
 
-/// Deletes a file a manifest listed, if it is still there. Only plain file names (no path) of
-/// the kinds relexport writes are touched.
+/// Deletes a file a manifest listed, if it is still there, with the textures a POV-Ray frame
+/// reads. Only plain file names (no path) of the kinds relexport writes are touched.
 fn remove_listed(dir: &Path, name: &str) -> Result<(), ExportError> {
     let plain = !name.contains(['/', '\\']) && !name.starts_with('.');
     let ours = name.ends_with(".glb") || name.ends_with(".pov");
@@ -510,6 +532,17 @@ fn remove_listed(dir: &Path, name: &str) -> Result<(), ExportError> {
         return Ok(());
     }
     let path = dir.join(name);
+    if name.ends_with(".pov") {
+        for image in pov_images(&path) {
+            let image = dir.join(image);
+            match std::fs::remove_file(&image) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    return Err(ExportError::io(&image, e))
+                }
+                _ => {}
+            }
+        }
+    }
     match std::fs::remove_file(&path) {
         Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(ExportError::io(&path, e)),
         _ => Ok(()),
