@@ -113,6 +113,8 @@ pub struct ObjectPlan {
 struct TexturePlan {
     /// The albedo texture.
     albedo: Arc<Texture>,
+    /// An emissive texture and the colour model of its texels.
+    emission: Option<(Arc<Texture>, ColourPlan)>,
     /// The object's `albedo`, multiplying every texel (white without one).
     factor: DVec3,
     uvs: Arc<Vec<DVec2>>,
@@ -155,6 +157,15 @@ impl ObjectPlan {
         self.texture
             .as_ref()
             .map(|t| (&t.albedo, t.uvs.as_slice(), t.factor))
+    }
+
+    /// A textured object's emissive texture and the colour model of its texels
+    /// ([`ColourPlan::texel_emission`]).
+    pub fn emission_texture(&self) -> Option<(&Arc<Texture>, &ColourPlan)> {
+        self.texture
+            .as_ref()
+            .and_then(|t| t.emission.as_ref())
+            .map(|(t, p)| (t, p))
     }
 
     /// The colour plan.
@@ -612,6 +623,20 @@ impl Plan {
                     depth,
                     horizon,
                 });
+            }
+            if let (None, Some(glow)) = (&mesh.texture, &mesh.emission_texture) {
+                // Emission alone: the surface's uniform albedo as a texture of the same size, so
+                // that the bake has its texels.
+                let a = spec
+                    .albedo
+                    .unwrap_or(crate::shading::DEFAULT_ALBEDO)
+                    .as_vec3()
+                    .to_array();
+                let texels = vec![a; glow.texels().len()];
+                mesh.texture = Some(Arc::new(
+                    Texture::new(glow.width(), glow.height(), texels)
+                        .expect("the size of a valid texture, an albedo in range"),
+                ));
             }
             if let (Some(texture), Some(uvs)) = (&mesh.texture, &mesh.uvs) {
                 let factor = spec.albedo.unwrap_or(DVec3::ONE);
@@ -1478,8 +1503,19 @@ fn plan_object(
                 effects,
                 cache,
             );
+            let emission = mesh.emission_texture.as_ref().map(|glow| {
+                let plan = ColourPlan::texel_emission(
+                    &scene.lighting,
+                    &scene.colour,
+                    effects,
+                    beta,
+                    cache,
+                );
+                (glow.clone(), plan)
+            });
             let mut plan = TexturePlan {
                 albedo: albedo.clone(),
+                emission,
                 factor: spec.albedo.unwrap_or(DVec3::ONE),
                 uvs: Arc::new(uvs.clone()),
                 normals: Arc::new(normals.clone()),
@@ -1579,6 +1615,7 @@ impl TexturePlan {
         crate::shading::bake(
             &crate::shading::BakeInput {
                 albedo: &self.albedo,
+                emission: self.emission.as_ref().map(|(t, p)| (t.as_ref(), p)),
                 factor: self.factor,
                 uvs,
                 normals,

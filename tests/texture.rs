@@ -452,3 +452,192 @@ fn one_textured_plane_draws_as_the_tiles_it_replaces() {
         "mean {mean} levels, {far} of the lit pixels off by > 30"
     );
 }
+
+/// A square whose MTL gives an emissive texture (`map_Ke`) and no other light.
+fn glowing_square(dir: &std::path::Path, velocity: &str) -> std::path::PathBuf {
+    let obj = "mtllib glow.mtl\nusemtl glow\n\
+               v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\n\
+               vt 0 1\nvt 1 1\nvt 1 0\nvt 0 0\n\
+               f 1/1 3/3 2/2\nf 1/1 4/4 3/3\n";
+    std::fs::write(dir.join("square.obj"), obj).unwrap();
+    std::fs::write(
+        dir.join("glow.mtl"),
+        "newmtl glow\nKd 0 0 0\nmap_Ke glow.png\n",
+    )
+    .unwrap();
+    let scene = dir.join("glow.toml");
+    std::fs::write(
+        &scene,
+        format!(
+            "[time]\nframes = 2\nend = 1.0\n[observer]\nposition = [0.0, 6.0, 8.0]\n\
+             look = [0.0, -0.6, -1.0]\nresolution = [480, 270]\n[ambient]\nintensity = 0.0\n\
+             [[object]]\nname = \"glow\"\nmesh = \"square.obj\"\nscale = 4.0\nalbedo = [0.0, 0.0, 0.0]\n\
+             position = [0.0, 0.0, -4.0]\nvelocity = {velocity}\n"
+        ),
+    )
+    .unwrap();
+    scene
+}
+
+/// An emissive texture at rest shows its own colour: a white texel emits daylight of luminance
+/// 1, which is linear sRGB (1, 1, 1) (D65 is sRGB's white point); a grey one in proportion.
+#[test]
+fn an_emissive_texture_at_rest_shows_its_own_colour() {
+    let dir = scratch("texture-glow");
+    // Left half white, right half sRGB 188 (linear 0.5029).
+    let (w, h) = (8u32, 4u32);
+    let rgb: Vec<u8> = (0..w * h)
+        .flat_map(|i| {
+            if i % w < w / 2 {
+                [255u8; 3]
+            } else {
+                [188u8; 3]
+            }
+        })
+        .collect();
+    let mut png_bytes = Vec::new();
+    {
+        use image::ImageEncoder;
+        image::codecs::png::PngEncoder::new(&mut png_bytes)
+            .write_image(&rgb, w, h, image::ExtendedColorType::Rgb8)
+            .unwrap();
+    }
+    std::fs::write(dir.join("glow.png"), png_bytes).unwrap();
+    let scene = glowing_square(&dir, "[0.0, 0.0, 0.0]");
+    let loaded = relexport_exporters::export::load_scene(&scene).unwrap();
+    let baked = loaded.plan.frame(0).objects[0].texture.clone().unwrap();
+    assert_eq!((baked.width(), baked.height()), (w, h));
+    for y in 0..h {
+        for x in 0..w {
+            let expected = if x < w / 2 { 1.0 } else { 0.502_886_5 };
+            let t = baked.texel(x, y);
+            assert!(
+                (t - glam::DVec3::splat(expected)).abs().max_element() < 5e-3 * expected,
+                "texel ({x}, {y}): {t} against {expected}"
+            );
+        }
+    }
+}
+
+/// A glowing square passing at 0.8c: the preview of its baked texture and the tracer's lookup
+/// of the emissive texture at every hit, with the exact D, agree.
+#[test]
+fn a_moving_emissive_texture_agrees_with_the_reference_tracer() {
+    let dir = scratch("texture-glow-moving");
+    std::fs::write(dir.join("glow.png"), chessboard()).unwrap();
+    let scene = glowing_square(&dir, "[0.8, 0.0, 0.0]");
+    let loaded = relexport_exporters::export::load_scene(&scene).unwrap();
+    let plan = &loaded.plan;
+    let (exact, drawn) = (traced(plan, 1), preview(plan, 1));
+    let a = relexport::trace::agreement(&exact, &drawn);
+    assert!(a.object_pixels > 2000, "in view: {a:?}");
+    let (mean, median, p95, _) = colour_difference(&drawn, &exact.to_image());
+    assert!(
+        mean < 0.03 && median < 0.003 && p95 < 0.05,
+        "colour difference mean {mean}, median {median}, p95 {p95}"
+    );
+    // Lit by nothing else, it is its emission: an unlit black surface would be black.
+    assert!(drawn.color.iter().any(|c| c.iter().sum::<f32>() > 0.1));
+}
+
+/// Standard base64 with padding (RFC 4648), for data: URIs.
+fn base64(bytes: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::new();
+    for c in bytes.chunks(3) {
+        let n = (u32::from(c[0]) << 16)
+            | (u32::from(*c.get(1).unwrap_or(&0)) << 8)
+            | u32::from(*c.get(2).unwrap_or(&0));
+        for k in 0..4 {
+            if k <= c.len() {
+                out.push(A[(n >> (18 - 6 * k) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
+/// A .gltf square with a base colour and an emissive texture (times its emissive factor), every
+/// buffer and image a data: URI: both textures are read, the emission scaled by the factor.
+#[test]
+fn a_gltf_emissive_texture_is_read_with_its_factor() {
+    let dir = scratch("texture-gltf-glow");
+    let positions: [[f32; 3]; 4] = [
+        [-1.0, 0.0, -1.0],
+        [1.0, 0.0, -1.0],
+        [1.0, 0.0, 1.0],
+        [-1.0, 0.0, 1.0],
+    ];
+    let uvs: [[f32; 2]; 4] = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+    let indices: [u32; 6] = [0, 2, 1, 0, 3, 2];
+    let mut bin = Vec::new();
+    bin.extend(positions.iter().flatten().flat_map(|x| x.to_le_bytes()));
+    bin.extend(uvs.iter().flatten().flat_map(|x| x.to_le_bytes()));
+    bin.extend(indices.iter().flat_map(|x| x.to_le_bytes()));
+    let grey = png(2, 2);
+    let json = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "buffers": [{"byteLength": bin.len(), "uri": format!("data:application/octet-stream;base64,{}", base64(&bin))}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 48},
+            {"buffer": 0, "byteOffset": 48, "byteLength": 32},
+            {"buffer": 0, "byteOffset": 80, "byteLength": 24}
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+             "min": [-1.0, 0.0, -1.0], "max": [1.0, 0.0, 1.0]},
+            {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC2"},
+            {"bufferView": 2, "componentType": 5125, "count": 6, "type": "SCALAR"}
+        ],
+        "images": [{"uri": format!("data:image/png;base64,{}", base64(&grey))}],
+        "textures": [{"source": 0}],
+        "materials": [{
+            "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}},
+            "emissiveTexture": {"index": 0},
+            "emissiveFactor": [0.5, 0.25, 0.0]
+        }],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "indices": 2, "material": 0}]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}],
+        "scene": 0
+    });
+    let path = dir.join("glow.gltf");
+    std::fs::write(&path, serde_json::to_vec(&json).unwrap()).unwrap();
+    let (mesh, _) = relexport_exporters::mesh_import::load(&path).unwrap();
+    assert_eq!(mesh.uvs.as_ref().map(Vec::len), Some(4));
+    let albedo = mesh.texture.as_ref().expect("baseColorTexture");
+    let glow = mesh.emission_texture.as_ref().expect("emissiveTexture");
+    // png() fills sRGB 128: linear 0.2158605, times the factor per channel.
+    let a = albedo.texel(1, 1);
+    let e = glow.texel(1, 1);
+    assert!((a.x - 0.215_860_5).abs() < 1e-6, "{a}");
+    for (got, f) in [(e.x, 0.5), (e.y, 0.25), (e.z, 0.0)] {
+        assert!((got - 0.215_860_5 * f).abs() < 1e-6, "{e}");
+    }
+}
+
+/// The textured globe at 0.9c (the scene the Blender, pyvista and POV-Ray tests render): the
+/// preview and the reference tracer agree on it too.
+#[test]
+fn the_textured_globe_agrees_with_the_reference_tracer() {
+    let loaded =
+        relexport_exporters::export::load_scene(&repo().join("examples/textured_globe.toml"))
+            .unwrap();
+    let plan = &loaded.plan;
+    for k in [6, 14] {
+        let (exact, drawn) = (traced(plan, k), preview(plan, k));
+        let a = relexport::trace::agreement(&exact, &drawn);
+        assert!(
+            a.object_pixels > 5000 && a.coverage_mismatch < 0.02,
+            "frame {k}: {a:?}"
+        );
+        let (mean, median, p95, _) = colour_difference(&drawn, &exact.to_image());
+        // Measured: mean 1.1 % and 0.9 %, median 0.08 % and 0.05 %, p95 5.9 % and 3.4 %.
+        assert!(
+            mean < 0.03 && median < 0.01 && p95 < 0.1,
+            "frame {k}: colour difference mean {mean}, median {median}, p95 {p95}"
+        );
+    }
+}

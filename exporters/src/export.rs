@@ -962,9 +962,15 @@ pub fn describe_plan(loaded: &LoadedScene) -> String {
         if let Some((texture, _, _)) = obj.texture() {
             writeln!(
                 w,
-                "      texture {} × {}: the observed texture baked per texel {}",
+                "      texture {} × {}{}: the observed texture baked per texel {}",
                 texture.width(),
                 texture.height(),
+                obj.emission_texture()
+                    .map_or(String::new(), |(t, _)| format!(
+                        " with an emissive texture {} × {}",
+                        t.width(),
+                        t.height()
+                    )),
                 if obj.colour().is_constant() {
                     "once"
                 } else {

@@ -1,5 +1,6 @@
-//! Mesh files: Wavefront OBJ (with MTL diffuse colours and vertex colours) and glTF 2.0
-//! (.gltf with external or embedded buffers, .glb). Each becomes one [`Mesh`] in the object's
+//! Mesh files: Wavefront OBJ (with MTL diffuse colours and vertex colours, `vt` with `map_Kd`
+//! and `map_Ke` textures) and glTF 2.0 (.gltf with external or embedded buffers, .glb;
+//! `TEXCOORD_0` with the base colour and emissive textures). Each becomes one [`Mesh`] in the object's
 //! rest frame; glTF node transforms are applied.
 //!
 //! OBJ polygons with more than three corners are triangulated with a constrained Delaunay
@@ -124,26 +125,34 @@ fn load_obj(bytes: &[u8], path: &Path, want_uvs: bool) -> Result<(Mesh, ImportRe
         return Err(m);
     }
     let materials = materials.unwrap_or_default();
-    // One diffuse texture (map_Kd) for the mesh, if its materials give one.
-    let mut texture_file: Option<&str> = None;
-    for model in &models {
-        let Some(file) = model
-            .mesh
-            .material_id
-            .and_then(|i| materials.get(i))
-            .and_then(|mat| mat.diffuse_texture.as_deref())
-        else {
-            continue;
-        };
-        match texture_file {
-            Some(f) if f != file => {
-                return Err(format!(
-                    "its materials use two diffuse textures (map_Kd {f} and {file}); relexport reads one texture per mesh"
-                ))
+    // One diffuse texture (map_Kd) and one emissive texture (map_Ke) for the mesh, if its
+    // materials give them.
+    let one_texture = |key: &str, of: &dyn Fn(&tobj::Material) -> Option<&str>| {
+        let mut found: Option<&str> = None;
+        for model in &models {
+            let Some(file) = model
+                .mesh
+                .material_id
+                .and_then(|i| materials.get(i))
+                .and_then(of)
+            else {
+                continue;
+            };
+            match found {
+                Some(f) if f != file => {
+                    return Err(format!(
+                        "its materials use two textures {key} ({f} and {file}); relexport reads one per mesh"
+                    ))
+                }
+                _ => found = Some(file),
             }
-            _ => texture_file = Some(file),
         }
-    }
+        Ok(found)
+    };
+    let texture_file = one_texture("map_Kd", &|m| m.diffuse_texture.as_deref())?;
+    let emission_file = one_texture("map_Ke", &|m| {
+        m.unknown_param.get("map_Ke").map(|s| s.as_str())
+    })?;
     let mut mesh = Mesh::default();
     let mut uvs: Vec<glam::DVec2> = Vec::new();
     let mut report = ImportReport::default();
@@ -160,7 +169,7 @@ fn load_obj(bytes: &[u8], path: &Path, want_uvs: bool) -> Result<(Mesh, ImportRe
         // With a texture, one vertex per (position, texture coordinate) pair met in the faces.
         let mut indices = std::borrow::Cow::Borrowed(&m.indices);
         let mut source: Vec<usize> = (0..positions.len()).collect();
-        if texture_file.is_some() || want_uvs {
+        if texture_file.is_some() || emission_file.is_some() || want_uvs {
             if m.texcoord_indices.len() != m.indices.len() {
                 return Err(format!(
                     "object {}: faces without texture coordinates (vt), but the mesh has a texture",
@@ -250,8 +259,14 @@ fn load_obj(bytes: &[u8], path: &Path, want_uvs: bool) -> Result<(Mesh, ImportRe
             }
         }
     }
-    if want_uvs || texture_file.is_some() {
+    if want_uvs || texture_file.is_some() || emission_file.is_some() {
         mesh.uvs = Some(std::mem::take(&mut uvs));
+    }
+    if let Some(file) = emission_file {
+        let p = dir.join(file);
+        let texture =
+            crate::texture_import::load(&p).map_err(|e| format!("map_Ke {}: {e}", p.display()))?;
+        mesh.emission_texture = Some(std::sync::Arc::new(texture));
     }
     if let Some(file) = texture_file {
         let p = dir.join(file);
@@ -535,11 +550,11 @@ fn load_gltf(bytes: &[u8], path: &Path, want_uvs: bool) -> Result<(Mesh, ImportR
     // The base colour texture (one per mesh), and every primitive's texture coordinates.
     let mut texture: Option<(usize, relexport::mesh::Texture)> = None;
     let mut uvs: Vec<glam::DVec2> = Vec::new();
+    let mut emission: Option<(usize, relexport::mesh::Texture)> = None;
     let textured = want_uvs
-        || root
-            .materials
-            .iter()
-            .any(|m| m.pbr_metallic_roughness.base_color_texture.is_some());
+        || root.materials.iter().any(|m| {
+            m.pbr_metallic_roughness.base_color_texture.is_some() || m.emissive_texture.is_some()
+        });
     let scene = root
         .scene
         .map(|s| s.value())
@@ -655,6 +670,33 @@ fn load_gltf(bytes: &[u8], path: &Path, want_uvs: bool) -> Result<(Mesh, ImportR
                         }
                     }
                 }
+                if let Some((info, factor)) = material.and_then(|m| {
+                    m.emissive_texture
+                        .as_ref()
+                        .map(|t| (t, m.emissive_factor.0))
+                }) {
+                    let ti = info.index.value();
+                    match &emission {
+                        Some((t, _)) if *t != ti => {
+                            return Err(format!(
+                                "{what}: a second emissive texture ({ti}, after {t}); relexport reads one per mesh"
+                            ))
+                        }
+                        Some(_) => {}
+                        None => {
+                            // The texture times the material's emissive factor.
+                            let t = gltf_texture(&root, &buffers, dir, ti)?;
+                            let texels = t
+                                .texels()
+                                .iter()
+                                .map(|c| [0, 1, 2].map(|k| c[k] * factor[k].max(0.0)))
+                                .collect();
+                            let t = relexport::mesh::Texture::new(t.width(), t.height(), texels)
+                                .map_err(|e| format!("{what}: emissive texture: {e}"))?;
+                            emission = Some((ti, t));
+                        }
+                    }
+                }
                 if textured {
                     let Some(tc) = prim
                         .attributes
@@ -728,6 +770,7 @@ fn load_gltf(bytes: &[u8], path: &Path, want_uvs: bool) -> Result<(Mesh, ImportR
         mesh.uvs = Some(uvs);
     }
     mesh.texture = texture.map(|(_, t)| std::sync::Arc::new(t));
+    mesh.emission_texture = emission.map(|(_, t)| std::sync::Arc::new(t));
     Ok((mesh, report))
 }
 

@@ -55,6 +55,9 @@ pub struct Mesh {
     pub uvs: Option<Vec<DVec2>>,
     /// The albedo texture over `uvs`; it replaces `colors`.
     pub texture: Option<Arc<Texture>>,
+    /// An emissive texture over `uvs` (linear RGB; a white texel emits daylight of luminance
+    /// 1, [`crate::shading::ColourPlan::texel_emission`]), added to what the surface reflects.
+    pub emission_texture: Option<Arc<Texture>>,
 }
 
 /// Why a mesh was rejected by [`Mesh::validate`].
@@ -176,7 +179,7 @@ impl Mesh {
                 });
             }
         }
-        if self.texture.is_some() {
+        if self.texture.is_some() || self.emission_texture.is_some() {
             let Some(uvs) = &self.uvs else {
                 return Err(MeshError::Uvs {
                     uvs: 0,
@@ -368,6 +371,7 @@ impl Mesh {
                 .as_deref()
                 .map(|uvs| origin.par_iter().map(|&v| uvs[v]).collect()),
             texture: self.texture.clone(),
+            emission_texture: self.emission_texture.clone(),
         }
     }
 
@@ -417,6 +421,7 @@ impl Mesh {
             triangles: Vec::with_capacity(self.triangles.len()),
             uvs: self.uvs.as_ref().map(|_| Vec::with_capacity(count)),
             texture: self.texture.clone(),
+            emission_texture: self.emission_texture.clone(),
         };
         let mut normals = Vec::with_capacity(count);
         let add = |out: &mut Mesh, normals: &mut Vec<DVec3>, v: usize, n: DVec3| {

@@ -13,7 +13,9 @@
 //!
 //! (D interpolated in ln D: the Doppler factor of a moving point varies by factors, and in ln D
 //! a uniformly moving flat surface seen at a small angle is nearly linear), and the colour of
-//! the model there. Subdivision keeps the triangles small where D and the geometry change fast,
+//! the model there — plus, with an emissive texture, what its texel e there emits
+//! ([`ColourPlan::texel_emission`]: ρ_e(λ) · D65(λ), seen with the same D). Subdivision keeps
+//! the triangles small where D and the geometry change fast,
 //! so the bake follows the exact per-sample D of the reference tracer
 //! ([`crate::trace`]) as closely as the mesh follows the surface.
 //!
@@ -40,6 +42,9 @@ const INSIDE_SLACK: f64 = 1e-9;
 pub struct BakeInput<'a> {
     /// The albedo texture.
     pub albedo: &'a Texture,
+    /// An emissive texture (sampled at each texel's centre) and the colour model of its texels
+    /// ([`ColourPlan::texel_emission`]).
+    pub emission: Option<(&'a Texture, &'a ColourPlan)>,
     /// Multiplies every texel (the object's `albedo`, or white).
     pub factor: DVec3,
     /// Texture coordinates, one per vertex.
@@ -131,7 +136,12 @@ pub fn bake(input: &BakeInput<'_>, plan: &ColourPlan) -> Texture {
                         .try_normalize()
                         .unwrap_or(DVec3::Y);
                     let albedo = tex.texel(x as u32, y as u32) * input.factor;
-                    let seen = plan.observed_at(normal, albedo, ln.exp());
+                    let d = ln.exp();
+                    let mut seen = plan.observed_at(normal, albedo, d);
+                    if let Some((glow, glow_plan)) = input.emission {
+                        let uv = DVec2::new((x as f64 + 0.5) / w as f64, (cy + 0.5) / h as f64);
+                        seen += glow_plan.observed_at(normal, glow.sample(uv), d);
+                    }
                     row[x] = seen.as_vec3().to_array();
                     done[x] = true;
                 }

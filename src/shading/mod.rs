@@ -357,6 +357,46 @@ impl ColourPlan {
         effects: &Effects,
         cache: &mut TableCache,
     ) -> ColourPlan {
+        ColourPlan::exposed(surface, lighting, lighting, colour, effects, cache)
+    }
+
+    /// The plan of what an emissive texture's texels send, for surface points
+    /// ([`ColourPlan::observed_at`] with the texel's linear RGB as `albedo`): a texel e emits
+    /// ρ_e(λ) · D65(λ), ρ_e its Smits uplift and D65 normalised to luminance 1, so that a white
+    /// texel (1, 1, 1) emits daylight of luminance 1 — as bright as a white surface facing a light
+    /// of intensity 1 — and is seen Doppler-shifted and searchlight-scaled like any emitter.
+    /// Exposure and white balance are those of the object's own plan under `lighting`.
+    pub fn texel_emission(
+        lighting: &Lighting,
+        colour: &ColourSpec,
+        effects: &Effects,
+        beta: Beta,
+        cache: &mut TableCache,
+    ) -> ColourPlan {
+        let glow = Lighting {
+            lights: Vec::new(),
+            ambient: 1.0,
+        };
+        let surface = SurfaceInput {
+            normals: &[],
+            albedo: None,
+            bands: None,
+            vertex_albedo: Some(&[]),
+            emission: None,
+            beta,
+        };
+        ColourPlan::exposed(&surface, &glow, lighting, colour, effects, cache)
+    }
+
+    /// [`ColourPlan::new`] with the bases of `lighting` and the white balance of `balance`.
+    fn exposed(
+        surface: &SurfaceInput<'_>,
+        lighting: &Lighting,
+        balance: &Lighting,
+        colour: &ColourSpec,
+        effects: &Effects,
+        cache: &mut TableCache,
+    ) -> ColourPlan {
         let law = match (effects.doppler, effects.searchlight) {
             (true, true) => Law::Shift {
                 power: if colour.model == ColourModel::Bands {
@@ -374,7 +414,7 @@ impl ColourPlan {
         let n = surface.normals.len();
         let mut exposure = DVec3::splat(colour.exposure);
         if colour.white_balance && colour.model == ColourModel::Spectral {
-            exposure *= white_balance(lighting);
+            exposure *= white_balance(balance);
         }
         let mut plan = match colour.model {
             ColourModel::Spectral => spectral(surface, lighting, &lit, cache, n, exposure),

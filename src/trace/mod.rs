@@ -197,6 +197,8 @@ struct TraceObject {
     albedo: Option<Vec<DVec3>>,
     /// A textured object's albedo texture, texture coordinates and texel factor.
     texture: Option<(std::sync::Arc<crate::mesh::Texture>, Vec<DVec2>, DVec3)>,
+    /// Its emissive texture and the colour model of its texels.
+    emission: Option<(std::sync::Arc<crate::mesh::Texture>, ColourPlan)>,
     colour: ColourPlan,
 }
 
@@ -281,6 +283,9 @@ impl<'a> Tracer<'a> {
                     texture: obj
                         .texture()
                         .map(|(t, uvs, factor)| (t.clone(), uvs.to_vec(), factor)),
+                    emission: obj
+                        .emission_texture()
+                        .map(|(t, plan)| (t.clone(), plan.clone())),
                     colour: plan.point_colour_plan(i),
                 }
             })
@@ -365,18 +370,27 @@ impl<'a> Tracer<'a> {
                 })
                 .sum(),
             _ => {
-                let albedo = match (&obj.texture, &obj.albedo, hit.corners) {
-                    // The texture at the hit's own coordinates.
-                    (Some((texture, uvs, factor)), _, Some((t, w))) => {
-                        let uv: DVec2 = (0..3).map(|k| uvs[t[k] as usize] * w[k]).sum();
-                        texture.sample(uv) * *factor
+                let uv = match (&obj.texture, hit.corners) {
+                    (Some((_, uvs, _)), Some((t, w))) => {
+                        Some((0..3).map(|k| uvs[t[k] as usize] * w[k]).sum::<DVec2>())
                     }
-                    (None, Some(colors), Some((t, w))) => {
+                    _ => None,
+                };
+                let albedo = match (&obj.texture, &obj.albedo, hit.corners, uv) {
+                    // The texture at the hit's own coordinates.
+                    (Some((texture, _, factor)), _, _, Some(uv)) => texture.sample(uv) * *factor,
+                    (None, Some(colors), Some((t, w)), _) => {
                         (0..3).map(|k| colors[t[k] as usize] * w[k]).sum()
                     }
                     _ => crate::shading::DEFAULT_ALBEDO,
                 };
-                obj.colour.observed_at(normal, albedo, doppler)
+                let glow = match (&obj.emission, uv) {
+                    (Some((texture, plan)), Some(uv)) => {
+                        plan.observed_at(normal, texture.sample(uv), doppler)
+                    }
+                    _ => DVec3::ZERO,
+                };
+                obj.colour.observed_at(normal, albedo, doppler) + glow
             }
         };
         // Clock hands: lit by the hit point's own clock reading at emission.
