@@ -49,24 +49,6 @@ fn cube_gltf() -> serde_json::Value {
     })
 }
 
-fn base64(bytes: &[u8]) -> String {
-    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut out = String::new();
-    for c in bytes.chunks(3) {
-        let n = (u32::from(c[0]) << 16)
-            | (u32::from(*c.get(1).unwrap_or(&0)) << 8)
-            | u32::from(*c.get(2).unwrap_or(&0));
-        for k in 0..4 {
-            if k <= c.len() {
-                out.push(A[(n >> (18 - 6 * k) & 63) as usize] as char);
-            } else {
-                out.push('=');
-            }
-        }
-    }
-    out
-}
-
 const MESH_SCENE: &str = "[[object]]\nname = \"hull\"\nmesh = \"m.gltf\"\n";
 
 fn run_mesh(name: &str, mesh_name: &str, bytes: &[u8]) -> (Option<i32>, String, bool) {

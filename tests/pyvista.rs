@@ -29,26 +29,31 @@ fn export_frames(name: &str, frames: &str) -> PathBuf {
     out
 }
 
+/// `relexport_pyvista.py render` of frame `k` in `out` at `size` (WxH), read back.
+fn render_frame(out: &std::path::Path, k: u32, size: &str) -> image::RgbImage {
+    let png = out.join("pyvista.png");
+    let o = std::process::Command::new(python())
+        .arg(script())
+        .arg("render")
+        .arg(out.join(format!("frame_{k:05}.glb")))
+        .arg("-o")
+        .arg(&png)
+        .args(["--size", size])
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "pyvista render failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    image::open(&png).unwrap().to_rgb8()
+}
+
 #[test]
 fn pyvista_silhouette_agrees_with_the_preview() {
     for (name, k) in [("plate6_board.toml", 60u32), ("terrell_cube.toml", 40)] {
         let out = export_frames(name, &k.to_string());
-        let png = out.join("pyvista.png");
-        let o = std::process::Command::new(python())
-            .arg(script())
-            .arg("render")
-            .arg(out.join(format!("frame_{k:05}.glb")))
-            .arg("-o")
-            .arg(&png)
-            .args(["--size", "160x90"])
-            .output()
-            .unwrap();
-        assert!(
-            o.status.success(),
-            "pyvista render failed: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        let rendered = image::open(&png).unwrap().to_rgb8();
+        let rendered = render_frame(&out, k, "160x90");
         assert_eq!((rendered.width(), rendered.height()), (160, 90));
         let preview = small_preview(&repo().join("examples").join(name), k);
         let srgb = preview.to_srgb8(1.0);
@@ -181,18 +186,7 @@ fn pyvista_writes_an_mp4_that_reads_back() {
 fn pyvista_shows_a_textured_globe_as_the_preview_draws_it() {
     let k = 6u32;
     let out = export_frames("textured_globe.toml", &k.to_string());
-    let png = out.join("pyvista.png");
-    let o = std::process::Command::new(python())
-        .arg(script())
-        .arg("render")
-        .arg(out.join(format!("frame_{k:05}.glb")))
-        .arg("-o")
-        .arg(&png)
-        .args(["--size", "320x180"])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let rendered = image::open(&png).unwrap().to_rgb8();
+    let rendered = render_frame(&out, k, "320x180");
     let loaded =
         relexport_exporters::export::load_scene(&repo().join("examples/textured_globe.toml"))
             .unwrap();

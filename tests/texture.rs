@@ -540,25 +540,6 @@ fn a_moving_emissive_texture_agrees_with_the_reference_tracer() {
     assert!(drawn.color.iter().any(|c| c.iter().sum::<f32>() > 0.1));
 }
 
-/// Standard base64 with padding (RFC 4648), for data: URIs.
-fn base64(bytes: &[u8]) -> String {
-    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut out = String::new();
-    for c in bytes.chunks(3) {
-        let n = (u32::from(c[0]) << 16)
-            | (u32::from(*c.get(1).unwrap_or(&0)) << 8)
-            | u32::from(*c.get(2).unwrap_or(&0));
-        for k in 0..4 {
-            if k <= c.len() {
-                out.push(A[(n >> (18 - 6 * k) & 63) as usize] as char);
-            } else {
-                out.push('=');
-            }
-        }
-    }
-    out
-}
-
 /// A .gltf square with a base colour and an emissive texture (times its emissive factor), every
 /// buffer and image a data: URI: both textures are read, the emission scaled by the factor.
 #[test]

@@ -178,6 +178,27 @@ fn write_words(
     }
 }
 
+/// A double-sided `KHR_materials_unlit` material of white base colour, showing `texture` when
+/// given (else the vertex colours).
+fn unlit_material(name: String, texture: Option<json::texture::Info>) -> json::Material {
+    json::Material {
+        name: Some(name),
+        pbr_metallic_roughness: json::material::PbrMetallicRoughness {
+            base_color_factor: json::material::PbrBaseColorFactor([1.0, 1.0, 1.0, 1.0]),
+            base_color_texture: texture,
+            metallic_factor: json::material::StrengthFactor(0.0),
+            roughness_factor: json::material::StrengthFactor(1.0),
+            ..Default::default()
+        },
+        double_sided: true,
+        extensions: Some(json::extensions::material::Material {
+            unlit: Some(json::extensions::material::Unlit {}),
+            ..Default::default()
+        }),
+        ..Default::default()
+    }
+}
+
 /// The glTF JSON and the pieces of its binary chunk, in order; encoded by [`Builder::finish`].
 struct Builder<'a> {
     root: json::Root,
@@ -197,21 +218,10 @@ impl<'a> Builder<'a> {
             extensions_used: vec!["KHR_materials_unlit".to_string()],
             ..Default::default()
         };
-        let material = root.push(json::Material {
-            name: Some("relexport unlit vertex colour".to_string()),
-            pbr_metallic_roughness: json::material::PbrMetallicRoughness {
-                base_color_factor: json::material::PbrBaseColorFactor([1.0, 1.0, 1.0, 1.0]),
-                metallic_factor: json::material::StrengthFactor(0.0),
-                roughness_factor: json::material::StrengthFactor(1.0),
-                ..Default::default()
-            },
-            double_sided: true,
-            extensions: Some(json::extensions::material::Material {
-                unlit: Some(json::extensions::material::Unlit {}),
-                ..Default::default()
-            }),
-            ..Default::default()
-        });
+        let material = root.push(unlit_material(
+            "relexport unlit vertex colour".to_string(),
+            None,
+        ));
         Builder {
             root,
             pieces: Vec::new(),
@@ -451,27 +461,16 @@ impl<'a> Builder<'a> {
             extensions: None,
             extras: None,
         });
-        self.root.push(json::Material {
-            name: Some(format!("relexport unlit texture ({name})")),
-            pbr_metallic_roughness: json::material::PbrMetallicRoughness {
-                base_color_factor: json::material::PbrBaseColorFactor([1.0, 1.0, 1.0, 1.0]),
-                base_color_texture: Some(json::texture::Info {
-                    index: texture,
-                    tex_coord: 0,
-                    extensions: None,
-                    extras: None,
-                }),
-                metallic_factor: json::material::StrengthFactor(0.0),
-                roughness_factor: json::material::StrengthFactor(1.0),
-                ..Default::default()
-            },
-            double_sided: true,
-            extensions: Some(json::extensions::material::Material {
-                unlit: Some(json::extensions::material::Unlit {}),
-                ..Default::default()
-            }),
-            ..Default::default()
-        })
+        let info = json::texture::Info {
+            index: texture,
+            tex_coord: 0,
+            extensions: None,
+            extras: None,
+        };
+        self.root.push(unlit_material(
+            format!("relexport unlit texture ({name})"),
+            Some(info),
+        ))
     }
 
     /// The `observer` camera node, oriented by look/up; its extras carry the observer's β and

@@ -230,23 +230,7 @@ fn textured_cube(n: usize) -> Mesh {
         for sign in [-1.0, 1.0] {
             let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
             let mut face = Welder::default();
-            let mut outward = DVec3::ZERO;
-            outward[axis] = sign;
-            for i in 0..n {
-                for j in 0..n {
-                    let corner = |di: usize, dj: usize| {
-                        let mut p = DVec3::ZERO;
-                        p[axis] = sign;
-                        p[u] = grid(n, i + di);
-                        p[v] = grid(n, j + dj);
-                        p
-                    };
-                    face.quad(
-                        [corner(0, 0), corner(1, 0), corner(1, 1), corner(0, 1)],
-                        outward,
-                    );
-                }
-            }
+            cube_face(&mut face, n, axis, sign);
             let offset = mesh.positions.len() as u32;
             uvs.extend(
                 face.mesh
@@ -415,27 +399,32 @@ fn grid(n: usize, k: usize) -> f64 {
 }
 
 fn cube(w: &mut Welder, n: usize) {
-    // Each face: fixed axis `a` at ±1, grid over the other two axes.
     for axis in 0..3 {
         for sign in [-1.0, 1.0] {
-            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
-            let mut outward = DVec3::ZERO;
-            outward[axis] = sign;
-            for i in 0..n {
-                for j in 0..n {
-                    let corner = |di: usize, dj: usize| {
-                        let mut p = DVec3::ZERO;
-                        p[axis] = sign;
-                        p[u] = grid(n, i + di);
-                        p[v] = grid(n, j + dj);
-                        p
-                    };
-                    w.quad(
-                        [corner(0, 0), corner(1, 0), corner(1, 1), corner(0, 1)],
-                        outward,
-                    );
-                }
-            }
+            cube_face(w, n, axis, sign);
+        }
+    }
+}
+
+/// One face of the cube: fixed axis `axis` at `sign`, an `n × n` grid over the other two axes
+/// (the ones after it, cyclically).
+fn cube_face(w: &mut Welder, n: usize, axis: usize, sign: f64) {
+    let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+    let mut outward = DVec3::ZERO;
+    outward[axis] = sign;
+    for i in 0..n {
+        for j in 0..n {
+            let corner = |di: usize, dj: usize| {
+                let mut p = DVec3::ZERO;
+                p[axis] = sign;
+                p[u] = grid(n, i + di);
+                p[v] = grid(n, j + dj);
+                p
+            };
+            w.quad(
+                [corner(0, 0), corner(1, 0), corner(1, 1), corner(0, 1)],
+                outward,
+            );
         }
     }
 }
