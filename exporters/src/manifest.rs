@@ -639,6 +639,48 @@ mod tests {
     }
 
     #[test]
+    fn a_rewritten_manifest_keeps_every_number_bit_for_bit() {
+        // Each batch of an export reads the manifest back and writes it again: a float that
+        // did not parse to the value written would drift by an ulp with the batch count.
+        let mut m = Manifest::new(&plan(|_| {}), Vec::new());
+        let times = relexport::scene::TimeSpec::new(0.0, 22.3, 61);
+        m.frames = (0..times.frames)
+            .map(|k| FrameEntry {
+                index: k,
+                observer_time: times.observer_time(k),
+                file: frame_file_name(k),
+                vertices: 1,
+                triangles: 1,
+                subdivision: Subdivision {
+                    added_vertices: 0,
+                    coarsened: 1.0,
+                },
+                unconverged: 0,
+            })
+            .collect();
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for (i, f) in m.frames.iter_mut().enumerate().skip(30) {
+            // Pseudo-random doubles of every magnitude, the hard cases for a fast parser.
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            f.observer_time = f64::from_bits(x >> 2) * if i % 2 == 0 { 1.0 } else { 1e-300 };
+        }
+        let text = serde_json::to_string_pretty(&m).expect("manifest serialises");
+        let back = parse_own(Path::new("sequence.json"), text.as_bytes()).expect("own manifest");
+        for (a, b) in m.frames.iter().zip(&back.frames) {
+            assert_eq!(
+                a.observer_time.to_bits(),
+                b.observer_time.to_bits(),
+                "frame {}: {} read back as {}",
+                a.index,
+                a.observer_time,
+                b.observer_time
+            );
+        }
+    }
+
+    #[test]
     fn fingerprint_is_the_sequential_block_hash_with_any_thread_count() {
         let p = plan(|_| {});
         let expected = sequential(&p);
