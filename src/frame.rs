@@ -1782,15 +1782,23 @@ impl InertialKernel {
         while start < rest.len() {
             let m = LANES.min(rest.len() - start);
             let mut block = [DVec3::ZERO; LANES];
-            block[..m].copy_from_slice(&rest[start..start + m]);
+            if m == LANES {
+                block.copy_from_slice(&rest[start..start + LANES]);
+            } else {
+                block[..m].copy_from_slice(&rest[start..start + m]);
+            }
             let v = self.block::<DELAY, BOOSTED>(&block);
             for l in 0..m {
                 let x = DVec3::new(v.x[l], v.y[l], v.z[l]);
                 pos[start + l] = x;
                 bounds = bounds.with(x);
                 dop[start + l] = v.doppler[l];
-                clk[start + l] = v.clock[l];
-                lt[start + l] = v.light[l];
+                // Divided only where it is not by one (exactly the same then).
+                (clk[start + l], lt[start + l]) = if self.c == 1.0 {
+                    (v.clock[l], v.light[l])
+                } else {
+                    (v.clock[l] / self.c, v.light[l] / self.c)
+                };
             }
             start += m;
         }
@@ -1817,8 +1825,18 @@ impl InertialKernel {
             let p2: L = from_fn(|l| px[l] * px[l] + py[l] * py[l] + pz[l] * pz[l]);
             let pb: L = from_fn(|l| px[l] * b.x + py[l] * b.y + pz[l] * b.z);
             let root: L = from_fn(|l| (pb[l] * pb[l] + self.one_minus_b2 * p2[l]).sqrt());
-            let ahead: L = from_fn(|l| -p2[l] / (pb[l] + root[l]));
-            let behind: L = from_fn(|l| (pb[l] - root[l]) / self.one_minus_b2);
+            // Only the branch some lane takes is computed: a whole block usually takes one.
+            let ahead_lanes = pb.iter().filter(|b| **b >= 0.0).count();
+            let ahead: L = if ahead_lanes > 0 {
+                from_fn(|l| -p2[l] / (pb[l] + root[l]))
+            } else {
+                [0.0; LANES]
+            };
+            let behind: L = if ahead_lanes < LANES {
+                from_fn(|l| (pb[l] - root[l]) / self.one_minus_b2)
+            } else {
+                [0.0; LANES]
+            };
             from_fn(|l| {
                 if p2[l] == 0.0 {
                     0.0
@@ -1840,28 +1858,19 @@ impl InertialKernel {
         let ny: L = from_fn(|l| dy[l] / dist[l]);
         let nz: L = from_fn(|l| dz[l] / dist[l]);
         // 1 + β·n̂ in the cancellation-free form of Beta::one_plus_dot_unit.
-        let one_plus_dot = |moving: bool, dir: DVec3, one_minus_speed: f64, half_speed: f64| -> L {
-            if !moving {
-                return [1.0; LANES];
-            }
-            let sx: L = from_fn(|l| dir.x + nx[l]);
-            let sy: L = from_fn(|l| dir.y + ny[l]);
-            let sz: L = from_fn(|l| dir.z + nz[l]);
-            from_fn(|l| {
-                one_minus_speed + half_speed * (sx[l] * sx[l] + sy[l] * sy[l] + sz[l] * sz[l])
-            })
-        };
-        let observer_term = one_plus_dot(
+        let observer_term = one_plus_dot_lanes(
             self.observer_moving,
             self.observer_dir,
             self.observer_one_minus_speed,
             self.observer_half_speed,
+            [&nx, &ny, &nz],
         );
-        let object_term = one_plus_dot(
+        let object_term = one_plus_dot_lanes(
             self.beta_moving,
             self.beta_dir,
             self.beta_one_minus_speed,
             self.beta_half_speed,
+            [&nx, &ny, &nz],
         );
         let seen: L =
             from_fn(|l| self.boost_gamma * observer_term[l] / (self.gamma * object_term[l]));
@@ -1893,10 +1902,30 @@ impl InertialKernel {
             y,
             z,
             doppler: from_fn(|l| if dist[l] > 0.0 { seen[l] } else { at_observer }),
-            clock: from_fn(|l| ((self.t_o + dt[l]) / self.gamma + clock_offset[l]) / self.c),
-            light: from_fn(|l| light[l] / self.c),
+            clock: from_fn(|l| (self.t_o + dt[l]) / self.gamma + clock_offset[l]),
+            light,
         }
     }
+}
+
+/// 1 + β·n̂ over the lanes of unit vectors `n`, in the cancellation-free form of
+/// [`Beta::one_plus_dot_unit`] (1 when β = 0).
+#[inline(always)]
+fn one_plus_dot_lanes(
+    moving: bool,
+    dir: DVec3,
+    one_minus_speed: f64,
+    half_speed: f64,
+    [nx, ny, nz]: [&[f64; LANES]; 3],
+) -> [f64; LANES] {
+    use std::array::from_fn;
+    if !moving {
+        return [1.0; LANES];
+    }
+    let sx: [f64; LANES] = from_fn(|l| dir.x + nx[l]);
+    let sy: [f64; LANES] = from_fn(|l| dir.y + ny[l]);
+    let sz: [f64; LANES] = from_fn(|l| dir.z + nz[l]);
+    from_fn(|l| one_minus_speed + half_speed * (sx[l] * sx[l] + sy[l] * sy[l] + sz[l] * sz[l]))
 }
 
 /// One block of [`InertialKernel`] results, structure of arrays.

@@ -128,7 +128,7 @@ fn write_converted(
     value: impl Fn(usize) -> [f64; 3],
     check: Checked<'_>,
 ) -> std::io::Result<()> {
-    const VERTICES: usize = 2048;
+    const VERTICES: usize = 8192;
     let mut buf = [[0f32; 3]; VERTICES];
     for start in (0..n).step_by(VERTICES) {
         let end = n.min(start + VERTICES);

@@ -330,24 +330,22 @@ impl Mesh {
     /// [`Mesh::split_along_creases`] gives when no vertex is split.
     fn renumbered(self, normals: Vec<DVec3>) -> Mesh {
         let count = self.positions.len();
+        if numbered_in_first_reach_order(&self.triangles, count) {
+            return Mesh {
+                normals: Some(normals),
+                ..self
+            };
+        }
         let mut order = vec![u32::MAX; count];
         let mut next = 0u32;
-        let mut identity = true;
         for t in &self.triangles {
             for &v in t {
                 let o = &mut order[v as usize];
                 if *o == u32::MAX {
                     *o = next;
-                    identity &= v == next;
                     next += 1;
                 }
             }
-        }
-        if identity && next as usize == count {
-            return Mesh {
-                normals: Some(normals),
-                ..self
-            };
         }
         let mut origin = vec![0usize; next as usize];
         for (v, &o) in order.iter().enumerate() {
@@ -486,6 +484,35 @@ impl Mesh {
     }
 }
 
+/// True when the corners of `triangles`, read in order, first reach the vertices in the order
+/// 0, 1, 2, … and reach all `count` of them: renumbering by first reach changes nothing. That is
+/// the case exactly when every corner is at most one more than the largest corner before it
+/// (the first at most 0) and the largest is `count − 1`; checked in parallel chunks against the
+/// running maximum of the chunks before.
+fn numbered_in_first_reach_order(triangles: &[[u32; 3]], count: usize) -> bool {
+    let corners = triangles.as_flattened();
+    let chunk = 4 * PARALLEL_CHUNK;
+    let chunk_max: Vec<i64> = corners
+        .par_chunks(chunk)
+        .map(|c| c.iter().map(|&v| i64::from(v)).max().unwrap_or(-1))
+        .collect();
+    let mut before = Vec::with_capacity(chunk_max.len());
+    let mut running = -1i64;
+    for &m in &chunk_max {
+        before.push(running);
+        running = running.max(m);
+    }
+    running + 1 == count as i64
+        && corners.par_chunks(chunk).zip(before).all(|(c, mut max)| {
+            c.iter().all(|&v| {
+                let v = i64::from(v);
+                let ok = v <= max + 1;
+                max = max.max(v);
+                ok
+            })
+        })
+}
+
 fn is_degenerate(positions: &[DVec3], t: &[u32; 3]) -> bool {
     if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
         return true;
@@ -620,6 +647,73 @@ mod tests {
         let sphere = Builtin::Sphere.mesh(32).unwrap();
         let count = sphere.positions.len();
         assert_eq!(sphere.with_crease_normals(45.0).positions.len(), count);
+    }
+
+    /// The definition: number vertices as the corners first reach them, see whether that is
+    /// the identity on all `count` vertices.
+    fn first_reach_is_identity(triangles: &[[u32; 3]], count: usize) -> bool {
+        let mut seen = vec![false; count];
+        let mut next = 0;
+        for &v in triangles.as_flattened() {
+            if !seen[v as usize] {
+                if v != next {
+                    return false;
+                }
+                seen[v as usize] = true;
+                next += 1;
+            }
+        }
+        next as usize == count
+    }
+
+    #[test]
+    fn first_reach_order_check_agrees_with_its_definition() {
+        let sphere = Builtin::Sphere.mesh(256).unwrap();
+        let n = sphere.positions.len();
+        assert!(numbered_in_first_reach_order(&sphere.triangles, n));
+        assert!(first_reach_is_identity(&sphere.triangles, n));
+        // Many chunks: a strip in order, then each kind of disorder.
+        let strip: Vec<[u32; 3]> = (0..100_000u32).map(|i| [i, i + 1, i + 2]).collect();
+        let mut cases = vec![(strip.clone(), 100_002), (strip.clone(), 100_003)];
+        let mut late = strip.clone();
+        late[70_000] = [70_000, 70_003, 70_002]; // reaches 70 003 before 70 002
+        cases.push((late, 100_002));
+        let mut reversed = strip.clone();
+        reversed[0] = [1, 0, 2];
+        cases.push((reversed, 100_002));
+        let mut repeat = strip;
+        repeat[99_999] = [5, 6, 7]; // 100 001 never reached
+        cases.push((repeat, 100_002));
+        // Small pseudo-random meshes, most of them out of order.
+        let mut x = 12345u64;
+        for _ in 0..500 {
+            let count = 1 + (x % 9) as usize;
+            let tris: Vec<[u32; 3]> = (0..1 + x % 7)
+                .map(|_| {
+                    [0; 3].map(|_| {
+                        x = x
+                            .wrapping_mul(6364136223846793005)
+                            .wrapping_add(1442695040888963407);
+                        ((x >> 33) % count as u64) as u32
+                    })
+                })
+                .collect();
+            cases.push((tris, count));
+        }
+        let mut agreed_true = 0;
+        for (tris, count) in &cases {
+            let expected = first_reach_is_identity(tris, *count);
+            assert_eq!(
+                numbered_in_first_reach_order(tris, *count),
+                expected,
+                "{tris:?}"
+            );
+            agreed_true += usize::from(expected);
+        }
+        assert!(
+            agreed_true > 10 && agreed_true < cases.len() - 10,
+            "{agreed_true}"
+        );
     }
 
     /// The corner-by-corner definition of [`Mesh::with_crease_normals`], without its

@@ -271,6 +271,8 @@ enum Model {
     Spectral {
         k: usize,
         table: Vec<DVec3>,
+        /// Only the samples D = 1 interpolates are in `table` ([`DopplerTable::at_rest`]).
+        at_rest: bool,
         weights: Vec<f64>,
         terms: Terms,
     },
@@ -417,7 +419,15 @@ impl ColourPlan {
             exposure *= white_balance(balance);
         }
         let mut plan = match colour.model {
-            ColourModel::Spectral => spectral(surface, lighting, &lit, cache, n, exposure),
+            ColourModel::Spectral => spectral(
+                surface,
+                lighting,
+                &lit,
+                cache,
+                n,
+                exposure,
+                !effects.doppler,
+            ),
             ColourModel::Bands => bands(surface, lighting, &lit, n),
         };
         plan.law = law;
@@ -462,9 +472,16 @@ impl ColourPlan {
 
     #[inline]
     fn spectral_shifted(&self, w: &[f64], dc: f64) -> DVec3 {
-        let Model::Spectral { k, table, .. } = &self.model else {
+        let Model::Spectral {
+            k, table, at_rest, ..
+        } = &self.model
+        else {
             unreachable!("spectral model")
         };
+        assert!(
+            !at_rest || dc == 1.0,
+            "a table at rest looked up at D = {dc}"
+        );
         let Some((i, t)) = DopplerTable::locate(dc) else {
             return DVec3::ZERO;
         };
@@ -504,12 +521,13 @@ impl ColourPlan {
             k,
             table,
             weights: w,
+            at_rest,
             ..
         } = &self.model
         else {
             return separately();
         };
-        if self.constant || *k > 64 {
+        if self.constant || *at_rest || *k > 64 {
             return separately();
         }
         let dc = if self.compress == 1.0 {
@@ -630,6 +648,7 @@ fn spectral(
     cache: &mut TableCache,
     n: usize,
     exposure: DVec3,
+    at_rest: bool,
 ) -> ColourPlan {
     // Reflectance bases: one uniform reflectance, or Smits' seven for per-vertex albedo.
     let (reflectances, reflectance): (Vec<Spectrum>, Reflectance) =
@@ -707,7 +726,17 @@ fn spectral(
             .zip(vertex_points(surface))
             .for_each(|(w, (normal, albedo))| terms.weights(normal, albedo, w));
     }
-    let tables: Vec<Arc<DopplerTable>> = bases.into_iter().map(|s| cache.get(s)).collect();
+    // Without Doppler colour every law looks the tables up at D = 1 only.
+    let tables: Vec<Arc<DopplerTable>> = bases
+        .into_iter()
+        .map(|s| {
+            if at_rest {
+                Arc::new(DopplerTable::at_rest(&s))
+            } else {
+                cache.get(s)
+            }
+        })
+        .collect();
     let samples = DopplerTable::SAMPLES;
     let mut table = Vec::with_capacity(samples * k);
     for i in 0..samples {
@@ -719,6 +748,7 @@ fn spectral(
         model: Model::Spectral {
             k,
             table,
+            at_rest,
             weights,
             terms,
         },

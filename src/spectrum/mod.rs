@@ -405,6 +405,18 @@ impl DopplerTable {
         }
     }
 
+    /// The table of `s` with only the two samples D = 1 interpolates computed (as [`Self::new`]
+    /// computes them), every other sample zero: for colours that are only ever looked up at
+    /// D = 1 (no Doppler colour), it costs two integrals instead of [`Self::SAMPLES`].
+    pub fn at_rest(s: &Spectrum) -> DopplerTable {
+        let (i, _) = Self::locate(1.0).expect("D = 1 is tabulated");
+        let mut values = vec![DVec3::ZERO; Self::SAMPLES];
+        for j in [i, i + 1] {
+            values[j] = shifted_xyz(s, Self::sample_d(j));
+        }
+        DopplerTable { values }
+    }
+
     /// T(d); zero outside the tabulated range and for non-finite or non-positive d.
     pub fn eval(&self, d: f64) -> DVec3 {
         Self::locate(d).map_or(DVec3::ZERO, |at| self.at(at))
@@ -481,6 +493,23 @@ mod tests {
         assert_eq!(t.eval(0.05), DVec3::ZERO);
         assert_eq!(t.eval(20.0), DVec3::ZERO);
         assert_eq!(t.eval(f64::NAN), DVec3::ZERO);
+    }
+
+    #[test]
+    fn a_table_at_rest_is_the_full_table_at_d_1() {
+        for s in [
+            Spectrum::blackbody(4000.0),
+            uplift_reflectance(DVec3::new(0.8, 0.2, 0.1)),
+        ] {
+            let (full, rest) = (DopplerTable::new(&s), DopplerTable::at_rest(&s));
+            let at = DopplerTable::locate(1.0).expect("D = 1 is tabulated");
+            assert_eq!(rest.at(at).to_array(), full.at(at).to_array());
+            for i in [at.0, at.0 + 1] {
+                assert_eq!(rest.sample(i).to_array(), full.sample(i).to_array());
+                assert!(rest.sample(i).length() > 0.0);
+            }
+            assert_eq!(rest.eval(1.01), DVec3::ZERO, "only D = 1 is computed");
+        }
     }
 
     #[test]
