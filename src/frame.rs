@@ -281,6 +281,24 @@ pub struct ObjectFrame {
     /// A textured object's observed texture: unclamped linear sRGB radiance per texel, baked
     /// from this frame's D ([`crate::shading::bake`]).
     pub texture: Option<Arc<Texture>>,
+    /// The original vertices' positions and (D, clock, light time) rounded to f32 as the solve
+    /// computed them, for writers: filled when the frame asked ([`Frame::f32_vertices`]) and
+    /// the object's vertices went through the lane kernel, else empty. See
+    /// [`ObjectFrame::written_f32`].
+    pub f32_vertices: F32Vertices,
+}
+
+/// What a glTF writer stores of an object's original vertices, rounded from the f64 values of
+/// the same frame (`x as f32`) in the solve's output pass, so that the writer does not read the
+/// frame's f64 buffers again.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct F32Vertices {
+    /// The apparent positions.
+    pub position: Vec<[f32; 3]>,
+    /// Per vertex (D, clock reading at emission, light travel time).
+    pub relativity: Vec<[f32; 3]>,
+    /// Every value is finite in f32.
+    pub finite: bool,
 }
 
 /// Component-wise minimum and maximum of some positions, and whether every one was finite.
@@ -333,6 +351,15 @@ impl PositionBounds {
 }
 
 impl ObjectFrame {
+    /// The f32 positions and relativity values of every vertex, when the solve filled them for
+    /// all of them (no vertices added since) and all are finite; else `None` (convert from the
+    /// f64 buffers, which also finds the value that is not finite).
+    pub fn written_f32(&self) -> Option<&F32Vertices> {
+        let w = &self.f32_vertices;
+        (w.finite && !w.position.is_empty() && w.position.len() == self.positions.len())
+            .then_some(w)
+    }
+
     /// Display colour of vertex `i`: linear, in [0, 1], hue kept
     /// ([`crate::spectrum::display_color`] of its `rgb_hdr`).
     pub fn display_color(&self, i: usize) -> DVec3 {
@@ -408,6 +435,10 @@ pub struct Frame {
     /// Vertices whose general light-cone solve did not converge (accelerated or keyframed
     /// objects; their data is the solver's best estimate).
     pub unconverged: usize,
+    /// Set by the caller: also fill each object's [`ObjectFrame::f32_vertices`] where the lane
+    /// kernel solves it (a writer's copies: changing the f64 buffers afterwards does not change
+    /// them). Default value: false.
+    pub f32_vertices: bool,
 }
 
 impl Frame {
@@ -703,6 +734,7 @@ impl Plan {
                     &observer.at(reference * scene.c),
                     &scene.effects,
                     scene.c,
+                    false,
                     &mut f,
                     times,
                 );
@@ -862,6 +894,8 @@ impl Plan {
                     out.clock.clear();
                     out.clock.extend(f.clock.iter().map(|c| c + advance));
                     out.triangles = None;
+                    out.f32_vertices.position.clear();
+                    out.f32_vertices.relativity.clear();
                 }
                 None => {
                     unconverged += compute_object(
@@ -869,6 +903,7 @@ impl Plan {
                         &observation,
                         &self.scene.effects,
                         self.scene.c,
+                        frame.f32_vertices,
                         out,
                         times,
                     )
@@ -1134,7 +1169,7 @@ impl Plan {
                     .enumerate()
                     .for_each(|(i, (((x, dop), clock), light))| {
                         let r = &rest[i * CHUNK..i * CHUNK + x.len()];
-                        kernel.fill(light_delay, r, x, dop, clock, light);
+                        kernel.fill(light_delay, r, x, dop, clock, light, None);
                     });
                 let (doppler, clock) = (&doppler[n..], &out.clock[n..]);
                 rgb[n..]
@@ -1752,6 +1787,7 @@ impl InertialKernel {
 
     /// Fills `pos`, `dop`, `clk` and `lt` for the vertices `rest` (all of equal length): what
     /// [`compute_object`] stores, the clock and light time divided by c. Returns their bounds.
+    #[allow(clippy::too_many_arguments)]
     fn fill(
         &self,
         light_delay: bool,
@@ -1760,15 +1796,17 @@ impl InertialKernel {
         dop: &mut [f64],
         clk: &mut [f64],
         lt: &mut [f64],
-    ) -> PositionBounds {
+        f32_out: Option<F32Out<'_>>,
+    ) -> (PositionBounds, bool) {
         match (light_delay, self.boosted) {
-            (true, true) => self.fill_as::<true, true>(rest, pos, dop, clk, lt),
-            (true, false) => self.fill_as::<true, false>(rest, pos, dop, clk, lt),
-            (false, true) => self.fill_as::<false, true>(rest, pos, dop, clk, lt),
-            (false, false) => self.fill_as::<false, false>(rest, pos, dop, clk, lt),
+            (true, true) => self.fill_as::<true, true>(rest, pos, dop, clk, lt, f32_out),
+            (true, false) => self.fill_as::<true, false>(rest, pos, dop, clk, lt, f32_out),
+            (false, true) => self.fill_as::<false, true>(rest, pos, dop, clk, lt, f32_out),
+            (false, false) => self.fill_as::<false, false>(rest, pos, dop, clk, lt, f32_out),
         }
     }
 
+    /// Also returns whether every f32 value written to `f32_out` is finite (true without).
     fn fill_as<const DELAY: bool, const BOOSTED: bool>(
         &self,
         rest: &[DVec3],
@@ -1776,7 +1814,9 @@ impl InertialKernel {
         dop: &mut [f64],
         clk: &mut [f64],
         lt: &mut [f64],
-    ) -> PositionBounds {
+        mut f32_out: Option<F32Out<'_>>,
+    ) -> (PositionBounds, bool) {
+        let mut finite = true;
         let mut bounds = PositionBounds::default();
         let mut start = 0;
         while start < rest.len() {
@@ -1800,9 +1840,18 @@ impl InertialKernel {
                     (v.clock[l] / self.c, v.light[l] / self.c)
                 };
             }
+            if let Some(out) = f32_out.as_mut() {
+                for i in start..start + m {
+                    let p = pos[i].to_array().map(|x| x as f32);
+                    let r = [dop[i], clk[i], lt[i]].map(|x| x as f32);
+                    finite &= p.iter().chain(&r).all(|x| x.is_finite());
+                    out.position[i] = p;
+                    out.relativity[i] = r;
+                }
+            }
             start += m;
         }
-        bounds
+        (bounds, finite)
     }
 
     /// One block: [`apparent_vertex`] written stage by stage over the lanes (short loops
@@ -1928,6 +1977,12 @@ fn one_plus_dot_lanes(
     from_fn(|l| one_minus_speed + half_speed * (sx[l] * sx[l] + sy[l] * sy[l] + sz[l] * sz[l]))
 }
 
+/// Where [`InertialKernel::fill`] puts the f32 copies ([`F32Vertices`]) of the vertices it fills.
+struct F32Out<'a> {
+    position: &'a mut [[f32; 3]],
+    relativity: &'a mut [[f32; 3]],
+}
+
 /// One block of [`InertialKernel`] results, structure of arrays.
 #[derive(Default)]
 struct Lanes {
@@ -1946,6 +2001,7 @@ fn compute_object(
     observer: &Observation,
     effects: &Effects,
     c: f64,
+    f32_vertices: bool,
     out: &mut ObjectFrame,
     times: &mut StageTimes,
 ) -> usize {
@@ -1966,15 +2022,26 @@ fn compute_object(
         &mut out.clock,
     );
     let kernel = (!general && !observer.galilean).then(|| InertialKernel::new(obj, observer, c));
+    // The f32 copies are filled by the lane kernel only.
+    let written = &mut out.f32_vertices;
+    let f32_len = if f32_vertices && kernel.is_some() {
+        n
+    } else {
+        0
+    };
+    written.position.resize(f32_len, [0.0; 3]);
+    written.relativity.resize(f32_len, [0.0; 3]);
     let fill = |start: usize,
                 pos: &mut [DVec3],
                 dop: &mut [f64],
                 clk: &mut [f64],
-                lt: &mut [f64]|
-     -> (usize, PositionBounds) {
+                lt: &mut [f64],
+                f32_out: Option<F32Out<'_>>|
+     -> (usize, PositionBounds, bool) {
         let rest = &obj.rest[start..start + pos.len()];
         if let Some(kernel) = &kernel {
-            return (0, kernel.fill(light_delay, rest, pos, dop, clk, lt));
+            let (bounds, finite) = kernel.fill(light_delay, rest, pos, dop, clk, lt, f32_out);
+            return (0, bounds, finite);
         }
         let mut failed = 0;
         let mut bounds = PositionBounds::default();
@@ -2001,23 +2068,45 @@ fn compute_object(
             clk[j] = tc / c;
             lt[j] = l / c;
         }
-        (failed, bounds)
+        (failed, bounds, false)
     };
-    let (failed, bounds) = if n <= PARALLEL_CHUNK {
-        fill(0, positions, doppler, clock, light_time)
+    let merge = |a: (usize, PositionBounds, bool), b: (usize, PositionBounds, bool)| {
+        (a.0 + b.0, a.1.union(b.1), a.2 & b.2)
+    };
+    let (failed, bounds, finite) = if n <= PARALLEL_CHUNK {
+        let f32_out = (f32_len > 0).then_some(F32Out {
+            position: &mut written.position,
+            relativity: &mut written.relativity,
+        });
+        fill(0, positions, doppler, clock, light_time, f32_out)
     } else {
-        positions
+        let originals = positions
             .par_chunks_mut(PARALLEL_CHUNK)
             .zip(doppler.par_chunks_mut(PARALLEL_CHUNK))
             .zip(clock.par_chunks_mut(PARALLEL_CHUNK))
             .zip(light_time.par_chunks_mut(PARALLEL_CHUNK))
-            .enumerate()
-            .map(|(k, (((pos, dop), clk), lt))| fill(k * PARALLEL_CHUNK, pos, dop, clk, lt))
-            .reduce(
-                || (0, PositionBounds::default()),
-                |a, b| (a.0 + b.0, a.1.union(b.1)),
-            )
+            .enumerate();
+        if f32_len > 0 {
+            originals
+                .zip(written.position.par_chunks_mut(PARALLEL_CHUNK))
+                .zip(written.relativity.par_chunks_mut(PARALLEL_CHUNK))
+                .map(|(((k, (((pos, dop), clk), lt)), position), relativity)| {
+                    let f32_out = F32Out {
+                        position,
+                        relativity,
+                    };
+                    fill(k * PARALLEL_CHUNK, pos, dop, clk, lt, Some(f32_out))
+                })
+                .reduce(|| (0, PositionBounds::default(), true), merge)
+        } else {
+            originals
+                .map(|(k, (((pos, dop), clk), lt))| {
+                    fill(k * PARALLEL_CHUNK, pos, dop, clk, lt, None)
+                })
+                .reduce(|| (0, PositionBounds::default(), true), merge)
+        }
     };
+    written.finite = finite && f32_len > 0;
     out.original_bounds = bounds;
     let solved = Instant::now();
     times.solve += solved - started;
@@ -2106,8 +2195,7 @@ mod tests {
             let obj = &plan.objects[0];
             for tau in [-3.0, 0.0, 2.5] {
                 let o = plan.observer.at(tau);
-                let kernel = InertialKernel::new(obj, &o, plan.scene.c);
-                let base = kernel.base;
+                let base = InertialKernel::new(obj, &o, plan.scene.c).base;
                 // The mesh, far and near points, and (without contraction) the observer's own
                 // position: p = 0 there.
                 let mut rest = obj.rest.clone();
@@ -2116,14 +2204,30 @@ mod tests {
                     rest.push(-base);
                 }
                 let n = rest.len();
-                for delay in [true, false] {
+                // The scene's c, and another: clock and light time are divided by it.
+                for (delay, c) in [(true, plan.scene.c), (false, plan.scene.c), (true, 3.0)] {
+                    let kernel = InertialKernel::new(obj, &o, c);
                     let (mut pos, mut dop, mut clk, mut lt) = (
                         vec![DVec3::NAN; n],
                         vec![0.0; n],
                         vec![0.0; n],
                         vec![0.0; n],
                     );
-                    let bounds = kernel.fill(delay, &rest, &mut pos, &mut dop, &mut clk, &mut lt);
+                    let (mut p32, mut r32) = (vec![[f32::NAN; 3]; n], vec![[f32::NAN; 3]; n]);
+                    let f32_out = F32Out {
+                        position: &mut p32,
+                        relativity: &mut r32,
+                    };
+                    let (bounds, finite) = kernel.fill(
+                        delay,
+                        &rest,
+                        &mut pos,
+                        &mut dop,
+                        &mut clk,
+                        &mut lt,
+                        Some(f32_out),
+                    );
+                    assert!(finite);
                     let mut expected = PositionBounds::default();
                     let (dir, k) = obj.contraction_axis;
                     for (i, &r) in rest.iter().enumerate() {
@@ -2138,13 +2242,19 @@ mod tests {
                         );
                         expected = expected.with(x);
                         let got = [pos[i].x, pos[i].y, pos[i].z, dop[i], clk[i], lt[i]];
-                        let want = [x.x, x.y, x.z, d, tc / plan.scene.c, l / plan.scene.c];
+                        let want = [x.x, x.y, x.z, d, tc / c, l / c];
                         assert_eq!(
                             got.map(f64::to_bits),
                             want.map(f64::to_bits),
                             "vertex {i} of {n}, β {velocity}, observer {observer}, τ {tau}, \
-                             delay {delay}: {got:?} against {want:?}"
+                             delay {delay}, c {c}: {got:?} against {want:?}"
                         );
+                        let got32: Vec<u32> = [p32[i], r32[i]]
+                            .concat()
+                            .iter()
+                            .map(|x| x.to_bits())
+                            .collect();
+                        assert_eq!(got32, want.map(|x| (x as f32).to_bits()), "vertex {i}");
                     }
                     assert_eq!(format!("{bounds:?}"), format!("{expected:?}"));
                 }

@@ -596,6 +596,26 @@ fn a_frame_streamed_to_its_file_refuses_a_value_not_finite_in_f32_and_leaves_no_
     )
     .unwrap();
     assert!(std::fs::read(&path).unwrap() == converted, "same bytes");
+    // With the solve's own f32 copies (what `export` streams): the same bytes again.
+    let mut frame = relexport::Frame {
+        f32_vertices: true,
+        ..Default::default()
+    };
+    plan.frame_into(3, &mut frame);
+    assert!(frame.objects.iter().all(|o| o.written_f32().is_some()));
+    stream(&frame).unwrap();
+    assert!(
+        std::fs::read(&path).unwrap() == converted,
+        "same bytes from the f32 copies"
+    );
+    std::fs::remove_file(&path).unwrap();
+    // Copies the solve found not finite are not written: the f64 values are converted, and the
+    // first that is not finite refused.
+    let positions = std::sync::Arc::make_mut(&mut frame.objects[1].positions);
+    positions[3].y = 4e38;
+    frame.objects[1].f32_vertices.finite = false;
+    assert!(frame.objects[1].written_f32().is_none());
+    expect(stream(&frame), 3, "position", 4e38);
 }
 
 #[test]

@@ -619,6 +619,8 @@ fn export_into(
                     .unwrap_or_default();
                 let result = (|| {
                     let (frame, buffers) = (&mut state.0, &mut state.1);
+                    // A frame file streams the solve's own f32 copies of the vertices.
+                    frame.f32_vertices = options.format == Format::Gltf && !options.bundle;
                     let mut times = ExportTimings {
                         stages: plan.frame_timed(k, frame),
                         ..Default::default()

@@ -716,7 +716,10 @@ impl EncodedObject {
             gamma: self.gamma,
             count: self.count,
             position: if position {
-                Piece::Vec3(&data().positions, false, check("position"))
+                match data().written_f32() {
+                    Some(w) => Piece::F32(w.position.as_flattened()),
+                    None => Piece::Vec3(&data().positions, false, check("position")),
+                }
             } else {
                 held(&self.position)
             },
@@ -733,7 +736,12 @@ impl EncodedObject {
             },
             relativity: if relativity {
                 let d = data();
-                Piece::Relativity(&d.doppler, &d.clock, &d.light_time, check("_RELATIVITY"))
+                match d.written_f32() {
+                    Some(w) => Piece::F32(w.relativity.as_flattened()),
+                    None => {
+                        Piece::Relativity(&d.doppler, &d.clock, &d.light_time, check("_RELATIVITY"))
+                    }
+                }
             } else {
                 held(&self.relativity)
             },
@@ -902,7 +910,9 @@ pub fn encode_into(plan: &Plan, frame: &Frame, out: &mut EncodedFrame) -> Result
 /// Prepares `frame` for [`write_frame`]: what it shares with the plan (constant colours, a
 /// static object's geometry) is converted into `out` once and kept there; of its own buffers
 /// only the positions are read (their bounds, finite in f32), and all are converted and checked
-/// as they are written, so a frame's values are not copied in memory.
+/// as they are written, so a frame's values are not copied in memory — except the positions and
+/// `_RELATIVITY` values the solve already rounded to f32 ([`ObjectFrame::written_f32`], asked
+/// for with [`relexport::Frame::f32_vertices`]), which are written as they are.
 ///
 /// # Errors
 /// [`ExportError::NonFinite`] when a value would not be finite in f32.
