@@ -13,7 +13,9 @@
 //! Whole processes run in a RAM-backed folder (`/dev/shm`) where there is one, so that the disk
 //! is not what is measured.
 
-use crate::sections::{export_peak, interleaved, write_csv, BenchOptions};
+use crate::sections::{
+    export_peak, interleaved_rounds, median, round_ratio, write_csv, BenchOptions,
+};
 use anyhow::Context;
 use std::cell::RefCell;
 use std::fmt::Write as _;
@@ -200,13 +202,24 @@ pub fn process(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         .iter_mut()
         .map(|b| &mut **b as &mut dyn FnMut())
         .collect();
-    let results = interleaved(o.repeats.min(5), &mut refs);
+    let rounds = interleaved_rounds(o.repeats.max(7), &mut refs);
     drop(refs);
     drop(runs);
     if let Some(e) = failure.into_inner() {
         return Err(e);
     }
-    let write_only = results[variants.len()].0;
+    let write_row = variants.len();
+    // Per row: its median, and the medians of its per-round ratios to the first row and to
+    // writing the bytes (each against the other run of the same round).
+    let results: Vec<(f64, f64, f64)> = (0..rounds.len())
+        .map(|i| {
+            (
+                median(rounds[i].clone()),
+                round_ratio(&rounds, i, 0),
+                round_ratio(&rounds, i, write_row),
+            )
+        })
+        .collect();
     let vertex_frames = vertices as f64 * f64::from(FRAMES);
     let _ = writeln!(
         report,
@@ -215,9 +228,10 @@ pub fn process(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     let _ = writeln!(
         report,
         "Each row is a whole command (start to exit, scene to {FRAMES} .glb files of {:.1} MB in a \
-         RAM-backed folder), all rows interleaved round by round; ratios are medians of the \
-         per-round ratios against the first row.\n",
-        bytes_per_frame as f64 / 1e6
+         RAM-backed folder), all rows interleaved round by round, {} rounds; ratios are medians \
+         of the per-round ratios against the first row and against writing the bytes.\n",
+        bytes_per_frame as f64 / 1e6,
+        rounds[0].len()
     );
     let _ = writeln!(
         report,
@@ -233,17 +247,13 @@ pub fn process(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     if peer.is_some() {
         names.push("numpy peer (scripts/peer_numpy.py --export), same vertices and bytes".into());
     }
-    for (name, (t, ratio)) in names.iter().zip(&results) {
+    for (name, (t, ratio, to_write)) in names.iter().zip(&results) {
         let _ = writeln!(
             report,
-            "| {name} | {t:.3} s | {:.2} | {ratio:.2}× | {:.2}× |",
+            "| {name} | {t:.3} s | {:.2} | {ratio:.2}× | {to_write:.2}× |",
             vertex_frames / t / 1e6,
-            t / write_only
         );
-        rows.push(format!(
-            "\"{name}\",{t:.6},{ratio:.4},{:.4}",
-            t / write_only
-        ));
+        rows.push(format!("\"{name}\",{t:.6},{ratio:.4},{to_write:.4}"));
     }
     // Threads: the speed-up next to the machine's capacity, measured in the same rounds.
     let default_scene = &scenes[2];

@@ -288,6 +288,14 @@ fn kernel(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
 /// each one's median time and the median over rounds of its time divided by the first one's:
 /// ratios from runs measured side by side, robust to a machine whose speed drifts.
 pub fn interleaved(repeats: usize, fs: &mut [&mut dyn FnMut()]) -> Vec<(f64, f64)> {
+    let times = interleaved_rounds(repeats, fs);
+    (0..fs.len())
+        .map(|i| (median(times[i].clone()), round_ratio(&times, i, 0)))
+        .collect()
+}
+
+/// The times of [`interleaved`] itself: per closure, one time per measured round.
+pub fn interleaved_rounds(repeats: usize, fs: &mut [&mut dyn FnMut()]) -> Vec<Vec<f64>> {
     let mut times = vec![Vec::new(); fs.len()];
     for round in 0..=repeats.max(1) {
         for (i, f) in fs.iter_mut().enumerate() {
@@ -298,16 +306,18 @@ pub fn interleaved(repeats: usize, fs: &mut [&mut dyn FnMut()]) -> Vec<(f64, f64
             }
         }
     }
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
-    (0..fs.len())
-        .map(|i| {
-            let ratios: Vec<f64> = times[i].iter().zip(&times[0]).map(|(a, b)| a / b).collect();
-            (median(times[i].clone()), median(ratios))
-        })
-        .collect()
+    times
+}
+
+/// The median of a sample.
+pub fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// The median over rounds of closure `i`'s time over closure `j`'s in the same round.
+pub fn round_ratio(times: &[Vec<f64>], i: usize, j: usize) -> f64 {
+    median(times[i].iter().zip(&times[j]).map(|(a, b)| a / b).collect())
 }
 
 fn colour(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
