@@ -1517,10 +1517,13 @@ fn plan_object(
         .with_min_len(PARALLEL_CHUNK)
         .map(|p| rotation * (*p * spec.scale))
         .collect();
+    // The mesh's own triangles, unless a mirroring scale turns the winding inside out: then
+    // counter-clockwise restored in a copy.
     let mut triangles = mesh.triangles.clone();
     if spec.scale.x * spec.scale.y * spec.scale.z < 0.0 {
-        // A mirroring scale turns the winding inside out; restore counter-clockwise.
-        triangles.iter_mut().for_each(|t| t.swap(1, 2));
+        Arc::make_mut(&mut triangles)
+            .iter_mut()
+            .for_each(|t| t.swap(1, 2));
     }
     let normals = rest_normals(spec, mesh);
     let surface = surface_input(spec, mesh, &normals);
@@ -1624,7 +1627,7 @@ fn plan_object(
         origin: spec.position,
         rest,
         contraction_axis: (dir, if contraction { 1.0 - 1.0 / gamma } else { 0.0 }),
-        triangles: Arc::new(triangles),
+        triangles,
         edges,
         colour,
         constant,
@@ -2567,7 +2570,7 @@ mod tests {
     fn try_new_reports_dropped_triangles_and_creases_by_default() {
         let desc = parsed("[[object]]\nname = \"a\"\nmesh = \"builtin:cube\"\n");
         let mut cube = crate::mesh::Builtin::Cube.mesh(1).unwrap();
-        cube.triangles.push([0, 0, 1]);
+        Arc::make_mut(&mut cube.triangles).push([0, 0, 1]);
         let plan = Plan::try_new(desc.clone(), vec![cube.clone()]).unwrap();
         assert_eq!(plan.mesh_reports()[0].dropped_degenerate, 1);
         // Flat faces: 6 faces × 4 corners.

@@ -249,9 +249,11 @@ fn penrose_sphere_outline_is_a_circle() {
             })
             .collect();
         positions.push(-c);
-        let triangles = (0..n as u32)
-            .map(|i| [i, (i + 1) % n as u32, n as u32])
-            .collect();
+        let triangles = std::sync::Arc::new(
+            (0..n as u32)
+                .map(|i| [i, (i + 1) % n as u32, n as u32])
+                .collect(),
+        );
         let mesh = Mesh {
             positions,
             colors: None,

@@ -480,7 +480,7 @@ fn degenerate_inputs_give_finite_output_in_bounded_time() {
         ],
         colors: None,
         normals: None,
-        triangles: vec![[0, 1, 2], [3, 4, 5], [6, 7, 8]],
+        triangles: vec![[0, 1, 2], [3, 4, 5], [6, 7, 8]].into(),
         ..Mesh::default()
     };
     for velocity in [

@@ -231,7 +231,7 @@ pub fn write_meshes(scene_path: &Path, out: &Path) -> Result<Vec<(String, PathBu
             let _ = writeln!(t, "vt {} {}", uv.x, 1.0 - uv.y);
         }
         let uv = mesh.uvs.is_some();
-        for f in &mesh.triangles {
+        for f in mesh.triangles.iter() {
             let [a, b, c] = f.map(|v| v + 1);
             let _ = match (uv, mesh.normals.is_some()) {
                 (true, true) => writeln!(t, "f {a}/{a}/{a} {b}/{b}/{b} {c}/{c}/{c}"),

@@ -704,7 +704,9 @@ mod tests {
             let p = m.positions.last_mut().expect("vertex");
             p.x = f64::from_bits(p.x.to_bits() ^ 1);
         };
-        let swapped = |m: &mut Mesh| m.triangles.swap(0, FINGERPRINT_BLOCK + 1);
+        let swapped = |m: &mut Mesh| {
+            std::sync::Arc::make_mut(&mut m.triangles).swap(0, FINGERPRINT_BLOCK + 1)
+        };
         assert_ne!(fingerprint(&plan(last)), base);
         assert_ne!(fingerprint(&plan(swapped)), base);
         assert_eq!(fingerprint(&plan(|_| {})), base);

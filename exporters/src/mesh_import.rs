@@ -10,6 +10,7 @@
 use glam::{DMat4, DVec3};
 use relexport::mesh::{triangulate_polygon, Mesh};
 use std::path::Path;
+use std::sync::Arc;
 
 /// Largest mesh or buffer file read, bytes (2 GiB).
 pub const MESH_FILE_LIMIT: u64 = 2 << 30;
@@ -236,24 +237,18 @@ fn load_obj(bytes: &[u8], path: &Path, want_uvs: bool) -> Result<(Mesh, ImportRe
         for arity in arities {
             let face = &indices[start..start + arity];
             start += arity;
+            let triangles = Arc::make_mut(&mut mesh.triangles);
             if arity == 3 {
-                mesh.triangles
-                    .push([face[0] + offset, face[1] + offset, face[2] + offset]);
+                triangles.push([face[0] + offset, face[1] + offset, face[2] + offset]);
                 continue;
             }
             let corners: Vec<DVec3> = face.iter().map(|&i| positions[i as usize]).collect();
             match triangulate_polygon(&corners) {
-                Some(tris) => mesh
-                    .triangles
-                    .extend(tris.iter().map(|t| t.map(|k| face[k] + offset))),
+                Some(tris) => triangles.extend(tris.iter().map(|t| t.map(|k| face[k] + offset))),
                 None => {
                     report.fan_polygons += 1;
                     for k in 1..arity.saturating_sub(1) {
-                        mesh.triangles.push([
-                            face[0] + offset,
-                            face[k] + offset,
-                            face[k + 1] + offset,
-                        ]);
+                        triangles.push([face[0] + offset, face[k] + offset, face[k + 1] + offset]);
                     }
                 }
             }
@@ -751,10 +746,10 @@ fn load_gltf(bytes: &[u8], path: &Path, want_uvs: bool) -> Result<(Mesh, ImportR
                 }
                 let flip = world.determinant() < 0.0;
                 let offset = u32::try_from(offset).map_err(|_| "too many vertices".to_string())?;
+                let triangles = Arc::make_mut(&mut mesh.triangles);
                 for t in indices.chunks_exact(3) {
                     let t = [t[0] + offset, t[1] + offset, t[2] + offset];
-                    mesh.triangles
-                        .push(if flip { [t[0], t[2], t[1]] } else { t });
+                    triangles.push(if flip { [t[0], t[2], t[1]] } else { t });
                 }
             }
         }

@@ -6,6 +6,7 @@
 use super::Mesh;
 use glam::{DVec2, DVec3};
 use std::f64::consts::PI;
+use std::sync::Arc;
 
 /// The builtin shapes, named in scene files as `builtin:<name>`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -210,7 +211,7 @@ fn textured_sphere(s: usize) -> Mesh {
                     continue;
                 }
                 let n = (p[1] - p[0]).cross(p[2] - p[0]);
-                mesh.triangles.push(if n.dot(outward) >= 0.0 {
+                Arc::make_mut(&mut mesh.triangles).push(if n.dot(outward) >= 0.0 {
                     v
                 } else {
                     [v[0], v[2], v[1]]
@@ -239,7 +240,7 @@ fn textured_cube(n: usize) -> Mesh {
                     .map(|p| DVec2::new((p[u] + 1.0) / 2.0, (1.0 - p[v]) / 2.0)),
             );
             mesh.positions.extend(face.mesh.positions);
-            mesh.triangles
+            Arc::make_mut(&mut mesh.triangles)
                 .extend(face.mesh.triangles.iter().map(|t| t.map(|k| k + offset)));
         }
     }
@@ -278,10 +279,11 @@ impl Welder {
             return;
         }
         let n = (b - a).cross(c - a);
+        let triangles = Arc::make_mut(&mut self.mesh.triangles);
         if n.dot(outward) >= 0.0 {
-            self.mesh.triangles.push(ids);
+            triangles.push(ids);
         } else {
-            self.mesh.triangles.push([ids[0], ids[2], ids[1]]);
+            triangles.push([ids[0], ids[2], ids[1]]);
         }
     }
 
@@ -389,7 +391,7 @@ fn sphere(segments: usize) -> Mesh {
     });
     Mesh {
         positions,
-        triangles,
+        triangles: Arc::new(triangles),
         ..Mesh::default()
     }
 }
@@ -463,7 +465,7 @@ mod tests {
     fn edge_uses(m: &Mesh) -> HashMap<(u32, u32), (u32, u32)> {
         // (forward uses, backward uses) per undirected edge.
         let mut e: HashMap<(u32, u32), (u32, u32)> = HashMap::new();
-        for t in &m.triangles {
+        for t in m.triangles.iter() {
             for k in 0..3 {
                 let (a, b) = (t[k], t[(k + 1) % 3]);
                 let entry = e.entry((a.min(b), a.max(b))).or_default();
@@ -573,8 +575,8 @@ mod tests {
                 .iter()
                 .map(|t| t.map(|v| index[&key(textured.positions[v as usize])]))
                 .collect();
-            assert_eq!(merged, plain.triangles, "{b:?}/{s}");
-            for t in &textured.triangles {
+            assert_eq!(merged, *plain.triangles, "{b:?}/{s}");
+            for t in textured.triangles.iter() {
                 let [a, c, d] = t.map(|v| uvs[v as usize]);
                 // A triangle's texture span stays within one grid cell (wrapping would span ~1).
                 let span = (a - c).abs().max(a - d).max((c - d).abs());
@@ -603,7 +605,7 @@ mod tests {
     fn plane_faces_up() {
         let m = Builtin::Plane.mesh(3).unwrap();
         assert_eq!(m.triangles.len(), 18);
-        for t in &m.triangles {
+        for t in m.triangles.iter() {
             let [a, b, c] = t.map(|i| m.positions[i as usize]);
             assert!((b - a).cross(c - a).y > 0.0);
         }

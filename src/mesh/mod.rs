@@ -48,8 +48,9 @@ pub struct Mesh {
     /// Optional per-vertex unit normals, rest frame; same length as `positions`. Without them,
     /// shading uses [`Mesh::smooth_normals`].
     pub normals: Option<Vec<DVec3>>,
-    /// Triangles as vertex indices, counter-clockwise from outside.
-    pub triangles: Vec<[u32; 3]>,
+    /// Triangles as vertex indices, counter-clockwise from outside; shared (a plan and its
+    /// frames use the same triangles as the mesh they were made from).
+    pub triangles: Arc<Vec<[u32; 3]>>,
     /// Optional per-vertex texture coordinates (glTF convention, [`Texture`]); same length as
     /// `positions`. A vertex on a texture seam is one vertex per side.
     pub uvs: Option<Vec<DVec2>>,
@@ -221,9 +222,11 @@ impl Mesh {
             .with_min_len(PARALLEL_CHUNK)
             .map(|t| is_degenerate(positions, t))
             .collect();
-        let mut flags = degenerate.iter();
-        self.triangles
-            .retain(|_| !*flags.next().expect("one flag per triangle"));
+        if degenerate.par_iter().any(|d| *d) {
+            let mut flags = degenerate.iter();
+            Arc::make_mut(&mut self.triangles)
+                .retain(|_| !*flags.next().expect("one flag per triangle"));
+        }
         let report = MeshReport {
             dropped_degenerate: before - self.triangles.len(),
         };
@@ -237,7 +240,7 @@ impl Mesh {
     /// vertex no face uses).
     pub fn smooth_normals(&self) -> Vec<DVec3> {
         let mut n = vec![DVec3::ZERO; self.positions.len()];
-        for t in &self.triangles {
+        for t in self.triangles.iter() {
             let [a, b, c] = t.map(|i| self.positions[i as usize]);
             let f = (b - a).cross(c - a);
             for &i in t {
@@ -294,7 +297,7 @@ impl Mesh {
             return vec![not_smooth; self.positions.len()];
         }
         let mut mean = vec![DVec3::ZERO; self.positions.len()];
-        for t in &self.triangles {
+        for t in self.triangles.iter() {
             let n = self.face_normal(t);
             for &v in t {
                 mean[v as usize] += n;
@@ -338,7 +341,7 @@ impl Mesh {
         }
         let mut order = vec![u32::MAX; count];
         let mut next = 0u32;
-        for t in &self.triangles {
+        for t in self.triangles.iter() {
             for &v in t {
                 let o = &mut order[v as usize];
                 if *o == u32::MAX {
@@ -359,11 +362,12 @@ impl Mesh {
             positions: gather(&self.positions),
             colors: self.colors.as_deref().map(gather),
             normals: Some(gather(&normals)),
-            triangles: self
-                .triangles
-                .par_iter()
-                .map(|t| t.map(|v| order[v as usize]))
-                .collect(),
+            triangles: Arc::new(
+                self.triangles
+                    .par_iter()
+                    .map(|t| t.map(|v| order[v as usize]))
+                    .collect(),
+            ),
             uvs: self
                 .uvs
                 .as_deref()
@@ -386,7 +390,7 @@ impl Mesh {
         // The faces round each vertex, in face order (compressed rows): counted into
         // `start[v + 2]`, summed, then placed by advancing `start[v + 1]` to where v's row ends.
         let mut start = vec![0u32; count + 2];
-        for t in &self.triangles {
+        for t in self.triangles.iter() {
             for &v in t {
                 start[v as usize + 2] += 1;
             }
@@ -416,11 +420,12 @@ impl Mesh {
             positions: Vec::with_capacity(count),
             colors: self.colors.as_ref().map(|_| Vec::with_capacity(count)),
             normals: Some(Vec::with_capacity(count)),
-            triangles: Vec::with_capacity(self.triangles.len()),
+            triangles: Arc::default(),
             uvs: self.uvs.as_ref().map(|_| Vec::with_capacity(count)),
             texture: self.texture.clone(),
             emission_texture: self.emission_texture.clone(),
         };
+        let mut triangles = Vec::with_capacity(self.triangles.len());
         let mut normals = Vec::with_capacity(count);
         let add = |out: &mut Mesh, normals: &mut Vec<DVec3>, v: usize, n: DVec3| {
             out.positions.push(self.positions[v]);
@@ -470,8 +475,9 @@ impl Mesh {
                     }
                 };
             }
-            out.triangles.push(corner);
+            triangles.push(corner);
         }
+        out.triangles = Arc::new(triangles);
         out.normals = Some(normals);
         out
     }
@@ -637,7 +643,7 @@ mod tests {
         let cube = Builtin::Cube.mesh(1).unwrap().with_crease_normals(45.0);
         assert_eq!(cube.positions.len(), 24);
         let n = cube.normals.as_ref().unwrap();
-        for t in &cube.triangles {
+        for t in cube.triangles.iter() {
             let [a, b, c] = t.map(|i| cube.positions[i as usize]);
             let f = (b - a).cross(c - a).normalize();
             for &i in t {
@@ -758,7 +764,7 @@ mod tests {
                         out.positions.len() as u32 - 1
                     })
             });
-            out.triangles.push(corner);
+            Arc::make_mut(&mut out.triangles).push(corner);
         }
         out
     }
@@ -774,10 +780,13 @@ mod tests {
         }
         // Smooth everywhere, but numbered otherwise than the corners first reach the vertices.
         let mut reversed = Builtin::Sphere.mesh(40).unwrap();
-        reversed.triangles.reverse();
+        Arc::make_mut(&mut reversed.triangles).reverse();
         let mut unused = Builtin::Sphere.mesh(40).unwrap();
         unused.positions.insert(0, DVec3::splat(5.0));
-        unused.triangles.iter_mut().flatten().for_each(|v| *v += 1);
+        Arc::make_mut(&mut unused.triangles)
+            .iter_mut()
+            .flatten()
+            .for_each(|v| *v += 1);
         unused.colors = Some(
             (0..unused.positions.len())
                 .map(|i| DVec3::splat(i as f64))
@@ -786,7 +795,7 @@ mod tests {
         // A zero-area face on a smooth sphere: its corners keep their own (zero) normal.
         let mut flat = Builtin::Sphere.mesh(40).unwrap();
         let t = flat.triangles[300];
-        flat.triangles.push([t[0], t[0], t[1]]);
+        Arc::make_mut(&mut flat.triangles).push([t[0], t[0], t[1]]);
         for (name, mesh) in [
             ("sphere", Builtin::Sphere.mesh(40).unwrap()),
             ("cube", Builtin::Cube.mesh(3).unwrap()),
@@ -844,11 +853,11 @@ mod tests {
             positions: vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::X * 2.0],
             colors: None,
             normals: None,
-            triangles: vec![[0, 1, 2], [0, 1, 3], [0, 0, 2]],
+            triangles: vec![[0, 1, 2], [0, 1, 3], [0, 0, 2]].into(),
             ..Mesh::default()
         };
         let r = m.validate().unwrap();
         assert_eq!(r.dropped_degenerate, 2);
-        assert_eq!(m.triangles, vec![[0, 1, 2]]);
+        assert_eq!(*m.triangles, vec![[0, 1, 2]]);
     }
 }

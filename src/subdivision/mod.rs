@@ -1485,7 +1485,7 @@ mod tests {
         let mut creased = crate::mesh::Builtin::Cube.mesh(3).unwrap();
         creased = creased.with_crease_normals(45.0);
         let mut shuffled = crate::mesh::Builtin::Sphere.mesh(80).unwrap();
-        shuffled.triangles.reverse();
+        std::sync::Arc::make_mut(&mut shuffled.triangles).reverse();
         for mesh in [
             crate::mesh::Builtin::Sphere.mesh(80).unwrap(),
             creased,

@@ -47,7 +47,7 @@ pub fn speck(s: f64) -> Mesh {
         ],
         colors: None,
         normals: None,
-        triangles: vec![[0, 1, 2]],
+        triangles: vec![[0, 1, 2]].into(),
         ..Mesh::default()
     }
 }
