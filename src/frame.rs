@@ -257,12 +257,13 @@ pub struct Observation {
 pub struct ObjectFrame {
     /// Apparent positions, observer at the origin (scene length units).
     pub positions: Arc<Vec<DVec3>>,
-    /// Doppler factor D = ν_obs/ν_emit per vertex.
+    /// Doppler factor D = ν_obs/ν_emit per vertex (empty where only its f32 copy was asked
+    /// for, [`Frame::f32_vertices`]).
     pub doppler: Arc<Vec<f64>>,
-    /// The object's clock reading at emission (scene time units).
+    /// The object's clock reading at emission (scene time units; empty like `doppler`).
     pub clock: Vec<f64>,
     /// Light travel time from emission to observation in the observer frame (scene time units);
-    /// 0 with `light_delay = false`.
+    /// 0 with `light_delay = false` (empty like `doppler`).
     pub light_time: Arc<Vec<f64>>,
     /// Unclamped linear sRGB radiance. The display colour of a vertex is a function of it
     /// ([`ObjectFrame::display_color`]), computed where it is written, not stored.
@@ -297,8 +298,10 @@ pub struct F32Vertices {
     pub position: Vec<[f32; 3]>,
     /// Per vertex (D, clock reading at emission, light travel time).
     pub relativity: Vec<[f32; 3]>,
-    /// Every value is finite in f32.
-    pub finite: bool,
+    /// The first vertex whose `relativity` is not finite in f32, with the first such value in
+    /// f64 (a writer refuses the frame with it); `None` when all are finite. (Positions that are
+    /// not finite in f32 show in their bounds, [`ObjectFrame::original_bounds`].)
+    pub relativity_problem: Option<(usize, f64)>,
 }
 
 /// Component-wise minimum and maximum of some positions, and whether every one was finite.
@@ -352,12 +355,10 @@ impl PositionBounds {
 
 impl ObjectFrame {
     /// The f32 positions and relativity values of every vertex, when the solve filled them for
-    /// all of them (no vertices added since) and all are finite; else `None` (convert from the
-    /// f64 buffers, which also finds the value that is not finite).
+    /// all of them (no vertices added since); else `None` (convert from the f64 buffers).
     pub fn written_f32(&self) -> Option<&F32Vertices> {
         let w = &self.f32_vertices;
-        (w.finite && !w.position.is_empty() && w.position.len() == self.positions.len())
-            .then_some(w)
+        (!w.position.is_empty() && w.position.len() == self.positions.len()).then_some(w)
     }
 
     /// Display colour of vertex `i`: linear, in [0, 1], hue kept
@@ -435,9 +436,12 @@ pub struct Frame {
     /// Vertices whose general light-cone solve did not converge (accelerated or keyframed
     /// objects; their data is the solver's best estimate).
     pub unconverged: usize,
-    /// Set by the caller: also fill each object's [`ObjectFrame::f32_vertices`] where the lane
-    /// kernel solves it (a writer's copies: changing the f64 buffers afterwards does not change
-    /// them). Default value: false.
+    /// Set by the caller (a writer): also fill each object's [`ObjectFrame::f32_vertices`] where
+    /// the lane kernel solves it — copies: changing the f64 buffers afterwards does not change
+    /// them. An object whose colours and triangles cannot depend on D or the clock (constant
+    /// colours, no clock patterns, no texture, never subdivided) then gets only the f32 copies
+    /// of D, clock and light time: its `doppler`, `clock` and `light_time` are left empty.
+    /// Default value: false.
     pub f32_vertices: bool,
 }
 
@@ -1169,7 +1173,17 @@ impl Plan {
                     .enumerate()
                     .for_each(|(i, (((x, dop), clock), light))| {
                         let r = &rest[i * CHUNK..i * CHUNK + x.len()];
-                        kernel.fill(light_delay, r, x, dop, clock, light, None);
+                        kernel.fill(
+                            light_delay,
+                            r,
+                            x,
+                            Some(Relativity {
+                                dop,
+                                clk: clock,
+                                lt: light,
+                            }),
+                            None,
+                        );
                     });
                 let (doppler, clock) = (&doppler[n..], &out.clock[n..]);
                 rgb[n..]
@@ -1790,36 +1804,38 @@ impl InertialKernel {
 
     /// Fills `pos`, `dop`, `clk` and `lt` for the vertices `rest` (all of equal length): what
     /// [`compute_object`] stores, the clock and light time divided by c. Returns their bounds.
-    #[allow(clippy::too_many_arguments)]
+    ///
+    /// With `f32_out`, also its f32 copies (every value `x as f32`), and the first vertex (index
+    /// into `rest`) whose (D, clock, light time) is not finite in f32, with that value; without
+    /// `rel`, only the copies of those.
     fn fill(
         &self,
         light_delay: bool,
         rest: &[DVec3],
         pos: &mut [DVec3],
-        dop: &mut [f64],
-        clk: &mut [f64],
-        lt: &mut [f64],
+        rel: Option<Relativity<'_>>,
         f32_out: Option<F32Out<'_>>,
-    ) -> (PositionBounds, bool) {
+    ) -> (PositionBounds, Option<(usize, f64)>) {
+        assert!(
+            rel.is_some() || f32_out.is_some(),
+            "somewhere to put D, clock, light time"
+        );
         match (light_delay, self.boosted) {
-            (true, true) => self.fill_as::<true, true>(rest, pos, dop, clk, lt, f32_out),
-            (true, false) => self.fill_as::<true, false>(rest, pos, dop, clk, lt, f32_out),
-            (false, true) => self.fill_as::<false, true>(rest, pos, dop, clk, lt, f32_out),
-            (false, false) => self.fill_as::<false, false>(rest, pos, dop, clk, lt, f32_out),
+            (true, true) => self.fill_as::<true, true>(rest, pos, rel, f32_out),
+            (true, false) => self.fill_as::<true, false>(rest, pos, rel, f32_out),
+            (false, true) => self.fill_as::<false, true>(rest, pos, rel, f32_out),
+            (false, false) => self.fill_as::<false, false>(rest, pos, rel, f32_out),
         }
     }
 
-    /// Also returns whether every f32 value written to `f32_out` is finite (true without).
     fn fill_as<const DELAY: bool, const BOOSTED: bool>(
         &self,
         rest: &[DVec3],
         pos: &mut [DVec3],
-        dop: &mut [f64],
-        clk: &mut [f64],
-        lt: &mut [f64],
+        mut rel: Option<Relativity<'_>>,
         mut f32_out: Option<F32Out<'_>>,
-    ) -> (PositionBounds, bool) {
-        let mut finite = true;
+    ) -> (PositionBounds, Option<(usize, f64)>) {
+        let mut problem = None;
         let mut bounds = PositionBounds::default();
         let mut start = 0;
         while start < rest.len() {
@@ -1830,31 +1846,39 @@ impl InertialKernel {
             } else {
                 block[..m].copy_from_slice(&rest[start..start + m]);
             }
-            let v = self.block::<DELAY, BOOSTED>(&block);
+            let mut v = self.block::<DELAY, BOOSTED>(&block);
+            if self.c != 1.0 {
+                // Divided only where it is not by one (exactly the same then).
+                for l in 0..m {
+                    (v.clock[l], v.light[l]) = (v.clock[l] / self.c, v.light[l] / self.c);
+                }
+            }
             for l in 0..m {
                 let x = DVec3::new(v.x[l], v.y[l], v.z[l]);
                 pos[start + l] = x;
                 bounds = bounds.with(x);
-                dop[start + l] = v.doppler[l];
-                // Divided only where it is not by one (exactly the same then).
-                (clk[start + l], lt[start + l]) = if self.c == 1.0 {
-                    (v.clock[l], v.light[l])
-                } else {
-                    (v.clock[l] / self.c, v.light[l] / self.c)
-                };
+            }
+            if let Some(Relativity { dop, clk, lt }) = rel.as_mut() {
+                for l in 0..m {
+                    (dop[start + l], clk[start + l], lt[start + l]) =
+                        (v.doppler[l], v.clock[l], v.light[l]);
+                }
             }
             if let Some(out) = f32_out.as_mut() {
-                for i in start..start + m {
-                    let p = pos[i].to_array().map(|x| x as f32);
-                    let r = [dop[i], clk[i], lt[i]].map(|x| x as f32);
-                    finite &= p.iter().chain(&r).all(|x| x.is_finite());
-                    out.position[i] = p;
+                for l in 0..m {
+                    let i = start + l;
+                    out.position[i] = [v.x[l], v.y[l], v.z[l]].map(|x| x as f32);
+                    let r64 = [v.doppler[l], v.clock[l], v.light[l]];
+                    let r = r64.map(|x| x as f32);
+                    if problem.is_none() {
+                        problem = (0..3).find(|&c| !r[c].is_finite()).map(|c| (i, r64[c]));
+                    }
                     out.relativity[i] = r;
                 }
             }
             start += m;
         }
-        (bounds, finite)
+        (bounds, problem)
     }
 
     /// One block: [`apparent_vertex`] written stage by stage over the lanes (short loops
@@ -1980,6 +2004,25 @@ fn one_plus_dot_lanes(
     from_fn(|l| one_minus_speed + half_speed * (sx[l] * sx[l] + sy[l] * sy[l] + sz[l] * sz[l]))
 }
 
+/// The f32 copies in chunks of [`PARALLEL_CHUNK`] vertices.
+fn f32_chunks(w: &mut F32Vertices) -> Vec<F32Out<'_>> {
+    w.position
+        .par_chunks_mut(PARALLEL_CHUNK)
+        .zip(w.relativity.par_chunks_mut(PARALLEL_CHUNK))
+        .map(|(position, relativity)| F32Out {
+            position,
+            relativity,
+        })
+        .collect()
+}
+
+/// Where [`InertialKernel::fill`] puts D, the clock reading and the light time in f64.
+struct Relativity<'a> {
+    dop: &'a mut [f64],
+    clk: &'a mut [f64],
+    lt: &'a mut [f64],
+}
+
 /// Where [`InertialKernel::fill`] puts the f32 copies ([`F32Vertices`]) of the vertices it fills.
 struct F32Out<'a> {
     position: &'a mut [[f32; 3]],
@@ -2017,35 +2060,41 @@ fn compute_object(
     let light_delay = effects.light_delay;
     let general = !obj.motion.is_inertial();
     out.triangles = None;
-    out.clock.resize(n, 0.0);
-    let (positions, doppler, light_time, clock) = (
-        reuse(&mut out.positions, n),
-        reuse(&mut out.doppler, n),
-        reuse(&mut out.light_time, n),
-        &mut out.clock,
-    );
     let kernel = (!general && !observer.galilean).then(|| InertialKernel::new(obj, observer, c));
-    // The f32 copies are filled by the lane kernel only.
-    let written = &mut out.f32_vertices;
+    // The f32 copies are filled by the lane kernel only. They replace the f64 relativity
+    // buffers of an object whose colour and shape cannot depend on them.
     let f32_len = if f32_vertices && kernel.is_some() {
         n
     } else {
         0
     };
+    let f32_only = f32_len > 0
+        && obj.constant.is_some()
+        && obj.patterns.is_empty()
+        && obj.texture.is_none()
+        && obj.edges.is_empty();
+    let f64_len = if f32_only { 0 } else { n };
+    out.clock.resize(f64_len, 0.0);
+    let (positions, doppler, light_time, clock) = (
+        reuse(&mut out.positions, n),
+        reuse(&mut out.doppler, f64_len),
+        reuse(&mut out.light_time, f64_len),
+        &mut out.clock,
+    );
+    let written = &mut out.f32_vertices;
     written.position.resize(f32_len, [0.0; 3]);
     written.relativity.resize(f32_len, [0.0; 3]);
     let fill = |start: usize,
                 pos: &mut [DVec3],
-                dop: &mut [f64],
-                clk: &mut [f64],
-                lt: &mut [f64],
+                rel: Option<Relativity<'_>>,
                 f32_out: Option<F32Out<'_>>|
-     -> (usize, PositionBounds, bool) {
+     -> (usize, PositionBounds, Option<(usize, f64)>) {
         let rest = &obj.rest[start..start + pos.len()];
         if let Some(kernel) = &kernel {
-            let (bounds, finite) = kernel.fill(light_delay, rest, pos, dop, clk, lt, f32_out);
-            return (0, bounds, finite);
+            let (bounds, problem) = kernel.fill(light_delay, rest, pos, rel, f32_out);
+            return (0, bounds, problem.map(|(i, x)| (start + i, x)));
         }
+        let Relativity { dop, clk, lt } = rel.expect("f64 buffers without the lane kernel");
         let mut failed = 0;
         let mut bounds = PositionBounds::default();
         for (j, &r) in rest.iter().enumerate() {
@@ -2071,45 +2120,51 @@ fn compute_object(
             clk[j] = tc / c;
             lt[j] = l / c;
         }
-        (failed, bounds, false)
+        (failed, bounds, None)
     };
-    let merge = |a: (usize, PositionBounds, bool), b: (usize, PositionBounds, bool)| {
-        (a.0 + b.0, a.1.union(b.1), a.2 & b.2)
-    };
-    let (failed, bounds, finite) = if n <= PARALLEL_CHUNK {
+    type Part = (usize, PositionBounds, Option<(usize, f64)>);
+    let merge = |a: Part, b: Part| (a.0 + b.0, a.1.union(b.1), a.2.or(b.2));
+    let none = || (0, PositionBounds::default(), None);
+    let (failed, bounds, problem) = if n <= PARALLEL_CHUNK {
+        let rel = (!f32_only).then_some(Relativity {
+            dop: doppler,
+            clk: clock,
+            lt: light_time,
+        });
         let f32_out = (f32_len > 0).then_some(F32Out {
             position: &mut written.position,
             relativity: &mut written.relativity,
         });
-        fill(0, positions, doppler, clock, light_time, f32_out)
+        fill(0, positions, rel, f32_out)
+    } else if f32_only {
+        positions
+            .par_chunks_mut(PARALLEL_CHUNK)
+            .zip(f32_chunks(written))
+            .enumerate()
+            .map(|(k, (pos, f32_out))| fill(k * PARALLEL_CHUNK, pos, None, Some(f32_out)))
+            .reduce(none, merge)
     } else {
         let originals = positions
             .par_chunks_mut(PARALLEL_CHUNK)
             .zip(doppler.par_chunks_mut(PARALLEL_CHUNK))
             .zip(clock.par_chunks_mut(PARALLEL_CHUNK))
             .zip(light_time.par_chunks_mut(PARALLEL_CHUNK))
-            .enumerate();
+            .enumerate()
+            .map(|(k, (((pos, dop), clk), lt))| (k, pos, Relativity { dop, clk, lt }));
         if f32_len > 0 {
             originals
-                .zip(written.position.par_chunks_mut(PARALLEL_CHUNK))
-                .zip(written.relativity.par_chunks_mut(PARALLEL_CHUNK))
-                .map(|(((k, (((pos, dop), clk), lt)), position), relativity)| {
-                    let f32_out = F32Out {
-                        position,
-                        relativity,
-                    };
-                    fill(k * PARALLEL_CHUNK, pos, dop, clk, lt, Some(f32_out))
+                .zip(f32_chunks(written))
+                .map(|((k, pos, rel), f32_out)| {
+                    fill(k * PARALLEL_CHUNK, pos, Some(rel), Some(f32_out))
                 })
-                .reduce(|| (0, PositionBounds::default(), true), merge)
+                .reduce(none, merge)
         } else {
             originals
-                .map(|(k, (((pos, dop), clk), lt))| {
-                    fill(k * PARALLEL_CHUNK, pos, dop, clk, lt, None)
-                })
-                .reduce(|| (0, PositionBounds::default(), true), merge)
+                .map(|(k, pos, rel)| fill(k * PARALLEL_CHUNK, pos, Some(rel), None))
+                .reduce(none, merge)
         }
     };
-    written.finite = finite && f32_len > 0;
+    written.relativity_problem = problem;
     out.original_bounds = bounds;
     let solved = Instant::now();
     times.solve += solved - started;
@@ -2208,7 +2263,14 @@ mod tests {
                 }
                 let n = rest.len();
                 // The scene's c, and another: clock and light time are divided by it.
-                for (delay, c) in [(true, plan.scene.c), (false, plan.scene.c), (true, 3.0)] {
+                // A c so small that clock and light time overflow f32: the first vertex where
+                // one does is reported with its value.
+                for (delay, c) in [
+                    (true, plan.scene.c),
+                    (false, plan.scene.c),
+                    (true, 3.0),
+                    (true, 1e-300),
+                ] {
                     let kernel = InertialKernel::new(obj, &o, c);
                     let (mut pos, mut dop, mut clk, mut lt) = (
                         vec![DVec3::NAN; n],
@@ -2221,16 +2283,14 @@ mod tests {
                         position: &mut p32,
                         relativity: &mut r32,
                     };
-                    let (bounds, finite) = kernel.fill(
-                        delay,
-                        &rest,
-                        &mut pos,
-                        &mut dop,
-                        &mut clk,
-                        &mut lt,
-                        Some(f32_out),
-                    );
-                    assert!(finite);
+                    let rel = Relativity {
+                        dop: &mut dop,
+                        clk: &mut clk,
+                        lt: &mut lt,
+                    };
+                    let (bounds, problem) =
+                        kernel.fill(delay, &rest, &mut pos, Some(rel), Some(f32_out));
+                    let mut expected_problem = None;
                     let mut expected = PositionBounds::default();
                     let (dir, k) = obj.contraction_axis;
                     for (i, &r) in rest.iter().enumerate() {
@@ -2258,8 +2318,16 @@ mod tests {
                             .map(|x| x.to_bits())
                             .collect();
                         assert_eq!(got32, want.map(|x| (x as f32).to_bits()), "vertex {i}");
+                        if expected_problem.is_none() {
+                            expected_problem = want[3..]
+                                .iter()
+                                .find(|x| !(**x as f32).is_finite())
+                                .map(|x| (i, *x));
+                        }
                     }
                     assert_eq!(format!("{bounds:?}"), format!("{expected:?}"));
+                    assert_eq!(problem, expected_problem);
+                    assert_eq!(problem.is_some(), c < 1e-100, "c {c}");
                 }
             }
         }

@@ -609,13 +609,71 @@ fn a_frame_streamed_to_its_file_refuses_a_value_not_finite_in_f32_and_leaves_no_
         "same bytes from the f32 copies"
     );
     std::fs::remove_file(&path).unwrap();
-    // Copies the solve found not finite are not written: the f64 values are converted, and the
-    // first that is not finite refused.
+    // A copy the solve found not finite is refused with the vertex and value it reported.
+    frame.objects[1].f32_vertices.relativity_problem = Some((7, 1e40));
+    expect(stream(&frame), 7, "_RELATIVITY", 1e40);
+    // Positions are checked through their bounds, f32 copies or not.
     let positions = std::sync::Arc::make_mut(&mut frame.objects[1].positions);
     positions[3].y = 4e38;
-    frame.objects[1].f32_vertices.finite = false;
-    assert!(frame.objects[1].written_f32().is_none());
+    frame.objects[1].original_bounds.max.y = 4e38;
     expect(stream(&frame), 3, "position", 4e38);
+}
+
+#[test]
+fn an_export_with_constant_colours_keeps_only_the_f32_copies_of_d_clock_and_light_time() {
+    // Plate 2's ships with Doppler colour and subdivision off: neither their colours nor their
+    // triangles can depend on D, so the frames export streams hold D, clock and light time in
+    // f32 only, and write the same bytes.
+    let dir = scratch("f32_only");
+    let ship = example("meshes/ship.obj");
+    let text = std::fs::read_to_string(example("plate2_two_ships.toml"))
+        .unwrap()
+        .replace("doppler = true", "doppler = false")
+        .replace("searchlight = true", "searchlight = false")
+        .replace("[[light]]", "[accuracy]\nsubdivide = false\n\n[[light]]")
+        .replace(
+            "\"meshes/ship.obj\"",
+            &format!("{:?}", ship.display().to_string()),
+        );
+    let scene = dir.join("ships.toml");
+    std::fs::write(&scene, text).unwrap();
+    let plan = &load_scene(&scene).unwrap().plan;
+    let mut frame = relexport::Frame {
+        f32_vertices: true,
+        ..Default::default()
+    };
+    plan.frame_into(2, &mut frame);
+    for o in &frame.objects {
+        assert!(o.written_f32().is_some());
+        assert!(o.doppler.is_empty() && o.clock.is_empty() && o.light_time.is_empty());
+    }
+    let full = plan.frame(2);
+    assert!(full
+        .objects
+        .iter()
+        .all(|o| o.doppler.len() == o.positions.len()));
+    let write = |f: &relexport::Frame, name: &str| {
+        use relexport_exporters::gltf_writer::{prepare_into, write_frame, EncodedFrame};
+        let mut prepared = EncodedFrame::default();
+        prepare_into(plan, f, &mut prepared).unwrap();
+        let path = dir.join(name);
+        relexport_exporters::export::write_atomic_with(&path, |w| {
+            write_frame(plan, f, &prepared, w)
+        })
+        .unwrap();
+        std::fs::read(path).unwrap()
+    };
+    assert!(
+        write(&frame, "a.glb") == write(&full, "b.glb"),
+        "same bytes"
+    );
+    let encoded = relexport_exporters::gltf_writer::encode(plan, &frame).unwrap();
+    let mut bundled = Vec::new();
+    relexport_exporters::gltf_writer::write_encoded_frame(plan, &encoded, &mut bundled).unwrap();
+    assert!(
+        bundled == write(&full, "c.glb"),
+        "converted from the copies: same bytes"
+    );
 }
 
 #[test]

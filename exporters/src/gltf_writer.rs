@@ -47,6 +47,9 @@ enum Piece<'a> {
     Vec3(&'a [DVec3], bool, Checked<'a>),
     /// Per vertex (D, clock at emission, light travel time).
     Relativity(&'a [f64], &'a [f64], &'a [f64], Checked<'a>),
+    /// The same, as the solve rounded them ([`relexport::F32Vertices`]), with the first vertex
+    /// not finite in f32 and its value, if any (refused as it would be written).
+    Relativity32(&'a [[f32; 3]], Option<(usize, f64)>, Checked<'a>),
     /// Raw bytes (an image), padded with zeros to a multiple of 4.
     Bytes(&'a [u8]),
 }
@@ -67,6 +70,7 @@ impl Piece<'_> {
             Piece::U32(v) => 4 * v.len(),
             Piece::Vec3(v, ..) => 12 * v.len(),
             Piece::Relativity(d, ..) => 12 * d.len(),
+            Piece::Relativity32(r, ..) => 12 * r.len(),
         }
     }
 
@@ -83,6 +87,18 @@ impl Piece<'_> {
             }
             Piece::Relativity(d, c, l, check) => {
                 return write_converted(w, d.len(), |i| [d[i], c[i], l[i]], check);
+            }
+            Piece::Relativity32(r, problem, check) => {
+                if let Some((vertex, value)) = problem {
+                    return Err(std::io::Error::other(ExportError::NonFinite {
+                        frame: check.frame,
+                        object: check.object.to_string(),
+                        vertex,
+                        what: check.what,
+                        value,
+                    }));
+                }
+                return Piece::F32(r.as_flattened()).write(w);
             }
             Piece::Bytes(b) => {
                 w.write_all(b)?;
@@ -102,7 +118,10 @@ impl Piece<'_> {
                 Piece::U32(v) => unsafe {
                     std::slice::from_raw_parts(v.as_ptr().cast::<u8>(), 4 * v.len())
                 },
-                Piece::Vec3(..) | Piece::Relativity(..) | Piece::Bytes(_) => {
+                Piece::Vec3(..)
+                | Piece::Relativity(..)
+                | Piece::Relativity32(..)
+                | Piece::Bytes(_) => {
                     unreachable!("written above")
                 }
             };
@@ -112,7 +131,7 @@ impl Piece<'_> {
         match self {
             Piece::F32(v) => write_words(w, v.iter().map(|x| x.to_le_bytes())),
             Piece::U32(v) => write_words(w, v.iter().map(|x| x.to_le_bytes())),
-            Piece::Vec3(..) | Piece::Relativity(..) | Piece::Bytes(_) => {
+            Piece::Vec3(..) | Piece::Relativity(..) | Piece::Relativity32(..) | Piece::Bytes(_) => {
                 unreachable!("written above")
             }
         }
@@ -737,7 +756,11 @@ impl EncodedObject {
             relativity: if relativity {
                 let d = data();
                 match d.written_f32() {
-                    Some(w) => Piece::F32(w.relativity.as_flattened()),
+                    Some(w) => Piece::Relativity32(
+                        &w.relativity,
+                        w.relativity_problem,
+                        check("_RELATIVITY"),
+                    ),
                     None => {
                         Piece::Relativity(&d.doppler, &d.clock, &d.light_time, check("_RELATIVITY"))
                     }
@@ -983,6 +1006,17 @@ fn fill(
         if stream {
             // Checked as it is written.
             e.relativity.clear();
+        } else if let Some(w) = data.written_f32() {
+            if let Some((vertex, value)) = w.relativity_problem {
+                return Err(ExportError::NonFinite {
+                    frame: k,
+                    object: name.to_string(),
+                    vertex,
+                    what: "_RELATIVITY",
+                    value,
+                });
+            }
+            e.relativity.clone_from(&w.relativity);
         } else {
             convert_vec3(
                 k,
