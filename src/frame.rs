@@ -131,6 +131,12 @@ impl ObjectPlan {
         self.rest.len()
     }
 
+    /// The HDR colours of every vertex when they cannot change between frames: the very buffer
+    /// every frame's [`ObjectFrame::rgb_hdr`] then shares.
+    pub fn constant_colors(&self) -> Option<&Arc<Vec<DVec3>>> {
+        self.constant.as_ref()
+    }
+
     /// Triangle count.
     pub fn triangle_count(&self) -> usize {
         self.triangles.len()

@@ -677,6 +677,44 @@ fn an_export_with_constant_colours_keeps_only_the_f32_copies_of_d_clock_and_ligh
 }
 
 #[test]
+fn workers_share_the_plan_s_constant_colours_converted_once() {
+    use relexport_exporters::gltf_writer::{prepare_into, shared_with_frames, write_frame};
+    // Without Doppler colour and searchlight a sphere's colours cannot change between frames:
+    // converted once, the buffers every worker's clone starts from stay the ones written, and
+    // the frames are the bytes the plain conversion writes.
+    let scene = scratch("shared_colours").join("sphere.toml");
+    std::fs::write(
+        &scene,
+        "[time]\nframes = 4\n[effects]\ndoppler = false\nsearchlight = false\n\
+         [[object]]\nname = \"ball\"\nmesh = \"builtin:sphere\"\nsegments = 64\n\
+         position = [0.0, 0.0, -10.0]\nvelocity = [0.8, 0.0, 0.0]\n",
+    )
+    .unwrap();
+    let loaded = load_scene(&scene).unwrap();
+    let plan = &loaded.plan;
+    assert!(plan.objects[0].constant_colors().is_some());
+    let shared = shared_with_frames(plan, 0).unwrap();
+    for k in [0, 3] {
+        let frame = plan.frame(k);
+        let mut worker = shared.clone();
+        prepare_into(plan, &frame, &mut worker).unwrap();
+        let (a, b) = (&worker.objects[0], &shared.objects[0]);
+        assert!(std::sync::Arc::ptr_eq(&a.color, &b.color) && !a.color.is_empty());
+        assert!(std::sync::Arc::ptr_eq(&a.rgb_hdr, &b.rgb_hdr));
+        let mut streamed = Vec::new();
+        write_frame(plan, &frame, &worker, &mut streamed).unwrap();
+        let mut converted = Vec::new();
+        relexport_exporters::gltf_writer::write_encoded_frame(
+            plan,
+            &relexport_exporters::gltf_writer::encode(plan, &frame).unwrap(),
+            &mut converted,
+        )
+        .unwrap();
+        assert!(streamed == converted, "frame {k}: same bytes");
+    }
+}
+
+#[test]
 fn meshes_writes_each_object_s_mesh_as_the_scene_loads_it() {
     // The OBJ files `relexport meshes` writes, used in place of the builtins and the ship file,
     // give a plan with the same rest meshes; a missing mesh file is named, nothing written.

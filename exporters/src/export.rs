@@ -599,6 +599,11 @@ fn export_into(
     let mut timings = ExportTimings::default();
     let pool: std::sync::Mutex<Vec<(relexport::Frame, gltf_writer::EncodedFrame)>> =
         std::sync::Mutex::new(Vec::new());
+    // What every frame shares, converted once for all workers.
+    let shared = match options.format {
+        Format::Gltf => gltf_writer::shared_with_frames(plan, range.0)?,
+        Format::Pov => gltf_writer::EncodedFrame::default(),
+    };
     let mut start = range.0;
     let mut recorded = 0;
     let mut last_update = std::time::Instant::now();
@@ -616,7 +621,7 @@ fn export_into(
                     .map(|mut p| p.pop())
                     .ok()
                     .flatten()
-                    .unwrap_or_default();
+                    .unwrap_or_else(|| (relexport::Frame::default(), shared.clone()));
                 let result = (|| {
                     let (frame, buffers) = (&mut state.0, &mut state.1);
                     // A frame file streams the solve's own f32 copies of the vertices.
@@ -645,7 +650,10 @@ fn export_into(
                                 }
                             })?;
                             // A bundle keeps the frame's buffers; the worker starts new ones.
-                            (file, options.bundle.then(|| std::mem::take(buffers)))
+                            let kept = options
+                                .bundle
+                                .then(|| std::mem::replace(buffers, shared.clone()));
+                            (file, kept)
                         }
                         Format::Pov => {
                             let file = manifest::frame_file_name(k).replace(".glb", ".pov");

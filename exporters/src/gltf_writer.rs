@@ -692,10 +692,11 @@ pub struct EncodedObject {
     pub position: Vec<[f32; 3]>,
     /// Its exact bounds (min, max).
     pub position_bounds: ([f32; 3], [f32; 3]),
-    /// `COLOR_0` (empty when streamed).
-    pub color: Vec<[f32; 3]>,
-    /// `_RGB_HDR` (empty when streamed).
-    pub rgb_hdr: Vec<[f32; 3]>,
+    /// `COLOR_0` (empty when streamed; shared by the frames of a plan's constant colours,
+    /// [`shared_with_frames`]).
+    pub color: std::sync::Arc<Vec<[f32; 3]>>,
+    /// `_RGB_HDR` (likewise).
+    pub rgb_hdr: std::sync::Arc<Vec<[f32; 3]>>,
     /// `_RELATIVITY` (empty when streamed).
     pub relativity: Vec<[f32; 3]>,
     /// Triangles, shared with the frame or the plan.
@@ -911,6 +912,45 @@ impl EncodedFrame {
     }
 }
 
+/// Buffers for [`prepare_into`] and [`encode_into`] that already hold the f32 conversions of
+/// what every frame of `plan` shares (its objects' constant colours), converted once here: the
+/// clones a writer's workers start from share them, so that neither converts them again.
+///
+/// # Errors
+/// [`ExportError::NonFinite`] when a colour would not be finite in f32, naming `first_frame`
+/// (the first frame that would have written it).
+pub fn shared_with_frames(plan: &Plan, first_frame: u32) -> Result<EncodedFrame, ExportError> {
+    let mut out = EncodedFrame::default();
+    for obj in &plan.objects {
+        let mut e = EncodedObject::default();
+        if let Some(rgb) = obj.constant_colors() {
+            let [_, sc, sr] = &mut e.sources;
+            convert_shared(
+                first_frame,
+                &obj.name,
+                "COLOR_0",
+                (rgb, relexport::spectrum::display_color),
+                None,
+                std::sync::Arc::make_mut(&mut e.color),
+                sc,
+                false,
+            )?;
+            convert_shared(
+                first_frame,
+                &obj.name,
+                "_RGB_HDR",
+                (rgb, |c| c),
+                None,
+                std::sync::Arc::make_mut(&mut e.rgb_hdr),
+                sr,
+                false,
+            )?;
+        }
+        out.objects.push(e);
+    }
+    Ok(out)
+}
+
 /// Converts a computed frame to f32 buffers.
 ///
 /// # Errors
@@ -980,26 +1020,36 @@ fn fill(
             sp,
             stream,
         )?;
-        *color = convert_shared(
-            k,
-            name,
-            "COLOR_0",
-            (&data.rgb_hdr, relexport::spectrum::display_color),
-            None,
-            &mut e.color,
-            sc,
-            stream,
-        )?;
-        *hdr = convert_shared(
-            k,
-            name,
-            "_RGB_HDR",
-            (&data.rgb_hdr, |c| c),
-            None,
-            &mut e.rgb_hdr,
-            sr,
-            stream,
-        )?;
+        // Colours already converted from this very buffer (for every worker, by
+        // [`shared_with_frames`], or by an earlier frame) are not touched.
+        let held = |s: &Option<SharedVec3>| {
+            s.as_ref()
+                .is_some_and(|s| std::sync::Arc::ptr_eq(s, &data.rgb_hdr))
+        };
+        if !held(sc) {
+            *color = convert_shared(
+                k,
+                name,
+                "COLOR_0",
+                (&data.rgb_hdr, relexport::spectrum::display_color),
+                None,
+                std::sync::Arc::make_mut(&mut e.color),
+                sc,
+                stream,
+            )?;
+        }
+        if !held(sr) {
+            *hdr = convert_shared(
+                k,
+                name,
+                "_RGB_HDR",
+                (&data.rgb_hdr, |c| c),
+                None,
+                std::sync::Arc::make_mut(&mut e.rgb_hdr),
+                sr,
+                stream,
+            )?;
+        }
         let (doppler, clock, light): (&[f64], &[f64], &[f64]) =
             (&data.doppler, &data.clock, &data.light_time);
         *relativity = stream;
