@@ -542,6 +542,18 @@ fn a_value_not_finite_in_f32_is_refused_with_the_first_vertex_it_reaches() {
     }
 }
 
+/// The .glb of `frame` as the bundle writer converts it ([`encode`](relexport_exporters::gltf_writer::encode)).
+fn converted_frame(plan: &relexport::Plan, frame: &relexport::Frame) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    relexport_exporters::gltf_writer::write_encoded_frame(
+        plan,
+        &relexport_exporters::gltf_writer::encode(plan, frame).unwrap(),
+        &mut bytes,
+    )
+    .unwrap();
+    bytes
+}
+
 #[test]
 fn a_frame_streamed_to_its_file_refuses_a_value_not_finite_in_f32_and_leaves_no_file() {
     use relexport_exporters::export::write_atomic_with;
@@ -588,13 +600,7 @@ fn a_frame_streamed_to_its_file_refuses_a_value_not_finite_in_f32_and_leaves_no_
     // The same frame unchanged streams to the bytes the converted frame writes.
     let frame = plan.frame(3);
     stream(&frame).unwrap();
-    let mut converted = Vec::new();
-    relexport_exporters::gltf_writer::write_encoded_frame(
-        plan,
-        &relexport_exporters::gltf_writer::encode(plan, &frame).unwrap(),
-        &mut converted,
-    )
-    .unwrap();
+    let converted = converted_frame(plan, &frame);
     assert!(std::fs::read(&path).unwrap() == converted, "same bytes");
     // With the solve's own f32 copies (what `export` streams): the same bytes again.
     let mut frame = relexport::Frame {
@@ -667,9 +673,7 @@ fn an_export_with_constant_colours_keeps_only_the_f32_copies_of_d_clock_and_ligh
         write(&frame, "a.glb") == write(&full, "b.glb"),
         "same bytes"
     );
-    let encoded = relexport_exporters::gltf_writer::encode(plan, &frame).unwrap();
-    let mut bundled = Vec::new();
-    relexport_exporters::gltf_writer::write_encoded_frame(plan, &encoded, &mut bundled).unwrap();
+    let bundled = converted_frame(plan, &frame);
     assert!(
         bundled == write(&full, "c.glb"),
         "converted from the copies: same bytes"
@@ -703,14 +707,10 @@ fn workers_share_the_plan_s_constant_colours_converted_once() {
         assert!(std::sync::Arc::ptr_eq(&a.rgb_hdr, &b.rgb_hdr));
         let mut streamed = Vec::new();
         write_frame(plan, &frame, &worker, &mut streamed).unwrap();
-        let mut converted = Vec::new();
-        relexport_exporters::gltf_writer::write_encoded_frame(
-            plan,
-            &relexport_exporters::gltf_writer::encode(plan, &frame).unwrap(),
-            &mut converted,
-        )
-        .unwrap();
-        assert!(streamed == converted, "frame {k}: same bytes");
+        assert!(
+            streamed == converted_frame(plan, &frame),
+            "frame {k}: same bytes"
+        );
     }
 }
 

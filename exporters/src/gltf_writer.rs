@@ -62,6 +62,19 @@ struct Checked<'a> {
     what: &'static str,
 }
 
+impl Checked<'_> {
+    /// The error refusing `value` of `vertex`.
+    fn refused(&self, (vertex, value): (usize, f64)) -> ExportError {
+        ExportError::NonFinite {
+            frame: self.frame,
+            object: self.object.to_string(),
+            vertex,
+            what: self.what,
+            value,
+        }
+    }
+}
+
 impl Piece<'_> {
     fn byte_len(&self) -> usize {
         match self {
@@ -89,14 +102,8 @@ impl Piece<'_> {
                 return write_converted(w, d.len(), |i| [d[i], c[i], l[i]], check);
             }
             Piece::Relativity32(r, problem, check) => {
-                if let Some((vertex, value)) = problem {
-                    return Err(std::io::Error::other(ExportError::NonFinite {
-                        frame: check.frame,
-                        object: check.object.to_string(),
-                        vertex,
-                        what: check.what,
-                        value,
-                    }));
+                if let Some(p) = problem {
+                    return Err(std::io::Error::other(check.refused(p)));
                 }
                 return Piece::F32(r.as_flattened()).write(w);
             }
@@ -157,7 +164,7 @@ fn write_converted(
             finite &= out[0].is_finite() & out[1].is_finite() & out[2].is_finite();
         }
         if !finite {
-            let (vertex, value) = (start..end)
+            let first = (start..end)
                 .find_map(|i| {
                     let v = value(i);
                     v.into_iter()
@@ -165,13 +172,7 @@ fn write_converted(
                         .map(|x| (i, x))
                 })
                 .expect("a value that is not finite");
-            return Err(std::io::Error::other(ExportError::NonFinite {
-                frame: check.frame,
-                object: check.object.to_string(),
-                vertex,
-                what: check.what,
-                value,
-            }));
+            return Err(std::io::Error::other(check.refused(first)));
         }
         Piece::F32(buf[..end - start].as_flattened()).write(w)?;
     }
@@ -1057,14 +1058,13 @@ fn fill(
             // Checked as it is written.
             e.relativity.clear();
         } else if let Some(w) = data.written_f32() {
-            if let Some((vertex, value)) = w.relativity_problem {
-                return Err(ExportError::NonFinite {
+            if let Some(p) = w.relativity_problem {
+                let check = Checked {
                     frame: k,
-                    object: name.to_string(),
-                    vertex,
+                    object: name,
                     what: "_RELATIVITY",
-                    value,
-                });
+                };
+                return Err(check.refused(p));
             }
             e.relativity.clone_from(&w.relativity);
         } else {
