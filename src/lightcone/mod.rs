@@ -66,18 +66,21 @@ use glam::DVec3;
 ///
 /// Closed form, exact up to rounding: no iteration, no failure mode. `p = 0` gives 0.
 pub fn retarded_offset(p: DVec3, beta: Beta) -> f64 {
-    let p2 = p.length_squared();
-    if p2 == 0.0 {
-        return 0.0;
-    }
-    let b = p.dot(beta.vector());
-    let one_minus_b2 = beta.one_minus_speed_squared();
+    retarded_offset_of(p.to_array(), beta.vector(), beta.one_minus_speed_squared())
+}
+
+/// [`retarded_offset`] on any [`Real`] values: one point (`f64`), or one point per lane
+/// ([`Lanes`]), each lane getting exactly (bit for bit) what the scalar form gives it. The one
+/// definition of the algebra; `one_minus_b2` is 1 − β² formed as (1 − |β|)(1 + |β|)
+/// ([`Beta::one_minus_speed_squared`]).
+#[inline(always)]
+pub fn retarded_offset_of<R: Real>(p: [R; 3], beta: DVec3, one_minus_b2: f64) -> R {
+    let p2 = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
+    let b = p[0] * R::splat(beta.x) + p[1] * R::splat(beta.y) + p[2] * R::splat(beta.z);
+    let one_minus_b2 = R::splat(one_minus_b2);
     let s = (b * b + one_minus_b2 * p2).sqrt();
-    if b >= 0.0 {
-        -p2 / (b + s)
-    } else {
-        (b - s) / one_minus_b2
-    }
+    let dt = R::by_sign(b, || -p2 / (b + s), || (b - s) / one_minus_b2);
+    dt.zero_where_zero(p2)
 }
 
 /// Δt for the measured (simultaneous) picture instead of the seen one: the event on the vertex's
@@ -85,7 +88,138 @@ pub fn retarded_offset(p: DVec3, beta: Beta) -> f64 {
 /// with `observer_beta`: (Δt − β_o·(P + βΔt)) = 0, so Δt = β_o·P / (1 − β_o·β).
 pub fn simultaneous_offset(p: DVec3, beta: Beta, observer_beta: Beta) -> f64 {
     let bo = observer_beta.vector();
-    bo.dot(p) / (1.0 - bo.dot(beta.vector()))
+    simultaneous_offset_of(p.to_array(), bo, 1.0 - bo.dot(beta.vector()))
+}
+
+/// [`simultaneous_offset`] on any [`Real`] values, with its denominator 1 − β_o·β given.
+#[inline(always)]
+pub fn simultaneous_offset_of<R: Real>(p: [R; 3], observer_beta: DVec3, denominator: f64) -> R {
+    let o = observer_beta;
+    (R::splat(o.x) * p[0] + R::splat(o.y) * p[1] + R::splat(o.z) * p[2]) / R::splat(denominator)
+}
+
+/// The arithmetic the closed-form light-cone algebra runs on: `f64` for one point, [`Lanes`] for
+/// several at once (structure of arrays, which the compiler keeps in vector registers). Every
+/// operation acts lane by lane exactly as on `f64`.
+pub trait Real:
+    Copy
+    + std::ops::Add<Output = Self>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Div<Output = Self>
+    + std::ops::Neg<Output = Self>
+{
+    /// Every lane `x`.
+    fn splat(x: f64) -> Self;
+    /// Square root, lane by lane.
+    fn sqrt(self) -> Self;
+    /// Per lane: `ahead()` where `key ≥ 0`, else `behind()` — each computed only if some lane
+    /// takes it.
+    fn by_sign(key: Self, ahead: impl FnOnce() -> Self, behind: impl FnOnce() -> Self) -> Self;
+    /// Per lane: 0 where `z` is 0, else `self`.
+    fn zero_where_zero(self, z: Self) -> Self;
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn splat(x: f64) -> f64 {
+        x
+    }
+    #[inline(always)]
+    fn sqrt(self) -> f64 {
+        f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn by_sign(key: f64, ahead: impl FnOnce() -> f64, behind: impl FnOnce() -> f64) -> f64 {
+        if key >= 0.0 {
+            ahead()
+        } else {
+            behind()
+        }
+    }
+    #[inline(always)]
+    fn zero_where_zero(self, z: f64) -> f64 {
+        if z == 0.0 {
+            0.0
+        } else {
+            self
+        }
+    }
+}
+
+/// `N` values processed together, lane by lane ([`Real`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lanes<const N: usize>(pub [f64; N]);
+
+macro_rules! lane_op {
+    ($trait:ident, $method:ident, $op:tt) => {
+        impl<const N: usize> std::ops::$trait for Lanes<N> {
+            type Output = Lanes<N>;
+            #[inline(always)]
+            fn $method(self, o: Lanes<N>) -> Lanes<N> {
+                Lanes(std::array::from_fn(|l| self.0[l] $op o.0[l]))
+            }
+        }
+    };
+}
+lane_op!(Add, add, +);
+lane_op!(Sub, sub, -);
+lane_op!(Mul, mul, *);
+lane_op!(Div, div, /);
+
+impl<const N: usize> std::ops::Neg for Lanes<N> {
+    type Output = Lanes<N>;
+    #[inline(always)]
+    fn neg(self) -> Lanes<N> {
+        Lanes(self.0.map(|x| -x))
+    }
+}
+
+impl<const N: usize> Real for Lanes<N> {
+    #[inline(always)]
+    fn splat(x: f64) -> Lanes<N> {
+        Lanes([x; N])
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Lanes<N> {
+        Lanes(self.0.map(f64::sqrt))
+    }
+    #[inline(always)]
+    fn by_sign(
+        key: Lanes<N>,
+        ahead: impl FnOnce() -> Lanes<N>,
+        behind: impl FnOnce() -> Lanes<N>,
+    ) -> Lanes<N> {
+        // A block of nearby vertices usually takes one branch: compute only what is taken.
+        let ahead_lanes = key.0.iter().filter(|k| **k >= 0.0).count();
+        let a = if ahead_lanes > 0 {
+            ahead()
+        } else {
+            Lanes([0.0; N])
+        };
+        let b = if ahead_lanes < N {
+            behind()
+        } else {
+            Lanes([0.0; N])
+        };
+        Lanes(std::array::from_fn(|l| {
+            if key.0[l] >= 0.0 {
+                a.0[l]
+            } else {
+                b.0[l]
+            }
+        }))
+    }
+    #[inline(always)]
+    fn zero_where_zero(self, z: Lanes<N>) -> Lanes<N> {
+        Lanes(std::array::from_fn(|l| {
+            if z.0[l] == 0.0 {
+                0.0
+            } else {
+                self.0[l]
+            }
+        }))
+    }
 }
 
 /// The emission event seen at `observation` from a point static at `rest_position` in the

@@ -1,0 +1,474 @@
+//! The plan: a scene and its meshes validated against each other ([`Plan::try_new`]), prepared
+//! once per object, and the per-frame entry points that compute the original vertices.
+
+use super::object::{plan_object, rest_normals};
+use super::solve::compute_object;
+use super::{
+    Frame, ObjectFrame, ObjectPlan, Observation, ObserverPlan, StageTimes, PARALLEL_CHUNK,
+};
+use crate::kinematics::Event;
+use crate::mesh::{Mesh, MeshReport, Texture};
+use crate::scene::{Effects, ObjectSpec, SceneDescription, Topology};
+use crate::shading::TableCache;
+use crate::subdivision::Decisions;
+use glam::DVec3;
+use rayon::prelude::*;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// How far a Born-rigid accelerated object's mesh reaches behind its Rindler horizon, if it does:
+/// a body under uniform proper acceleration α must lie wholly ahead of the horizon, a distance
+/// 1/α behind its reference point along the acceleration (c = 1). Returns (depth, horizon), both
+/// as distances behind the origin.
+pub(super) fn beyond_horizon(spec: &ObjectSpec, mesh: &Mesh) -> Option<(f64, f64)> {
+    let crate::kinematics::Motion::Accelerated(h) = &spec.motion else {
+        return None;
+    };
+    let rotation = spec.rotation();
+    let deepest = mesh
+        .positions
+        .iter()
+        .map(|p| (rotation * (*p * spec.scale)).dot(h.direction))
+        .fold(f64::INFINITY, f64::min);
+    (deepest <= h.horizon_offset()).then_some((-deepest, -h.horizon_offset()))
+}
+
+/// Why [`Plan::try_new`] refused a scene and its meshes.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlanError {
+    /// The number of meshes differs from the number of objects.
+    #[error("the scene has {objects} object(s) but {meshes} mesh(es) were given (one per object)")]
+    MeshCount {
+        /// Objects in the scene.
+        objects: usize,
+        /// Meshes given.
+        meshes: usize,
+    },
+    /// An object's mesh failed [`Mesh::validate`].
+    #[error("object {}: {error}", crate::scene::quoted(name))]
+    Mesh {
+        /// Index of the object in the scene.
+        object: usize,
+        /// Its name.
+        name: String,
+        /// What is wrong with the mesh.
+        error: crate::mesh::MeshError,
+    },
+    /// An object's mesh, scaled and rotated, reaches farther from its origin than the largest
+    /// length relexport computes with ([`crate::scene::MAX_LENGTH`]).
+    #[error(
+        "object {}: the mesh reaches {extent:e} from its origin (after scale), beyond the \
+         largest length relexport computes with ({max:e} scene units)",
+        crate::scene::quoted(name)
+    )]
+    TooLarge {
+        /// Index of the object in the scene.
+        object: usize,
+        /// Its name.
+        name: String,
+        /// The largest coordinate magnitude of the scaled, rotated mesh.
+        extent: f64,
+        /// The limit.
+        max: f64,
+    },
+    /// An accelerated object's mesh reaches beyond its Rindler horizon.
+    #[error(
+        "object {}: the mesh reaches {depth:.6} behind its origin along the acceleration, \
+         beyond the Rindler horizon at {horizon:.6} (c²/a): no rigid body that long can \
+         accelerate this hard",
+        crate::scene::quoted(name)
+    )]
+    BeyondHorizon {
+        /// Index of the object in the scene.
+        object: usize,
+        /// Its name.
+        name: String,
+        /// How far the mesh reaches behind the origin, along the acceleration (internal units).
+        depth: f64,
+        /// How far the horizon lies behind the origin (c²/α).
+        horizon: f64,
+    },
+}
+
+impl PlanError {
+    /// The object at fault (its index in the scene and its name), if one is.
+    pub fn object(&self) -> Option<(usize, &str)> {
+        match self {
+            PlanError::MeshCount { .. } => None,
+            PlanError::Mesh { object, name, .. }
+            | PlanError::TooLarge { object, name, .. }
+            | PlanError::BeyondHorizon { object, name, .. } => Some((*object, name)),
+        }
+    }
+
+    /// The message without the object's name (for callers that name the object themselves).
+    pub fn detail(&self) -> String {
+        let full = self.to_string();
+        match self {
+            PlanError::MeshCount { .. } => full,
+            PlanError::Mesh { name, .. }
+            | PlanError::TooLarge { name, .. }
+            | PlanError::BeyondHorizon { name, .. } => full
+                .strip_prefix(&format!("object {}: ", crate::scene::quoted(name)))
+                .map_or(full.clone(), str::to_string),
+        }
+    }
+}
+
+/// Options for [`Plan::try_with`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanOptions {
+    /// Give meshes without normals crease normals at this angle in degrees
+    /// ([`Mesh::with_crease_normals`]); `None` leaves them without, and shading then uses
+    /// [`Mesh::smooth_normals`]. Default value: `Some(`[`crate::mesh::CREASE_DEG`]`)`.
+    pub crease_deg: Option<f64>,
+}
+
+impl PlanOptions {
+    /// The defaults.
+    pub const DEFAULT: PlanOptions = PlanOptions {
+        crease_deg: Some(crate::mesh::CREASE_DEG),
+    };
+}
+
+impl Default for PlanOptions {
+    fn default() -> Self {
+        PlanOptions::DEFAULT
+    }
+}
+
+/// Everything needed to produce any frame of a scene.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// The scene.
+    pub scene: SceneDescription,
+    /// The observer.
+    pub observer: ObserverPlan,
+    /// The objects, in scene order.
+    pub objects: Vec<ObjectPlan>,
+    /// The rest-frame meshes the plan was made from.
+    pub(super) meshes: Vec<Mesh>,
+    /// With fixed topology: how much the tolerance was loosened to fit the budget.
+    pub(super) fixed_coarsening: f64,
+    /// What validation changed in each mesh.
+    pub(super) reports: Vec<MeshReport>,
+}
+
+impl Plan {
+    /// Validates a scene's meshes (one per object, in scene order) against it and prepares it,
+    /// with [`PlanOptions::DEFAULT`]: see [`Plan::try_with`].
+    ///
+    /// # Errors
+    /// See [`Plan::try_with`].
+    pub fn try_new(scene: SceneDescription, meshes: Vec<Mesh>) -> Result<Plan, PlanError> {
+        Plan::try_with(scene, meshes, &PlanOptions::DEFAULT)
+    }
+
+    /// Validates a scene's meshes (one per object, in scene order) against it and prepares it:
+    /// each mesh goes through [`Mesh::validate`] (degenerate triangles are dropped and counted in
+    /// [`Plan::mesh_reports`]), gets normals as `options` says, and must fit its object's
+    /// motion (an accelerated body must lie ahead of its Rindler horizon).
+    ///
+    /// # Errors
+    /// [`PlanError`]: the wrong number of meshes, an invalid mesh, or a mesh its motion cannot
+    /// carry, naming the object.
+    pub fn try_with(
+        scene: SceneDescription,
+        meshes: Vec<Mesh>,
+        options: &PlanOptions,
+    ) -> Result<Plan, PlanError> {
+        if meshes.len() != scene.objects.len() {
+            return Err(PlanError::MeshCount {
+                objects: scene.objects.len(),
+                meshes: meshes.len(),
+            });
+        }
+        let mut reports = Vec::with_capacity(meshes.len());
+        let mut ready = Vec::with_capacity(meshes.len());
+        for (object, (spec, mut mesh)) in scene.objects.iter().zip(meshes).enumerate() {
+            let report = mesh.validate().map_err(|error| PlanError::Mesh {
+                object,
+                name: spec.name.clone(),
+                error,
+            })?;
+            let rotation = spec.rotation();
+            let extent = mesh
+                .positions
+                .par_iter()
+                .with_min_len(PARALLEL_CHUNK)
+                .map(|p| (rotation * (*p * spec.scale)).abs().max_element())
+                .reduce(|| 0.0, f64::max);
+            if extent > crate::scene::MAX_LENGTH {
+                return Err(PlanError::TooLarge {
+                    object,
+                    name: spec.name.clone(),
+                    extent,
+                    max: crate::scene::MAX_LENGTH,
+                });
+            }
+            if let Some((depth, horizon)) = beyond_horizon(spec, &mesh) {
+                return Err(PlanError::BeyondHorizon {
+                    object,
+                    name: spec.name.clone(),
+                    depth,
+                    horizon,
+                });
+            }
+            if let (None, Some(glow)) = (&mesh.texture, &mesh.emission_texture) {
+                // Emission alone: the surface's uniform albedo as a texture of the same size, so
+                // that the bake has its texels.
+                let a = spec
+                    .albedo
+                    .unwrap_or(crate::shading::DEFAULT_ALBEDO)
+                    .as_vec3()
+                    .to_array();
+                let texels = vec![a; glow.texels().len()];
+                mesh.texture = Some(Arc::new(
+                    Texture::new(glow.width(), glow.height(), texels)
+                        .expect("the size of a valid texture, an albedo in range"),
+                ));
+            }
+            if let (Some(texture), Some(uvs)) = (&mesh.texture, &mesh.uvs) {
+                let factor = spec.albedo.unwrap_or(DVec3::ONE);
+                mesh.colors = Some(
+                    uvs.par_iter()
+                        .with_min_len(PARALLEL_CHUNK)
+                        .map(|uv| texture.sample(*uv) * factor)
+                        .collect(),
+                );
+            }
+            reports.push(report);
+            ready.push(match options.crease_deg {
+                Some(angle) => mesh.with_crease_normals(angle),
+                None => mesh,
+            });
+        }
+        let mut plan = Plan::build(scene, ready, false);
+        plan.reports = reports;
+        Ok(plan)
+    }
+
+    /// What validation changed in each object's mesh, in scene order.
+    pub fn mesh_reports(&self) -> &[MeshReport] {
+        &self.reports
+    }
+
+    /// The rest view of the same scene: what a non-relativistic observer would see — every
+    /// object at its world position at the world time of each observation, relative to the
+    /// observer's world position, with no boost, no contraction, no light delay and no Doppler
+    /// or searchlight colour (D = 1), every clock showing the world time. Previews show it beside
+    /// the relativistic view.
+    pub fn rest_view(&self) -> Plan {
+        let mut scene = self.scene.clone();
+        scene.effects = Effects {
+            contraction: false,
+            light_delay: false,
+            doppler: false,
+            searchlight: false,
+            illumination_aberration: false,
+        };
+        Plan::build(scene, self.meshes(), true)
+    }
+
+    pub(super) fn build(scene: SceneDescription, meshes: Vec<Mesh>, galilean: bool) -> Plan {
+        debug_assert_eq!(meshes.len(), scene.objects.len(), "one mesh per object");
+        let observer = ObserverPlan {
+            world_line: scene.observer.world_line(),
+            galilean,
+        };
+        let mut cache = TableCache::default();
+        let mut objects: Vec<ObjectPlan> = scene
+            .objects
+            .iter()
+            .zip(&meshes)
+            .map(|(spec, mesh)| plan_object(spec, mesh, &scene, &observer, &mut cache))
+            .collect();
+        let reference = scene.time.observer_time(0);
+        for obj in &mut objects {
+            if obj.stages.static_relative {
+                let mut f = ObjectFrame::default();
+                let times = &mut StageTimes::default();
+                compute_object(
+                    obj,
+                    &observer.at(reference * scene.c),
+                    &scene.effects,
+                    scene.c,
+                    false,
+                    &mut f,
+                    times,
+                );
+                obj.cached = Some((reference, f));
+            }
+        }
+        let mut plan = Plan {
+            scene,
+            observer,
+            objects,
+            reports: vec![MeshReport::default(); meshes.len()],
+            meshes,
+            fixed_coarsening: 1.0,
+        };
+        if plan.scene.accuracy.topology == Topology::Fixed {
+            plan.fix_topology();
+        }
+        plan
+    }
+
+    /// Fixed topology: per object, the union of every frame's refinement, loosened uniformly
+    /// until it fits the triangle budget.
+    pub(super) fn fix_topology(&mut self) {
+        if self.subdivision_options().is_none() {
+            return;
+        }
+        let mut factor = 1.0;
+        let mut frame = Frame::default();
+        loop {
+            let mut union: Vec<Option<Decisions>> = vec![None; self.objects.len()];
+            let mut complete = true;
+            for k in 0..self.scene.time.frames {
+                self.originals_into(k, &mut frame, &mut StageTimes::default());
+                let options = self
+                    .subdivision_options_at(frame.observer_time)
+                    .expect("subdividing");
+                let Some(d) = self.decisions(frame.observer_time, factor, &frame, &options) else {
+                    complete = false;
+                    break;
+                };
+                for ((u, d), o) in union.iter_mut().zip(d).zip(&self.objects) {
+                    if let Some(d) = d {
+                        u.get_or_insert_with(Decisions::default).merge(&d, &o.edges);
+                    }
+                }
+            }
+            let triangles = self.refined_triangle_count(&union);
+            let max_triangles = self.scene.accuracy.max_triangles;
+            if (complete && triangles <= max_triangles) || factor > 1e15 {
+                for (o, d) in self.objects.iter_mut().zip(union) {
+                    o.fixed = if complete {
+                        d
+                    } else {
+                        Some(Decisions::default())
+                    };
+                }
+                self.fixed_coarsening = factor;
+                return;
+            }
+            factor *= 4.0;
+        }
+    }
+
+    /// The rest-frame meshes the plan was made from, one per object.
+    pub fn meshes(&self) -> Vec<Mesh> {
+        self.meshes.clone()
+    }
+
+    /// Rest-frame unit normals of object `i`'s vertices (after scale and rotation), computed
+    /// from its mesh on each call (the plan keeps no copy: only shading reads them, once).
+    pub fn rest_normals(&self, i: usize) -> Vec<DVec3> {
+        rest_normals(&self.scene.objects[i], &self.meshes[i])
+    }
+
+    /// The mesh object `i` was made from (before scale and rotation).
+    pub fn mesh(&self, i: usize) -> &Mesh {
+        &self.meshes[i]
+    }
+
+    /// The observer at observer proper time `tau` (scene units): the observation event
+    /// (internal units), its velocity and the boost into its instantaneous rest frame.
+    pub fn observation(&self, tau: f64) -> Observation {
+        self.observer.at(tau * self.scene.c)
+    }
+
+    /// The observation event of observer proper time `tau` (scene units), internal units.
+    pub fn observation_event(&self, tau: f64) -> Event {
+        self.observation(tau).event
+    }
+
+    /// Computes frame `k` (0-based index in the whole scene).
+    pub fn frame(&self, k: u32) -> Frame {
+        let mut f = Frame::default();
+        self.frame_into(k, &mut f);
+        f
+    }
+
+    /// Computes frame `k` into `frame`, reusing its buffers where no earlier frame still shares
+    /// them: the streaming form, one `Frame` per worker, so that steady-state frames allocate
+    /// nothing.
+    pub fn frame_into(&self, k: u32, frame: &mut Frame) {
+        self.frame_timed(k, frame);
+    }
+
+    /// [`Plan::frame_into`], and how long each stage took.
+    pub fn frame_timed(&self, k: u32, frame: &mut Frame) -> StageTimes {
+        let mut times = StageTimes::default();
+        self.originals_into(k, frame, &mut times);
+        frame.subdivision = self.refine(frame.observer_time, frame, &mut times);
+        let started = Instant::now();
+        for (obj, out) in self.objects.iter().zip(&mut frame.objects) {
+            let Some(t) = &obj.texture else {
+                out.uvs = None;
+                out.rest_normals = None;
+                out.texture = None;
+                continue;
+            };
+            out.texture = Some(match &t.constant {
+                Some(baked) => baked.clone(),
+                None => {
+                    let (uvs, normals) = (
+                        out.uvs.as_deref().expect("a textured object's coordinates"),
+                        out.rest_normals.as_deref().expect("its normals"),
+                    );
+                    Arc::new(t.bake(out.triangles(obj), uvs, normals, &out.doppler))
+                }
+            });
+        }
+        times.bake += started.elapsed();
+        times
+    }
+
+    /// Frame `k` before subdivision: every original vertex.
+    pub(super) fn originals_into(&self, k: u32, frame: &mut Frame, times: &mut StageTimes) {
+        let tau = self.scene.time.observer_time(k);
+        frame.index = k;
+        frame.observer_time = tau;
+        frame
+            .objects
+            .resize_with(self.objects.len(), ObjectFrame::default);
+        let observation = self.observation(tau);
+        frame.observer_beta = observation.beta;
+        let mut unconverged = 0;
+        for (obj, out) in self.objects.iter().zip(&mut frame.objects) {
+            if let Some(t) = &obj.texture {
+                out.uvs = Some(t.uvs.clone());
+                out.rest_normals = Some(t.normals.clone());
+            }
+            match &obj.cached {
+                Some((reference, f)) => {
+                    let advance = tau - reference;
+                    out.positions = f.positions.clone();
+                    out.doppler = f.doppler.clone();
+                    out.light_time = f.light_time.clone();
+                    out.rgb_hdr = f.rgb_hdr.clone();
+                    out.original_bounds = f.original_bounds;
+                    out.clock.clear();
+                    out.clock.extend(f.clock.iter().map(|c| c + advance));
+                    out.triangles = None;
+                    out.f32_vertices.position.clear();
+                    out.f32_vertices.relativity.clear();
+                }
+                None => {
+                    unconverged += compute_object(
+                        obj,
+                        &observation,
+                        &self.scene.effects,
+                        self.scene.c,
+                        frame.f32_vertices,
+                        out,
+                        times,
+                    )
+                }
+            }
+        }
+        frame.unconverged = unconverged;
+    }
+}
