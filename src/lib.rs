@@ -80,5 +80,5 @@ pub mod spectrum;
 pub mod subdivision;
 pub mod trace;
 
-pub use frame::{F32Vertices, Frame, ObjectFrame, Plan, PositionBounds};
+pub use frame::{F32Vertices, Frame, FrameOutputs, ObjectFrame, Plan, PositionBounds};
 pub use kinematics::{Beta, Boost, Event};

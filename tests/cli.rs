@@ -439,17 +439,20 @@ fn reused_encoder_buffers_give_the_bytes_of_a_fresh_encoding() {
 }
 
 fn check_reused_buffers(scene: &Path, frames: &[u32]) {
-    use relexport_exporters::gltf_writer::{encode, encode_into, write_encoded_frame};
+    use relexport_exporters::gltf_writer::{encode, encode_into, EncodedFrame};
     let loaded = load_scene(scene).unwrap();
     let plan = &loaded.plan;
-    let mut buffers = Default::default();
+    let mut buffers = EncodedFrame::default();
     for &k in frames {
         let frame = plan.frame(k);
         let mut fresh = Vec::new();
-        write_encoded_frame(plan, &encode(plan, &frame).unwrap(), &mut fresh).unwrap();
+        encode(plan, &frame)
+            .unwrap()
+            .write(plan, &mut fresh)
+            .unwrap();
         encode_into(plan, &frame, &mut buffers).unwrap();
         let mut reused = Vec::new();
-        write_encoded_frame(plan, &buffers, &mut reused).unwrap();
+        buffers.write(plan, &mut reused).unwrap();
         assert!(
             fresh == reused,
             "frame {k}: reused buffers wrote other bytes"
@@ -545,19 +548,17 @@ fn a_value_not_finite_in_f32_is_refused_with_the_first_vertex_it_reaches() {
 /// The .glb of `frame` as the bundle writer converts it ([`encode`](relexport_exporters::gltf_writer::encode)).
 fn converted_frame(plan: &relexport::Plan, frame: &relexport::Frame) -> Vec<u8> {
     let mut bytes = Vec::new();
-    relexport_exporters::gltf_writer::write_encoded_frame(
-        plan,
-        &relexport_exporters::gltf_writer::encode(plan, frame).unwrap(),
-        &mut bytes,
-    )
-    .unwrap();
+    relexport_exporters::gltf_writer::encode(plan, frame)
+        .unwrap()
+        .write(plan, &mut bytes)
+        .unwrap();
     bytes
 }
 
 #[test]
 fn a_frame_streamed_to_its_file_refuses_a_value_not_finite_in_f32_and_leaves_no_file() {
-    use relexport_exporters::export::write_atomic_with;
-    use relexport_exporters::gltf_writer::{prepare_into, write_frame, EncodedFrame};
+    use relexport_exporters::files::write_atomic_with;
+    use relexport_exporters::gltf_writer::StreamWriter;
     use relexport_exporters::ExportError;
     let loaded = load_scene(&example("plate2_two_ships.toml")).unwrap();
     let plan = &loaded.plan;
@@ -577,9 +578,9 @@ fn a_frame_streamed_to_its_file_refuses_a_value_not_finite_in_f32_and_leaves_no_
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "no file left");
     };
     let stream = |frame: &relexport::Frame| {
-        let mut prepared = EncodedFrame::default();
-        prepare_into(plan, frame, &mut prepared)?;
-        write_atomic_with(&path, |w| write_frame(plan, frame, &prepared, w))
+        let mut writer = StreamWriter::default();
+        let prepared = writer.prepare(plan, frame)?;
+        write_atomic_with(&path, |w| prepared.write(w))
     };
     // Colours and _RELATIVITY are checked as they are written, positions before (their bounds).
     let mut frame = plan.frame(3);
@@ -603,11 +604,8 @@ fn a_frame_streamed_to_its_file_refuses_a_value_not_finite_in_f32_and_leaves_no_
     let converted = converted_frame(plan, &frame);
     assert!(std::fs::read(&path).unwrap() == converted, "same bytes");
     // With the solve's own f32 copies (what `export` streams): the same bytes again.
-    let mut frame = relexport::Frame {
-        f32_vertices: true,
-        ..Default::default()
-    };
-    plan.frame_into(3, &mut frame);
+    let mut frame = relexport::Frame::default();
+    plan.frame_with(3, &mut frame, relexport::FrameOutputs::FILE);
     assert!(frame.objects.iter().all(|o| o.written_f32().is_some()));
     stream(&frame).unwrap();
     assert!(
@@ -644,11 +642,8 @@ fn an_export_with_constant_colours_keeps_only_the_f32_copies_of_d_clock_and_ligh
     let scene = dir.join("ships.toml");
     std::fs::write(&scene, text).unwrap();
     let plan = &load_scene(&scene).unwrap().plan;
-    let mut frame = relexport::Frame {
-        f32_vertices: true,
-        ..Default::default()
-    };
-    plan.frame_into(2, &mut frame);
+    let mut frame = relexport::Frame::default();
+    plan.frame_with(2, &mut frame, relexport::FrameOutputs::FILE);
     for o in &frame.objects {
         assert!(o.written_f32().is_some());
         assert!(o.doppler.is_empty() && o.clock.is_empty() && o.light_time.is_empty());
@@ -659,14 +654,10 @@ fn an_export_with_constant_colours_keeps_only_the_f32_copies_of_d_clock_and_ligh
         .iter()
         .all(|o| o.doppler.len() == o.positions.len()));
     let write = |f: &relexport::Frame, name: &str| {
-        use relexport_exporters::gltf_writer::{prepare_into, write_frame, EncodedFrame};
-        let mut prepared = EncodedFrame::default();
-        prepare_into(plan, f, &mut prepared).unwrap();
+        let mut writer = relexport_exporters::gltf_writer::StreamWriter::default();
+        let prepared = writer.prepare(plan, f).unwrap();
         let path = dir.join(name);
-        relexport_exporters::export::write_atomic_with(&path, |w| {
-            write_frame(plan, f, &prepared, w)
-        })
-        .unwrap();
+        relexport_exporters::files::write_atomic_with(&path, |w| prepared.write(w)).unwrap();
         std::fs::read(path).unwrap()
     };
     assert!(
@@ -682,7 +673,7 @@ fn an_export_with_constant_colours_keeps_only_the_f32_copies_of_d_clock_and_ligh
 
 #[test]
 fn workers_share_the_plan_s_constant_colours_converted_once() {
-    use relexport_exporters::gltf_writer::{prepare_into, shared_with_frames, write_frame};
+    use relexport_exporters::gltf_writer::{EncodedFrame, StreamWriter};
     // Without Doppler colour and searchlight a sphere's colours cannot change between frames:
     // converted once, the buffers every worker's clone starts from stay the ones written, and
     // the frames are the bytes the plain conversion writes.
@@ -697,16 +688,27 @@ fn workers_share_the_plan_s_constant_colours_converted_once() {
     let loaded = load_scene(&scene).unwrap();
     let plan = &loaded.plan;
     assert!(plan.objects[0].constant_colors().is_some());
-    let shared = shared_with_frames(plan, 0).unwrap();
+    let shared = StreamWriter::new(plan, 0).unwrap();
+    let converted = EncodedFrame::shared_with_frames(plan, 0).unwrap();
     for k in [0, 3] {
         let frame = plan.frame(k);
         let mut worker = shared.clone();
-        prepare_into(plan, &frame, &mut worker).unwrap();
-        let (a, b) = (&worker.objects[0], &shared.objects[0]);
-        assert!(std::sync::Arc::ptr_eq(&a.color, &b.color) && !a.color.is_empty());
-        assert!(std::sync::Arc::ptr_eq(&a.rgb_hdr, &b.rgb_hdr));
         let mut streamed = Vec::new();
-        write_frame(plan, &frame, &worker, &mut streamed).unwrap();
+        worker
+            .prepare(plan, &frame)
+            .unwrap()
+            .write(&mut streamed)
+            .unwrap();
+        for held in [worker.held(), &converted] {
+            let (a, b) = (&held.objects[0], &shared.held().objects[0]);
+            assert!(std::sync::Arc::ptr_eq(&a.color, &b.color) && !a.color.is_empty());
+            assert!(std::sync::Arc::ptr_eq(&a.rgb_hdr, &b.rgb_hdr));
+        }
+        // A bundle worker's buffers keep the shared conversion too.
+        let mut bundled = converted.clone();
+        relexport_exporters::gltf_writer::encode_into(plan, &frame, &mut bundled).unwrap();
+        let (a, b) = (&bundled.objects[0], &converted.objects[0]);
+        assert!(std::sync::Arc::ptr_eq(&a.color, &b.color));
         assert!(
             streamed == converted_frame(plan, &frame),
             "frame {k}: same bytes"

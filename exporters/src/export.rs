@@ -1,9 +1,12 @@
 //! Loading a scene with its meshes, and writing a frame sequence.
 
+use crate::files::{self, write_atomic, write_atomic_with};
+use crate::gltf_writer::{EncodedFrame, StreamWriter};
 use crate::manifest::{self, FrameEntry, Manifest};
 use crate::{gltf_writer, mesh_import, texture_import, ExportError};
 use relexport::mesh::Mesh;
 use relexport::scene::{self, MeshSource};
+use relexport::FrameOutputs;
 use relexport::Plan;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -36,7 +39,7 @@ pub fn read_scene_text(path: &Path) -> Result<String, ExportError> {
         path: path.to_path_buf(),
         message,
     };
-    let bytes = mesh_import::read_regular(path, SCENE_FILE_LIMIT).map_err(file)?;
+    let bytes = files::read_regular(path, SCENE_FILE_LIMIT).map_err(file)?;
     String::from_utf8(bytes).map_err(|e| {
         file(format!(
             "not UTF-8 text (byte {})",
@@ -292,82 +295,6 @@ pub fn parse_frame_range(text: &str, frames: u32) -> Result<(u32, u32), ExportEr
     Ok((a, b))
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so that
-/// `path` is either absent, the old file, or complete.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ExportError> {
-    write_atomic_with(path, |w| std::io::Write::write_all(w, bytes))
-}
-
-/// [`write_atomic`] for content streamed by `write` into a buffered writer.
-pub fn write_atomic_with(
-    path: &Path,
-    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
-) -> Result<(), ExportError> {
-    use std::io::Write;
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(format!(".{}.tmp", writer_tag()));
-    let tmp = PathBuf::from(tmp);
-    let result = std::fs::File::create(&tmp).and_then(|f| {
-        let mut w = std::io::BufWriter::with_capacity(1 << 16, f);
-        write(&mut w)?;
-        w.flush()
-    });
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(ExportError::io(&tmp, e));
-    }
-    std::fs::rename(&tmp, path).map_err(|e| ExportError::io(path, e))
-}
-
-/// `HOST-PID` of this process: temporary files carry it, so that writers on several machines
-/// sharing a folder never share one, and a killed writer's leftovers can be told apart.
-fn writer_tag() -> &'static str {
-    static TAG: std::sync::OnceLock<String> = std::sync::OnceLock::new();
-    TAG.get_or_init(|| format!("{}-{}", host_name(), std::process::id()))
-}
-
-fn host_name() -> String {
-    let name = std::fs::read_to_string("/proc/sys/kernel/hostname")
-        .ok()
-        .or_else(|| std::env::var("HOSTNAME").ok())
-        .unwrap_or_default();
-    let name: String = name
-        .trim()
-        .chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-        .collect();
-    if name.is_empty() {
-        "host".to_string()
-    } else {
-        name
-    }
-}
-
-/// Removes the temporary files that writers on this machine left in `dir` when they were killed
-/// (their process no longer exists). Files of live writers and of other machines are kept.
-fn remove_stale_temporaries(dir: &Path) {
-    let host = host_name();
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
-    for entry in entries.flatten() {
-        let name = entry.file_name().to_string_lossy().into_owned();
-        let Some(stem) = name.strip_suffix(".tmp") else {
-            continue;
-        };
-        let Some((_, tag)) = stem.rsplit_once('.') else {
-            continue;
-        };
-        let Some((h, pid)) = tag.rsplit_once('-') else {
-            continue;
-        };
-        let alive = Path::new("/proc").join(pid).exists();
-        if h == host && pid.bytes().all(|b| b.is_ascii_digit()) && !alive {
-            let _ = std::fs::remove_file(entry.path());
-        }
-    }
-}
-
 /// What an export wrote.
 #[derive(Debug, Clone)]
 pub struct ExportSummary {
@@ -453,7 +380,7 @@ struct Bundler<'a> {
 }
 
 impl Bundler<'_> {
-    fn push(&mut self, plan: &Plan, frame: gltf_writer::EncodedFrame) -> Result<(), ExportError> {
+    fn push(&mut self, plan: &Plan, frame: EncodedFrame) -> Result<(), ExportError> {
         if self.current.range().is_some()
             && self.current.byte_size() + frame.byte_size() > self.max_bytes
         {
@@ -468,13 +395,9 @@ impl Bundler<'_> {
             return Ok(());
         };
         let bundle = std::mem::take(&mut self.current);
-        let path = self.out.join(format!(
-            ".sequence_part_{}-{}_{:03}.{}.glb",
-            self.range.0,
-            self.range.1,
-            self.written.len(),
-            writer_tag()
-        ));
+        let path = self
+            .out
+            .join(files::bundle_part_name(self.range, self.written.len()));
         write_atomic_with(&path, |w| bundle.write(plan, w))?;
         self.written.push((path, [a, b]));
         Ok(())
@@ -495,6 +418,107 @@ impl Bundler<'_> {
             })
             .collect::<Result<_, ExportError>>()?;
         Ok(files)
+    }
+}
+
+/// How one worker writes its frames: one way per output format, each with its own buffers.
+#[derive(Clone)]
+enum FrameWriter {
+    /// Frame files streamed from the frame ([`StreamWriter`]).
+    Stream(StreamWriter),
+    /// Frame files of a bundle export: converted frames, which the bundle keeps.
+    Bundle {
+        /// The buffers of the next frame.
+        buffers: EncodedFrame,
+        /// What every frame shares, converted once: a kept frame's buffers are replaced by it.
+        shared: EncodedFrame,
+    },
+    /// POV-Ray scenes and their texture images.
+    Pov,
+}
+
+impl FrameWriter {
+    fn new(plan: &Plan, first: u32, options: ExportOptions) -> Result<FrameWriter, ExportError> {
+        Ok(match (options.format, options.bundle) {
+            (Format::Gltf, false) => FrameWriter::Stream(StreamWriter::new(plan, first)?),
+            (Format::Gltf, true) => {
+                let shared = EncodedFrame::shared_with_frames(plan, first)?;
+                FrameWriter::Bundle {
+                    buffers: shared.clone(),
+                    shared,
+                }
+            }
+            (Format::Pov, _) => FrameWriter::Pov,
+        })
+    }
+
+    /// What the frames it writes must carry.
+    fn outputs(&self) -> FrameOutputs {
+        match self {
+            FrameWriter::Stream(_) => FrameOutputs::FILE,
+            FrameWriter::Bundle { .. } => FrameOutputs::DEFAULT,
+            FrameWriter::Pov => FrameOutputs::IMAGE,
+        }
+    }
+
+    /// Writes frame `frame` into `out`; returns the manifest's list of the files written (the
+    /// frame's file first) and, for a bundle, the converted frame. `encode` receives the time
+    /// spent converting before the first byte is written.
+    fn write(
+        &mut self,
+        plan: &Plan,
+        frame: &relexport::Frame,
+        out: &Path,
+        encode: &mut std::time::Duration,
+    ) -> Result<(WrittenFrame, Option<EncodedFrame>), ExportError> {
+        let started = std::time::Instant::now();
+        let k = frame.index;
+        match self {
+            FrameWriter::Stream(writer) => {
+                let prepared = writer.prepare(plan, frame)?;
+                *encode = started.elapsed();
+                let file = manifest::frame_file_name(k);
+                write_atomic_with(&out.join(&file), |w| prepared.write(w))?;
+                Ok((WrittenFrame::file(file), None))
+            }
+            FrameWriter::Bundle { buffers, shared } => {
+                gltf_writer::encode_into(plan, frame, buffers)?;
+                *encode = started.elapsed();
+                let file = manifest::frame_file_name(k);
+                write_atomic_with(&out.join(&file), |w| buffers.write(plan, w))?;
+                // The bundle keeps the frame's buffers; the worker starts new ones.
+                Ok((
+                    WrittenFrame::file(file),
+                    Some(std::mem::replace(buffers, shared.clone())),
+                ))
+            }
+            FrameWriter::Pov => {
+                let file = manifest::frame_file_name(k).replace(".glb", ".pov");
+                let pov = crate::pov_writer::frame_pov(plan, frame)?;
+                *encode = started.elapsed();
+                // The images first: a scene on disk finds what it reads.
+                let textures = pov.write(out)?;
+                write_atomic(&out.join(&file), pov.scene.as_bytes())?;
+                Ok((WrittenFrame { file, textures }, None))
+            }
+        }
+    }
+}
+
+/// The files one frame was written to.
+struct WrittenFrame {
+    /// The frame's file.
+    file: String,
+    /// The texture images it reads (POV-Ray), in object order.
+    textures: Vec<String>,
+}
+
+impl WrittenFrame {
+    fn file(file: String) -> WrittenFrame {
+        WrittenFrame {
+            file,
+            textures: Vec::new(),
+        }
     }
 }
 
@@ -552,7 +576,7 @@ fn export_into(
 ) -> Result<ExportSummary, ExportError> {
     use rayon::prelude::*;
     let plan = &scene.plan;
-    remove_stale_temporaries(out);
+    files::remove_stale_temporaries(out);
     // A folder where a file of this export should go would fail midway: refuse it now.
     let ext = match options.format {
         Format::Gltf => "glb",
@@ -597,21 +621,17 @@ fn export_into(
     let mut batch = 2 * threads;
     let mut entries: Vec<FrameEntry> = Vec::with_capacity((range.1 - range.0 + 1) as usize);
     let mut timings = ExportTimings::default();
-    let pool: std::sync::Mutex<Vec<(relexport::Frame, gltf_writer::EncodedFrame)>> =
+    let pool: std::sync::Mutex<Vec<(relexport::Frame, FrameWriter)>> =
         std::sync::Mutex::new(Vec::new());
     // What every frame shares, converted once for all workers.
-    let shared = match options.format {
-        Format::Gltf => gltf_writer::shared_with_frames(plan, range.0)?,
-        Format::Pov => gltf_writer::EncodedFrame::default(),
-    };
+    let writer = FrameWriter::new(plan, range.0, options)?;
     let mut start = range.0;
     let mut recorded = 0;
     let mut last_update = std::time::Instant::now();
     while start <= range.1 {
         let end = range.1.min(start.saturating_add(batch - 1));
         let batch_started = std::time::Instant::now();
-        let done: Vec<(FrameEntry, Option<gltf_writer::EncodedFrame>, ExportTimings)> = (start
-            ..=end)
+        let done: Vec<(FrameEntry, Option<EncodedFrame>, ExportTimings)> = (start..=end)
             .into_par_iter()
             .map(|k| {
                 // A frame and its converted buffers from the pool, reused frame after frame
@@ -621,58 +641,22 @@ fn export_into(
                     .map(|mut p| p.pop())
                     .ok()
                     .flatten()
-                    .unwrap_or_else(|| (relexport::Frame::default(), shared.clone()));
+                    .unwrap_or_else(|| (relexport::Frame::default(), writer.clone()));
                 let result = (|| {
-                    let (frame, buffers) = (&mut state.0, &mut state.1);
-                    // A frame file streams the solve's own f32 copies of the vertices.
-                    frame.f32_vertices = options.format == Format::Gltf && !options.bundle;
+                    let (frame, writer) = (&mut state.0, &mut state.1);
                     let mut times = ExportTimings {
-                        stages: plan.frame_timed(k, frame),
+                        stages: plan.frame_with(k, frame, writer.outputs()),
                         ..Default::default()
                     };
                     let started = std::time::Instant::now();
-                    let (file, encoded) = match options.format {
-                        Format::Gltf => {
-                            // A bundle keeps converted buffers; a frame file is converted as
-                            // it is streamed (no copy of its values or of the file in memory).
-                            if options.bundle {
-                                gltf_writer::encode_into(plan, frame, buffers)?;
-                            } else {
-                                gltf_writer::prepare_into(plan, frame, buffers)?;
-                            }
-                            times.encode = started.elapsed();
-                            let file = manifest::frame_file_name(k);
-                            write_atomic_with(&out.join(&file), |w| {
-                                if options.bundle {
-                                    gltf_writer::write_encoded_frame(plan, buffers, w)
-                                } else {
-                                    gltf_writer::write_frame(plan, frame, buffers, w)
-                                }
-                            })?;
-                            // A bundle keeps the frame's buffers; the worker starts new ones.
-                            let kept = options
-                                .bundle
-                                .then(|| std::mem::replace(buffers, shared.clone()));
-                            (file, kept)
-                        }
-                        Format::Pov => {
-                            let file = manifest::frame_file_name(k).replace(".glb", ".pov");
-                            let pov = crate::pov_writer::frame_pov(plan, frame)?;
-                            times.encode = started.elapsed();
-                            // The images first: a scene on disk finds what it reads.
-                            for (name, png) in &pov.images {
-                                write_atomic(&out.join(name), png)?;
-                            }
-                            write_atomic(&out.join(&file), pov.scene.as_bytes())?;
-                            (file, None)
-                        }
-                    };
+                    let (written, encoded) = writer.write(plan, frame, out, &mut times.encode)?;
                     times.write = started.elapsed() - times.encode;
                     on_frame();
                     let entry = FrameEntry {
                         index: k,
                         observer_time: frame.observer_time,
-                        file,
+                        file: written.file,
+                        textures: written.textures,
                         vertices: frame.vertex_count(),
                         triangles: frame.triangle_count(plan),
                         subdivision: manifest::Subdivision {

@@ -689,16 +689,16 @@ pub struct EncodedObject {
     pub gamma: f64,
     /// Vertices.
     pub count: usize,
-    /// `POSITION` (empty when streamed, see [`prepare_into`]).
+    /// `POSITION`.
     pub position: Vec<[f32; 3]>,
     /// Its exact bounds (min, max).
     pub position_bounds: ([f32; 3], [f32; 3]),
-    /// `COLOR_0` (empty when streamed; shared by the frames of a plan's constant colours,
-    /// [`shared_with_frames`]).
+    /// `COLOR_0` (shared by the frames of a plan's constant colours,
+    /// [`EncodedFrame::shared_with_frames`]).
     pub color: std::sync::Arc<Vec<[f32; 3]>>,
     /// `_RGB_HDR` (likewise).
     pub rgb_hdr: std::sync::Arc<Vec<[f32; 3]>>,
-    /// `_RELATIVITY` (empty when streamed).
+    /// `_RELATIVITY`.
     pub relativity: Vec<[f32; 3]>,
     /// Triangles, shared with the frame or the plan.
     pub indices: std::sync::Arc<Vec<[u32; 3]>>,
@@ -715,7 +715,7 @@ pub struct EncodedObject {
     /// conversion.
     sources: [Option<SharedVec3>; 3],
     /// Which of `position`, `color`, `rgb_hdr`, `relativity` are to be converted from the frame
-    /// as they are written ([`prepare_into`]) rather than held here.
+    /// as they are written (inside a [`StreamWriter`]) rather than held here.
     streamed: [bool; 4],
 }
 
@@ -913,14 +913,8 @@ impl EncodedFrame {
     }
 }
 
-/// Buffers for [`prepare_into`] and [`encode_into`] that already hold the f32 conversions of
-/// what every frame of `plan` shares (its objects' constant colours), converted once here: the
-/// clones a writer's workers start from share them, so that neither converts them again.
-///
-/// # Errors
-/// [`ExportError::NonFinite`] when a colour would not be finite in f32, naming `first_frame`
-/// (the first frame that would have written it).
-pub fn shared_with_frames(plan: &Plan, first_frame: u32) -> Result<EncodedFrame, ExportError> {
+/// [`EncodedFrame::shared_with_frames`].
+fn shared_buffers(plan: &Plan, first_frame: u32) -> Result<EncodedFrame, ExportError> {
     let mut out = EncodedFrame::default();
     for obj in &plan.objects {
         let mut e = EncodedObject::default();
@@ -971,19 +965,6 @@ pub fn encode_into(plan: &Plan, frame: &Frame, out: &mut EncodedFrame) -> Result
     fill(plan, frame, out, false)
 }
 
-/// Prepares `frame` for [`write_frame`]: what it shares with the plan (constant colours, a
-/// static object's geometry) is converted into `out` once and kept there; of its own buffers
-/// only the positions are read (their bounds, finite in f32), and all are converted and checked
-/// as they are written, so a frame's values are not copied in memory — except the positions and
-/// `_RELATIVITY` values the solve already rounded to f32 ([`ObjectFrame::written_f32`], asked
-/// for with [`relexport::Frame::f32_vertices`]), which are written as they are.
-///
-/// # Errors
-/// [`ExportError::NonFinite`] when a value would not be finite in f32.
-pub fn prepare_into(plan: &Plan, frame: &Frame, out: &mut EncodedFrame) -> Result<(), ExportError> {
-    fill(plan, frame, out, true)
-}
-
 fn fill(
     plan: &Plan,
     frame: &Frame,
@@ -1022,7 +1003,7 @@ fn fill(
             stream,
         )?;
         // Colours already converted from this very buffer (for every worker, by
-        // [`shared_with_frames`], or by an earlier frame) are not touched.
+        // [`EncodedFrame::shared_with_frames`], or by an earlier frame) are not touched.
         let held = |s: &Option<SharedVec3>| {
             s.as_ref()
                 .is_some_and(|s| std::sync::Arc::ptr_eq(s, &data.rgb_hdr))
@@ -1131,35 +1112,95 @@ pub fn texture_png(texture: &relexport::mesh::Texture) -> Vec<u8> {
 /// [`ExportError::NonFinite`] when a value would not be finite in f32 (nothing is written).
 pub fn frame_glb(plan: &Plan, frame: &Frame) -> Result<Vec<u8>, ExportError> {
     let mut out = Vec::new();
-    write_encoded_frame(plan, &encode(plan, frame)?, &mut out).expect("writing to memory");
+    encode(plan, frame)?
+        .write(plan, &mut out)
+        .expect("writing to memory");
     Ok(out)
 }
 
-/// Writes an already converted frame as a .glb, streamed from its buffers.
-///
-/// # Panics
-/// If `frame` was made by [`prepare_into`] (write it with [`write_frame`]).
-pub fn write_encoded_frame(
-    plan: &Plan,
-    frame: &EncodedFrame,
-    w: &mut impl std::io::Write,
-) -> std::io::Result<()> {
-    write_views(plan, frame, None, w)
+impl EncodedFrame {
+    /// Buffers for [`encode_into`] (and, inside a [`StreamWriter`], for streaming) that already
+    /// hold the f32 conversions of what every frame of `plan` shares (its objects' constant
+    /// colours), converted once here: the clones a writer's workers start from share them, so
+    /// that neither converts them again.
+    ///
+    /// # Errors
+    /// [`ExportError::NonFinite`] when a colour would not be finite in f32, naming `first_frame`
+    /// (the first frame that would have written it).
+    pub fn shared_with_frames(plan: &Plan, first_frame: u32) -> Result<EncodedFrame, ExportError> {
+        shared_buffers(plan, first_frame)
+    }
+
+    /// Writes this converted frame as a .glb (a frame file of a bundle export), streamed from
+    /// its buffers.
+    pub fn write(&self, plan: &Plan, w: &mut impl std::io::Write) -> std::io::Result<()> {
+        write_views(plan, self, None, w)
+    }
 }
 
-/// Writes `frame`, prepared by [`prepare_into`] as `prepared`, as a .glb: the held buffers as
-/// they are, the frame's own ones converted to f32 as they are written.
-///
-/// # Panics
-/// If `prepared` was not prepared from `frame` (a caller bug).
-pub fn write_frame(
-    plan: &Plan,
-    frame: &Frame,
-    prepared: &EncodedFrame,
-    w: &mut impl std::io::Write,
-) -> std::io::Result<()> {
-    assert_eq!(prepared.index, frame.index, "prepared from this frame");
-    write_views(plan, prepared, Some(frame), w)
+/// Writes frame files streamed from the frames themselves: one per worker, reused frame after
+/// frame. What a frame shares with the plan (constant colours, a static object's geometry) is
+/// converted once and kept here; a frame's own buffers are converted and checked as they are
+/// written, and the positions and `_RELATIVITY` values the solve already rounded to f32
+/// ([`ObjectFrame::written_f32`], asked for with [`relexport::FrameOutputs::FILE`]) are written as
+/// they are — no copy of a frame's values, or of its file, in memory.
+#[derive(Debug, Clone, Default)]
+pub struct StreamWriter {
+    held: EncodedFrame,
+}
+
+impl StreamWriter {
+    /// A writer for the frames of `plan` that holds what they share, converted once
+    /// ([`EncodedFrame::shared_with_frames`]); its clones share those buffers.
+    ///
+    /// # Errors
+    /// [`ExportError::NonFinite`] as for [`EncodedFrame::shared_with_frames`].
+    pub fn new(plan: &Plan, first_frame: u32) -> Result<StreamWriter, ExportError> {
+        Ok(StreamWriter {
+            held: EncodedFrame::shared_with_frames(plan, first_frame)?,
+        })
+    }
+
+    /// What it holds: the conversions of the shared buffers of the last frame prepared (and of
+    /// every frame of the plan).
+    pub fn held(&self) -> &EncodedFrame {
+        &self.held
+    }
+
+    /// Checks `frame` (positions finite in f32, through their bounds; held buffers converted)
+    /// and returns it ready to be written.
+    ///
+    /// # Errors
+    /// [`ExportError::NonFinite`] when a value would not be finite in f32.
+    pub fn prepare<'a>(
+        &'a mut self,
+        plan: &'a Plan,
+        frame: &'a Frame,
+    ) -> Result<StreamedFrame<'a>, ExportError> {
+        fill(plan, frame, &mut self.held, true)?;
+        Ok(StreamedFrame {
+            plan,
+            frame,
+            held: &self.held,
+        })
+    }
+}
+
+/// A frame prepared by [`StreamWriter::prepare`], tied to that frame and that writer.
+#[derive(Debug, Clone, Copy)]
+pub struct StreamedFrame<'a> {
+    plan: &'a Plan,
+    frame: &'a Frame,
+    held: &'a EncodedFrame,
+}
+
+impl StreamedFrame<'_> {
+    /// Writes the frame as a .glb: the held buffers as they are, the frame's own ones converted
+    /// to f32 as they are written. A value found not finite while streaming stops the write with
+    /// [`ExportError::NonFinite`] inside the I/O error ([`ExportError::io`] takes it out).
+    pub fn write(&self, w: &mut impl std::io::Write) -> std::io::Result<()> {
+        write_views(self.plan, self.held, Some(self.frame), w)
+    }
 }
 
 fn write_views(

@@ -42,6 +42,7 @@
 
 pub mod error;
 pub mod export;
+pub mod files;
 pub mod gltf_writer;
 pub mod manifest;
 pub mod mesh_import;

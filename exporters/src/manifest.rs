@@ -77,6 +77,17 @@ pub struct FrameEntry {
     /// Vertices whose general light-cone solve did not converge (best estimates written).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub unconverged: usize,
+    /// The texture images a POV-Ray frame reads (its textured objects' baked textures), as its
+    /// writer reported them; empty for glTF frames.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub textures: Vec<String>,
+}
+
+impl FrameEntry {
+    /// The files of this frame: its own, then the textures it reads.
+    pub fn files(&self) -> impl Iterator<Item = &String> {
+        std::iter::once(&self.file).chain(&self.textures)
+    }
 }
 
 fn is_zero(n: &usize) -> bool {
@@ -316,13 +327,11 @@ pub fn update(
         }
         Some(prev) if replace => {
             discarded = true;
-            for name in prev
-                .frames
-                .iter()
-                .map(|f| &f.file)
-                .chain(prev.bundle.iter().map(|b| &b.file))
-            {
+            for name in prev.frames.iter().flat_map(FrameEntry::files) {
                 remove_listed(dir, name)?;
+            }
+            for b in &prev.bundle {
+                remove_listed(dir, &b.file)?;
             }
             (header.clone(), false)
         }
@@ -357,7 +366,7 @@ pub fn update(
     }
     let mut text = serde_json::to_string_pretty(&m).expect("manifest serialises");
     text.push('\n');
-    crate::export::write_atomic(&path, text.as_bytes())?;
+    crate::files::write_atomic(&path, text.as_bytes())?;
     for name in stale {
         remove_listed(dir, &name)?;
     }
@@ -418,11 +427,30 @@ pub fn verify(dir: &Path) -> Result<Verified, ExportError> {
     if next < manifest.frame_count {
         missing.push((next, manifest.frame_count - 1));
     }
-    let files = manifest.frames.iter().map(|f| &f.file);
-    let broken = files
-        .chain(manifest.bundle.iter().map(|b| &b.file))
-        .filter_map(|name| file_problem(&dir.join(name)).map(|why| (name.clone(), why)))
-        .collect();
+    let mut broken: Vec<(String, String)> = Vec::new();
+    for f in &manifest.frames {
+        if let Some(why) = file_problem(&dir.join(&f.file)) {
+            broken.push((f.file.clone(), why));
+            continue;
+        }
+        // A POV-Ray frame with the texture images its writer reported.
+        if let Some((image, why)) = f
+            .textures
+            .iter()
+            .find_map(|t| file_problem(&dir.join(t)).map(|why| (t, why)))
+        {
+            broken.push((
+                f.file.clone(),
+                format!("reads the texture {image}, which {why}"),
+            ));
+        }
+    }
+    broken.extend(
+        manifest
+            .bundle
+            .iter()
+            .filter_map(|b| file_problem(&dir.join(&b.file)).map(|why| (b.file.clone(), why))),
+    );
     drop(lock);
     Ok(Verified {
         manifest,
@@ -454,29 +482,8 @@ fn file_problem(path: &Path) -> Option<String> {
         }
     } else if meta.len() == 0 {
         return Some("is empty".to_string());
-    } else if path.extension().is_some_and(|e| e == "pov") {
-        let dir = path.parent().unwrap_or(Path::new("."));
-        for image in pov_images(path) {
-            if let Some(why) = file_problem(&dir.join(&image)) {
-                return Some(format!("reads the texture {image}, which {why}"));
-            }
-        }
     }
     None
-}
-
-/// The images a POV-Ray frame scene reads (`image_map { png "NAME" … }`, the baked textures of
-/// its textured objects), plain file names only.
-fn pov_images(path: &Path) -> Vec<String> {
-    let Ok(text) = std::fs::read_to_string(path) else {
-        return Vec::new();
-    };
-    text.lines()
-        .filter_map(|l| l.split_once("image_map { png \""))
-        .filter_map(|(_, rest)| rest.split_once('"'))
-        .map(|(name, _)| name.to_string())
-        .filter(|n| !n.contains(['/', '\\']) && !n.starts_with('.') && n.ends_with(".png"))
-        .collect()
 }
 
 /// Holds the exclusive lock on `dir/.sequence.lock` until the returned file is dropped (blocking
@@ -523,26 +530,15 @@ fn parse_own(path: &Path, bytes: &[u8]) -> Result<Manifest, ExportError> {
         .map_err(|e| foreign(format!("is not a complete relexport manifest ({e})")))
 }
 
-/// Deletes a file a manifest listed, if it is still there, with the textures a POV-Ray frame
-/// reads. Only plain file names (no path) of the kinds relexport writes are touched.
+/// Deletes a file a manifest listed, if it is still there. Only plain file names (no path) of
+/// the kinds relexport writes are touched.
 fn remove_listed(dir: &Path, name: &str) -> Result<(), ExportError> {
     let plain = !name.contains(['/', '\\']) && !name.starts_with('.');
-    let ours = name.ends_with(".glb") || name.ends_with(".pov");
+    let ours = name.ends_with(".glb") || name.ends_with(".pov") || name.ends_with(".png");
     if !(plain && ours) {
         return Ok(());
     }
     let path = dir.join(name);
-    if name.ends_with(".pov") {
-        for image in pov_images(&path) {
-            let image = dir.join(image);
-            match std::fs::remove_file(&image) {
-                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                    return Err(ExportError::io(&image, e))
-                }
-                _ => {}
-            }
-        }
-    }
     match std::fs::remove_file(&path) {
         Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(ExportError::io(&path, e)),
         _ => Ok(()),
@@ -656,6 +652,7 @@ mod tests {
                     coarsened: 1.0,
                 },
                 unconverged: 0,
+                textures: Vec::new(),
             })
             .collect();
         let mut x = 0x9e37_79b9_7f4a_7c15u64;

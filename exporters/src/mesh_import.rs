@@ -7,6 +7,7 @@
 //! triangulation in their own plane ([`relexport::mesh::triangulate_polygon`]), so non-convex
 //! faces are right; a polygon that intersects itself falls back to a fan and is counted.
 
+use crate::files::read_regular;
 use glam::{DMat4, DVec3};
 use relexport::mesh::{triangulate_polygon, Mesh};
 use std::path::Path;
@@ -16,40 +17,6 @@ use std::sync::Arc;
 pub const MESH_FILE_LIMIT: u64 = 2 << 30;
 /// Largest material (MTL) file read, bytes (64 MiB).
 pub const MTL_FILE_LIMIT: u64 = 64 << 20;
-
-/// Reads a whole input file that must be a regular file of at most `limit` bytes: a FIFO, a
-/// device or a folder is refused before it is opened (so nothing blocks or reads forever).
-///
-/// # Errors
-/// A message naming what the path is, or its size against the limit, or the I/O error.
-pub fn read_regular(path: &Path, limit: u64) -> Result<Vec<u8>, String> {
-    use std::io::Read;
-    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read file: {e}"))?;
-    if !meta.is_file() {
-        let kind = if meta.is_dir() {
-            "a folder"
-        } else {
-            "not a regular file (a pipe, socket or device)"
-        };
-        return Err(format!("cannot read file: it is {kind}"));
-    }
-    if meta.len() > limit {
-        return Err(format!(
-            "the file has {} bytes, more than the limit of {limit}",
-            meta.len()
-        ));
-    }
-    let mut bytes = Vec::with_capacity(meta.len() as usize);
-    std::fs::File::open(path)
-        .and_then(|f| f.take(limit + 1).read_to_end(&mut bytes))
-        .map_err(|e| format!("cannot read file: {e}"))?;
-    if bytes.len() as u64 > limit {
-        return Err(format!(
-            "the file grew past the limit of {limit} bytes while being read"
-        ));
-    }
-    Ok(bytes)
-}
 
 /// What an import had to change or could not represent.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]

@@ -32,6 +32,24 @@ pub struct PovFrame {
     pub images: Vec<(String, Vec<u8>)>,
 }
 
+impl PovFrame {
+    /// Writes the texture images into `dir` (each atomically), before the scene that reads
+    /// them; returns their file names, in object order, for the manifest. The scene itself is
+    /// the caller's to write.
+    ///
+    /// # Errors
+    /// I/O errors, with the path.
+    pub fn write(&self, dir: &std::path::Path) -> Result<Vec<String>, ExportError> {
+        self.images
+            .iter()
+            .map(|(name, png)| {
+                crate::files::write_atomic(&dir.join(name), png)?;
+                Ok(name.clone())
+            })
+            .collect()
+    }
+}
+
 /// The file a frame's scene reads object `object`'s baked texture from.
 pub fn texture_file_name(frame: u32, object: usize) -> String {
     format!("frame_{frame:05}_texture_{object:03}.png")

@@ -1,7 +1,7 @@
 //! Preview images: the frames `export` would write, drawn by the core rasterizer
 //! ([`relexport::raster`]) and saved as PNG (8-bit sRGB), EXR (linear float) or an animated GIF.
 
-use crate::export::write_atomic;
+use crate::files::write_atomic;
 use crate::ExportError;
 use image::codecs::gif::{GifEncoder, Repeat};
 use image::{Delay, Frame as GifFrame, ImageFormat, Rgb32FImage, RgbImage, RgbaImage};

@@ -2,7 +2,7 @@
 //! ([`relexport::mesh::Texture`]). An alpha channel is ignored (relexport's surfaces are
 //! opaque).
 
-use crate::mesh_import::read_regular;
+use crate::files::read_regular;
 use relexport::mesh::{Texture, MAX_TEXTURE_SIDE};
 use relexport::raster::srgb_decode;
 use std::path::Path;

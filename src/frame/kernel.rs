@@ -151,10 +151,6 @@ impl InertialKernel {
         rel: Option<Relativity<'_>>,
         f32_out: Option<F32Out<'_>>,
     ) -> (PositionBounds, Option<(usize, f64)>) {
-        assert!(
-            rel.is_some() || f32_out.is_some(),
-            "somewhere to put D, clock, light time"
-        );
         match (light_delay, self.boosted) {
             (true, true) => self.fill_as::<true, true>(rest, pos, rel, f32_out),
             (true, false) => self.fill_as::<true, false>(rest, pos, rel, f32_out),

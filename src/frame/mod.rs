@@ -49,7 +49,9 @@ mod tests;
 
 pub use object::{ObjectPlan, ObjectStages};
 pub use observer::{Observation, ObserverPlan};
-pub use output::{F32Vertices, Frame, ObjectFrame, PositionBounds, StageTimes, SubdivisionReport};
+pub use output::{
+    F32Vertices, Frame, FrameOutputs, ObjectFrame, PositionBounds, StageTimes, SubdivisionReport,
+};
 pub use plan::{Plan, PlanError, PlanOptions};
 
 use glam::DVec3;

@@ -17,7 +17,7 @@ pub struct ObjectFrame {
     /// Apparent positions, observer at the origin (scene length units).
     pub positions: Arc<Vec<DVec3>>,
     /// Doppler factor D = ν_obs/ν_emit per vertex (empty where only its f32 copy was asked
-    /// for, [`Frame::f32_vertices`]).
+    /// for, [`FrameOutputs`]).
     pub doppler: Arc<Vec<f64>>,
     /// The object's clock reading at emission (scene time units; empty like `doppler`).
     pub clock: Vec<f64>,
@@ -42,7 +42,7 @@ pub struct ObjectFrame {
     /// from this frame's D ([`crate::shading::bake`]).
     pub texture: Option<Arc<Texture>>,
     /// The original vertices' positions and (D, clock, light time) rounded to f32 as the solve
-    /// computed them, for writers: filled when the frame asked ([`Frame::f32_vertices`]) and
+    /// computed them, for writers: filled when the caller asked ([`FrameOutputs::f32_vertices`]) and
     /// the object's vertices went through the lane kernel, else empty. See
     /// [`ObjectFrame::written_f32`].
     pub f32_vertices: F32Vertices,
@@ -151,7 +151,7 @@ pub struct SubdivisionReport {
     pub coarsened: f64,
 }
 
-/// Time spent in each per-frame stage of [`Plan::frame_timed`] (wall time of the calling
+/// Time spent in each per-frame stage of [`Plan::frame_with`] (wall time of the calling
 /// worker; summed over objects, and by callers over frames).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StageTimes {
@@ -178,6 +178,50 @@ impl std::ops::AddAssign for StageTimes {
     }
 }
 
+/// What a caller asks a frame to carry per original vertex, and in which precision: the core
+/// fills exactly this into the [`Frame`] the caller hands it ([`Plan::frame_with`]).
+///
+/// Positions and colours are always there (f64). D, the clock reading and the light time are
+/// there in f64 wherever the frame itself reads them (colours that follow D or the clock, clock
+/// patterns, textures, subdivision, objects off the lane kernel), and elsewhere as asked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FrameOutputs {
+    /// Also the original vertices' positions and (D, clock, light time) rounded to f32 as the
+    /// solve computes them ([`ObjectFrame::f32_vertices`]), for objects the lane kernel solves:
+    /// copies, which later changes to the f64 buffers do not change. Default value: false.
+    pub f32_vertices: bool,
+    /// D, clock and light time in f64 ([`ObjectFrame::doppler`], [`ObjectFrame::clock`],
+    /// [`ObjectFrame::light_time`]) for every object; `false` leaves them empty where the frame
+    /// does not read them. Default value: true.
+    pub f64_relativity: bool,
+}
+
+impl FrameOutputs {
+    /// The defaults: every quantity in f64, no f32 copies.
+    pub const DEFAULT: FrameOutputs = FrameOutputs {
+        f32_vertices: false,
+        f64_relativity: true,
+    };
+    /// What a frame file stores: positions and (D, clock, light time) as f32 copies, f64 only
+    /// where the frame reads them.
+    pub const FILE: FrameOutputs = FrameOutputs {
+        f32_vertices: true,
+        f64_relativity: false,
+    };
+    /// What an image shows: positions, colours and triangles; D, clock and light time only where
+    /// the frame reads them.
+    pub const IMAGE: FrameOutputs = FrameOutputs {
+        f32_vertices: false,
+        f64_relativity: false,
+    };
+}
+
+impl Default for FrameOutputs {
+    fn default() -> Self {
+        FrameOutputs::DEFAULT
+    }
+}
+
 /// All objects of one frame.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Frame {
@@ -195,13 +239,6 @@ pub struct Frame {
     /// Vertices whose general light-cone solve did not converge (accelerated or keyframed
     /// objects; their data is the solver's best estimate).
     pub unconverged: usize,
-    /// Set by the caller (a writer): also fill each object's [`ObjectFrame::f32_vertices`] where
-    /// the lane kernel solves it — copies: changing the f64 buffers afterwards does not change
-    /// them. An object whose colours and triangles cannot depend on D or the clock (constant
-    /// colours, no clock patterns, no texture, never subdivided) then gets only the f32 copies
-    /// of D, clock and light time: its `doppler`, `clock` and `light_time` are left empty.
-    /// Default value: false.
-    pub f32_vertices: bool,
 }
 
 impl Frame {

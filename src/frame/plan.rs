@@ -3,6 +3,7 @@
 
 use super::object::{plan_object, rest_normals};
 use super::solve::compute_object;
+use super::FrameOutputs;
 use super::{
     Frame, ObjectFrame, ObjectPlan, Observation, ObserverPlan, StageTimes, PARALLEL_CHUNK,
 };
@@ -293,7 +294,7 @@ impl Plan {
                     &observer.at(reference * scene.c),
                     &scene.effects,
                     scene.c,
-                    false,
+                    FrameOutputs::DEFAULT,
                     &mut f,
                     times,
                 );
@@ -326,7 +327,12 @@ impl Plan {
             let mut union: Vec<Option<Decisions>> = vec![None; self.objects.len()];
             let mut complete = true;
             for k in 0..self.scene.time.frames {
-                self.originals_into(k, &mut frame, &mut StageTimes::default());
+                self.originals_into(
+                    k,
+                    &mut frame,
+                    FrameOutputs::DEFAULT,
+                    &mut StageTimes::default(),
+                );
                 let options = self
                     .subdivision_options_at(frame.observer_time)
                     .expect("subdividing");
@@ -395,13 +401,14 @@ impl Plan {
     /// them: the streaming form, one `Frame` per worker, so that steady-state frames allocate
     /// nothing.
     pub fn frame_into(&self, k: u32, frame: &mut Frame) {
-        self.frame_timed(k, frame);
+        self.frame_with(k, frame, FrameOutputs::DEFAULT);
     }
 
-    /// [`Plan::frame_into`], and how long each stage took.
-    pub fn frame_timed(&self, k: u32, frame: &mut Frame) -> StageTimes {
+    /// Computes frame `k` into `frame` with what `outputs` asks for ([`FrameOutputs`]; the
+    /// buffers reused as by [`Plan::frame_into`]), and returns how long each stage took.
+    pub fn frame_with(&self, k: u32, frame: &mut Frame, outputs: FrameOutputs) -> StageTimes {
         let mut times = StageTimes::default();
-        self.originals_into(k, frame, &mut times);
+        self.originals_into(k, frame, outputs, &mut times);
         frame.subdivision = self.refine(frame.observer_time, frame, &mut times);
         let started = Instant::now();
         for (obj, out) in self.objects.iter().zip(&mut frame.objects) {
@@ -427,7 +434,13 @@ impl Plan {
     }
 
     /// Frame `k` before subdivision: every original vertex.
-    pub(super) fn originals_into(&self, k: u32, frame: &mut Frame, times: &mut StageTimes) {
+    pub(super) fn originals_into(
+        &self,
+        k: u32,
+        frame: &mut Frame,
+        outputs: FrameOutputs,
+        times: &mut StageTimes,
+    ) {
         let tau = self.scene.time.observer_time(k);
         frame.index = k;
         frame.observer_time = tau;
@@ -462,7 +475,7 @@ impl Plan {
                         &observation,
                         &self.scene.effects,
                         self.scene.c,
-                        frame.f32_vertices,
+                        outputs,
                         out,
                         times,
                     )

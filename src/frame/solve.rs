@@ -5,7 +5,8 @@ use super::colour::colour_originals;
 use super::general::apparent_general;
 use super::kernel::{apparent_vertex, f32_chunks, F32Out, InertialKernel, Relativity};
 use super::{
-    reuse, ObjectFrame, ObjectPlan, Observation, PositionBounds, StageTimes, PARALLEL_CHUNK,
+    reuse, FrameOutputs, ObjectFrame, ObjectPlan, Observation, PositionBounds, StageTimes,
+    PARALLEL_CHUNK,
 };
 use crate::scene::Effects;
 use glam::DVec3;
@@ -19,7 +20,7 @@ pub(super) fn compute_object(
     observer: &Observation,
     effects: &Effects,
     c: f64,
-    f32_vertices: bool,
+    outputs: FrameOutputs,
     out: &mut ObjectFrame,
     times: &mut StageTimes,
 ) -> usize {
@@ -33,19 +34,23 @@ pub(super) fn compute_object(
     let general = !obj.motion.is_inertial();
     out.triangles = None;
     let kernel = (!general && !observer.galilean).then(|| InertialKernel::new(obj, observer, c));
-    // The f32 copies are filled by the lane kernel only. They replace the f64 relativity
-    // buffers of an object whose colour and shape cannot depend on them.
-    let f32_len = if f32_vertices && kernel.is_some() {
+    // The f32 copies are filled by the lane kernel only. The f64 relativity buffers are left
+    // empty where the caller did not ask for them and nothing in the frame reads them: colours
+    // and triangles that cannot depend on D or the clock, and the lane kernel to fill the rest.
+    let f32_len = if outputs.f32_vertices && kernel.is_some() {
         n
     } else {
         0
     };
-    let f32_only = f32_len > 0
-        && obj.constant.is_some()
-        && obj.patterns.is_empty()
-        && obj.texture.is_none()
-        && obj.edges.is_empty();
-    let f64_len = if f32_only { 0 } else { n };
+    let needed = obj.constant.is_none()
+        || !obj.patterns.is_empty()
+        || obj.texture.is_some()
+        || !obj.edges.is_empty();
+    let f64_len = if outputs.f64_relativity || needed || kernel.is_none() {
+        n
+    } else {
+        0
+    };
     out.clock.resize(f64_len, 0.0);
     let (positions, doppler, light_time, clock) = (
         reuse(&mut out.positions, n),
@@ -97,44 +102,33 @@ pub(super) fn compute_object(
     type Part = (usize, PositionBounds, Option<(usize, f64)>);
     let merge = |a: Part, b: Part| (a.0 + b.0, a.1.union(b.1), a.2.or(b.2));
     let none = || (0, PositionBounds::default(), None);
+    // Per chunk of vertices: where its D, clock and light time go, in f64 and as f32 copies.
+    let rel: Vec<Option<Relativity<'_>>> = if f64_len > 0 {
+        doppler
+            .chunks_mut(PARALLEL_CHUNK)
+            .zip(clock.chunks_mut(PARALLEL_CHUNK))
+            .zip(light_time.chunks_mut(PARALLEL_CHUNK))
+            .map(|((dop, clk), lt)| Some(Relativity { dop, clk, lt }))
+            .collect()
+    } else {
+        (0..n.div_ceil(PARALLEL_CHUNK)).map(|_| None).collect()
+    };
+    let copies: Vec<Option<F32Out<'_>>> = if f32_len > 0 {
+        f32_chunks(written).into_iter().map(Some).collect()
+    } else {
+        (0..n.div_ceil(PARALLEL_CHUNK)).map(|_| None).collect()
+    };
     let (failed, bounds, problem) = if n <= PARALLEL_CHUNK {
-        let rel = (!f32_only).then_some(Relativity {
-            dop: doppler,
-            clk: clock,
-            lt: light_time,
-        });
-        let f32_out = (f32_len > 0).then_some(F32Out {
-            position: &mut written.position,
-            relativity: &mut written.relativity,
-        });
-        fill(0, positions, rel, f32_out)
-    } else if f32_only {
+        let (rel, copies) = (rel.into_iter().next(), copies.into_iter().next());
+        fill(0, positions, rel.flatten(), copies.flatten())
+    } else {
         positions
             .par_chunks_mut(PARALLEL_CHUNK)
-            .zip(f32_chunks(written))
+            .zip(rel)
+            .zip(copies)
             .enumerate()
-            .map(|(k, (pos, f32_out))| fill(k * PARALLEL_CHUNK, pos, None, Some(f32_out)))
+            .map(|(k, ((pos, rel), f32_out))| fill(k * PARALLEL_CHUNK, pos, rel, f32_out))
             .reduce(none, merge)
-    } else {
-        let originals = positions
-            .par_chunks_mut(PARALLEL_CHUNK)
-            .zip(doppler.par_chunks_mut(PARALLEL_CHUNK))
-            .zip(clock.par_chunks_mut(PARALLEL_CHUNK))
-            .zip(light_time.par_chunks_mut(PARALLEL_CHUNK))
-            .enumerate()
-            .map(|(k, (((pos, dop), clk), lt))| (k, pos, Relativity { dop, clk, lt }));
-        if f32_len > 0 {
-            originals
-                .zip(f32_chunks(written))
-                .map(|((k, pos, rel), f32_out)| {
-                    fill(k * PARALLEL_CHUNK, pos, Some(rel), Some(f32_out))
-                })
-                .reduce(none, merge)
-        } else {
-            originals
-                .map(|(k, pos, rel)| fill(k * PARALLEL_CHUNK, pos, Some(rel), None))
-                .reduce(none, merge)
-        }
     };
     written.relativity_problem = problem;
     out.original_bounds = bounds;

@@ -1010,7 +1010,11 @@ fn texture(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         let mut f = plan.frame(k);
         let mut bake = Vec::new();
         let t = median_secs(o.repeats, || {
-            bake.push(plan.frame_timed(k, &mut f).bake.as_secs_f64());
+            bake.push(
+                plan.frame_with(k, &mut f, relexport::FrameOutputs::DEFAULT)
+                    .bake
+                    .as_secs_f64(),
+            );
             std::hint::black_box(&f);
         });
         bake.sort_by(f64::total_cmp);
