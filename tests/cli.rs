@@ -699,11 +699,9 @@ fn workers_share_the_plan_s_constant_colours_converted_once() {
             .unwrap()
             .write(&mut streamed)
             .unwrap();
-        for held in [worker.held(), &converted] {
-            let (a, b) = (&held.objects[0], &shared.held().objects[0]);
-            assert!(std::sync::Arc::ptr_eq(&a.color, &b.color) && !a.color.is_empty());
-            assert!(std::sync::Arc::ptr_eq(&a.rgb_hdr, &b.rgb_hdr));
-        }
+        let (a, b) = (&worker.held().objects[0], &shared.held().objects[0]);
+        assert!(std::sync::Arc::ptr_eq(&a.color, &b.color) && !a.color.is_empty());
+        assert!(std::sync::Arc::ptr_eq(&a.rgb_hdr, &b.rgb_hdr));
         // A bundle worker's buffers keep the shared conversion too.
         let mut bundled = converted.clone();
         relexport_exporters::gltf_writer::encode_into(plan, &frame, &mut bundled).unwrap();

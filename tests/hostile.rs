@@ -213,13 +213,13 @@ fn obj_polylines_points_and_unreadable_material_libraries_are_refused() {
         "obj-lines",
         "m.obj",
         format!("{quad}l 1 2 3\n").as_bytes(),
-        &["line 6", "polyline"],
+        &["m.obj:6: polyline"],
     );
     refused(
         "obj-points",
         "m.obj",
         format!("{quad}p 1\n").as_bytes(),
-        &["line 6", "point"],
+        &["m.obj:6: polyline (l) and point (p)"],
     );
     refused(
         "obj-devzero",

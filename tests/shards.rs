@@ -145,6 +145,61 @@ fn a_killed_shard_leaves_only_complete_frames_and_a_rerun_completes_the_folder()
 }
 
 #[test]
+fn a_bundle_export_killed_midway_leaves_parts_that_the_next_export_removes() {
+    let dir = scratch("bundle-kill");
+    let scene = dir.join("heavy.toml");
+    std::fs::write(
+        &scene,
+        "name = \"heavy\"\n[time]\nend = 10.0\nframes = 400\n[[object]]\nname = \"a\"\n\
+         mesh = \"builtin:sphere\"\nsegments = 256\nposition = [-2.0, 0.0, -8.0]\n\
+         velocity = [0.8, 0.0, 0.0]\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let args = ["--frames", "0..399", "--bundle", "--bundle-max-mb", "8"];
+    let mut child = export_cmd(&scene, &out, &args).spawn().unwrap();
+    let names = |out: &Path| -> Vec<String> {
+        std::fs::read_dir(out)
+            .map(|d| {
+                d.flatten()
+                    .map(|e| e.file_name().to_string_lossy().into_owned())
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    // Wait (bounded) until two bundle parts wait for their final names, then SIGKILL.
+    let started = std::time::Instant::now();
+    while names(&out).iter().filter(|n| n.ends_with(".part")).count() < 2 {
+        assert!(
+            started.elapsed().as_secs() < 120,
+            "no bundle part after 120 s"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "finished before the kill"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let parts: Vec<String> = names(&out)
+        .into_iter()
+        .filter(|n| n.starts_with(".sequence_part_") && n.ends_with(".part"))
+        .collect();
+    assert!(parts.len() >= 2, "{parts:?}");
+    // The next export into the folder (here a short one) removes them, and the temporaries.
+    let o = export_cmd(&scene, &out, &["--frames", "0..1", "--bundle"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let left: Vec<String> = names(&out)
+        .into_iter()
+        .filter(|n| n.ends_with(".part") || n.ends_with(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "temporaries left: {left:?}");
+}
+
+#[test]
 fn a_shard_of_another_scene_is_refused_naming_both_and_replace_starts_anew() {
     let dir = scratch("shards-mismatch");
     let (a, b) = (small_scene(&dir, "alpha"), small_scene(&dir, "beta"));

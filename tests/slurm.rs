@@ -272,4 +272,118 @@ fn a_slurm_job_array_exports_shards_and_the_dependent_job_verifies_them() {
         .status()
         .unwrap()
         .success());
+
+    // A task cancelled mid-run is resubmitted alone, by its id: it exports only its own shard,
+    // and the folder completes to what one machine writes.
+    let heavy = dir.join("heavy.toml");
+    std::fs::write(
+        &heavy,
+        "name = \"heavy\"\n[time]\nend = 10.0\nframes = 120\n[[object]]\nname = \"a\"\n\
+         mesh = \"builtin:sphere\"\nsegments = 384\nposition = [-2.0, 0.0, -8.0]\n\
+         velocity = [0.8, 0.0, 0.0]\n",
+    )
+    .unwrap();
+    let out2 = dir.join("out2");
+    let sbatch = |array: &str| {
+        let mut c = slurm("sbatch");
+        c.args(["--parsable", "--array", array])
+            .arg(repo().join("scripts/slurm/export_array.sbatch"))
+            .arg(&heavy)
+            .arg(&out2)
+            .env("RELEXPORT_SHARDS", "6")
+            .env("RELEXPORT", env!("CARGO_BIN_EXE_relexport"));
+        let id = run_ok(&mut c, &daemons);
+        id.trim().split(';').next().unwrap().to_string()
+    };
+    let squeue_empty = || {
+        slurm("squeue")
+            .arg("-h")
+            .output()
+            .is_ok_and(|o| o.status.success() && o.stdout.trim_ascii().is_empty())
+    };
+    let first = sbatch("0-5");
+    // Task 3 of 6 (frames 60..79, a few seconds of work): cancel it as soon as it runs.
+    let task3 = format!("{first}_3");
+    let started = Instant::now();
+    while !slurm("squeue")
+        .args(["-h", "-o", "%T", "-j", &task3])
+        .output()
+        .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).contains("RUNNING"))
+    {
+        assert!(
+            started.elapsed() < Duration::from_secs(300),
+            "task 3 never ran\n{}",
+            daemons.log_tails()
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    run_ok(slurm("scancel").arg(&task3), &daemons);
+    wait_for(
+        "the first array to end",
+        Duration::from_secs(300),
+        &daemons,
+        squeue_empty,
+    );
+    let listed = |m: &relexport_exporters::manifest::Manifest| -> Vec<u32> {
+        m.frames.iter().map(|f| f.index).collect()
+    };
+    let before = manifest(&out2);
+    let missing: Vec<u32> = (0..120).filter(|k| !listed(&before).contains(k)).collect();
+    assert!(
+        !missing.is_empty() && missing.iter().all(|k| (60..80).contains(k)),
+        "the cancelled task's frames alone are missing: {missing:?}"
+    );
+    let stamp = |k: u32| {
+        std::fs::metadata(out2.join(format!("frame_{k:05}.glb")))
+            .and_then(|m| m.modified())
+            .unwrap()
+    };
+    let others: Vec<(u32, std::time::SystemTime)> = (0..120)
+        .filter(|k| !(60..80).contains(k))
+        .map(|k| (k, stamp(k)))
+        .collect();
+    let again = sbatch("3");
+    wait_for(
+        "the resubmitted task",
+        Duration::from_secs(300),
+        &daemons,
+        squeue_empty,
+    );
+    let log = std::fs::read_to_string(dir.join(format!("relexport-export-{again}_3.log")))
+        .unwrap_or_default();
+    assert!(log.contains("task 3: frames 60..79"), "{log}");
+    for (k, t) in &others {
+        assert_eq!(
+            stamp(*k),
+            *t,
+            "frame {k} of another shard was written again"
+        );
+    }
+    let after = manifest(&out2);
+    assert_eq!(listed(&after), (0..120).collect::<Vec<_>>());
+    // The same folder as one machine's export.
+    let one = dir.join("one");
+    let o = relexport()
+        .arg("export")
+        .arg(&heavy)
+        .arg("-o")
+        .arg(&one)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for k in 0..120 {
+        let name = format!("frame_{k:05}.glb");
+        assert!(
+            std::fs::read(out2.join(&name)).unwrap() == std::fs::read(one.join(&name)).unwrap(),
+            "{name} differs from the one-machine export"
+        );
+    }
+    assert_eq!(after.frames, manifest(&one).frames);
+    assert!(relexport()
+        .arg("verify")
+        .arg(&out2)
+        .status()
+        .unwrap()
+        .success());
 }

@@ -256,9 +256,39 @@ position = [1.0, 1.0, -5.0]
     let plan = plan(edge);
     finite(&plan, "grazing");
     let tracer = Tracer::new(&plan, &options(1, Geometry::Mesh)).unwrap();
-    if let Some(hit) = tracer.ray(0.0, DVec3::new(0.0, 0.0, -1.0)) {
-        assert!(hit.color.is_finite() && hit.light_time.is_finite());
+    // The central ray runs down the line of the edge, in the planes of both side faces, and
+    // meets the front face (z = −4) only at its corner: a hit there must be that corner, 4
+    // away, with finite colour; a miss is as right. Either way the boundary is where it must
+    // be: a hair inside, the front face 4 away; a hair outside, nothing.
+    let ray = |offset: f64| tracer.ray(0.0, DVec3::new(offset, offset, -1.0).normalize());
+    match ray(0.0) {
+        Some(hit) => {
+            assert!(hit.color.is_finite(), "{:?}", hit.color);
+            assert!((hit.light_time - 4.0).abs() < 1e-9, "{}", hit.light_time);
+            assert!(
+                (hit.rest_point - DVec3::new(-1.0, -1.0, 1.0)).length() < 1e-9,
+                "{:?}",
+                hit.rest_point
+            );
+        }
+        None => assert!(
+            ray(-1e-12).is_none(),
+            "a miss on the edge, but a hit just outside it"
+        ),
     }
+    let inside = ray(1e-6).expect("a ray just inside the edge hits the front face");
+    assert!(inside.color.is_finite());
+    assert!(
+        (inside.light_time - 4.0).abs() < 1e-5,
+        "{}",
+        inside.light_time
+    );
+    assert!(
+        (inside.rest_point.z - 1.0).abs() < 1e-9,
+        "{:?}",
+        inside.rest_point
+    );
+    assert!(ray(-1e-6).is_none(), "a ray just outside the edge misses");
 }
 
 #[test]

@@ -3,6 +3,30 @@
 use relexport::scene::SceneError;
 use std::path::PathBuf;
 
+/// Why a mesh or texture file could not be imported: the file, the line where the importer knows
+/// one (OBJ statements), and what is wrong.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{}{}: {message}", path.display(), line.map_or(String::new(), |l| format!(":{l}")))]
+pub struct ImportError {
+    /// The file.
+    pub path: PathBuf,
+    /// The 1-based line of the statement at fault, where known.
+    pub line: Option<usize>,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl ImportError {
+    /// An error of file `path` not tied to a line.
+    pub fn new(path: &std::path::Path, message: impl Into<String>) -> ImportError {
+        ImportError {
+            path: path.to_path_buf(),
+            line: None,
+            message: message.into(),
+        }
+    }
+}
+
 /// Everything that can go wrong reading inputs or writing outputs.
 #[derive(Debug, thiserror::Error)]
 pub enum ExportError {
@@ -26,6 +50,16 @@ pub enum ExportError {
         path: PathBuf,
         /// What is wrong.
         message: String,
+    },
+    /// An object's mesh or texture file could not be imported.
+    #[error("object {}: {what} {error}", relexport::scene::quoted(object))]
+    Import {
+        /// Object name.
+        object: String,
+        /// Which file of the object: `mesh` or `texture`.
+        what: &'static str,
+        /// The file, the line where one is known, and what is wrong.
+        error: ImportError,
     },
     /// An input file cannot be read as one (not a regular file, too large, not UTF-8).
     #[error("{}: {message}", path.display())]

@@ -51,4 +51,4 @@ pub mod preview;
 pub mod texture_import;
 pub mod trace;
 
-pub use error::ExportError;
+pub use error::{ExportError, ImportError};

@@ -8,6 +8,7 @@
 //! faces are right; a polygon that intersects itself falls back to a fan and is counted.
 
 use crate::files::read_regular;
+use crate::ImportError;
 use glam::{DMat4, DVec3};
 use relexport::mesh::{triangulate_polygon, Mesh};
 use std::path::Path;
@@ -27,26 +28,61 @@ pub struct ImportReport {
     pub skipped_primitives: usize,
 }
 
-/// Loads a mesh file (.obj, .gltf or .glb, by extension). Errors are plain messages; the caller
-/// adds the object and path.
-pub fn load(path: &Path) -> Result<(Mesh, ImportReport), String> {
+/// Loads a mesh file (.obj, .gltf or .glb, by extension).
+///
+/// # Errors
+/// [`ImportError`]: the file, the line for an OBJ statement relexport cannot read, and what is
+/// wrong.
+pub fn load(path: &Path) -> Result<(Mesh, ImportReport), ImportError> {
     load_with(path, false)
 }
 
 /// [`load`], reading texture coordinates also when the file names no texture of its own
 /// (`uvs`: a scene gives the object a texture).
-pub fn load_with(path: &Path, uvs: bool) -> Result<(Mesh, ImportReport), String> {
+///
+/// # Errors
+/// As [`load`].
+pub fn load_with(path: &Path, uvs: bool) -> Result<(Mesh, ImportReport), ImportError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .unwrap_or("")
         .to_ascii_lowercase();
-    let bytes = read_regular(path, MESH_FILE_LIMIT)?;
+    let at = |message: String| ImportError::new(path, message);
+    let bytes = read_regular(path, MESH_FILE_LIMIT).map_err(at)?;
     match ext.as_str() {
-        "obj" => load_obj(&bytes, path, uvs),
-        "gltf" | "glb" => load_gltf(&bytes, path, uvs),
-        _ => Err("unsupported mesh file type (use .obj, .gltf or .glb)".to_string()),
+        "obj" => {
+            if let Some(line) = non_surface_line(&bytes) {
+                return Err(ImportError {
+                    path: path.to_path_buf(),
+                    line: Some(line),
+                    message: "polyline (l) and point (p) elements are not surfaces; relexport \
+                              reads faces (f) only"
+                        .to_string(),
+                });
+            }
+            load_obj(&bytes, path, uvs).map_err(at)
+        }
+        "gltf" | "glb" => load_gltf(&bytes, path, uvs).map_err(at),
+        _ => Err(at(
+            "unsupported mesh file type (use .obj, .gltf or .glb)".to_string()
+        )),
     }
+}
+
+/// The 1-based line of the first OBJ polyline (`l`) or point (`p`) statement, if any: tobj
+/// reads them as faces, relexport refuses them.
+fn non_surface_line(bytes: &[u8]) -> Option<usize> {
+    bytes
+        .split(|&b| b == b'\n')
+        .position(|l| {
+            let l = l.trim_ascii_start();
+            l.starts_with(b"l ")
+                || l.starts_with(b"p ")
+                || l.starts_with(b"l\t")
+                || l.starts_with(b"p\t")
+        })
+        .map(|i| i + 1)
 }
 
 fn load_obj(bytes: &[u8], path: &Path, want_uvs: bool) -> Result<(Mesh, ImportReport), String> {
@@ -57,19 +93,6 @@ fn load_obj(bytes: &[u8], path: &Path, want_uvs: bool) -> Result<(Mesh, ImportRe
         ..Default::default()
     };
     let mut reader = std::io::BufReader::new(bytes);
-    // tobj reads `l` (polyline) and `p` (point) elements as faces: refuse them instead.
-    if let Some((line, _)) = bytes.split(|&b| b == b'\n').enumerate().find(|(_, l)| {
-        let l = l.trim_ascii_start();
-        l.starts_with(b"l ")
-            || l.starts_with(b"p ")
-            || l.starts_with(b"l\t")
-            || l.starts_with(b"p\t")
-    }) {
-        return Err(format!(
-            "line {}: polyline (l) and point (p) elements are not surfaces; relexport reads faces (f) only",
-            line + 1
-        ));
-    }
     let mtl_error = std::cell::RefCell::new(None);
     let (models, materials) = tobj::load_obj_buf(&mut reader, &options, |mtl| {
         let p = dir.join(mtl);
@@ -226,14 +249,12 @@ fn load_obj(bytes: &[u8], path: &Path, want_uvs: bool) -> Result<(Mesh, ImportRe
     }
     if let Some(file) = emission_file {
         let p = dir.join(file);
-        let texture =
-            crate::texture_import::load(&p).map_err(|e| format!("map_Ke {}: {e}", p.display()))?;
+        let texture = crate::texture_import::load(&p).map_err(|e| format!("map_Ke {e}"))?;
         mesh.emission_texture = Some(std::sync::Arc::new(texture));
     }
     if let Some(file) = texture_file {
         let p = dir.join(file);
-        let texture =
-            crate::texture_import::load(&p).map_err(|e| format!("map_Kd {}: {e}", p.display()))?;
+        let texture = crate::texture_import::load(&p).map_err(|e| format!("map_Kd {e}"))?;
         mesh.texture = Some(std::sync::Arc::new(texture));
     }
     if any_color {

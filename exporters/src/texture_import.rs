@@ -3,6 +3,7 @@
 //! opaque).
 
 use crate::files::read_regular;
+use crate::ImportError;
 use relexport::mesh::{Texture, MAX_TEXTURE_SIDE};
 use relexport::raster::srgb_decode;
 use std::path::Path;
@@ -10,13 +11,18 @@ use std::path::Path;
 /// Largest texture file read, bytes (256 MiB).
 pub const TEXTURE_FILE_LIMIT: u64 = 256 << 20;
 
-/// Reads a texture file. Errors are plain messages; the caller adds the object and path.
-pub fn load(path: &Path) -> Result<Texture, String> {
-    let bytes = read_regular(path, TEXTURE_FILE_LIMIT)?;
-    decode(&bytes)
+/// Reads a texture file.
+///
+/// # Errors
+/// [`ImportError`]: the file and what is wrong with it.
+pub fn load(path: &Path) -> Result<Texture, ImportError> {
+    let at = |message: String| ImportError::new(path, message);
+    let bytes = read_regular(path, TEXTURE_FILE_LIMIT).map_err(at)?;
+    decode(&bytes).map_err(at)
 }
 
-/// Decodes PNG or JPEG bytes (by content, not by name) into a linear texture.
+/// Decodes PNG or JPEG bytes (by content, not by name) into a linear texture; the error says what
+/// is wrong with the bytes (the caller names where they came from).
 pub fn decode(bytes: &[u8]) -> Result<Texture, String> {
     let reader = || {
         image::ImageReader::new(std::io::Cursor::new(bytes))

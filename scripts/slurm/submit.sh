@@ -13,6 +13,9 @@ shift 3
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 bin=${RELEXPORT:-relexport}
 "$bin" shards "$scene" --count "$n" >/dev/null # a bad scene or N fails here, before anything is queued
-array=$(sbatch --parsable --array="0-$((n - 1))" "$here/export_array.sbatch" "$scene" "$out" "$@")
+# The shard count travels with the job: a task resubmitted alone still exports its own shard.
+array=$(sbatch --parsable --export="ALL,RELEXPORT_SHARDS=$n" --array="0-$((n - 1))" \
+  "$here/export_array.sbatch" "$scene" "$out" "$@")
 verify=$(sbatch --parsable --dependency="afterok:${array%%;*}" "$here/verify.sbatch" "$out")
 echo "export array: job $array ($n shards); verify: job $verify (after the array succeeds)"
+echo "to resubmit failed tasks, e.g. 3 and 5: RELEXPORT_SHARDS=$n sbatch --array=3,5 $here/export_array.sbatch $scene $out $*"

@@ -126,11 +126,11 @@ fn load_meshes(
                 let mesh = match cache.get(&key) {
                     Some(m) => m.clone(),
                     None => {
-                        let (m, report) = mesh_import::load_with(&p, key.1).map_err(|message| {
-                            ExportError::Mesh {
+                        let (m, report) = mesh_import::load_with(&p, key.1).map_err(|error| {
+                            ExportError::Import {
                                 object: obj.name.clone(),
-                                path: p.clone(),
-                                message,
+                                what: "mesh",
+                                error,
                             }
                         })?;
                         if report.fan_polygons > 0 {
@@ -160,11 +160,11 @@ fn load_meshes(
             let texture = match textures.get(&p) {
                 Some(t) => std::sync::Arc::clone(t),
                 None => {
-                    let t = std::sync::Arc::new(texture_import::load(&p).map_err(|message| {
-                        ExportError::Mesh {
+                    let t = std::sync::Arc::new(texture_import::load(&p).map_err(|error| {
+                        ExportError::Import {
                             object: obj.name.clone(),
-                            path: p.clone(),
-                            message: format!("texture: {message}"),
+                            what: "texture",
+                            error,
                         }
                     })?);
                     textures.insert(p.clone(), t.clone());
