@@ -2,7 +2,7 @@
 //! are regular files under a size limit, outputs written under a temporary name and renamed when
 //! complete, and the temporaries a killed writer left removed.
 //!
-//! Temporaries carry the writer's `HOST-PID` tag ([`writer_tag`]): `NAME.HOST-PID.tmp` for a file
+//! Temporaries carry the writer's `HOST-PID` tag (`writer_tag`): `NAME.HOST-PID.tmp` for a file
 //! being written, `NAME.HOST-PID.part` for a bundle part waiting for its final name. Writers on
 //! several machines sharing a folder never share one, and a temporary of this machine whose
 //! process is gone is a leftover ([`remove_stale_temporaries`]).

@@ -9,7 +9,7 @@
 //! * the Doppler factor D = ν_obs/ν_emit = (k·U_obs)/(k·U_emit)
 //!   = γ_o (1 + β_o·n̂) / (γ (1 + β·n̂)), n̂ the world-frame unit vector from the observer
 //!   towards the *emission* position, both brackets in the cancellation-free form of
-//!   [`Beta::one_plus_dot_unit`];
+//!   [`Beta::one_plus_dot_unit`](crate::kinematics::Beta::one_plus_dot_unit);
 //! * the object's clock reading at emission, the rest-frame time of the emission event,
 //!   t_e/γ − β·r (clocks synchronised in the rest frame, reading 0 at the origin at world time 0);
 //! * the light travel time from emission to observation in the observer frame, |x'|/c.

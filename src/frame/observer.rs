@@ -9,7 +9,7 @@ use glam::DVec3;
 pub struct ObserverPlan {
     /// World line of the observer's camera (its clock reads 0 at world time 0).
     pub world_line: Motion,
-    /// The non-relativistic rest view ([`Plan::rest_view`]): world positions at the world time of
+    /// The non-relativistic rest view ([`Plan::rest_view`](super::Plan::rest_view)): world positions at the world time of
     /// the observation, no boost, no light delay, D = 1.
     pub galilean: bool,
 }
