@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The light-cone kernel written as vectorised numpy, the peer `relexport bench` measures against.
 
-Same formulas as relexport's per-vertex kernel (src/frame.rs, src/lightcone): Lorentz-contracted
+Same formulas as relexport's per-vertex kernel (src/frame/kernel.rs, src/lightcone): Lorentz-contracted
 offsets given, closed-form retarded time in the cancellation-free form, apparent position,
 Doppler factor in the stable form, the object's clock at emission, light travel time. Observer at
 rest, one inertial object. Prints one JSON line: {"vertices": N, "median_s": ..., "vertices_per_s": ...}.

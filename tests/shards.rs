@@ -90,14 +90,7 @@ fn eight_concurrent_shards_never_lose_a_frame() {
 fn a_killed_shard_leaves_only_complete_frames_and_a_rerun_completes_the_folder() {
     let dir = scratch("shards-kill");
     // Heavy enough per frame that the kill lands midway.
-    let scene = dir.join("heavy.toml");
-    std::fs::write(
-        &scene,
-        "name = \"heavy\"\n[time]\nend = 10.0\nframes = 400\n[[object]]\nname = \"a\"\n\
-         mesh = \"builtin:sphere\"\nsegments = 256\nposition = [-2.0, 0.0, -8.0]\n\
-         velocity = [0.8, 0.0, 0.0]\n",
-    )
-    .unwrap();
+    let scene = heavy_scene(&dir, 400, 256);
     let out = dir.join("out");
     let mut child = export_cmd(&scene, &out, &["--frames", "0..399"])
         .spawn()
@@ -147,14 +140,7 @@ fn a_killed_shard_leaves_only_complete_frames_and_a_rerun_completes_the_folder()
 #[test]
 fn a_bundle_export_killed_midway_leaves_parts_that_the_next_export_removes() {
     let dir = scratch("bundle-kill");
-    let scene = dir.join("heavy.toml");
-    std::fs::write(
-        &scene,
-        "name = \"heavy\"\n[time]\nend = 10.0\nframes = 400\n[[object]]\nname = \"a\"\n\
-         mesh = \"builtin:sphere\"\nsegments = 256\nposition = [-2.0, 0.0, -8.0]\n\
-         velocity = [0.8, 0.0, 0.0]\n",
-    )
-    .unwrap();
+    let scene = heavy_scene(&dir, 400, 256);
     let out = dir.join("out");
     let args = ["--frames", "0..399", "--bundle", "--bundle-max-mb", "8"];
     let mut child = export_cmd(&scene, &out, &args).spawn().unwrap();

@@ -275,14 +275,7 @@ fn a_slurm_job_array_exports_shards_and_the_dependent_job_verifies_them() {
 
     // A task cancelled mid-run is resubmitted alone, by its id: it exports only its own shard,
     // and the folder completes to what one machine writes.
-    let heavy = dir.join("heavy.toml");
-    std::fs::write(
-        &heavy,
-        "name = \"heavy\"\n[time]\nend = 10.0\nframes = 120\n[[object]]\nname = \"a\"\n\
-         mesh = \"builtin:sphere\"\nsegments = 384\nposition = [-2.0, 0.0, -8.0]\n\
-         velocity = [0.8, 0.0, 0.0]\n",
-    )
-    .unwrap();
+    let heavy = heavy_scene(&dir, 120, 384);
     let out2 = dir.join("out2");
     let sbatch = |array: &str| {
         let mut c = slurm("sbatch");

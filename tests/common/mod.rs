@@ -257,3 +257,19 @@ pub fn base64(bytes: &[u8]) -> String {
     }
     out
 }
+
+/// `DIR/heavy.toml`: a sphere of `segments` passing at 0.8c over `frames` frames, heavy enough
+/// per frame that a process can be stopped while it exports.
+pub fn heavy_scene(dir: &Path, frames: u32, segments: u32) -> PathBuf {
+    let scene = dir.join("heavy.toml");
+    std::fs::write(
+        &scene,
+        format!(
+            "name = \"heavy\"\n[time]\nend = 10.0\nframes = {frames}\n[[object]]\nname = \"a\"\n\
+             mesh = \"builtin:sphere\"\nsegments = {segments}\nposition = [-2.0, 0.0, -8.0]\n\
+             velocity = [0.8, 0.0, 0.0]\n"
+        ),
+    )
+    .unwrap();
+    scene
+}
