@@ -17,6 +17,7 @@ mod pyvista;
 mod scene_errors;
 mod shards;
 mod slurm;
+mod spin;
 mod subdivision;
 mod texture;
 mod trace;

@@ -537,7 +537,7 @@ fn tracer_and_mesh_pipeline_see_the_same_bent_clock_hand() {
     }
 }
 
-fn trace_and_preview(
+pub fn trace_and_preview(
     plan: &relexport::Plan,
     k: u32,
     size: [u32; 2],

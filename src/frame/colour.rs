@@ -3,6 +3,7 @@
 //! the colours of vertices subdivision added, as their corners' rest-frame data seen with the
 //! new vertex's own D (colour is linear in the rest-frame data at a fixed D).
 
+use super::spin::spin_colour;
 use super::{reuse, ObjectFrame, ObjectPlan, PARALLEL_CHUNK};
 use crate::subdivision::NewVertex;
 use glam::DVec3;
@@ -23,6 +24,11 @@ pub(super) fn colour_originals(obj: &ObjectPlan, out: &mut ObjectFrame) {
             let shade = |start: usize, rgb: &mut [DVec3]| {
                 for (j, out) in rgb.iter_mut().enumerate() {
                     let v = start + j;
+                    if let Some(spin) = &obj.spinning {
+                        let surface = (spin.normals[v], spin.albedo(v));
+                        *out = spin_colour(obj, spin, surface, obj.rest[v], clock[v], doppler[v]);
+                        continue;
+                    }
                     let mut c = obj.colour.observed(v, doppler[v]);
                     if !obj.patterns.is_empty() {
                         c += obj.pattern_colour(obj.rest[v], clock[v], doppler[v]);
@@ -46,6 +52,17 @@ pub(super) fn colour_originals(obj: &ObjectPlan, out: &mut ObjectFrame) {
 /// its weights, plus its clock patterns.
 #[inline]
 pub(super) fn added_colour(obj: &ObjectPlan, v: &NewVertex, r: DVec3, clock: f64, d: f64) -> DVec3 {
+    if let Some(spin) = &obj.spinning {
+        // The corners' normals and albedos interpolated, then seen as the body had turned.
+        let (mut normal, mut albedo) = (DVec3::ZERO, DVec3::ZERO);
+        for k in 0..3 {
+            let c = v.corners[k] as usize;
+            normal += spin.normals[c] * v.weights[k];
+            albedo += spin.albedo(c) * v.weights[k];
+        }
+        let normal = normal.try_normalize().unwrap_or(DVec3::Y);
+        return spin_colour(obj, spin, (normal, albedo), r, clock, d);
+    }
     let mut seen = obj
         .colour
         .observed_mix(v.corners.map(|c| c as usize), v.weights, d);

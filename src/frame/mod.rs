@@ -44,6 +44,7 @@ mod output;
 mod plan;
 mod refine;
 mod solve;
+mod spin;
 #[cfg(test)]
 mod tests;
 

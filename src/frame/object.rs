@@ -1,8 +1,9 @@
 //! One object, prepared once: rest-frame offsets (scale, then rotation), the contraction axis,
 //! the colour plan, clock patterns, the texture plan and which per-frame stages run.
 
+use super::spin::SpinPlan;
 use super::{ObjectFrame, ObserverPlan, Plan, SharedColors, PARALLEL_CHUNK};
-use crate::kinematics::{Beta, Motion};
+use crate::kinematics::{Beta, Motion, SpinningBody};
 use crate::mesh::{Mesh, Texture};
 use crate::scene::{ObjectSpec, PatternSpec, SceneDescription};
 use crate::shading::{ColourPlan, SurfaceInput, TableCache};
@@ -57,6 +58,8 @@ pub struct ObjectPlan {
     pub(super) patterns: Vec<(PatternSpec, ColourPlan)>,
     /// What a textured object bakes from.
     pub(super) texture: Option<TexturePlan>,
+    /// A spinning object's rotation, normals and colour model per point.
+    pub(super) spinning: Option<SpinPlan>,
 }
 
 /// A textured object's texture, its coordinates and normals, and its colour model for surface
@@ -340,8 +343,34 @@ pub(super) fn plan_object(
             )
         })
         .collect();
-    let constant =
-        (colour.is_constant() && patterns.is_empty()).then(|| colour.shared_rest_colors());
+    let spinning = spec.spin.map(|s| SpinPlan {
+        body: SpinningBody {
+            origin: spec.position,
+            beta,
+            spin: s.spin(scene.c),
+        },
+        c: scene.c,
+        galilean: observer.galilean,
+        normals: Arc::new(normals.clone()),
+        albedo: match surface.vertex_albedo {
+            Some(per_vertex) => Ok(Arc::new(per_vertex.to_vec())),
+            None => Err(surface.albedo.unwrap_or(crate::shading::DEFAULT_ALBEDO)),
+        },
+        point: ColourPlan::new(
+            &SurfaceInput {
+                normals: &[],
+                vertex_albedo: surface.vertex_albedo.map(|_| &[][..]),
+                ..surface
+            },
+            &scene.lighting,
+            &scene.colour,
+            effects,
+            cache,
+        ),
+    });
+    // A turning body's shading changes between frames whatever its Doppler colour does.
+    let constant = (colour.is_constant() && patterns.is_empty() && spinning.is_none())
+        .then(|| colour.shared_rest_colors());
     let observer_inertial = match &observer.world_line {
         Motion::Inertial(o) => Some(o.beta),
         _ => None,
@@ -349,7 +378,8 @@ pub(super) fn plan_object(
     let static_relative = observer_inertial.is_some_and(|b| b.vector() == beta.vector())
         && !observer.galilean
         && spec.motion.is_inertial()
-        && spec.patterns.is_empty();
+        && spec.patterns.is_empty()
+        && spec.spin.is_none();
     let accuracy = &scene.accuracy;
     let subdivided =
         accuracy.subdivide && accuracy.max_depth > 0 && !observer.galilean && !static_relative;
@@ -380,6 +410,7 @@ pub(super) fn plan_object(
         contracted: effects.contraction,
         patterns,
         texture,
+        spinning,
     }
 }
 

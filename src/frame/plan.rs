@@ -72,6 +72,37 @@ pub enum PlanError {
         /// The limit.
         max: f64,
     },
+    /// A spinning object's farthest point from its axis would move at or faster than light.
+    #[error(
+        "object {}: its spin would move its farthest point from the axis ({distance} from it, \
+         period {period}) at {speed:.6}c, at or beyond the speed of light: every point of a \
+         turning body must stay below c (lengthen the period or shrink the body)",
+        crate::scene::quoted(name)
+    )]
+    SpinTooFast {
+        /// Index of the object in the scene.
+        object: usize,
+        /// Its name.
+        name: String,
+        /// The speed of that point, a fraction of c.
+        speed: f64,
+        /// Its distance from the axis (scene length units).
+        distance: f64,
+        /// The spin period (scene time units).
+        period: f64,
+    },
+    /// A spinning object in a scene with `contraction` or `light_delay` off.
+    #[error(
+        "object {}: spin needs the contraction and light_delay effects on (a turning body is \
+         drawn only as light really shows it)",
+        crate::scene::quoted(name)
+    )]
+    SpinNeedsEffects {
+        /// Index of the object in the scene.
+        object: usize,
+        /// Its name.
+        name: String,
+    },
     /// An accelerated object's mesh reaches beyond its Rindler horizon.
     #[error(
         "object {}: the mesh reaches {depth:.6} behind its origin along the acceleration, \
@@ -98,7 +129,9 @@ impl PlanError {
             PlanError::MeshCount { .. } => None,
             PlanError::Mesh { object, name, .. }
             | PlanError::TooLarge { object, name, .. }
-            | PlanError::BeyondHorizon { object, name, .. } => Some((*object, name)),
+            | PlanError::BeyondHorizon { object, name, .. }
+            | PlanError::SpinTooFast { object, name, .. }
+            | PlanError::SpinNeedsEffects { object, name, .. } => Some((*object, name)),
         }
     }
 
@@ -109,7 +142,9 @@ impl PlanError {
             PlanError::MeshCount { .. } => full,
             PlanError::Mesh { name, .. }
             | PlanError::TooLarge { name, .. }
-            | PlanError::BeyondHorizon { name, .. } => full
+            | PlanError::BeyondHorizon { name, .. }
+            | PlanError::SpinTooFast { name, .. }
+            | PlanError::SpinNeedsEffects { name, .. } => full
                 .strip_prefix(&format!("object {}: ", crate::scene::quoted(name)))
                 .map_or(full.clone(), str::to_string),
         }
@@ -206,6 +241,33 @@ impl Plan {
                     extent,
                     max: crate::scene::MAX_LENGTH,
                 });
+            }
+            if let Some(s) = &spec.spin {
+                let effects = &scene.effects;
+                if !(effects.contraction && effects.light_delay) {
+                    return Err(PlanError::SpinNeedsEffects {
+                        object,
+                        name: spec.name.clone(),
+                    });
+                }
+                let spin = s.spin(scene.c);
+                let (speed, distance) = mesh
+                    .positions
+                    .iter()
+                    .map(|p| {
+                        let r = rotation * (*p * spec.scale);
+                        (spin.speed(r), (r - spin.axis * r.dot(spin.axis)).length())
+                    })
+                    .fold((0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a });
+                if speed.is_nan() || speed >= 1.0 {
+                    return Err(PlanError::SpinTooFast {
+                        object,
+                        name: spec.name.clone(),
+                        speed,
+                        distance,
+                        period: s.period,
+                    });
+                }
             }
             if let Some((depth, horizon)) = beyond_horizon(spec, &mesh) {
                 return Err(PlanError::BeyondHorizon {

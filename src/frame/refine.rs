@@ -6,6 +6,7 @@ use super::general::apparent_general;
 use super::kernel::{
     apparent_vertex, emission, seen_doppler, seen_position, InertialKernel, Relativity,
 };
+use super::spin::apparent_spinning;
 use super::{
     Frame, ObjectFrame, ObjectPlan, Observation, Plan, StageTimes, SubdivisionReport,
     PARALLEL_CHUNK,
@@ -257,7 +258,7 @@ impl Plan {
                 usize::from(!ok)
             };
             let observation = &ctx.observation;
-            if obj.motion.is_inertial() && !observation.galilean {
+            if obj.motion.is_inertial() && obj.spinning.is_none() && !observation.galilean {
                 // The lane kernel on the added vertices' rest points, then their colours: the
                 // same values as `new` gives, bit for bit.
                 let kernel = InertialKernel::new(obj, observation, c);
@@ -376,6 +377,10 @@ impl FrameContext {
         with_doppler: bool,
     ) -> (DVec3, f64) {
         let observer = &self.observation;
+        if let Some(spin) = &obj.spinning {
+            let ((x, d, _, _), _) = apparent_spinning(spin, observer, r);
+            return (x, d);
+        }
         if !obj.motion.is_inertial() {
             let ((x, d, _, _), _) = apparent_general(obj, observer, r, light_delay);
             return (x, d);
@@ -403,6 +408,9 @@ impl FrameContext {
         light_delay: bool,
     ) -> ((DVec3, f64, f64, f64), bool) {
         let observer = &self.observation;
+        if let Some(spin) = &obj.spinning {
+            return apparent_spinning(spin, observer, r);
+        }
         if !obj.motion.is_inertial() {
             return apparent_general(obj, observer, r, light_delay);
         }
@@ -452,7 +460,10 @@ impl crate::subdivision::Mapping for ApparentMapping<'_> {
     /// operator norm (the largest eigenvalue of ββᵀ + I/γ² is 1), so ‖D²f(r)‖ ≤ |w| γ² / N(P(r)):
     /// C = |w| γ², ρ(r) = N(P(r)), 1-Lipschitz since N(v) ≤ |v| and ‖Q‖ ≤ 1.
     fn bending_scale(&self) -> Option<f64> {
-        if !self.obj.motion.is_inertial() || self.ctx.observation.galilean {
+        if !self.obj.motion.is_inertial()
+            || self.obj.spinning.is_some()
+            || self.ctx.observation.galilean
+        {
             return None;
         }
         if !self.light_delay {

@@ -4,6 +4,7 @@
 use super::colour::colour_originals;
 use super::general::apparent_general;
 use super::kernel::{apparent_vertex, f32_chunks, F32Out, InertialKernel, Relativity};
+use super::spin::apparent_spinning;
 use super::{
     reuse, FrameOutputs, ObjectFrame, ObjectPlan, Observation, PositionBounds, StageTimes,
     PARALLEL_CHUNK,
@@ -32,8 +33,10 @@ pub(super) fn compute_object(
     let (dir, k) = obj.contraction_axis;
     let light_delay = effects.light_delay;
     let general = !obj.motion.is_inertial();
+    let spinning = obj.spinning.as_ref();
     out.triangles = None;
-    let kernel = (!general && !observer.galilean).then(|| InertialKernel::new(obj, observer, c));
+    let kernel = (!general && spinning.is_none() && !observer.galilean)
+        .then(|| InertialKernel::new(obj, observer, c));
     // The f32 copies are filled by the lane kernel only. The f64 relativity buffers are left
     // empty where the caller did not ask for them and nothing in the frame reads them: colours
     // and triangles that cannot depend on D or the clock, and the lane kernel to fill the rest.
@@ -75,7 +78,11 @@ pub(super) fn compute_object(
         let mut failed = 0;
         let mut bounds = PositionBounds::default();
         for (j, &r) in rest.iter().enumerate() {
-            let (x, d, tc, l) = if general {
+            let (x, d, tc, l) = if let Some(spin) = spinning {
+                let (v, ok) = apparent_spinning(spin, observer, r);
+                failed += usize::from(!ok);
+                v
+            } else if general {
                 let (v, ok) = apparent_general(obj, observer, r, light_delay);
                 failed += usize::from(!ok);
                 v

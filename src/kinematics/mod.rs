@@ -183,7 +183,9 @@ impl Beta {
     }
 }
 
+pub mod spin;
 pub mod worldline;
+pub use spin::{Spin, SpinState, SpinningBody};
 pub use worldline::{Hyperbolic, Keyframed, Motion, MotionError, PointState};
 
 /// A light ray traced backwards, seen from another frame: a photon that arrives travelling along

@@ -134,6 +134,15 @@ struct RawObject {
     texture: Option<Spanned<String>>,
     motion: Option<Spanned<RawMotion>>,
     pattern: Option<Vec<Spanned<RawPattern>>>,
+    spin: Option<Spanned<RawSpin>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSpin {
+    axis: V3,
+    period: F,
+    phase_deg: Option<F>,
 }
 
 #[derive(Deserialize)]
@@ -640,6 +649,16 @@ fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>, c: f64) -> Result<ObjectS
     for p in o.pattern.iter().flatten() {
         patterns.push(parse_pattern(ctx, p, &owner)?);
     }
+    let spin = match &o.spin {
+        Some(s) => {
+            ctx.at(
+                s.span().start,
+                rules::spin_fits(&motion, texture.is_some(), &owner),
+            )?;
+            Some(parse_spin(ctx, s, &owner)?)
+        }
+        None => None,
+    };
     Ok(ObjectSpec {
         name,
         mesh,
@@ -653,7 +672,33 @@ fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>, c: f64) -> Result<ObjectS
         texture,
         motion,
         patterns,
+        spin,
         location: Some(location),
+    })
+}
+
+/// `spin = { axis, period, phase_deg }`.
+fn parse_spin(ctx: &Ctx<'_>, s: &Spanned<RawSpin>, owner: &str) -> Result<SpinSpec, SceneError> {
+    let at = s.span().start;
+    let s = s.get_ref();
+    let period = ctx.at(
+        s.period.span().start,
+        rules::turn_period(*s.period.get_ref(), &format!("{owner}: spin.period")),
+    )?;
+    let phase_deg = s.phase_deg.as_ref().map_or(0.0, |x| *x.get_ref());
+    let phase_deg = ctx.at(
+        at,
+        rules::turn_phase(phase_deg, &format!("{owner}: spin.phase_deg")),
+    )?;
+    let axis = ctx.vec3(&s.axis, &format!("{owner}: spin.axis"))?;
+    let axis = ctx.at(
+        s.axis.span().start,
+        rules::turn_axis(axis, &format!("{owner}: spin.axis")),
+    )?;
+    Ok(SpinSpec {
+        axis,
+        period,
+        phase: phase_deg.to_radians(),
     })
 }
 
@@ -841,15 +886,21 @@ fn parse_pattern(
     let width = size(&p.width, format!("{owner}: pattern.width"))?;
     let period = ctx.at(
         p.period.span().start,
-        rules::pattern_period(*p.period.get_ref(), owner),
+        rules::turn_period(*p.period.get_ref(), &format!("{owner}: pattern.period")),
     )?;
     let phase_deg = p.phase_deg.as_ref().map_or(0.0, |x| *x.get_ref());
-    let phase_deg = ctx.at(at, rules::pattern_phase(phase_deg, owner))?;
+    let phase_deg = ctx.at(
+        at,
+        rules::turn_phase(phase_deg, &format!("{owner}: pattern.phase_deg")),
+    )?;
     let axis = match &p.axis {
         Some(v) => ctx.vec3(v, &format!("{owner}: pattern.axis"))?,
         None => PatternSpec::DEFAULT_AXIS,
     };
-    let axis = ctx.at(at, rules::pattern_axis(axis, owner))?;
+    let axis = ctx.at(
+        at,
+        rules::turn_axis(axis, &format!("{owner}: pattern.axis")),
+    )?;
     let emission = ctx.at(
         p.emission.span().start,
         raw_emission(p.emission.get_ref(), &format!("{owner}: pattern.emission")),

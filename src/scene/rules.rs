@@ -434,32 +434,52 @@ pub(crate) fn emission(temperature_k: f64, radiance: f64, what: &str) -> Checked
     })
 }
 
-pub(crate) fn pattern_period(period: f64, owner: &str) -> Checked<f64> {
+/// The period of a turn (a clock hand's or a spinning body's); `what` names the field.
+pub(crate) fn turn_period(period: f64, what: &str) -> Checked<f64> {
     if !(period.is_finite() && period.abs() >= 1e-12 && period.abs() <= MAX_LENGTH) {
         return out_of_range(format!(
-            "{owner}: pattern.period must be finite and non-zero, between 1e-12 and 1e12 in magnitude, got {period}"
+            "{what} must be finite and non-zero, between 1e-12 and 1e12 in magnitude, got {period}"
         ));
     }
     Ok(period)
 }
 
-pub(crate) fn pattern_phase(phase_deg: f64, owner: &str) -> Checked<f64> {
+/// The phase of a turn, degrees; `what` names the field.
+pub(crate) fn turn_phase(phase_deg: f64, what: &str) -> Checked<f64> {
     if !phase_deg.is_finite() {
-        return broken(
-            SceneErrorKind::NonFinite,
-            format!("{owner}: pattern.phase_deg must be finite"),
-        );
+        return broken(SceneErrorKind::NonFinite, format!("{what} must be finite"));
     }
     Ok(phase_deg)
 }
 
-/// A pattern's rotation axis, normalised.
-pub(crate) fn pattern_axis(axis: DVec3, owner: &str) -> Checked<DVec3> {
-    let axis = vec3(axis, &format!("{owner}: pattern.axis"))?;
+/// The axis of a turn, normalised; `what` names the field.
+pub(crate) fn turn_axis(axis: DVec3, what: &str) -> Checked<DVec3> {
+    let axis = vec3(axis, what)?;
     match axis.try_normalize() {
         Some(a) => Ok(a),
-        None => out_of_range(format!("{owner}: pattern.axis must not be zero")),
+        None => out_of_range(format!("{what} must not be zero")),
     }
+}
+
+/// What a spinning body cannot be combined with yet: a motion other than inertial (the rotating
+/// frame would have to be carried along an accelerated world line) and a texture (the bake does
+/// not turn the texture's lighting).
+pub(crate) fn spin_fits(
+    motion: &crate::kinematics::Motion,
+    texture: bool,
+    owner: &str,
+) -> Checked<()> {
+    if !motion.is_inertial() {
+        return out_of_range(format!(
+            "{owner}: spin needs an inertial motion (a spinning accelerated or keyframed body is not supported)"
+        ));
+    }
+    if texture {
+        return out_of_range(format!(
+            "{owner}: spin cannot be combined with a texture yet (give the body albedo, bands or emission)"
+        ));
+    }
+    Ok(())
 }
 
 /// The direction towards a light, normalised; `what` is "light N".

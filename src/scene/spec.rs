@@ -116,7 +116,7 @@ pub fn euler_xyz_deg(angles: DVec3) -> DMat3 {
 }
 
 /// One object of the scene.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub struct ObjectSpec {
     /// Unique name; becomes the glTF node name.
     pub name: String,
@@ -145,8 +145,34 @@ pub struct ObjectSpec {
     pub motion: Motion,
     /// Marks on the surface lit as functions of the object's proper time (Betts' LCD clock).
     pub patterns: Vec<PatternSpec>,
+    /// The body turns rigidly about an axis through its origin. Default: `None`.
+    pub spin: Option<SpinSpec>,
     /// Where the object's table starts in the scene file, for a scene read from one.
     pub location: Option<FileLoc>,
+}
+
+/// The derived form, with `spin` only where there is one: a scene's `Debug` form is part of
+/// its manifests' fingerprint, which stays what it was for scenes without spin.
+impl std::fmt::Debug for ObjectSpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut s = f.debug_struct("ObjectSpec");
+        s.field("name", &self.name)
+            .field("mesh", &self.mesh)
+            .field("scale", &self.scale)
+            .field("rotation_deg", &self.rotation_deg)
+            .field("position", &self.position)
+            .field("beta", &self.beta)
+            .field("albedo", &self.albedo)
+            .field("bands", &self.bands)
+            .field("emission", &self.emission)
+            .field("texture", &self.texture)
+            .field("motion", &self.motion)
+            .field("patterns", &self.patterns);
+        if let Some(spin) = &self.spin {
+            s.field("spin", spin);
+        }
+        s.field("location", &self.location).finish()
+    }
 }
 
 impl ObjectSpec {
@@ -487,6 +513,7 @@ impl ObjectSpec {
                 beta: Beta::ZERO,
             }),
             patterns: Vec::new(),
+            spin: None,
             location: None,
         }
     }
@@ -549,11 +576,52 @@ impl ObjectSpec {
         for p in self.patterns {
             patterns.push(p.checked(&owner)?);
         }
+        let spin = match self.spin {
+            Some(s) => {
+                rules::spin_fits(&self.motion, self.texture.is_some(), &owner)?;
+                Some(s.checked(&owner)?)
+            }
+            None => None,
+        };
         Ok(ObjectSpec {
             name,
             patterns,
+            spin,
             ..self
         })
+    }
+}
+
+/// A body turning rigidly about an axis through its origin (`spin = { axis, period, phase_deg }`):
+/// in the origin's rest frame the point at rest offset x₀ is at R(â, 2πτ/P + φ) x₀ at the
+/// origin's proper time τ ([`crate::kinematics::spin`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpinSpec {
+    /// Unit axis through the origin, in the rest frame's axes (the mesh already turned by
+    /// `rotation_deg`).
+    pub axis: DVec3,
+    /// The origin's proper time per turn (scene time units); negative turns the other way
+    /// (right-hand rule about `axis`).
+    pub period: f64,
+    /// Angle at proper time 0, radians.
+    pub phase: f64,
+}
+
+impl SpinSpec {
+    /// The rotation in internal units (time × c) for a scene whose speed of light is `c`.
+    pub fn spin(&self, c: f64) -> crate::kinematics::Spin {
+        crate::kinematics::Spin {
+            axis: self.axis,
+            omega: std::f64::consts::TAU / (self.period * c),
+            phase: self.phase,
+        }
+    }
+
+    fn checked(self, owner: &str) -> Result<SpinSpec, SceneError> {
+        rules::turn_period(self.period, &format!("{owner}: spin.period"))?;
+        rules::turn_phase(self.phase, &format!("{owner}: spin.phase_deg"))?;
+        let axis = rules::turn_axis(self.axis, &format!("{owner}: spin.axis"))?;
+        Ok(SpinSpec { axis, ..self })
     }
 }
 
@@ -566,9 +634,9 @@ impl PatternSpec {
             let what = format!("{owner}: pattern.{what}");
             rules::at_most(rules::positive(x, &what)?, rules::MAX_LENGTH, &what)?;
         }
-        rules::pattern_period(self.period, owner)?;
-        rules::pattern_phase(self.phase, owner)?;
-        let axis = rules::pattern_axis(self.axis, owner)?;
+        rules::turn_period(self.period, &format!("{owner}: pattern.period"))?;
+        rules::turn_phase(self.phase, &format!("{owner}: pattern.phase_deg"))?;
+        let axis = rules::turn_axis(self.axis, &format!("{owner}: pattern.axis"))?;
         let e = self.emission;
         rules::emission(
             e.temperature_k,

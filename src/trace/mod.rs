@@ -23,7 +23,12 @@
 //! through the body's own rest coordinates along the ray
 //! ([`crate::kinematics::Motion::rest_offset`]) — sphere tracing to the body's bounding sphere,
 //! then chords of a sixteenth of its radius tested against the rest-frame surface and bisected
-//! at the crossing — with D from the hit point's velocity at emission. Not modelled yet:
+//! at the crossing — with D from the hit point's velocity at emission. A spinning body is
+//! marched the same way through its own turning axes: each event of the ray is carried into
+//! the origin's rest frame and turned back by the body's angle then
+//! ([`crate::kinematics::Spin::body_offset`]); a hit's D comes from that point's full velocity
+//! at emission, its clock from its own proper time, and its normal is turned as the body was
+//! then. Not modelled yet:
 //! shadows and inter-reflection (the mesh pipeline has none either), and the
 //! `contraction = false` / `light_delay = false` teaching switches (a tracer of the real light
 //! cone has no such switches; [`Tracer::new`] refuses such scenes).
@@ -31,7 +36,7 @@
 pub mod bvh;
 
 use crate::camera::Camera;
-use crate::kinematics::{aberrate_backward, Beta, Boost, Event};
+use crate::kinematics::{aberrate_backward, Beta, Boost, Event, SpinningBody};
 use crate::mesh::Builtin;
 use crate::raster::Image;
 use crate::scene::MeshSource;
@@ -187,6 +192,8 @@ struct TraceObject {
     origin: DVec3,
     /// Accelerated or keyframed: the world line to march along (inertial objects: `None`).
     motion: Option<crate::kinematics::Motion>,
+    /// Spinning: the origin's world line and the rotation, to march along (else `None`).
+    spin: Option<SpinningBody>,
     /// Whether offsets are contracted (the `contraction` effect).
     contracted: bool,
     /// Radius of a sphere about the origin holding the rest-frame mesh.
@@ -266,6 +273,11 @@ impl<'a> Tracer<'a> {
                     boost: Boost::new(obj.beta),
                     origin: obj.origin(),
                     motion: (!obj.motion().is_inertial()).then(|| obj.motion().clone()),
+                    spin: spec.spin.map(|s| SpinningBody {
+                        origin: obj.origin(),
+                        beta: obj.beta,
+                        spin: s.spin(plan.scene.c),
+                    }),
                     contracted: effects.contraction,
                     radius: obj
                         .rest_positions()
@@ -329,29 +341,73 @@ impl<'a> Tracer<'a> {
         let e_o = observation.event;
         // Into the world frame (which moves with −β_o relative to the observer).
         let (n_w, energy_w) = aberrate_backward(n, observation.beta.reversed());
-        let mut best: Option<(f64, usize, f64, f64, SurfaceHit)> = None;
+        let mut best: Option<(f64, usize, f64, f64, SurfaceHit, DMat3)> = None;
         for (i, obj) in self.objects.iter().enumerate() {
-            if let Some(motion) = &obj.motion {
-                let limit = best.map_or(f64::INFINITY, |b| b.0);
-                if let Some((lambda, a, clock, hit)) = obj.march(motion, e_o, n_w, energy_w, limit)
-                {
-                    best = Some((lambda, i, a, clock, hit));
+            let limit = best.as_ref().map_or(f64::INFINITY, |b| b.0);
+            // The ray's world event at observer-frame distance λ.
+            let event = |lambda: f64| {
+                Event::new(e_o.t - energy_w * lambda, e_o.x + n_w * (energy_w * lambda))
+            };
+            let seen = |velocity: DVec3| {
+                let b = Beta::new(velocity).ok()?;
+                Some(energy_w * aberrate_backward(n_w, b).1)
+            };
+            let marched = if let Some(body) = &obj.spin {
+                // The body point the ray passes at each event, in the turning body's own axes.
+                let q = |lambda: f64| {
+                    let rest = body.to_rest(event(lambda));
+                    Some(body.spin.body_offset(rest.x, rest.t))
+                };
+                let at_hit = |lambda: f64, h: &SurfaceHit| {
+                    let rest = body.to_rest(event(lambda));
+                    let state = body.state_at_rest_time(h.point, rest.t);
+                    Some((
+                        seen(state.velocity)?,
+                        state.clock,
+                        body.spin.rotation(rest.t),
+                    ))
+                };
+                // In the origin's rest frame the ray is straight and the body stays inside its
+                // bounding sphere whatever its turn: march only where the ray is inside it.
+                let (u, factor) = aberrate_backward(n_w, obj.beta);
+                let a = energy_w * factor;
+                let start = body.to_rest(e_o);
+                let Some((s0, s1)) = sphere_span(start.x, u, obj.radius) else {
+                    continue;
+                };
+                obj.march(q, at_hit, (s0 / a, s1 / a), limit)
+            } else if let Some(motion) = &obj.motion {
+                let q = |lambda: f64| {
+                    let e = event(lambda);
+                    motion.rest_offset(e.x, e.t, obj.contracted)
+                };
+                let at_hit = |lambda: f64, h: &SurfaceHit| {
+                    let state = motion.point(h.point, event(lambda).t, obj.contracted);
+                    Some((seen(state.velocity)?, state.clock, DMat3::IDENTITY))
+                };
+                obj.march(q, at_hit, (0.0, f64::INFINITY), limit)
+            } else {
+                let (u, factor) = aberrate_backward(n_w, obj.beta);
+                let a = energy_w * factor;
+                let start = obj.boost.apply(Event::new(e_o.t, e_o.x - obj.origin));
+                if let Some(hit) = obj.intersect(start.x, u, limit * a) {
+                    let lambda = hit.s / a;
+                    if best.as_ref().is_none_or(|b| lambda < b.0) {
+                        best = Some((lambda, i, a, start.t - hit.s, hit, DMat3::IDENTITY));
+                    }
                 }
                 continue;
-            }
-            let (u, factor) = aberrate_backward(n_w, obj.beta);
-            let a = energy_w * factor;
-            let start = obj.boost.apply(Event::new(e_o.t, e_o.x - obj.origin));
-            let limit = best.map_or(f64::INFINITY, |b| b.0 * a);
-            let Some(hit) = obj.intersect(start.x, u, limit) else {
-                continue;
             };
-            let lambda = hit.s / a;
-            if best.is_none_or(|b| lambda < b.0) {
-                best = Some((lambda, i, a, start.t - hit.s, hit));
+            if let Some((lambda, a, clock, hit, turn)) = marched {
+                best = Some((lambda, i, a, clock, hit, turn));
             }
         }
-        let (light_time, object, a, clock, hit) = best?;
+        let (light_time, object, a, clock, hit, turn) = best?;
+        // A turning body's normals as it had turned at the emission.
+        let hit = SurfaceHit {
+            normal: turn * hit.normal,
+            ..hit
+        };
         let (rest_point, normal) = (hit.point, hit.normal);
         let obj = &self.objects[object];
         let doppler = 1.0 / a;
@@ -365,7 +421,7 @@ impl<'a> Tracer<'a> {
                 .map(|k| {
                     let v = t[k];
                     obj.colour
-                        .observed_at(obj.normals[v as usize], albedo_of(v), doppler)
+                        .observed_at(turn * obj.normals[v as usize], albedo_of(v), doppler)
                         * w[k]
                 })
                 .sum(),
@@ -486,6 +542,20 @@ struct SurfaceHit {
     corners: Option<([u32; 3], [f64; 3])>,
 }
 
+/// Where the ray `o + s u` (unit `u`, s ≥ 0) is inside the sphere of `radius` about the origin:
+/// (s_in, s_out), or `None` if it never is.
+fn sphere_span(o: DVec3, u: DVec3, radius: f64) -> Option<(f64, f64)> {
+    let b = o.dot(u);
+    let c = o.length_squared() - radius * radius;
+    let disc = b * b - c;
+    if disc < 0.0 {
+        return None;
+    }
+    let root = disc.sqrt();
+    let s1 = -b + root;
+    (s1 >= 0.0).then(|| ((-b - root).max(0.0), s1))
+}
+
 /// Steps of one march along a backward ray before it gives up.
 const MARCH_STEPS: usize = 20_000;
 
@@ -494,26 +564,20 @@ impl TraceObject {
     /// `energy_w`) with an object on a general world line, before observer-frame distance
     /// `limit`: (λ, a = rest-frame photon energy, clock at emission, hit).
     ///
-    /// The ray's events E_o + λ(−e_w, e_w n̂_w) are mapped to the rest offsets q(λ) of the body
-    /// points they pass ([`crate::kinematics::Motion::rest_offset`]); the body is seen where the
-    /// curve q(λ) first crosses its rest-frame surface. The march sphere-traces towards the
+    /// The ray's events E_o + λ(−e_w, e_w n̂_w) are mapped by `q` to the rest offsets q(λ) of
+    /// the body points they pass ([`crate::kinematics::Motion::rest_offset`], or the turning
+    /// body's [`crate::kinematics::Spin::body_offset`]); the body is seen where the curve q(λ)
+    /// first crosses its rest-frame surface, and `at_hit` gives the photon's rest-frame energy
+    /// a, the clock and the body's turn there. The march sphere-traces towards the
     /// body's bounding sphere, crosses it in chords of a sixteenth of its radius tested against
     /// the surface, and bisects a hit chord down to 10⁻¹⁰ of the radius.
     fn march(
         &self,
-        motion: &crate::kinematics::Motion,
-        e_o: Event,
-        n_w: DVec3,
-        energy_w: f64,
+        q: impl Fn(f64) -> Option<DVec3>,
+        at_hit: impl Fn(f64, &SurfaceHit) -> Option<(f64, f64, DMat3)>,
+        (from, to): (f64, f64),
         limit: f64,
-    ) -> Option<(f64, f64, f64, SurfaceHit)> {
-        let q = |lambda: f64| {
-            motion.rest_offset(
-                e_o.x + n_w * (energy_w * lambda),
-                e_o.t - energy_w * lambda,
-                self.contracted,
-            )
-        };
+    ) -> Option<(f64, f64, f64, SurfaceHit, DMat3)> {
         let r = self.radius;
         let chord_hit = |a: DVec3, b: DVec3| {
             let len = (b - a).length();
@@ -523,10 +587,10 @@ impl TraceObject {
             self.intersect(a, (b - a) / len, len)
                 .map(|h| (h, h.s / len))
         };
-        let mut lambda = 0.0;
-        let mut here = q(0.0);
+        let mut lambda = from;
+        let mut here = q(from);
         for _ in 0..MARCH_STEPS {
-            if lambda >= limit {
+            if lambda >= limit || lambda > to {
                 return None;
             }
             let Some(qa) = here else {
@@ -539,9 +603,12 @@ impl TraceObject {
             let speed = q(lambda + delta)
                 .map_or(1.0, |b| (b - qa).length() / delta)
                 .max(1e-12);
+            // Sphere tracing only while the gap is large: half of it cannot cross the bounding
+            // sphere, whatever lies inside; close to it (where a surface may lie within the
+            // last step, as a fine mesh of a sphere does) the chords take over.
             let outside = qa.length() - r;
-            if outside > 0.0 {
-                lambda += (0.5 * outside / speed).max(r * 1e-4 / speed);
+            if outside > r * 1e-4 {
+                lambda += 0.5 * outside / speed;
                 here = q(lambda);
                 continue;
             }
@@ -574,13 +641,8 @@ impl TraceObject {
                 if lambda_hit >= limit {
                     return None;
                 }
-                let t = e_o.t - energy_w * lambda_hit;
-                let state = motion.point(h.point, t, self.contracted);
-                let a = match state.beta() {
-                    Some(b) => energy_w * aberrate_backward(n_w, b).1,
-                    None => return None,
-                };
-                return Some((lambda_hit, a, state.clock, h));
+                let (a, clock, turn) = at_hit(lambda_hit, &h)?;
+                return Some((lambda_hit, a, clock, h, turn));
             }
             lambda = next;
             here = Some(qb);

@@ -228,6 +228,10 @@ if bpy is not None:
                     col.prop(s, "bands")
                 col.prop(s, "emission_k")
                 col.prop(s, "radiance")
+                col.prop(s, "spin")
+                if s.spin:
+                    for name in ("spin_axis", "spin_period", "spin_phase_deg"):
+                        col.prop(s, name)
                 for i, hand in enumerate(s.patterns):
                     box = col.box()
                     row = box.row()

@@ -26,6 +26,8 @@ accuracy, colour, ambient, the ``relexport`` binary). Everything else comes from
   as the intensity, the lamp's ``spectrum`` (blackbody at ``blackbody_k``, Rayleigh–Jeans or
   flat).
 * **Clock hands** (``patterns``) become ``[[object.pattern]]``, their axis in world axes.
+* **Spin** (``spin``, ``spin_axis``, ``spin_period``, ``spin_phase_deg``) becomes ``spin = { axis,
+  period, phase_deg }``, the axis in world axes.
 
 Values are checked by relexport itself (``relexport check``) before anything runs or changes in
 Blender, so a refused scene fails with the command line's own message.
@@ -388,6 +390,12 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
                 f"emission = {{ blackbody_k = {_fmt(_get(os_, 'emission_k', 0.0))}, "
                 f"radiance = {_fmt(_get(os_, 'radiance', 1.0))} }}"
             )
+        if _get(os_, "spin", False):
+            lines.append(
+                f"spin = {{ axis = {_vec(to_relexport(_get(os_, 'spin_axis', (0.0, 0.0, 1.0))))}, "
+                f"period = {_fmt(_get(os_, 'spin_period', 10.0))}, "
+                f"phase_deg = {_fmt(_get(os_, 'spin_phase_deg', 0.0))} }}"
+            )
         for hand in _get(os_, "patterns", []):
             lines += [
                 "[[object.pattern]]",
@@ -622,6 +630,14 @@ def register_properties():
         blackbody_k: FloatProperty(name="Temperature (K)", default=5800.0, min=1.0,
                                    description="A sun lamp's blackbody temperature")
         patterns: bpy.props.CollectionProperty(type=RelexportPattern, name="Clock hands")
+        spin: BoolProperty(name="Spin", default=False,
+                           description="The body turns rigidly about an axis through its origin (spin)")
+        spin_axis: FloatVectorProperty(name="Spin axis", size=3, default=(0.0, 0.0, 1.0),
+                                       description="World axes; the right-hand rule gives the sense")
+        spin_period: FloatProperty(name="Spin period", default=10.0,
+                                   description="The origin's proper time per turn (scene time); "
+                                               "negative: the other way")
+        spin_phase_deg: FloatProperty(name="Spin phase (°)", default=0.0)
 
     class RelexportSceneSettings(bpy.types.PropertyGroup):
         c: FloatProperty(name="c", default=1.0, min=1e-9,

@@ -268,6 +268,12 @@ def build(toml_path, binary=None, mesh_dir=None, scene=None):
         if emission is not None:
             r.emission_k = emission["blackbody_k"]
             r.radiance = emission.get("radiance", 1.0)
+        spin = spec.get("spin")
+        if spin is not None:
+            r.spin = True
+            r.spin_axis = to_blender(spin["axis"])
+            r.spin_period = spin["period"]
+            r.spin_phase_deg = spin.get("phase_deg", 0.0)
         for p in spec.get("pattern", []):
             hand = r.patterns.add()
             hand.length, hand.width, hand.period = p["length"], p["width"], p["period"]

@@ -166,7 +166,7 @@ pub fn describe_plan(loaded: &LoadedScene) -> String {
     )
     .unwrap();
     writeln!(w, "  objects:").unwrap();
-    for obj in &loaded.plan.objects {
+    for (obj, spec) in loaded.plan.objects.iter().zip(&s.objects) {
         let st = obj.stages;
         let per_frame = if st.static_relative {
             "static relative to observer: geometry computed once, clock advanced per frame"
@@ -174,7 +174,15 @@ pub fn describe_plan(loaded: &LoadedScene) -> String {
         } else {
             let mut v = Vec::new();
             let motion = obj.motion();
+            let spin = spec.spin.map(|p| {
+                format!(
+                    "spin (a turn per {} of proper time; light-cone solve on each point's helix, \
+                     shading with its turned normal)",
+                    p.period.abs()
+                )
+            });
             match motion {
+                relexport::kinematics::Motion::Inertial(_) if spin.is_some() => {}
                 relexport::kinematics::Motion::Inertial(_) => {
                     if st.contraction {
                         v.push("contraction (once)");
@@ -196,6 +204,9 @@ pub fn describe_plan(loaded: &LoadedScene) -> String {
                 } else {
                     "simultaneous picture (bracketed Newton per vertex)"
                 });
+            }
+            if let Some(spin) = &spin {
+                v.push(spin);
             }
             v.push("boost to observer");
             v.push("Doppler factor");

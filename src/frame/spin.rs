@@ -1,0 +1,108 @@
+//! Bodies that turn: each vertex of a spinning body on its own world line — a circle in the
+//! origin's rest frame, a helix in the world — found on the observer's past light cone by the
+//! helix solve ([`crate::lightcone::helix_retarded_time`]), with D from the point's full velocity
+//! at emission, its own proper time as its clock, and its shading with its normal as the body
+//! had turned it then.
+//!
+//! Lighting of a turning body is computed in the origin's rest frame (the lights aberrated and
+//! shifted by the origin's velocity, [`crate::shading`]) with each point's turned normal; the
+//! rim's own motion does not shift the light it reflects (exact for self-luminous bodies and as
+//! the rim speed goes to 0; the tracer follows the same model). The emission a point sends is
+//! shifted by its own D.
+
+use super::{ObjectPlan, Observation};
+use crate::kinematics::{Beta, Event, SpinningBody};
+use crate::lightcone::{helix_retarded_time, SolveStatus};
+use crate::shading::ColourPlan;
+use glam::DVec3;
+use std::sync::Arc;
+
+/// What a spinning object needs per vertex per frame.
+#[derive(Debug, Clone)]
+pub(super) struct SpinPlan {
+    /// The origin's world line and the rotation in its rest frame (internal units).
+    pub(super) body: SpinningBody,
+    /// The speed of light (scene length per scene time): clocks are stored in scene time.
+    pub(super) c: f64,
+    /// The rest view, whose clocks show the world time (and the body turns with it).
+    pub(super) galilean: bool,
+    /// Rest-frame unit normals of the vertices (before the spin turns them).
+    pub(super) normals: Arc<Vec<DVec3>>,
+    /// Per-vertex albedo where the mesh gives its colours, else one albedo for all.
+    pub(super) albedo: Result<Arc<Vec<DVec3>>, DVec3>,
+    /// The colour model at any surface point ([`ColourPlan::observed_at`]).
+    pub(super) point: ColourPlan,
+}
+
+impl SpinPlan {
+    /// The albedo of vertex `v`.
+    pub(super) fn albedo(&self, v: usize) -> DVec3 {
+        match &self.albedo {
+            Ok(per_vertex) => per_vertex[v],
+            Err(uniform) => *uniform,
+        }
+    }
+}
+
+/// The apparent data of rest point `r` of a spinning object (internal units): (position in the
+/// observer frame, D, the point's own clock at emission, light time), and whether the solve
+/// converged. The rest view shows the body turned as at the world time of the observation.
+pub(super) fn apparent_spinning(
+    spin: &SpinPlan,
+    observer: &Observation,
+    r: DVec3,
+) -> ((DVec3, f64, f64, f64), bool) {
+    let body = &spin.body;
+    let e_o = observer.event;
+    if observer.galilean {
+        let t = e_o.t;
+        let x = body.origin + body.beta.vector() * t + body.spin.position(r, t) - e_o.x;
+        return ((x, 1.0, t, 0.0), true);
+    }
+    let solution = helix_retarded_time(&body.spin, r, body.to_rest(e_o));
+    let s = body.state_at_rest_time(r, solution.t);
+    let d = s.event.x - e_o.x;
+    let seen = observer.boost.apply(Event::new(s.event.t - e_o.t, d)).x;
+    let Ok(b) = Beta::new(s.velocity) else {
+        return ((seen, 0.0, s.clock, seen.length()), false);
+    };
+    let dist = d.length();
+    let gamma_o = observer.boost.lorentz_factor();
+    let doppler = if dist > 0.0 {
+        let n = d / dist;
+        gamma_o * observer.beta.one_plus_dot_unit(n) / (b.lorentz_factor() * b.one_plus_dot_unit(n))
+    } else {
+        gamma_o / b.lorentz_factor()
+    };
+    let ok = solution.status == SolveStatus::Converged;
+    ((seen, doppler, s.clock, seen.length()), ok)
+}
+
+/// The colour of the point at rest offset `r` of a spinning object, with rest-frame unit normal
+/// `normal` and `albedo`, whose own clock read `clock` (scene time) at emission, seen with
+/// Doppler factor `d`: the colour model with the normal turned as the body was at emission, and
+/// its clock patterns.
+pub(super) fn spin_colour(
+    obj: &ObjectPlan,
+    spin: &SpinPlan,
+    (normal, albedo): (DVec3, DVec3),
+    r: DVec3,
+    clock: f64,
+    d: f64,
+) -> DVec3 {
+    let s = &spin.body.spin;
+    // The origin's proper time of the emission from the point's own: τ = t′ √(1 − v²) (in the
+    // rest view every clock shows the world time, by which the body turned).
+    let v = s.speed(r);
+    let t_rest = if spin.galilean {
+        clock * spin.c
+    } else {
+        clock * spin.c / ((1.0 - v) * (1.0 + v)).sqrt()
+    };
+    let turned = s.rotation(t_rest) * normal;
+    let mut seen = spin.point.observed_at(turned, albedo, d);
+    if obj.has_patterns() {
+        seen += obj.pattern_colour(r, clock, d);
+    }
+    seen
+}

@@ -1,0 +1,326 @@
+//! Bodies that turn (`spin`): every vertex where its own retarded time puts it (solved here by
+//! bisection on the circle, an independent route), D from its full velocity against the closed
+//! forms of a spinning sphere (limb √((1+β)/(1−β)), the point facing the observer 1/γ), a rim
+//! clock running slow against the hub, a wheel rolling without slipping whose contact point is
+//! seen at rest (D = 1), an approaching body seen turning D times faster, the mesh pipeline
+//! against the reference tracer, and what is refused at load.
+
+use crate::common::*;
+use glam::DVec3;
+use relexport::mesh::Builtin;
+
+/// Rodrigues' rotation of `v` by `angle` about the unit `axis` (written here, not taken from
+/// the code under test).
+fn rotate(v: DVec3, axis: DVec3, angle: f64) -> DVec3 {
+    let (s, c) = angle.sin_cos();
+    v * c + axis.cross(v) * s + axis * axis.dot(v) * (1.0 - c)
+}
+
+/// A sphere of radius 1 spinning about +Y with rim speed `beta` at rest at (0, 0, −L), seen from
+/// the origin at time `t_o` (one frame), emitting (no lights).
+fn far_spinning_sphere(beta: f64, far: f64, t_o: f64, segments: u32) -> relexport::Plan {
+    let period = std::f64::consts::TAU / beta;
+    plan(&format!(
+        "[time]\nstart = {t_o}\nend = {t_o}\nframes = 1\n[observer]\nfov_deg = 0.01\n\
+         [accuracy]\nsubdivide = false\n\
+         [[object]]\nname = \"ball\"\nmesh = \"builtin:sphere\"\nsegments = {segments}\n\
+         position = [0.0, 0.0, {}]\nemission = {{ blackbody_k = 5000 }}\n\
+         spin = {{ axis = [0.0, 1.0, 0.0], period = {period} }}\n",
+        -far
+    ))
+}
+
+#[test]
+fn every_vertex_of_a_spinning_sphere_is_where_its_own_retarded_time_puts_it() {
+    let (beta, far, t_o) = (0.6, 20.0, 37.5);
+    let plan = far_spinning_sphere(beta, far, t_o, 48);
+    let frame = plan.frame(0);
+    let f = &frame.objects[0];
+    let rest = plan.objects[0].rest_positions();
+    let centre = DVec3::new(0.0, 0.0, -far);
+    let omega = beta;
+    for (v, r) in rest.iter().enumerate() {
+        // g(t) = (t_o − t) − |centre + R(ω t) r| decreases; bisect on [t_o − far − 2, t_o].
+        let g = |t: f64| (t_o - t) - (centre + rotate(*r, DVec3::Y, omega * t)).length();
+        let (mut lo, mut hi) = (t_o - far - 2.0, t_o);
+        assert!(g(lo) > 0.0 && g(hi) < 0.0);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if g(mid) > 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let t_e = 0.5 * (lo + hi);
+        let expected = centre + rotate(*r, DVec3::Y, omega * t_e);
+        let got = f.positions[v];
+        assert!(
+            (got - expected).length() < 1e-9,
+            "vertex {v}: {got:?}, bisection says {expected:?}"
+        );
+        // The light travel time is the distance; the point's own clock is t_e √(1 − v²).
+        let speed = omega * DVec3::new(r.x, 0.0, r.z).length();
+        assert!((f.light_time[v] - got.length()).abs() < 1e-9);
+        let clock = t_e * ((1.0 - speed) * (1.0 + speed)).sqrt();
+        assert!(
+            (f.clock[v] - clock).abs() < 1e-9,
+            "vertex {v}: clock {} against {clock}",
+            f.clock[v]
+        );
+    }
+}
+
+#[test]
+fn a_spinning_sphere_seen_from_afar_has_the_closed_form_doppler_factors() {
+    // Seen from far off in its equatorial plane: the approaching limb D = √((1+β)/(1−β)), the
+    // receding one √((1−β)/(1+β)), the point facing the observer 1/γ (transverse Doppler); and
+    // every vertex D = 1/(γ_p (1 + β_p·n̂)) with β_p = ω ŷ × (p − centre) from where it is seen.
+    let (beta, far) = (0.6, 1e6);
+    let plan = far_spinning_sphere(beta, far, far, 256);
+    let frame = plan.frame(0);
+    let f = &frame.objects[0];
+    let centre = DVec3::new(0.0, 0.0, -far);
+    let (mut high, mut low, mut facing) = (0.0f64, f64::INFINITY, (f64::INFINITY, 0.0));
+    for (v, p) in f.positions.iter().enumerate() {
+        let velocity = (DVec3::Y * beta).cross(*p - centre);
+        let gamma = 1.0 / (1.0 - velocity.length_squared()).sqrt();
+        let d = 1.0 / (gamma * (1.0 + velocity.dot(p.normalize())));
+        assert!(
+            rel(f.doppler[v], d) < 1e-9,
+            "vertex {v}: D {} against {d}",
+            f.doppler[v]
+        );
+        if (p.y).abs() < 1e-9 {
+            high = high.max(f.doppler[v]);
+            low = low.min(f.doppler[v]);
+            let off = (*p - centre - DVec3::Z).length();
+            if off < facing.0 {
+                facing = (off, f.doppler[v]);
+            }
+        }
+    }
+    let limb = ((1.0 + beta) / (1.0 - beta)).sqrt();
+    // The equator's vertices lie 2π/256 apart: the nearest to a limb within cos(π/256).
+    assert!(
+        high <= limb * (1.0 + 1e-9) && high > limb * 0.999,
+        "{high} against {limb}"
+    );
+    assert!(
+        low >= 1.0 / limb * (1.0 - 1e-9) && low < 1.001 / limb,
+        "{low}"
+    );
+    let transverse = (1.0 - beta * beta).sqrt();
+    assert!(facing.0 < 0.05, "{facing:?}");
+    // The vertex nearest the facing point lies `off` from it: D moves by about β·off there.
+    assert!(
+        rel(facing.1, transverse) < beta * facing.0 * 1.1,
+        "{} against {transverse} at {}",
+        facing.1,
+        facing.0
+    );
+}
+
+#[test]
+fn a_wheel_rolling_without_slipping_shows_its_contact_point_at_rest() {
+    // The hub moves at 0.8c; in its frame the ground moves at −0.8c and the rim turns at 0.8c
+    // (period 2πR/v, clockwise about +z for rolling towards +x). The rim point touching the
+    // ground is at rest in the world at that moment: seen by an observer at rest, D = 1 and it
+    // is where the contact is. The phase puts body point (R, 0, 0) at the bottom at the contact
+    // event (world time t_c, hub proper time t_c/γ).
+    let (v, radius, t_c) = (0.8, 1.5, 5.0);
+    let gamma = 1.0 / (1.0f64 - v * v).sqrt();
+    let omega = -v / radius;
+    let phase = -std::f64::consts::FRAC_PI_2 - omega * t_c / gamma;
+    let contact = DVec3::new(v * t_c, -radius, -10.0);
+    let t_o = t_c + contact.length();
+    let rim = relexport::mesh::Mesh {
+        positions: vec![
+            DVec3::new(radius, 0.0, 0.0),
+            DVec3::new(radius - 0.01, 0.01, 0.0),
+            DVec3::new(radius - 0.01, -0.01, 0.0),
+        ],
+        triangles: vec![[0, 1, 2]].into(),
+        ..Default::default()
+    };
+    let plan = plan_with(
+        &format!(
+            "[time]\nstart = {t_o}\nend = {t_o}\nframes = 1\n[accuracy]\nsubdivide = false\n\
+             [[object]]\nname = \"wheel\"\nmesh = \"rim.obj\"\nposition = [0.0, 0.0, -10.0]\n\
+             velocity = [{v}, 0.0, 0.0]\nemission = {{ blackbody_k = 5000 }}\n\
+             spin = {{ axis = [0.0, 0.0, 1.0], period = {}, phase_deg = {} }}\n",
+            std::f64::consts::TAU / omega,
+            phase.to_degrees()
+        ),
+        vec![rim],
+    );
+    let frame = plan.frame(0);
+    let f = &frame.objects[0];
+    assert!((f.doppler[0] - 1.0).abs() < 1e-9, "D = {}", f.doppler[0]);
+    assert!(
+        (f.positions[0] - contact).length() < 1e-9,
+        "{:?}",
+        f.positions[0]
+    );
+    // Its neighbours on the rim move: D differs from 1.
+    assert!((f.doppler[1] - 1.0).abs() > 1e-4, "{}", f.doppler[1]);
+}
+
+#[test]
+fn an_approaching_spinning_body_is_seen_turning_faster_by_its_doppler_factor() {
+    // A small rim point 0.1 from the axis of a body coming straight at the observer at 0.6c,
+    // turning once per unit of its proper time: its seen angle about the line of sight advances
+    // D = √(1.6/0.4) = 2 times as fast as it turns, counted over 20 units of observer time.
+    let (beta, rho): (f64, f64) = (0.6, 0.1);
+    let rim = relexport::mesh::Mesh {
+        positions: vec![
+            DVec3::new(rho, 0.0, 0.0),
+            DVec3::new(rho - 0.01, 0.005, 0.0),
+            DVec3::new(rho - 0.01, -0.005, 0.0),
+        ],
+        triangles: vec![[0, 1, 2]].into(),
+        ..Default::default()
+    };
+    let frames = 401;
+    let plan = plan_with(
+        &format!(
+            "[time]\nstart = 0.0\nend = 20.0\nframes = {frames}\n[accuracy]\nsubdivide = false\n\
+             [[object]]\nname = \"top\"\nmesh = \"rim.obj\"\nposition = [0.0, 0.0, -100.0]\n\
+             velocity = [0.0, 0.0, {beta}]\nemission = {{ blackbody_k = 5000 }}\n\
+             spin = {{ axis = [0.0, 0.0, 1.0], period = 1.0 }}\n"
+        ),
+        vec![rim],
+    );
+    let mut turned = 0.0;
+    let mut last = None;
+    for k in 0..frames {
+        let p = plan.frame(k).objects[0].positions[0];
+        let angle = p.y.atan2(p.x);
+        if let Some(prev) = last {
+            let mut step: f64 = angle - prev;
+            step -= std::f64::consts::TAU * (step / std::f64::consts::TAU).round();
+            assert!(
+                step.abs() < 2.0,
+                "frame {k}: a step of {step} rad cannot be unwrapped"
+            );
+            turned += step;
+        }
+        last = Some(angle);
+    }
+    let d = ((1.0 + beta) / (1.0 - beta)).sqrt();
+    let expected = std::f64::consts::TAU * d * 20.0;
+    assert!(
+        rel(turned, expected) < 1e-4,
+        "turned {turned} rad, expected {expected}"
+    );
+}
+
+#[test]
+fn the_mesh_pipeline_agrees_with_the_tracer_on_a_spinning_lit_sphere() {
+    let plan = plan(
+        "[time]\nstart = 0.0\nend = 20.0\nframes = 21\n[observer]\nfov_deg = 40.0\n\
+         resolution = [320, 180]\n[[light]]\ndirection = [1.0, 0.5, 1.0]\n\
+         [[object]]\nname = \"planet\"\nmesh = \"builtin:sphere\"\nsegments = 192\nscale = 2.0\n\
+         position = [-4.0, 0.0, -12.0]\nvelocity = [0.4, 0.0, 0.0]\nalbedo = [0.6, 0.5, 0.4]\n\
+         spin = { axis = [0.3, 1.0, 0.0], period = 16.0 }\n",
+    );
+    // Frame 4: everywhere within 2 %. Frame 10: within 1 % on average; a one-pixel band along
+    // the approaching limb differs more (the note on issue 26 follows it up).
+    let a = crate::trace::trace_and_preview(&plan, 4, [320, 180]);
+    assert!(a.object_pixels > 1000, "frame 4: {a:?}");
+    assert!(a.coverage_mismatch < 0.005, "frame 4: {a:?}");
+    assert!(a.luminance_error_p99 < 0.02, "frame 4: {a:?}");
+    let a = crate::trace::trace_and_preview(&plan, 10, [320, 180]);
+    assert!(a.object_pixels > 3000, "frame 10: {a:?}");
+    assert!(a.coverage_mismatch < 0.01, "frame 10: {a:?}");
+    assert!(a.luminance_error_mean < 0.01, "frame 10: {a:?}");
+    // The same sphere without its spin is a different picture: the test sees the turn.
+    let still = plan_meshes(
+        {
+            let mut d = plan.scene.clone();
+            d.objects[0].spin = None;
+            d
+        },
+        vec![Builtin::Sphere.mesh(192).unwrap()],
+    );
+    let a = crate::trace::trace_and_preview(&plan, 10, [320, 180]);
+    let tracer = relexport::trace::Tracer::new(&still, &Default::default()).unwrap();
+    let img = tracer.trace(10, &|| {});
+    let turned = relexport::trace::agreement(
+        &img,
+        &relexport_exporters::preview::render(
+            &plan,
+            None,
+            10,
+            &relexport_exporters::preview::PreviewOptions {
+                size: Some([320, 180]),
+                ..relexport_exporters::preview::PreviewOptions::DEFAULT
+            },
+        ),
+    );
+    assert!(
+        turned.luminance_error_p99 > 5.0 * a.luminance_error_p99.max(0.01),
+        "{turned:?} against {a:?}"
+    );
+}
+
+fn check(text: &str) -> (Option<i32>, String) {
+    let dir = scratch("spin-check");
+    let scene = dir.join("s.toml");
+    std::fs::write(&scene, text).unwrap();
+    let o = relexport().arg("check").arg(&scene).output().unwrap();
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn spins_that_cannot_be_are_refused_at_load_naming_the_object() {
+    let body = "[[object]]\nname = \"wheel\"\nmesh = \"builtin:sphere\"\nscale = 2.0\n";
+    // A rim at 2 from the axis turning once per 10: 2·2π/10 ≈ 1.257c.
+    let (code, err) = check(&format!(
+        "{body}spin = {{ axis = [0.0, 1.0, 0.0], period = 10.0 }}\n"
+    ));
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("\"wheel\"") && err.contains("1.256637c") && err.contains("speed of light"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    // A period just long enough is accepted.
+    let (code, err) = check(&format!(
+        "{body}spin = {{ axis = [0.0, 1.0, 0.0], period = 12.6 }}\n"
+    ));
+    assert_eq!(code, Some(0), "{err}");
+    for (extra, needle) in [
+        (
+            "spin = { axis = [0.0, 0.0, 0.0], period = 100.0 }\n",
+            "spin.axis must not be zero",
+        ),
+        (
+            "spin = { axis = [0.0, 1.0, 0.0], period = 0.0 }\n",
+            "spin.period must be finite and non-zero",
+        ),
+        (
+            "spin = { axis = [0.0, 1.0, 0.0], period = 100.0 }\n\
+             motion = { kind = \"accelerated\", acceleration = [0.1, 0.0, 0.0] }\n",
+            "spin needs an inertial motion",
+        ),
+    ] {
+        let (code, err) = check(&format!("{body}{extra}"));
+        assert_eq!(code, Some(1), "{extra}: {err}");
+        assert!(
+            err.contains(needle) && err.contains("s.toml:"),
+            "{extra}: {err}"
+        );
+    }
+    let (code, err) = check(&format!(
+        "[effects]\nlight_delay = false\n{body}spin = {{ axis = [0.0, 1.0, 0.0], period = 100.0 }}\n"
+    ));
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("spin needs the contraction and light_delay effects on"),
+        "{err}"
+    );
+}
