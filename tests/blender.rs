@@ -566,8 +566,12 @@ fn assert_frames_close(a: &Path, b: &Path, sorted: bool, what: &str) {
         assert_eq!(rows.len(), other.len(), "{what}, {object}: vertices");
         for (x, y) in rows.iter().zip(other) {
             for i in 0..9 {
+                // Colours (the last three) are steep functions of D, up to d ln c / d ln D ≈ 100
+                // where a shifted spectrum leaves the visible range; a turning body's D moves with
+                // its points' single-precision positions (their velocity is ω × r), by ~10⁻⁷.
+                let tolerance = if i < 6 { 1e-5 } else { 1e-4 };
                 assert!(
-                    (x[i] - y[i]).abs() <= 1e-5 * (1.0 + y[i].abs()),
+                    (x[i] - y[i]).abs() <= tolerance * (1.0 + y[i].abs()),
                     "{what}, {object}: {x:?} vs {y:?}"
                 );
             }

@@ -224,15 +224,16 @@ fn the_mesh_pipeline_agrees_with_the_tracer_on_a_spinning_lit_sphere() {
          position = [-4.0, 0.0, -12.0]\nvelocity = [0.4, 0.0, 0.0]\nalbedo = [0.6, 0.5, 0.4]\n\
          spin = { axis = [0.3, 1.0, 0.0], period = 16.0 }\n",
     );
-    // Frame 4: everywhere within 2 %. Frame 10: within 1 % on average; a one-pixel band along
-    // the approaching limb differs more (the note on issue 26 follows it up).
+    // Frame 4: everywhere within 2 %. Frame 10: the same pixels covered, colours within 1 % on
+    // average; along the approaching limb a one-pixel band's colours differ more (the note on
+    // issue 26 follows it up).
     let a = crate::trace::trace_and_preview(&plan, 4, [320, 180]);
     assert!(a.object_pixels > 1000, "frame 4: {a:?}");
     assert!(a.coverage_mismatch < 0.005, "frame 4: {a:?}");
     assert!(a.luminance_error_p99 < 0.02, "frame 4: {a:?}");
     let a = crate::trace::trace_and_preview(&plan, 10, [320, 180]);
     assert!(a.object_pixels > 3000, "frame 10: {a:?}");
-    assert!(a.coverage_mismatch < 0.01, "frame 10: {a:?}");
+    assert!(a.coverage_mismatch < 0.002, "frame 10: {a:?}");
     assert!(a.luminance_error_mean < 0.01, "frame 10: {a:?}");
     // The same sphere without its spin is a different picture: the test sees the turn.
     let still = plan_meshes(

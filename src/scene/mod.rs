@@ -39,6 +39,7 @@
 mod reader;
 mod rules;
 mod spec;
+mod turns;
 
 pub use reader::parse;
 pub use rules::{quoted, MAX_LENGTH, MIN_FOV_DEG, MIN_TOLERANCE_ARCMIN, MIN_TOLERANCE_PX};

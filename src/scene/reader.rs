@@ -5,6 +5,7 @@
 //! a broken rule becomes a [`SceneError`] with the [`FileLoc`] of the value at fault.
 
 use super::rules::{self, Checked};
+use super::turns::{parse_pattern, parse_spin, RawPattern, RawSpin};
 use super::*;
 use crate::kinematics::{Beta, Motion};
 use crate::mesh::Builtin;
@@ -14,8 +15,8 @@ use toml::Spanned;
 
 // Raw (as written) structures.
 
-type F = Spanned<f64>;
-type V3 = Spanned<[f64; 3]>;
+pub(super) type F = Spanned<f64>;
+pub(super) type V3 = Spanned<[f64; 3]>;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -84,7 +85,7 @@ struct RawAccuracy {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawEmission {
+pub(super) struct RawEmission {
     blackbody_k: f64,
     radiance: Option<f64>,
 }
@@ -139,14 +140,6 @@ struct RawObject {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawSpin {
-    axis: V3,
-    period: F,
-    phase_deg: Option<F>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
 struct RawMotion {
     kind: Spanned<String>,
     acceleration: Option<V3>,
@@ -154,25 +147,13 @@ struct RawMotion {
     keys: Option<Spanned<Vec<[f64; 4]>>>,
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawPattern {
-    kind: Option<Spanned<String>>,
-    length: F,
-    width: F,
-    period: F,
-    phase_deg: Option<F>,
-    axis: Option<V3>,
-    emission: Spanned<RawEmission>,
-}
-
-struct Ctx<'a> {
+pub(super) struct Ctx<'a> {
     text: &'a str,
     file: &'a str,
 }
 
 impl Ctx<'_> {
-    fn loc(&self, offset: usize) -> FileLoc {
+    pub(super) fn loc(&self, offset: usize) -> FileLoc {
         let offset = offset.min(self.text.len());
         let before = &self.text[..offset];
         let line = before.matches('\n').count() + 1;
@@ -184,7 +165,7 @@ impl Ctx<'_> {
         }
     }
 
-    fn err<T>(
+    pub(super) fn err<T>(
         &self,
         kind: SceneErrorKind,
         offset: usize,
@@ -198,22 +179,27 @@ impl Ctx<'_> {
     }
 
     /// A rule's verdict on the value at `offset`.
-    fn at<T>(&self, offset: usize, checked: Checked<T>) -> Result<T, SceneError> {
+    pub(super) fn at<T>(&self, offset: usize, checked: Checked<T>) -> Result<T, SceneError> {
         checked.or_else(|r| self.err(r.kind, offset, r.message))
     }
 
-    fn positive(&self, v: &F, what: &str) -> Result<f64, SceneError> {
+    pub(super) fn positive(&self, v: &F, what: &str) -> Result<f64, SceneError> {
         self.at(v.span().start, rules::positive(*v.get_ref(), what))
     }
 
-    fn vec3(&self, v: &V3, what: &str) -> Result<DVec3, SceneError> {
+    pub(super) fn vec3(&self, v: &V3, what: &str) -> Result<DVec3, SceneError> {
         self.at(
             v.span().start,
             rules::vec3(DVec3::from_array(*v.get_ref()), what),
         )
     }
 
-    fn length(&self, v: &Option<V3>, what: &str, default: DVec3) -> Result<DVec3, SceneError> {
+    pub(super) fn length(
+        &self,
+        v: &Option<V3>,
+        what: &str,
+        default: DVec3,
+    ) -> Result<DVec3, SceneError> {
         v.as_ref().map_or(Ok(default), |v| {
             self.at(
                 v.span().start,
@@ -222,11 +208,16 @@ impl Ctx<'_> {
         })
     }
 
-    fn opt_vec3(&self, v: &Option<V3>, what: &str, default: DVec3) -> Result<DVec3, SceneError> {
+    pub(super) fn opt_vec3(
+        &self,
+        v: &Option<V3>,
+        what: &str,
+        default: DVec3,
+    ) -> Result<DVec3, SceneError> {
         v.as_ref().map_or(Ok(default), |v| self.vec3(v, what))
     }
 
-    fn beta(&self, v: &Option<V3>, owner: &str) -> Result<Beta, SceneError> {
+    pub(super) fn beta(&self, v: &Option<V3>, owner: &str) -> Result<Beta, SceneError> {
         let Some(v) = v else { return Ok(Beta::ZERO) };
         self.at(
             v.span().start,
@@ -677,32 +668,7 @@ fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>, c: f64) -> Result<ObjectS
     })
 }
 
-/// `spin = { axis, period, phase_deg }`.
-fn parse_spin(ctx: &Ctx<'_>, s: &Spanned<RawSpin>, owner: &str) -> Result<SpinSpec, SceneError> {
-    let at = s.span().start;
-    let s = s.get_ref();
-    let period = ctx.at(
-        s.period.span().start,
-        rules::turn_period(*s.period.get_ref(), &format!("{owner}: spin.period")),
-    )?;
-    let phase_deg = s.phase_deg.as_ref().map_or(0.0, |x| *x.get_ref());
-    let phase_deg = ctx.at(
-        at,
-        rules::turn_phase(phase_deg, &format!("{owner}: spin.phase_deg")),
-    )?;
-    let axis = ctx.vec3(&s.axis, &format!("{owner}: spin.axis"))?;
-    let axis = ctx.at(
-        s.axis.span().start,
-        rules::turn_axis(axis, &format!("{owner}: spin.axis")),
-    )?;
-    Ok(SpinSpec {
-        axis,
-        period,
-        phase: phase_deg.to_radians(),
-    })
-}
-
-fn raw_emission(e: &RawEmission, what: &str) -> Checked<EmissionSpec> {
+pub(super) fn raw_emission(e: &RawEmission, what: &str) -> Checked<EmissionSpec> {
     rules::emission(
         e.blackbody_k,
         e.radiance.unwrap_or(EmissionSpec::DEFAULT_RADIANCE),
@@ -860,57 +826,4 @@ fn parse_motion(
             ),
         ),
     }
-}
-
-fn parse_pattern(
-    ctx: &Ctx<'_>,
-    p: &Spanned<RawPattern>,
-    owner: &str,
-) -> Result<PatternSpec, SceneError> {
-    let at = p.span().start;
-    let p = p.get_ref();
-    if let Some(k) = &p.kind {
-        if k.get_ref().trim() != "hand" {
-            return ctx.err(
-                SceneErrorKind::OutOfRange,
-                k.span().start,
-                format!("{owner}: pattern kind \"{}\" is not \"hand\"", k.get_ref()),
-            );
-        }
-    }
-    let size = |v: &F, what: String| {
-        let x = ctx.positive(v, &what)?;
-        ctx.at(v.span().start, rules::at_most(x, rules::MAX_LENGTH, &what))
-    };
-    let length = size(&p.length, format!("{owner}: pattern.length"))?;
-    let width = size(&p.width, format!("{owner}: pattern.width"))?;
-    let period = ctx.at(
-        p.period.span().start,
-        rules::turn_period(*p.period.get_ref(), &format!("{owner}: pattern.period")),
-    )?;
-    let phase_deg = p.phase_deg.as_ref().map_or(0.0, |x| *x.get_ref());
-    let phase_deg = ctx.at(
-        at,
-        rules::turn_phase(phase_deg, &format!("{owner}: pattern.phase_deg")),
-    )?;
-    let axis = match &p.axis {
-        Some(v) => ctx.vec3(v, &format!("{owner}: pattern.axis"))?,
-        None => PatternSpec::DEFAULT_AXIS,
-    };
-    let axis = ctx.at(
-        at,
-        rules::turn_axis(axis, &format!("{owner}: pattern.axis")),
-    )?;
-    let emission = ctx.at(
-        p.emission.span().start,
-        raw_emission(p.emission.get_ref(), &format!("{owner}: pattern.emission")),
-    )?;
-    Ok(PatternSpec {
-        length,
-        width,
-        period,
-        phase: phase_deg.to_radians(),
-        axis,
-        emission,
-    })
 }

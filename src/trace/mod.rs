@@ -375,7 +375,10 @@ impl<'a> Tracer<'a> {
                 let Some((s0, s1)) = sphere_span(start.x, u, obj.radius) else {
                     continue;
                 };
-                obj.march(q, at_hit, (s0 / a, s1 / a), limit)
+                // Chords short enough that the turn bends none of them by more than ~10⁻⁶ of the
+                // radius (a turn of 1/256 rad per chord), so no grazing crossing is missed.
+                let max_chord = 1.0 / (256.0 * body.spin.omega.abs() * a).max(1e-300);
+                obj.march(q, at_hit, (s0 / a, s1 / a), max_chord, limit)
             } else if let Some(motion) = &obj.motion {
                 let q = |lambda: f64| {
                     let e = event(lambda);
@@ -385,7 +388,7 @@ impl<'a> Tracer<'a> {
                     let state = motion.point(h.point, event(lambda).t, obj.contracted);
                     Some((seen(state.velocity)?, state.clock, DMat3::IDENTITY))
                 };
-                obj.march(q, at_hit, (0.0, f64::INFINITY), limit)
+                obj.march(q, at_hit, (0.0, f64::INFINITY), f64::INFINITY, limit)
             } else {
                 let (u, factor) = aberrate_backward(n_w, obj.beta);
                 let a = energy_w * factor;
@@ -570,12 +573,14 @@ impl TraceObject {
     /// first crosses its rest-frame surface, and `at_hit` gives the photon's rest-frame energy
     /// a, the clock and the body's turn there. The march sphere-traces towards the
     /// body's bounding sphere, crosses it in chords of a sixteenth of its radius tested against
-    /// the surface, and bisects a hit chord down to 10⁻¹⁰ of the radius.
+    /// the surface (and at most `max_chord` of λ long), and bisects a hit chord down to 10⁻¹⁰ of
+    /// the radius.
     fn march(
         &self,
         q: impl Fn(f64) -> Option<DVec3>,
         at_hit: impl Fn(f64, &SurfaceHit) -> Option<(f64, f64, DMat3)>,
         (from, to): (f64, f64),
+        max_chord: f64,
         limit: f64,
     ) -> Option<(f64, f64, f64, SurfaceHit, DMat3)> {
         let r = self.radius;
@@ -612,7 +617,7 @@ impl TraceObject {
                 here = q(lambda);
                 continue;
             }
-            let step = r / 16.0 / speed;
+            let step = (r / 16.0 / speed).min(max_chord);
             let next = lambda + step;
             let Some(qb) = q(next) else {
                 lambda = next;
