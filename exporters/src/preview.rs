@@ -126,18 +126,19 @@ fn render_with<'r>(
     k: u32,
     options: &PreviewOptions,
 ) -> Cow<'r, Image> {
+    // An image asks the core for what it draws: positions, colours, triangles.
+    let drawn = |p: &Plan| {
+        let mut f = Frame::default();
+        p.frame_with(k, &mut f, relexport::FrameOutputs::IMAGE);
+        f
+    };
     match rest {
         Some(r) => {
-            let left = render_frame_into(raster, r, &r.frame(k), options.size).clone();
-            let img = render_frame_into(raster, plan, &plan.frame(k), options.size);
+            let left = render_frame_into(raster, r, &drawn(r), options.size).clone();
+            let img = render_frame_into(raster, plan, &drawn(plan), options.size);
             Cow::Owned(beside(&left, img))
         }
-        None => Cow::Borrowed(render_frame_into(
-            raster,
-            plan,
-            &plan.frame(k),
-            options.size,
-        )),
+        None => Cow::Borrowed(render_frame_into(raster, plan, &drawn(plan), options.size)),
     }
 }
 

@@ -898,10 +898,19 @@ fn motion(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         s.objects[0].motion = motion;
         s
     };
+    // Inertial, turning once per 100 time units (the rim at about 0.19c): the helix solve per
+    // vertex and its shading with the turned normal.
+    let mut spinning = base.clone();
+    spinning.objects[0].spin = Some(relexport::scene::SpinSpec {
+        axis: glam::DVec3::Y,
+        period: 100.0,
+        phase: 0.0,
+    });
     let kinds = [
         ("inertial (closed form)", base.clone()),
         ("accelerated (bracketed Newton)", with_motion(accelerated)),
         ("keyframes (bracketed Newton)", with_motion(keyframed)),
+        ("spinning (helix solve, turned shading)", spinning),
     ];
     let plans: Vec<Plan> = kinds
         .iter()
