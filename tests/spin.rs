@@ -225,8 +225,10 @@ fn the_mesh_pipeline_agrees_with_the_tracer_on_a_spinning_lit_sphere() {
          spin = { axis = [0.3, 1.0, 0.0], period = 16.0 }\n",
     );
     // Frame 4: everywhere within 2 %. Frame 10: the same pixels covered, colours within 1 % on
-    // average; along the approaching limb a one-pixel band's colours differ more (the note on
-    // issue 26 follows it up).
+    // average; along the approaching limb a one-pixel band's colours differ more: the mesh's
+    // vertex colours interpolated across a limb where the turned shading changes fast (the 99th
+    // percentile falls from 12 % at 192 segments to 3 % at 384 and 0.5 % at 768; subdivision does
+    // not refine for shading yet).
     let a = crate::trace::trace_and_preview(&plan, 4, [320, 180]);
     assert!(a.object_pixels > 1000, "frame 4: {a:?}");
     assert!(a.coverage_mismatch < 0.005, "frame 4: {a:?}");
