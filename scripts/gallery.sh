@@ -20,6 +20,7 @@ mkdir -p "$out"
 "$bin" preview examples/betts_rotating_clock.toml --frame 40 --side-by-side --size 480x270 -o "$out/betts_rotating_clock.png" --quiet
 "$bin" preview examples/braking_observer.toml --frame 10 --side-by-side --size 480x270 -o "$out/braking_observer.png" --quiet
 "$bin" preview examples/spinning_planet.toml  --frame 45  --side-by-side --size 480x270 -o "$out/spinning_planet.png" --quiet
+"$bin" preview examples/rolling_wheel.toml    --frame 6   --side-by-side --size 480x270 -o "$out/rolling_wheel.png" --quiet
 "$bin" preview examples/plate4_city.toml      --frames 0..160 --gif "$out/plate4_city.gif" --size 320x180 --quiet
 "$bin" preview examples/braking_observer.toml --frames 0..59 --gif "$out/braking_observer.gif" --size 320x180 --quiet
 
