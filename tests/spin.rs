@@ -339,3 +339,57 @@ fn the_mesh_pipeline_agrees_with_the_tracer_on_the_rolling_wheel() {
     assert!(a.coverage_mismatch < 0.004, "{a:?}");
     assert!(a.luminance_error_mean < 0.01, "{a:?}");
 }
+
+#[test]
+fn a_spinning_textured_globe_turns_its_map_and_agrees_with_the_tracer() {
+    // examples/textured_globe.toml, the globe turning once per 20 of its time (equator at
+    // 0.63c): each texel baked at its own emission, against the tracer's texture lookup at each
+    // hit's turned body point; and the map has turned (the globe without spin differs).
+    let dir = scratch("spinning-globe");
+    let text = std::fs::read_to_string(repo().join("examples/textured_globe.toml"))
+        .unwrap()
+        .replace(
+            "texture = \"meshes/globe.png\"",
+            &format!(
+                "texture = {:?}\nspin = {{ axis = [0.0, 1.0, 0.0], period = 20.0 }}",
+                repo()
+                    .join("examples/meshes/globe.png")
+                    .display()
+                    .to_string()
+            ),
+        );
+    let scene = dir.join("globe.toml");
+    std::fs::write(&scene, &text).unwrap();
+    let plan = relexport_exporters::export::load_scene(&scene)
+        .unwrap()
+        .plan;
+    assert!(plan.scene.objects[0].spin.is_some());
+    for k in [6, 14] {
+        let (exact, drawn) = (
+            crate::texture::traced(&plan, k),
+            crate::texture::preview(&plan, k),
+        );
+        let a = relexport::trace::agreement(&exact, &drawn);
+        assert!(
+            a.object_pixels > 5000 && a.coverage_mismatch < 0.02,
+            "frame {k}: {a:?}"
+        );
+        let (mean, median, p95, _) = crate::texture::colour_difference(&drawn, &exact.to_image());
+        assert!(
+            mean < 0.03 && median < 0.01 && p95 < 0.1,
+            "frame {k}: colour difference mean {mean}, median {median}, p95 {p95}"
+        );
+    }
+    let still =
+        relexport_exporters::export::load_scene(&repo().join("examples/textured_globe.toml"))
+            .unwrap()
+            .plan;
+    let (mean, _, _, _) = crate::texture::colour_difference(
+        &crate::texture::preview(&plan, 14),
+        &crate::texture::preview(&still, 14),
+    );
+    assert!(
+        mean > 0.1,
+        "the turned map looks like the still one: {mean}"
+    );
+}

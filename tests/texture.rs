@@ -35,7 +35,7 @@ fn board_folder(name: &str, text: &str) -> std::path::PathBuf {
 /// Per-pixel colour difference of two images over the pixels both cover whose 3 × 3
 /// neighbourhood both cover too (no silhouette pixel): Σ_channels |a − b| divided by the mean
 /// luminance of `b` there, as (mean, median, 95th percentile, pixels compared).
-fn colour_difference(
+pub fn colour_difference(
     a: &relexport::raster::Image,
     b: &relexport::raster::Image,
 ) -> (f64, f64, f64, usize) {
@@ -70,7 +70,7 @@ fn colour_difference(
 
 /// The reference tracer's frame `k`: one sample per pixel centre (as the preview samples), the
 /// mesh's own surface, the colour model at each hit.
-fn traced(plan: &relexport::Plan, k: u32) -> relexport::trace::TraceImage {
+pub fn traced(plan: &relexport::Plan, k: u32) -> relexport::trace::TraceImage {
     Tracer::new(
         plan,
         &TraceOptions {
@@ -88,7 +88,7 @@ fn trace(plan: &relexport::Plan, k: u32) -> relexport::raster::Image {
     traced(plan, k).to_image()
 }
 
-fn preview(plan: &relexport::Plan, k: u32) -> relexport::raster::Image {
+pub fn preview(plan: &relexport::Plan, k: u32) -> relexport::raster::Image {
     relexport_exporters::preview::render(plan, None, k, &Default::default())
 }
 

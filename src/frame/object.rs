@@ -306,7 +306,7 @@ pub(super) fn plan_object(
                 point,
                 constant: None,
             };
-            if plan.point.is_constant() {
+            if plan.point.is_constant() && spec.spin.is_none() {
                 // D does not matter: bake once, at D = 1.
                 let ones = vec![1.0; normals.len()];
                 plan.constant = Some(Arc::new(plan.bake(

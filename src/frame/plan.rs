@@ -3,6 +3,7 @@
 
 use super::object::{plan_object, rest_normals};
 use super::solve::compute_object;
+use super::spin::turned_normals;
 use super::FrameOutputs;
 use super::{
     Frame, ObjectFrame, ObjectPlan, Observation, ObserverPlan, StageTimes, PARALLEL_CHUNK,
@@ -542,6 +543,13 @@ impl Plan {
                         times,
                     )
                 }
+            }
+            // A turning textured body bakes with its normals as it had turned at each
+            // vertex's emission (the vertices subdivision adds interpolate them).
+            if let (Some(spin), Some(t)) = (&obj.spinning, &obj.texture) {
+                out.rest_normals = Some(Arc::new(turned_normals(
+                    spin, &obj.rest, &t.normals, &out.clock,
+                )));
             }
         }
         frame.unconverged = unconverged;

@@ -90,19 +90,39 @@ pub(super) fn spin_colour(
     clock: f64,
     d: f64,
 ) -> DVec3 {
+    let turned = emission_turn(spin, r, clock) * normal;
+    let mut seen = spin.point.observed_at(turned, albedo, d);
+    if obj.has_patterns() {
+        seen += obj.pattern_colour(r, clock, d);
+    }
+    seen
+}
+
+/// The body's orientation when the point at rest offset `r` emitted, from its own clock reading
+/// `clock` (scene time) then: the origin's proper time is τ/√(1 − v²) (in the rest view every
+/// clock shows the world time, by which the body turned).
+fn emission_turn(spin: &SpinPlan, r: DVec3, clock: f64) -> glam::DMat3 {
     let s = &spin.body.spin;
-    // The origin's proper time of the emission from the point's own: τ = t′ √(1 − v²) (in the
-    // rest view every clock shows the world time, by which the body turned).
     let v = s.speed(r);
     let t_rest = if spin.galilean {
         clock * spin.c
     } else {
         clock * spin.c / ((1.0 - v) * (1.0 + v)).sqrt()
     };
-    let turned = s.rotation(t_rest) * normal;
-    let mut seen = spin.point.observed_at(turned, albedo, d);
-    if obj.has_patterns() {
-        seen += obj.pattern_colour(r, clock, d);
-    }
-    seen
+    s.rotation(t_rest)
+}
+
+/// The rest-frame unit `normals` of vertices at rest offsets `rest` turned as the body was when
+/// each emitted (their clocks `clock`, scene time).
+pub(super) fn turned_normals(
+    spin: &SpinPlan,
+    rest: &[DVec3],
+    normals: &[DVec3],
+    clock: &[f64],
+) -> Vec<DVec3> {
+    rest.iter()
+        .zip(normals)
+        .zip(clock)
+        .map(|((r, n), c)| emission_turn(spin, *r, *c) * *n)
+        .collect()
 }

@@ -642,10 +642,7 @@ fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>, c: f64) -> Result<ObjectS
     }
     let spin = match &o.spin {
         Some(s) => {
-            ctx.at(
-                s.span().start,
-                rules::spin_fits(&motion, texture.is_some(), &owner),
-            )?;
+            ctx.at(s.span().start, rules::spin_fits(&motion, &owner))?;
             Some(parse_spin(ctx, s, &owner)?)
         }
         None => None,

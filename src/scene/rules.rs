@@ -462,21 +462,11 @@ pub(crate) fn turn_axis(axis: DVec3, what: &str) -> Checked<DVec3> {
 }
 
 /// What a spinning body cannot be combined with yet: a motion other than inertial (the rotating
-/// frame would have to be carried along an accelerated world line) and a texture (the bake does
-/// not turn the texture's lighting).
-pub(crate) fn spin_fits(
-    motion: &crate::kinematics::Motion,
-    texture: bool,
-    owner: &str,
-) -> Checked<()> {
+/// frame would have to be carried along an accelerated world line).
+pub(crate) fn spin_fits(motion: &crate::kinematics::Motion, owner: &str) -> Checked<()> {
     if !motion.is_inertial() {
         return out_of_range(format!(
             "{owner}: spin needs an inertial motion (a spinning accelerated or keyframed body is not supported)"
-        ));
-    }
-    if texture {
-        return out_of_range(format!(
-            "{owner}: spin cannot be combined with a texture yet (give the body albedo, bands or emission)"
         ));
     }
     Ok(())

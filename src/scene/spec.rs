@@ -578,7 +578,7 @@ impl ObjectSpec {
         }
         let spin = match self.spin {
             Some(s) => {
-                rules::spin_fits(&self.motion, self.texture.is_some(), &owner)?;
+                rules::spin_fits(&self.motion, &owner)?;
                 Some(s.checked(&owner)?)
             }
             None => None,
