@@ -34,6 +34,12 @@ for spec in plate4_city:80 plate2_two_ships:220 plate6_board:60 terrell_cube:40 
     --frame "$k" --size 480x270 --samples 32 --keep-hue -o "$out/blender_$name.png" >/dev/null 2>&1
   echo "gallery: $out/blender_$name.png"
 done
+# The rolling wheel through the reference tracer and Blender (Cycles), the frame of its preview.
+"$bin" trace examples/rolling_wheel.toml --frame 6 --size 480x270 -o "$out/trace_rolling_wheel.png" --quiet
+"$bin" export examples/rolling_wheel.toml -o "$tmp/rolling_wheel" --frames 6 --quiet
+PYTHONPATH=exporters/blender "$RELEXPORT_BLENDER_PYTHON" -m relexport_blender render "$tmp/rolling_wheel" \
+  --frame 6 --size 480x270 --samples 32 --keep-hue -o "$out/blender_rolling_wheel.png" >/dev/null 2>&1
+echo "gallery: $out/blender_rolling_wheel.png"
 # The accelerating rocket through Blender with its emission blinking on its own clock: every
 # fourth frame, the blinks stretching as the rocket's clock is seen ever slower.
 "$bin" export examples/rocket.toml -o "$tmp/rocket-all" --bundle --quiet
