@@ -393,3 +393,106 @@ fn a_spinning_textured_globe_turns_its_map_and_agrees_with_the_tracer() {
         "the turned map looks like the still one: {mean}"
     );
 }
+
+/// The sphere of [`far_spinning_sphere`]'s kind, turning by `turn` (a `spin = …` or
+/// `rotation_keys = …` line), moving at 0.5c across the view, seen at `t_o`.
+fn turning_sphere(turn: &str, t_o: f64) -> relexport::Plan {
+    plan(&format!(
+        "[time]\nstart = {t_o}\nend = {t_o}\nframes = 1\n[accuracy]\nsubdivide = false\n\
+         [[light]]\ndirection = [1.0, 0.5, 1.0]\n\
+         [[object]]\nname = \"ball\"\nmesh = \"builtin:sphere\"\nsegments = 32\nscale = 1.5\n\
+         position = [-6.0, 0.0, -12.0]\nvelocity = [0.5, 0.0, 0.0]\nalbedo = [0.6, 0.5, 0.4]\n{turn}\n"
+    ))
+}
+
+#[test]
+fn rotation_keys_along_a_steady_turn_give_the_spin_s_frames() {
+    // Keys every unit of proper time along a steady turn (period 12: 30° a key, the shorter arc)
+    // are slerped into exactly that turn: the same positions, D, clocks and colours, by another
+    // route (per-interval rates and summed clocks against one rate).
+    let period = 12.0;
+    let keys: Vec<String> = (-40..=60)
+        .map(|k| format!("[{k}.0, 0.0, 1.0, 0.0, {}]", 360.0 * f64::from(k) / period))
+        .collect();
+    for t_o in [3.0, 17.5] {
+        let steady = turning_sphere(
+            &format!("spin = {{ axis = [0.0, 1.0, 0.0], period = {period} }}"),
+            t_o,
+        );
+        let keyed = turning_sphere(&format!("rotation_keys = [{}]", keys.join(", ")), t_o);
+        let (a, b) = (steady.frame(0), keyed.frame(0));
+        let (a, b) = (&a.objects[0], &b.objects[0]);
+        for v in 0..a.positions.len() {
+            assert!(
+                (a.positions[v] - b.positions[v]).length() < 1e-9,
+                "vertex {v}"
+            );
+            assert!(rel(a.doppler[v], b.doppler[v]) < 1e-9, "vertex {v}");
+            assert!((a.clock[v] - b.clock[v]).abs() < 1e-9, "vertex {v}");
+            assert!((a.rgb_hdr[v] - b.rgb_hdr[v]).length() < 1e-9 * (1.0 + a.rgb_hdr[v].length()));
+        }
+    }
+}
+
+#[test]
+fn a_keyed_turn_is_seen_where_and_when_its_keys_put_it() {
+    // Held still before the first key and after the last: the seen body equals the unturned
+    // one rotated by the held orientation; and the mesh pipeline agrees with the tracer inside
+    // the keys.
+    let keys = "rotation_keys = [[-20.0, 0.0, 1.0, 0.0, 0.0], [-5.0, 0.0, 1.0, 0.0, 120.0], \
+                [5.0, 1.0, 0.0, 0.0, 90.0], [30.0, 1.0, 0.0, 0.0, 0.0]]";
+    // Long after the last key (every emission after τ = 30): the body rests at its last key,
+    // the identity, so it is the body without keys.
+    let (held, still) = (turning_sphere(keys, 90.0), turning_sphere("", 90.0));
+    let (a, b) = (held.frame(0), still.frame(0));
+    for v in 0..a.objects[0].positions.len() {
+        assert!((a.objects[0].positions[v] - b.objects[0].positions[v]).length() < 1e-9);
+    }
+    let plan = plan(&format!(
+        "[time]\nstart = 0.0\nend = 20.0\nframes = 21\n[observer]\nfov_deg = 40.0\n\
+         resolution = [320, 180]\n[[light]]\ndirection = [1.0, 0.5, 1.0]\n\
+         [[object]]\nname = \"planet\"\nmesh = \"builtin:sphere\"\nsegments = 96\nscale = 2.0\n\
+         position = [-4.0, 0.0, -12.0]\nvelocity = [0.4, 0.0, 0.0]\nalbedo = [0.6, 0.5, 0.4]\n\
+         {keys}\n"
+    ));
+    for k in [6, 10] {
+        let a = crate::trace::trace_and_preview(&plan, k, [320, 180]);
+        assert!(a.object_pixels > 2000, "frame {k}: {a:?}");
+        assert!(a.coverage_mismatch < 0.002, "frame {k}: {a:?}");
+        assert!(a.luminance_error_mean < 0.01, "frame {k}: {a:?}");
+    }
+}
+
+#[test]
+fn rotation_keys_that_cannot_be_are_refused_naming_the_interval() {
+    let body = "[[object]]\nname = \"top\"\nmesh = \"builtin:sphere\"\nscale = 2.0\n";
+    // 180° in 1: 2·π ≈ 6.28c at the equator.
+    let (code, err) = check(&format!(
+        "{body}rotation_keys = [[0.0, 0.0, 1.0, 0.0, 0.0], [1.0, 0.0, 1.0, 0.0, 179.0], [50.0, 0.0, 1.0, 0.0, 0.0]]\n"
+    ));
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("\"top\"") && err.contains("from 0 to 1") && err.contains("speed of light"),
+        "{err}"
+    );
+    for (keys, needle) in [
+        (
+            "[[1.0, 0.0, 1.0, 0.0, 0.0], [1.0, 0.0, 1.0, 0.0, 10.0]]",
+            "times must increase strictly",
+        ),
+        ("[[0.0, 0.0, 0.0, 0.0, 10.0]]", "the axis must not be zero"),
+    ] {
+        let (code, err) = check(&format!("{body}rotation_keys = {keys}\n"));
+        assert_eq!(code, Some(1), "{keys}: {err}");
+        assert!(
+            err.contains(needle) && err.contains("s.toml:"),
+            "{keys}: {err}"
+        );
+    }
+    let (code, err) = check(&format!(
+        "{body}spin = {{ axis = [0.0, 1.0, 0.0], period = 100.0 }}\n\
+         rotation_keys = [[0.0, 0.0, 1.0, 0.0, 0.0]]\n"
+    ));
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("not both"), "{err}");
+}

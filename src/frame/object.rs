@@ -306,7 +306,7 @@ pub(super) fn plan_object(
                 point,
                 constant: None,
             };
-            if plan.point.is_constant() && spec.spin.is_none() {
+            if plan.point.is_constant() && spec.turn(scene.c).is_none() {
                 // D does not matter: bake once, at D = 1.
                 let ones = vec![1.0; normals.len()];
                 plan.constant = Some(Arc::new(plan.bake(
@@ -343,11 +343,11 @@ pub(super) fn plan_object(
             )
         })
         .collect();
-    let spinning = spec.spin.map(|s| SpinPlan {
+    let spinning = spec.turn(scene.c).map(|turn| SpinPlan {
         body: SpinningBody {
             origin: spec.position,
             beta,
-            spin: s.spin(scene.c),
+            spin: turn,
         },
         c: scene.c,
         galilean: observer.galilean,
@@ -379,7 +379,8 @@ pub(super) fn plan_object(
         && !observer.galilean
         && spec.motion.is_inertial()
         && spec.patterns.is_empty()
-        && spec.spin.is_none();
+        && spec.spin.is_none()
+        && spec.rotation_keys.is_empty();
     let accuracy = &scene.accuracy;
     let subdivided =
         accuracy.subdivide && accuracy.max_depth > 0 && !observer.galilean && !static_relative;

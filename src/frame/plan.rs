@@ -92,6 +92,25 @@ pub enum PlanError {
         /// The spin period (scene time units).
         period: f64,
     },
+    /// Keyed orientations that would move a point of the body at or faster than light.
+    #[error(
+        "object {}: its rotation_keys from {from} to {to} would turn its farthest point at \
+         {speed:.6}c, at or beyond the speed of light: every point of a turning body must stay \
+         below c (space those keys further apart)",
+        crate::scene::quoted(name)
+    )]
+    KeysTooFast {
+        /// Index of the object in the scene.
+        object: usize,
+        /// Its name.
+        name: String,
+        /// The speed of that point, a fraction of c.
+        speed: f64,
+        /// The key interval (origin proper time, scene time units).
+        from: f64,
+        /// Its end.
+        to: f64,
+    },
     /// A spinning object in a scene with `contraction` or `light_delay` off.
     #[error(
         "object {}: spin needs the contraction and light_delay effects on (a turning body is \
@@ -132,6 +151,7 @@ impl PlanError {
             | PlanError::TooLarge { object, name, .. }
             | PlanError::BeyondHorizon { object, name, .. }
             | PlanError::SpinTooFast { object, name, .. }
+            | PlanError::KeysTooFast { object, name, .. }
             | PlanError::SpinNeedsEffects { object, name, .. } => Some((*object, name)),
         }
     }
@@ -145,6 +165,7 @@ impl PlanError {
             | PlanError::TooLarge { name, .. }
             | PlanError::BeyondHorizon { name, .. }
             | PlanError::SpinTooFast { name, .. }
+            | PlanError::KeysTooFast { name, .. }
             | PlanError::SpinNeedsEffects { name, .. } => full
                 .strip_prefix(&format!("object {}: ", crate::scene::quoted(name)))
                 .map_or(full.clone(), str::to_string),
@@ -267,6 +288,29 @@ impl Plan {
                         speed,
                         distance,
                         period: s.period,
+                    });
+                }
+            }
+            if let Some(turn) = spec.turn(scene.c).filter(|_| spec.spin.is_none()) {
+                let effects = &scene.effects;
+                if !(effects.contraction && effects.light_delay) {
+                    return Err(PlanError::SpinNeedsEffects {
+                        object,
+                        name: spec.name.clone(),
+                    });
+                }
+                let (speed, from, to) = mesh
+                    .positions
+                    .iter()
+                    .map(|p| turn.fastest(rotation * (*p * spec.scale)))
+                    .fold((0.0, 0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a });
+                if speed.is_nan() || speed >= 1.0 {
+                    return Err(PlanError::KeysTooFast {
+                        object,
+                        name: spec.name.clone(),
+                        speed,
+                        from: from / scene.c,
+                        to: to / scene.c,
                     });
                 }
             }

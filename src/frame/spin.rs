@@ -99,17 +99,16 @@ pub(super) fn spin_colour(
 }
 
 /// The body's orientation when the point at rest offset `r` emitted, from its own clock reading
-/// `clock` (scene time) then: the origin's proper time is τ/√(1 − v²) (in the rest view every
-/// clock shows the world time, by which the body turned).
+/// `clock` (scene time) then ([`crate::kinematics::Turn::rest_time`]; in the rest view every clock
+/// shows the world time, by which the body turned).
 fn emission_turn(spin: &SpinPlan, r: DVec3, clock: f64) -> glam::DMat3 {
-    let s = &spin.body.spin;
-    let v = s.speed(r);
+    let turn = &spin.body.spin;
     let t_rest = if spin.galilean {
         clock * spin.c
     } else {
-        clock * spin.c / ((1.0 - v) * (1.0 + v)).sqrt()
+        turn.rest_time(r, clock * spin.c)
     };
-    s.rotation(t_rest)
+    turn.rotation(t_rest)
 }
 
 /// The rest-frame unit `normals` of vertices at rest offsets `rest` turned as the body was when

@@ -185,7 +185,7 @@ impl Beta {
 
 pub mod spin;
 pub mod worldline;
-pub use spin::{Spin, SpinState, SpinningBody};
+pub use spin::{RotationKeys, RotationKeysError, Spin, SpinState, SpinningBody, Turn};
 pub use worldline::{Hyperbolic, Keyframed, Motion, MotionError, PointState};
 
 /// A light ray traced backwards, seen from another frame: a photon that arrives travelling along

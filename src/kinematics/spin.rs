@@ -18,9 +18,17 @@
 //!
 //! In the world frame the point's world line is a helix (a cycloid-like curve for a rolling
 //! wheel): the boost of (t′, x′(t′)) with the origin's velocity.
+//!
+//! Keyed orientations ([`RotationKeys`]: rotations R_k at origin proper times τ_k) are
+//! interpolated by slerp, the shorter arc from each key to the next: between τ_k and τ_k+1 the
+//! body turns about one fixed axis â_k at the constant rate ω_k = θ_k/(τ_k+1 − τ_k), θ_k the angle
+//! of R_k+1 R_k⁻¹ (Shoemake, "Animating rotation with quaternion curves", SIGGRAPH 1985); before
+//! the first key and after the last it holds still. So each point moves on arcs of circles at
+//! constant speeds ω_k ρ_k, and its proper time is the sum of Δτ √(1 − ω_k²ρ_k²) over the
+//! intervals it has passed ([`Turn::proper_time`]).
 
 use super::{Beta, Boost, Event};
-use glam::{DMat3, DVec3};
+use glam::{DMat3, DQuat, DVec3};
 
 /// Stationary rigid rotation about an axis through the body's origin (module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -75,6 +83,256 @@ impl Spin {
     }
 }
 
+/// Orientations keyed in the origin's proper time, interpolated by slerp (module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RotationKeys {
+    /// Key times (origin proper time, internal units), strictly increasing.
+    times: Vec<f64>,
+    /// The orientation at each key.
+    orientations: Vec<DQuat>,
+    /// Per interval: the unit axis, the rate ω (radians per unit time) and the angle θ.
+    turns: Vec<(DVec3, f64)>,
+}
+
+/// Why [`RotationKeys::new`] refused its keys.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum RotationKeysError {
+    /// No key.
+    #[error("at least one key is needed")]
+    Empty,
+    /// Times not finite or not strictly increasing.
+    #[error("key {0}: times must be finite and strictly increasing")]
+    Times(usize),
+    /// An axis that is zero or not finite, or an angle that is not finite.
+    #[error("key {0}: the axis must be a finite non-zero vector and the angle finite")]
+    Rotation(usize),
+}
+
+impl RotationKeys {
+    /// Keys (origin proper time in internal units, unit-or-not axis, angle in radians).
+    ///
+    /// # Errors
+    /// [`RotationKeysError`] for no key, times not strictly increasing, a zero axis.
+    pub fn new(keys: &[(f64, DVec3, f64)]) -> Result<RotationKeys, RotationKeysError> {
+        if keys.is_empty() {
+            return Err(RotationKeysError::Empty);
+        }
+        let mut times = Vec::with_capacity(keys.len());
+        let mut orientations = Vec::with_capacity(keys.len());
+        for (i, &(t, axis, angle)) in keys.iter().enumerate() {
+            if !t.is_finite() || times.last().is_some_and(|&prev| t <= prev) {
+                return Err(RotationKeysError::Times(i));
+            }
+            let Some(axis) = axis.try_normalize().filter(|_| angle.is_finite()) else {
+                return Err(RotationKeysError::Rotation(i));
+            };
+            times.push(t);
+            orientations.push(DQuat::from_axis_angle(axis, angle));
+        }
+        let turns = orientations
+            .windows(2)
+            .zip(times.windows(2))
+            .map(|(q, t)| {
+                // The shorter arc: q and −q are the same orientation.
+                let mut rel = q[1] * q[0].inverse();
+                if rel.w < 0.0 {
+                    rel = -rel;
+                }
+                let (axis, angle) = rel.to_axis_angle();
+                (axis, angle / (t[1] - t[0]))
+            })
+            .collect();
+        Ok(RotationKeys {
+            times,
+            orientations,
+            turns,
+        })
+    }
+
+    /// The key times (internal units).
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// The interval holding time `t`: its index and the time into it, or `None` before the first
+    /// key (`Err(0)`) or after the last (`Err(last)`).
+    fn interval(&self, t: f64) -> Result<(usize, f64), usize> {
+        let n = self.times.len();
+        if t <= self.times[0] {
+            return Err(0);
+        }
+        if t >= self.times[n - 1] {
+            return Err(n - 1);
+        }
+        let k = self.times.partition_point(|&x| x <= t) - 1;
+        Ok((k, t - self.times[k]))
+    }
+
+    /// The orientation at time `t`.
+    pub fn rotation(&self, t: f64) -> DMat3 {
+        match self.interval(t) {
+            Err(k) => DMat3::from_quat(self.orientations[k]),
+            Ok((k, dt)) => {
+                let (axis, rate) = self.turns[k];
+                DMat3::from_axis_angle(axis, rate * dt) * DMat3::from_quat(self.orientations[k])
+            }
+        }
+    }
+
+    /// The angular velocity ω â at time `t` (zero outside the keys).
+    pub fn angular_velocity(&self, t: f64) -> DVec3 {
+        match self.interval(t) {
+            Err(_) => DVec3::ZERO,
+            Ok((k, _)) => self.turns[k].0 * self.turns[k].1,
+        }
+    }
+
+    /// Per interval (from, to, the speed of the point at rest offset `r` then).
+    pub fn speeds(&self, r: DVec3) -> impl Iterator<Item = (f64, f64, f64)> + '_ {
+        (0..self.turns.len()).map(move |k| {
+            let (axis, rate) = self.turns[k];
+            let x = DMat3::from_quat(self.orientations[k]) * r;
+            let speed = rate.abs() * (x - axis * x.dot(axis)).length();
+            (self.times[k], self.times[k + 1], speed)
+        })
+    }
+
+    /// The proper time of the point at rest offset `r` at origin time `t`, reading 0 at time 0
+    /// like every clock of the body: ∫₀ᵗ √(1 − v²), a sum of Δτ √(1 − v_k²) over the intervals.
+    pub fn proper_time(&self, r: DVec3, t: f64) -> f64 {
+        self.clock_from_first(r, t) - self.clock_from_first(r, 0.0)
+    }
+
+    /// F(t): t up to the first key, then the first key's time plus the proper time since.
+    fn clock_from_first(&self, r: DVec3, t: f64) -> f64 {
+        let slow = |v: f64| ((1.0 - v) * (1.0 + v)).sqrt();
+        let first = self.times[0];
+        if t <= first {
+            return t;
+        }
+        let mut tau = first;
+        for (from, to, v) in self.speeds(r) {
+            if t <= to {
+                return tau + (t - from) * slow(v);
+            }
+            tau += (to - from) * slow(v);
+        }
+        tau + (t - self.times[self.times.len() - 1])
+    }
+
+    /// The origin time at which the point at rest offset `r` reads proper time `tau`
+    /// (the inverse of [`RotationKeys::proper_time`]).
+    pub fn rest_time(&self, r: DVec3, tau: f64) -> f64 {
+        let slow = |v: f64| ((1.0 - v) * (1.0 + v)).sqrt();
+        let target = tau + self.clock_from_first(r, 0.0);
+        let first = self.times[0];
+        if target <= first {
+            return target;
+        }
+        let mut at = first;
+        for (from, to, v) in self.speeds(r) {
+            let span = (to - from) * slow(v);
+            if target <= at + span {
+                return from + (target - at) / slow(v);
+            }
+            at += span;
+        }
+        self.times[self.times.len() - 1] + (target - at)
+    }
+
+    /// The largest turning rate |ω| of any interval.
+    pub fn max_rate(&self) -> f64 {
+        self.turns.iter().map(|t| t.1.abs()).fold(0.0, f64::max)
+    }
+}
+
+/// How a body turns about its origin in the origin's rest frame: steadily or by keys.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Turn {
+    /// Stationary rigid rotation.
+    Steady(Spin),
+    /// Keyed orientations, slerped.
+    Keyed(RotationKeys),
+}
+
+impl Turn {
+    /// The body's orientation at origin proper time `t`.
+    #[inline]
+    pub fn rotation(&self, t: f64) -> DMat3 {
+        match self {
+            Turn::Steady(s) => s.rotation(t),
+            Turn::Keyed(k) => k.rotation(t),
+        }
+    }
+
+    /// Where the point at rest offset `r` is at origin proper time `t`.
+    #[inline]
+    pub fn position(&self, r: DVec3, t: f64) -> DVec3 {
+        self.rotation(t) * r
+    }
+
+    /// The velocity of the body point at rest-frame position `x` at time `t`.
+    #[inline]
+    pub fn velocity(&self, x: DVec3, t: f64) -> DVec3 {
+        match self {
+            Turn::Steady(s) => s.velocity(x),
+            Turn::Keyed(k) => k.angular_velocity(t).cross(x),
+        }
+    }
+
+    /// The rest offset of the body point at rest-frame position `x` at time `t`.
+    #[inline]
+    pub fn body_offset(&self, x: DVec3, t: f64) -> DVec3 {
+        match self {
+            Turn::Steady(s) => s.body_offset(x, t),
+            Turn::Keyed(k) => k.rotation(t).transpose() * x,
+        }
+    }
+
+    /// The proper time of the point at rest offset `r` at origin time `t`.
+    pub fn proper_time(&self, r: DVec3, t: f64) -> f64 {
+        match self {
+            Turn::Steady(s) => {
+                let v = s.speed(r);
+                t * ((1.0 - v) * (1.0 + v)).sqrt()
+            }
+            Turn::Keyed(k) => k.proper_time(r, t),
+        }
+    }
+
+    /// The origin time at which the point at rest offset `r` reads proper time `tau`.
+    pub fn rest_time(&self, r: DVec3, tau: f64) -> f64 {
+        match self {
+            Turn::Steady(s) => {
+                let v = s.speed(r);
+                tau / ((1.0 - v) * (1.0 + v)).sqrt()
+            }
+            Turn::Keyed(k) => k.rest_time(r, tau),
+        }
+    }
+
+    /// The largest turning rate |ω|.
+    pub fn max_rate(&self) -> f64 {
+        match self {
+            Turn::Steady(s) => s.omega.abs(),
+            Turn::Keyed(k) => k.max_rate(),
+        }
+    }
+
+    /// The fastest the point at rest offset `r` ever moves, and when: (speed, from, to).
+    pub fn fastest(&self, r: DVec3) -> (f64, f64, f64) {
+        match self {
+            Turn::Steady(s) => (s.speed(r), f64::NEG_INFINITY, f64::INFINITY),
+            Turn::Keyed(k) => {
+                k.speeds(r).fold(
+                    (0.0, 0.0, 0.0),
+                    |a, b| if b.2 > a.0 { (b.2, b.0, b.1) } else { a },
+                )
+            }
+        }
+    }
+}
+
 /// The world-frame state of one body point of a spinning body on an inertial origin.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpinState {
@@ -89,14 +347,14 @@ pub struct SpinState {
 
 /// A spinning body on an inertial world line: the origin at `origin` at world time 0 with
 /// velocity `beta`, turning with `spin` in its rest frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct SpinningBody {
     /// Where the origin is at world time 0 (internal units).
     pub origin: DVec3,
     /// The origin's velocity.
     pub beta: Beta,
     /// The rotation in the origin's rest frame.
-    pub spin: Spin,
+    pub spin: Turn,
 }
 
 impl SpinningBody {
@@ -114,16 +372,15 @@ impl SpinningBody {
     /// The world state of the point at rest offset `r` at origin proper time `t_rest`.
     pub fn state_at_rest_time(&self, r: DVec3, t_rest: f64) -> SpinState {
         let x = self.spin.position(r, t_rest);
-        let v = self.spin.velocity(x);
+        let v = self.spin.velocity(x, t_rest);
         let back = self.boost().inverse();
         let e = back.apply(Event::new(t_rest, x));
         // The 4-velocity γ′(1, v) boosted back: the direction of (1, v) is all that matters.
         let u = back.apply(Event::new(1.0, v));
-        let speed2 = v.length_squared();
         SpinState {
             event: Event::new(e.t, e.x + self.origin),
             velocity: u.x / u.t,
-            clock: t_rest * ((1.0 - speed2.sqrt()) * (1.0 + speed2.sqrt())).sqrt(),
+            clock: self.spin.proper_time(r, t_rest),
         }
     }
 }
@@ -140,14 +397,14 @@ mod tests {
         let body = SpinningBody {
             origin: DVec3::new(0.0, 0.0, -10.0),
             beta: Beta::new(DVec3::new(v, 0.0, 0.0)).unwrap(),
-            spin: Spin {
+            spin: Turn::Steady(Spin {
                 axis: DVec3::Z,
                 omega: -v / radius,
                 phase: 0.0,
-            },
+            }),
         };
         // Body point (R, 0, 0) is at the bottom (0, −R, 0) when ω t + φ = −π/2.
-        let t = -std::f64::consts::FRAC_PI_2 / body.spin.omega;
+        let t = std::f64::consts::FRAC_PI_2 * radius / v;
         let s = body.state_at_rest_time(DVec3::new(radius, 0.0, 0.0), t);
         assert!(s.velocity.length() < 1e-15, "{:?}", s.velocity);
         // The top moves at (v + v)/(1 + v²) (relativistic velocity addition), along x.

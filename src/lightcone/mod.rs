@@ -58,7 +58,7 @@
 //! so the emission event, and with it γ and D, stay exact to rounding at every γ where the
 //! general solve loses 2γ²ε.
 
-use crate::kinematics::{Beta, Boost, Event, Hyperbolic, Spin};
+use crate::kinematics::{Beta, Boost, Event, Hyperbolic, Turn};
 use glam::DVec3;
 
 /// Δt = t_e − t_o ≤ 0 for an inertial vertex with velocity `beta` that is at offset `p` from
@@ -241,7 +241,8 @@ pub fn retarded_offset_rest_frame(
 }
 
 /// The emission time of the body point at rest offset `r` of a body turning with `spin` about
-/// its static origin, seen at `observation` — an event in the origin's rest frame, relative to
+/// its static origin (steadily, or keyed: its residual's slope then jumps at the keys, which the
+/// safeguarded solve does not mind), seen at `observation` — an event in the origin's rest frame, relative to
 /// the origin, time the origin's proper time: the root of
 ///
 /// ```text
@@ -255,14 +256,14 @@ pub fn retarded_offset_rest_frame(
 /// held where it is at t_o − |x_o| (the circle's helix in the world frame needs no search of the
 /// world line: one boost in, a few Newton steps on a circle). Returns the root in the origin's
 /// proper time, with status.
-pub fn helix_retarded_time(spin: &Spin, r: DVec3, observation: Event) -> Solution {
+pub fn helix_retarded_time(spin: &Turn, r: DVec3, observation: Event) -> Solution {
     let o = observation;
     let h = |t: f64| {
         let x = spin.position(r, t);
         let d = o.x - x;
         let dist = d.length();
         let along = if dist > 0.0 {
-            d.dot(spin.velocity(x)) / dist
+            d.dot(spin.velocity(x, t)) / dist
         } else {
             0.0
         };

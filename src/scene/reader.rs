@@ -136,6 +136,7 @@ struct RawObject {
     motion: Option<Spanned<RawMotion>>,
     pattern: Option<Vec<Spanned<RawPattern>>>,
     spin: Option<Spanned<RawSpin>>,
+    rotation_keys: Option<Spanned<Vec<[f64; 5]>>>,
 }
 
 #[derive(Deserialize)]
@@ -647,6 +648,24 @@ fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>, c: f64) -> Result<ObjectS
         }
         None => None,
     };
+    let rotation_keys = match &o.rotation_keys {
+        Some(k) => {
+            let keys: Vec<RotationKeySpec> = k
+                .get_ref()
+                .iter()
+                .map(|k| RotationKeySpec {
+                    time: k[0],
+                    axis: DVec3::new(k[1], k[2], k[3]),
+                    angle: k[4].to_radians(),
+                })
+                .collect();
+            let at = k.span().start;
+            ctx.at(at, rules::spin_fits(&motion, &owner))?;
+            ctx.at(at, rules::rotation_keys(&keys, spin.is_some(), &owner))?;
+            keys
+        }
+        None => Vec::new(),
+    };
     Ok(ObjectSpec {
         name,
         mesh,
@@ -661,6 +680,7 @@ fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>, c: f64) -> Result<ObjectS
         motion,
         patterns,
         spin,
+        rotation_keys,
         location: Some(location),
     })
 }

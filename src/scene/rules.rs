@@ -472,6 +472,42 @@ pub(crate) fn spin_fits(motion: &crate::kinematics::Motion, owner: &str) -> Chec
     Ok(())
 }
 
+/// Orientation keys: finite, strictly increasing times within the time limits, non-zero axes,
+/// finite angles; not together with `spin`.
+pub(crate) fn rotation_keys(
+    keys: &[super::RotationKeySpec],
+    spin: bool,
+    owner: &str,
+) -> Checked<()> {
+    if spin {
+        return out_of_range(format!("{owner}: give spin or rotation_keys, not both"));
+    }
+    for (i, k) in keys.iter().enumerate() {
+        let what = format!("{owner}: rotation_keys[{i}]");
+        if !(k.time.is_finite() && k.time.abs() <= MAX_LENGTH) {
+            return out_of_range(format!("{what}: the time must be finite, got {}", k.time));
+        }
+        if i > 0 && k.time <= keys[i - 1].time {
+            return out_of_range(format!(
+                "{what}: times must increase strictly ({} after {})",
+                k.time,
+                keys[i - 1].time
+            ));
+        }
+        vec3(k.axis, &format!("{what}: axis"))?;
+        if k.axis.length() == 0.0 {
+            return out_of_range(format!("{what}: the axis must not be zero"));
+        }
+        if !k.angle.is_finite() {
+            return broken(
+                SceneErrorKind::NonFinite,
+                format!("{what}: the angle must be finite"),
+            );
+        }
+    }
+    Ok(())
+}
+
 /// The direction towards a light, normalised; `what` is "light N".
 pub(crate) fn light_direction(d: DVec3, what: &str) -> Checked<DVec3> {
     let d = vec3(d, &format!("{what}: direction"))?;

@@ -147,6 +147,8 @@ pub struct ObjectSpec {
     pub patterns: Vec<PatternSpec>,
     /// The body turns rigidly about an axis through its origin. Default: `None`.
     pub spin: Option<SpinSpec>,
+    /// Or its orientation is keyed in the origin's proper time, slerped. Default: none.
+    pub rotation_keys: Vec<RotationKeySpec>,
     /// Where the object's table starts in the scene file, for a scene read from one.
     pub location: Option<FileLoc>,
 }
@@ -170,6 +172,9 @@ impl std::fmt::Debug for ObjectSpec {
             .field("patterns", &self.patterns);
         if let Some(spin) = &self.spin {
             s.field("spin", spin);
+        }
+        if !self.rotation_keys.is_empty() {
+            s.field("rotation_keys", &self.rotation_keys);
         }
         s.field("location", &self.location).finish()
     }
@@ -514,6 +519,7 @@ impl ObjectSpec {
             }),
             patterns: Vec::new(),
             spin: None,
+            rotation_keys: Vec::new(),
             location: None,
         }
     }
@@ -583,6 +589,10 @@ impl ObjectSpec {
             }
             None => None,
         };
+        if !self.rotation_keys.is_empty() {
+            rules::spin_fits(&self.motion, &owner)?;
+            rules::rotation_keys(&self.rotation_keys, spin.is_some(), &owner)?;
+        }
         Ok(ObjectSpec {
             name,
             patterns,
@@ -605,6 +615,38 @@ pub struct SpinSpec {
     pub period: f64,
     /// Angle at proper time 0, radians.
     pub phase: f64,
+}
+
+/// One orientation key (`rotation_keys = [[τ, axis_x, axis_y, axis_z, angle_deg], ...]`): the body
+/// turned by `angle` about `axis` (rest-frame axes) at the origin's proper time `time`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RotationKeySpec {
+    /// The origin's proper time (scene time units).
+    pub time: f64,
+    /// The axis (non-zero).
+    pub axis: DVec3,
+    /// The angle, radians.
+    pub angle: f64,
+}
+
+impl ObjectSpec {
+    /// How the body turns, in internal units (time × c), if it does: its `spin` or its
+    /// `rotation_keys`.
+    pub fn turn(&self, c: f64) -> Option<crate::kinematics::Turn> {
+        use crate::kinematics::{RotationKeys, Turn};
+        if let Some(s) = &self.spin {
+            return Some(Turn::Steady(s.spin(c)));
+        }
+        if self.rotation_keys.is_empty() {
+            return None;
+        }
+        let keys: Vec<(f64, DVec3, f64)> = self
+            .rotation_keys
+            .iter()
+            .map(|k| (k.time * c, k.axis, k.angle))
+            .collect();
+        RotationKeys::new(&keys).ok().map(Turn::Keyed)
+    }
 }
 
 impl SpinSpec {

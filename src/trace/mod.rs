@@ -273,10 +273,10 @@ impl<'a> Tracer<'a> {
                     boost: Boost::new(obj.beta),
                     origin: obj.origin(),
                     motion: (!obj.motion().is_inertial()).then(|| obj.motion().clone()),
-                    spin: spec.spin.map(|s| SpinningBody {
+                    spin: spec.turn(plan.scene.c).map(|turn| SpinningBody {
                         origin: obj.origin(),
                         beta: obj.beta,
-                        spin: s.spin(plan.scene.c),
+                        spin: turn,
                     }),
                     contracted: effects.contraction,
                     radius: obj
@@ -377,7 +377,7 @@ impl<'a> Tracer<'a> {
                 };
                 // Chords short enough that the turn bends none of them by more than ~10⁻⁶ of the
                 // radius (a turn of 1/256 rad per chord), so no grazing crossing is missed.
-                let max_chord = 1.0 / (256.0 * body.spin.omega.abs() * a).max(1e-300);
+                let max_chord = 1.0 / (256.0 * body.spin.max_rate() * a).max(1e-300);
                 obj.march(q, at_hit, (s0 / a, s1 / a), max_chord, limit)
             } else if let Some(motion) = &obj.motion {
                 let q = |lambda: f64| {

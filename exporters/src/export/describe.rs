@@ -174,13 +174,18 @@ pub fn describe_plan(loaded: &LoadedScene) -> String {
         } else {
             let mut v = Vec::new();
             let motion = obj.motion();
-            let spin = spec.spin.map(|p| {
-                format!(
+            let spin = match (&spec.spin, spec.rotation_keys.len()) {
+                (Some(p), _) => Some(format!(
                     "spin (a turn per {} of proper time; light-cone solve on each point's helix, \
                      shading with its turned normal)",
                     p.period.abs()
-                )
-            });
+                )),
+                (None, 0) => None,
+                (None, n) => Some(format!(
+                    "rotation keys ({n}, slerped in proper time; light-cone solve on each point's \
+                     arcs, shading with its turned normal)"
+                )),
+            };
             match motion {
                 relexport::kinematics::Motion::Inertial(_) if spin.is_some() => {}
                 relexport::kinematics::Motion::Inertial(_) => {
