@@ -466,7 +466,7 @@ fn a_keyed_turn_is_seen_where_and_when_its_keys_put_it() {
 #[test]
 fn rotation_keys_that_cannot_be_are_refused_naming_the_interval() {
     let body = "[[object]]\nname = \"top\"\nmesh = \"builtin:sphere\"\nscale = 2.0\n";
-    // 180° in 1: 2·π ≈ 6.28c at the equator.
+    // 179° in 1 time unit: 2 · 3.12 ≈ 6.2c at the equator.
     let (code, err) = check(&format!(
         "{body}rotation_keys = [[0.0, 0.0, 1.0, 0.0, 0.0], [1.0, 0.0, 1.0, 0.0, 179.0], [50.0, 0.0, 1.0, 0.0, 0.0]]\n"
     ));
