@@ -531,6 +531,7 @@ fn accuracy(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         ("terrell_cube.toml", 40u32),
         ("plate2_two_ships.toml", 220),
         ("plate4_city.toml", 80),
+        ("rolling_wheel.toml", 6),
     ] {
         curves.push((file.trim_end_matches(".toml").replace('_', " "), Vec::new()));
         let base = relexport_exporters::export::load_scene(&root.join(file))?;
