@@ -243,6 +243,29 @@ fn generated_scene(r: &mut Rng) -> String {
             }
             _ => {}
         }
+        // Turning bodies: a spin (some too fast, some on accelerated bodies: refused) or keys.
+        match r.next_u64() % 6 {
+            0 => {
+                s += &format!(
+                    "spin = {{ axis = {}, period = {}, phase_deg = {} }}\n",
+                    vec3(r, -1.0, 1.0),
+                    value(r, -40.0, 40.0),
+                    value(r, -180.0, 180.0)
+                )
+            }
+            1 => {
+                let t0 = r.uniform(-20.0, 10.0);
+                s += &format!(
+                    "rotation_keys = [[{t0:.4}, 0.0, 1.0, 0.0, 0.0], [{:.4}, {}, {}, {}, {}]]\n",
+                    t0 + r.uniform(0.1, 30.0),
+                    value(r, -1.0, 1.0),
+                    value(r, -1.0, 1.0),
+                    value(r, -1.0, 1.0),
+                    value(r, -179.0, 179.0)
+                )
+            }
+            _ => {}
+        }
         maybe(r, &mut s, |r| {
             format!(
                 "emission = {{ blackbody_k = {}, radiance = {} }}\n",
