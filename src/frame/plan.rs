@@ -264,7 +264,7 @@ impl Plan {
                     max: crate::scene::MAX_LENGTH,
                 });
             }
-            if let Some(s) = &spec.spin {
+            if let Some(turn) = spec.turn(scene.c) {
                 let effects = &scene.effects;
                 if !(effects.contraction && effects.light_delay) {
                     return Err(PlanError::SpinNeedsEffects {
@@ -272,45 +272,38 @@ impl Plan {
                         name: spec.name.clone(),
                     });
                 }
-                let spin = s.spin(scene.c);
-                let (speed, distance) = mesh
+                // The fastest point, and when (a key interval; all the time for a spin).
+                let (speed, from, to, distance) = mesh
                     .positions
                     .iter()
                     .map(|p| {
                         let r = rotation * (*p * spec.scale);
-                        (spin.speed(r), (r - spin.axis * r.dot(spin.axis)).length())
+                        let (speed, from, to) = turn.fastest(r);
+                        (speed, from, to, r)
                     })
-                    .fold((0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a });
+                    .fold(
+                        (0.0, 0.0, 0.0, DVec3::ZERO),
+                        |a, b| if b.0 > a.0 { b } else { a },
+                    );
                 if speed.is_nan() || speed >= 1.0 {
-                    return Err(PlanError::SpinTooFast {
-                        object,
-                        name: spec.name.clone(),
-                        speed,
-                        distance,
-                        period: s.period,
-                    });
-                }
-            }
-            if let Some(turn) = spec.turn(scene.c).filter(|_| spec.spin.is_none()) {
-                let effects = &scene.effects;
-                if !(effects.contraction && effects.light_delay) {
-                    return Err(PlanError::SpinNeedsEffects {
-                        object,
-                        name: spec.name.clone(),
-                    });
-                }
-                let (speed, from, to) = mesh
-                    .positions
-                    .iter()
-                    .map(|p| turn.fastest(rotation * (*p * spec.scale)))
-                    .fold((0.0, 0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a });
-                if speed.is_nan() || speed >= 1.0 {
-                    return Err(PlanError::KeysTooFast {
-                        object,
-                        name: spec.name.clone(),
-                        speed,
-                        from: from / scene.c,
-                        to: to / scene.c,
+                    let name = spec.name.clone();
+                    return Err(match (&spec.spin, &turn) {
+                        (Some(s), crate::kinematics::Turn::Steady(spin)) => {
+                            PlanError::SpinTooFast {
+                                object,
+                                name,
+                                speed,
+                                distance: (distance - spin.axis * distance.dot(spin.axis)).length(),
+                                period: s.period,
+                            }
+                        }
+                        _ => PlanError::KeysTooFast {
+                            object,
+                            name,
+                            speed,
+                            from: from / scene.c,
+                            to: to / scene.c,
+                        },
                     });
                 }
             }

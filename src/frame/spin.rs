@@ -10,6 +10,7 @@
 //! the rim speed goes to 0; the tracer follows the same model). The emission a point sends is
 //! shifted by its own D.
 
+use super::kernel::seen_doppler;
 use super::{ObjectPlan, Observation};
 use crate::kinematics::{Beta, Event, SpinningBody};
 use crate::lightcone::{helix_retarded_time, SolveStatus};
@@ -66,14 +67,7 @@ pub(super) fn apparent_spinning(
     let Ok(b) = Beta::new(s.velocity) else {
         return ((seen, 0.0, s.clock, seen.length()), false);
     };
-    let dist = d.length();
-    let gamma_o = observer.boost.lorentz_factor();
-    let doppler = if dist > 0.0 {
-        let n = d / dist;
-        gamma_o * observer.beta.one_plus_dot_unit(n) / (b.lorentz_factor() * b.one_plus_dot_unit(n))
-    } else {
-        gamma_o / b.lorentz_factor()
-    };
+    let doppler = seen_doppler(d, b, b.lorentz_factor(), observer);
     let ok = solution.status == SolveStatus::Converged;
     ((seen, doppler, s.clock, seen.length()), ok)
 }
