@@ -432,4 +432,43 @@ mod tests {
             assert!((spin.velocity(x).length() - spin.speed(r)).abs() < 1e-12);
         }
     }
+
+    #[test]
+    fn keys_slerp_about_the_axis_that_takes_one_key_to_the_next() {
+        // R0 = 90° about y, R1 = 60° about x after it (world axes): halfway, 30° about x after
+        // R0; the clock of a point is ∫ √(1 − v²), integrated here numerically.
+        let r0 = DQuat::from_rotation_y(std::f64::consts::FRAC_PI_2);
+        let r1 = DQuat::from_rotation_x(std::f64::consts::FRAC_PI_3) * r0;
+        let (a1, ang1) = r1.to_axis_angle();
+        let keys = RotationKeys::new(&[
+            (2.0, DVec3::Y, std::f64::consts::FRAC_PI_2),
+            (6.0, a1, ang1),
+        ])
+        .unwrap();
+        let p = DVec3::new(0.3, -0.8, 1.1);
+        let mid = DMat3::from_rotation_x(std::f64::consts::FRAC_PI_6)
+            * DMat3::from_rotation_y(std::f64::consts::FRAC_PI_2)
+            * p;
+        assert!((keys.rotation(4.0) * p - mid).length() < 1e-12);
+        assert!((keys.rotation(0.0) * p - DMat3::from_quat(r0) * p).length() < 1e-12);
+        assert!((keys.rotation(9.0) * p - DMat3::from_quat(r1) * p).length() < 1e-12);
+        // The angular velocity is (π/3)/4 about x, inside the keys only.
+        let w = keys.angular_velocity(3.0);
+        assert!((w - DVec3::X * (std::f64::consts::FRAC_PI_3 / 4.0)).length() < 1e-12);
+        assert_eq!(keys.angular_velocity(7.0), DVec3::ZERO);
+        // Proper time against a midpoint-rule integral of √(1 − |ω × x(t)|²) from 0.
+        let turn = Turn::Keyed(keys);
+        let steps = 200_000;
+        let t_end = 5.0;
+        let h = t_end / f64::from(steps);
+        let integral: f64 = (0..steps)
+            .map(|i| {
+                let t = (f64::from(i) + 0.5) * h;
+                let v = turn.velocity(turn.position(p, t), t).length();
+                (1.0 - v * v).sqrt() * h
+            })
+            .sum();
+        assert!((turn.proper_time(p, t_end) - integral).abs() < 1e-6);
+        assert!((turn.rest_time(p, turn.proper_time(p, t_end)) - t_end).abs() < 1e-12);
+    }
 }
