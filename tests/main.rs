@@ -1,6 +1,7 @@
 //! The integration tests (one binary): physics against closed forms and published values, the
 //! scene format's errors, and the `relexport` command end to end.
 
+mod animation;
 mod architecture;
 mod blender;
 mod cli;

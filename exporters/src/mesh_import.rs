@@ -553,6 +553,10 @@ fn load_gltf(bytes: &[u8], path: &Path, want_uvs: bool) -> Result<(Mesh, ImportR
             .collect(),
         None => (0..root.nodes.len()).collect(),
     };
+    // Shape animation: the one mesh with morph targets (its node, its mesh index) and every
+    // vertex's displacement per target (zero on the other meshes).
+    let mut morph_node: Option<(usize, usize)> = None;
+    let mut displacements: Vec<Vec<DVec3>> = Vec::new();
     let mut visited = vec![false; root.nodes.len()];
     let mut stack: Vec<(usize, DMat4)> = roots.into_iter().map(|n| (n, DMat4::IDENTITY)).collect();
     while let Some((ni, parent)) = stack.pop() {
@@ -598,6 +602,55 @@ fn load_gltf(bytes: &[u8], path: &Path, want_uvs: bool) -> Result<(Mesh, ImportR
                 mesh.positions.extend((0..n).map(|i| {
                     world.transform_point3(DVec3::new(pos.get(i, 0), pos.get(i, 1), pos.get(i, 2)))
                 }));
+                if let Some(targets) = prim.targets.as_ref().filter(|t| !t.is_empty()) {
+                    match morph_node {
+                        Some((node, mesh)) if (node, mesh) != (ni, mi) => {
+                            return Err(format!(
+                                "{what}: a second mesh with morph targets (node {ni}, after node \
+                                 {node}); relexport reads one shape-animated mesh per file"
+                            ))
+                        }
+                        Some(_) if targets.len() != displacements.len() => {
+                            return Err(format!(
+                                "{what}: {} morph targets, but the mesh's other primitives have {}",
+                                targets.len(),
+                                displacements.len()
+                            ))
+                        }
+                        Some(_) => {}
+                        None => {
+                            morph_node = Some((ni, mi));
+                            displacements = vec![vec![DVec3::ZERO; offset]; targets.len()];
+                        }
+                    }
+                    for (ti, (target, d)) in targets.iter().zip(&mut displacements).enumerate() {
+                        d.resize(offset, DVec3::ZERO);
+                        let Some(acc) = target.positions else {
+                            d.resize(offset + n, DVec3::ZERO);
+                            continue;
+                        };
+                        let t = elements(
+                            &root,
+                            &buffers,
+                            acc.value(),
+                            &format!("{what} morph target {ti} POSITION"),
+                            &[(F32, Type::Vec3, false)],
+                        )?;
+                        if t.count != n {
+                            return Err(format!(
+                                "{what}: morph target {ti} has {} displacements for {n} positions",
+                                t.count
+                            ));
+                        }
+                        d.extend((0..n).map(|i| {
+                            world.transform_vector3(DVec3::new(
+                                t.get(i, 0),
+                                t.get(i, 1),
+                                t.get(i, 2),
+                            ))
+                        }));
+                    }
+                }
                 let base = prim
                     .material
                     .and_then(|m| root.materials.get(m.value()))
@@ -749,12 +802,141 @@ fn load_gltf(bytes: &[u8], path: &Path, want_uvs: bool) -> Result<(Mesh, ImportR
         colors.resize(mesh.positions.len(), relexport::shading::DEFAULT_ALBEDO);
         mesh.colors = Some(colors);
     }
+    if let Some((node, mi)) = morph_node {
+        for d in &mut displacements {
+            d.resize(mesh.positions.len(), DVec3::ZERO);
+        }
+        let morph = morph_targets(&root, &buffers, node, mi, displacements)?;
+        if morph.times.len() > 1 {
+            mesh.morph = Some(Arc::new(morph));
+        } else {
+            // One set of weights: a fixed shape.
+            mesh.positions = morph.displaced(&mesh.positions, &morph.weights[0]);
+        }
+    }
     if textured {
         mesh.uvs = Some(uvs);
     }
     mesh.texture = texture.map(|(_, t)| std::sync::Arc::new(t));
     mesh.emission_texture = emission.map(|(_, t)| std::sync::Arc::new(t));
     Ok((mesh, report))
+}
+
+/// The morph targets of mesh `mi` on node `node` with their weights: the keys of the one
+/// `weights` animation channel on that node (`LINEAR`; times in seconds, read as the object's
+/// proper time in scene time units), or else the node's (or the mesh's) fixed weights as one key.
+fn morph_targets(
+    root: &gltf_json::Root,
+    buffers: &[Vec<u8>],
+    node: usize,
+    mi: usize,
+    displacements: Vec<Vec<DVec3>>,
+) -> Result<relexport::mesh::MorphTargets, String> {
+    use gltf_json::animation::{Interpolation, Property};
+    let targets = displacements.len();
+    let channels: Vec<(usize, &gltf_json::animation::Animation, usize)> = root
+        .animations
+        .iter()
+        .enumerate()
+        .flat_map(|(ai, a)| a.channels.iter().map(move |c| (ai, a, c)))
+        .filter(|(_, _, c)| {
+            c.target.node.value() == node
+                && c.target.path == Checked::Valid(Property::MorphTargetWeights)
+        })
+        .map(|(ai, a, c)| (ai, a, c.sampler.value()))
+        .collect();
+    let fixed = root.nodes[node]
+        .weights
+        .clone()
+        .or_else(|| root.meshes[mi].weights.clone())
+        .unwrap_or_default();
+    let Some(&(ai, animation, si)) = channels.first() else {
+        let mut w: Vec<f64> = fixed.iter().map(|&x| f64::from(x)).collect();
+        w.resize(targets, 0.0);
+        return Ok(relexport::mesh::MorphTargets {
+            displacements,
+            times: vec![0.0],
+            weights: vec![w],
+        });
+    };
+    if channels.len() > 1 {
+        return Err(format!(
+            "node {node}: {} animation channels drive its morph weights; relexport reads one",
+            channels.len()
+        ));
+    }
+    let what = format!("animation {ai} sampler {si}");
+    let sampler = animation
+        .samplers
+        .get(si)
+        .ok_or_else(|| format!("{what} does not exist"))?;
+    match sampler.interpolation {
+        Checked::Valid(Interpolation::Linear) => {}
+        Checked::Valid(Interpolation::Step) => {
+            return Err(format!(
+                "{what}: STEP weights change the shape in no time, faster than any body can \
+                 move; key the weights with LINEAR interpolation"
+            ))
+        }
+        _ => {
+            return Err(format!(
+                "{what}: only LINEAR interpolation of morph weights is supported (re-export \
+                 with linear keys)"
+            ))
+        }
+    }
+    let input = elements(
+        root,
+        buffers,
+        sampler.input.value(),
+        &format!("{what} input"),
+        &[(ComponentType::F32, Type::Scalar, false)],
+    )?;
+    let mut allowed = vec![(ComponentType::F32, Type::Scalar, false)];
+    for c in [
+        ComponentType::I8,
+        ComponentType::U8,
+        ComponentType::I16,
+        ComponentType::U16,
+    ] {
+        allowed.push((c, Type::Scalar, true));
+    }
+    let output = elements(
+        root,
+        buffers,
+        sampler.output.value(),
+        &format!("{what} output"),
+        &allowed,
+    )?;
+    if output.count != input.count * targets || input.count == 0 {
+        return Err(format!(
+            "{what}: {} weights for {} keys of {targets} targets",
+            output.count, input.count
+        ));
+    }
+    let times: Vec<f64> = (0..input.count).map(|k| input.get(k, 0)).collect();
+    if let Some(k) = (1..times.len())
+        .find(|&k| times[k].partial_cmp(&times[k - 1]) != Some(std::cmp::Ordering::Greater))
+    {
+        return Err(format!(
+            "{what}: key {k} at {} s is not after key {} at {} s",
+            times[k],
+            k - 1,
+            times[k - 1]
+        ));
+    }
+    let weights = (0..input.count)
+        .map(|k| {
+            (0..targets)
+                .map(|i| output.get(k * targets + i, 0))
+                .collect()
+        })
+        .collect();
+    Ok(relexport::mesh::MorphTargets {
+        displacements,
+        times,
+        weights,
+    })
 }
 
 /// Texture `index`'s image: from a buffer view, a data: URI or a file beside the glTF file.

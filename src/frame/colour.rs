@@ -26,7 +26,8 @@ pub(super) fn colour_originals(obj: &ObjectPlan, out: &mut ObjectFrame) {
                     let v = start + j;
                     if let Some(spin) = &obj.spinning {
                         let surface = (spin.normals[v], spin.albedo(v));
-                        *out = spin_colour(obj, spin, surface, obj.rest[v], clock[v], doppler[v]);
+                        let point = (Some(v), obj.rest[v]);
+                        *out = spin_colour(obj, spin, surface, point, clock[v], doppler[v]);
                         continue;
                     }
                     let mut c = obj.colour.observed(v, doppler[v]);
@@ -61,7 +62,7 @@ pub(super) fn added_colour(obj: &ObjectPlan, v: &NewVertex, r: DVec3, clock: f64
             albedo += spin.albedo(c) * v.weights[k];
         }
         let normal = normal.try_normalize().unwrap_or(DVec3::Y);
-        return spin_colour(obj, spin, (normal, albedo), r, clock, d);
+        return spin_colour(obj, spin, (normal, albedo), (None, r), clock, d);
     }
     let mut seen = obj
         .colour

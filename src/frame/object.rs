@@ -1,10 +1,10 @@
 //! One object, prepared once: rest-frame offsets (scale, then rotation), the contraction axis,
 //! the colour plan, clock patterns, the texture plan and which per-frame stages run.
 
-use super::spin::SpinPlan;
+use super::spin::{MorphPlan, SpinPlan};
 use super::{ObjectFrame, ObserverPlan, Plan, SharedColors, PARALLEL_CHUNK};
-use crate::kinematics::{Beta, Motion, SpinningBody};
-use crate::mesh::{Mesh, Texture};
+use crate::kinematics::{Beta, MorphWeights, Motion, SpinningBody};
+use crate::mesh::{Mesh, MorphTargets, Texture};
 use crate::scene::{ObjectSpec, PatternSpec, SceneDescription};
 use crate::shading::{ColourPlan, SurfaceInput, TableCache};
 use crate::subdivision::{Decisions, MeshEdges, RestMesh};
@@ -306,7 +306,7 @@ pub(super) fn plan_object(
                 point,
                 constant: None,
             };
-            if plan.point.is_constant() && spec.turn(scene.c).is_none() {
+            if plan.point.is_constant() && spec.turn(scene.c).is_none() && mesh.morph.is_none() {
                 // D does not matter: bake once, at D = 1.
                 let ones = vec![1.0; normals.len()];
                 plan.constant = Some(Arc::new(plan.bake(
@@ -343,11 +343,17 @@ pub(super) fn plan_object(
             )
         })
         .collect();
-    let spinning = spec.turn(scene.c).map(|turn| SpinPlan {
+    let turn = spec.turn(scene.c);
+    let morph = mesh
+        .morph
+        .as_ref()
+        .map(|m| morph_plan(spec, mesh, m, scene.c));
+    let animated = turn.is_some() || morph.is_some();
+    let spinning = animated.then(|| SpinPlan {
         body: SpinningBody {
             origin: spec.position,
             beta,
-            spin: turn,
+            spin: turn.unwrap_or(crate::kinematics::Turn::Still),
         },
         c: scene.c,
         galilean: observer.galilean,
@@ -367,6 +373,7 @@ pub(super) fn plan_object(
             effects,
             cache,
         ),
+        morph,
     });
     // A turning body's shading changes between frames whatever its Doppler colour does.
     let constant = (colour.is_constant() && patterns.is_empty() && spinning.is_none())
@@ -379,11 +386,14 @@ pub(super) fn plan_object(
         && !observer.galilean
         && spec.motion.is_inertial()
         && spec.patterns.is_empty()
-        && spec.spin.is_none()
-        && spec.rotation_keys.is_empty();
+        && !animated;
     let accuracy = &scene.accuracy;
-    let subdivided =
-        accuracy.subdivide && accuracy.max_depth > 0 && !observer.galilean && !static_relative;
+    // Subdivision maps rest points, which carry no shape animation of their own.
+    let subdivided = accuracy.subdivide
+        && accuracy.max_depth > 0
+        && !observer.galilean
+        && !static_relative
+        && mesh.morph.is_none();
     let edges = if subdivided {
         MeshEdges::new(&rest, &triangles)
     } else {
@@ -412,6 +422,53 @@ pub(super) fn plan_object(
         patterns,
         texture,
         spinning,
+    }
+}
+
+/// A shape-animated mesh's targets in the rest frame of `spec` (scale, then rotation), keyed in
+/// internal units, with each target's change of the smooth normals.
+fn morph_plan(spec: &ObjectSpec, mesh: &Mesh, morph: &MorphTargets, c: f64) -> MorphPlan {
+    let rotation = spec.rotation();
+    let targets = morph.target_count();
+    let n = mesh.positions.len();
+    let rest_normal = |v: DVec3| {
+        (rotation * (v / spec.scale))
+            .try_normalize()
+            .unwrap_or(DVec3::Y)
+    };
+    let smooth_at = |positions: Vec<DVec3>| -> Vec<DVec3> {
+        Mesh {
+            positions,
+            triangles: mesh.triangles.clone(),
+            ..Mesh::default()
+        }
+        .smooth_normals()
+        .into_iter()
+        .map(rest_normal)
+        .collect()
+    };
+    let base = smooth_at(mesh.positions.clone());
+    let bent: Vec<Vec<DVec3>> = (0..targets)
+        .map(|i| {
+            let mut w = vec![0.0; targets];
+            w[i] = 1.0;
+            smooth_at(morph.displaced(&mesh.positions, &w))
+        })
+        .collect();
+    let mut deltas = Vec::with_capacity(n * targets);
+    let mut normal_deltas = Vec::with_capacity(n * targets);
+    for v in 0..n {
+        for (d, normals) in morph.displacements.iter().zip(&bent) {
+            deltas.push(rotation * (d[v] * spec.scale));
+            normal_deltas.push(normals[v] - base[v]);
+        }
+    }
+    let times: Vec<f64> = morph.times.iter().map(|t| t * c).collect();
+    MorphPlan {
+        weights: MorphWeights::new(&times, &morph.weights, targets)
+            .expect("weights validated with the mesh"),
+        deltas: Arc::new(deltas),
+        normal_deltas: Arc::new(normal_deltas),
     }
 }
 

@@ -123,6 +123,41 @@ pub enum PlanError {
         /// Its name.
         name: String,
     },
+    /// A shape animation that would move a vertex at or faster than light between two keys.
+    #[error(
+        "object {}: its shape animation from {from} to {to} would move vertex {vertex} at \
+         {speed:.6}c, at or beyond the speed of light: every point of a body must stay below c \
+         (space those keys further apart)",
+        crate::scene::quoted(name)
+    )]
+    MorphTooFast {
+        /// Index of the object in the scene.
+        object: usize,
+        /// Its name.
+        name: String,
+        /// The vertex (in the mesh file's order of positions).
+        vertex: usize,
+        /// Its speed, a fraction of c.
+        speed: f64,
+        /// The key interval (the object's proper time, scene time units).
+        from: f64,
+        /// Its end.
+        to: f64,
+    },
+    /// A shape animation (morph targets) where relexport cannot follow it.
+    #[error(
+        "object {}: its mesh has a shape animation (morph targets), which relexport follows \
+         only {needs}",
+        crate::scene::quoted(name)
+    )]
+    MorphUnsupported {
+        /// Index of the object in the scene.
+        object: usize,
+        /// Its name.
+        name: String,
+        /// What it needs.
+        needs: &'static str,
+    },
     /// An accelerated object's mesh reaches beyond its Rindler horizon.
     #[error(
         "object {}: the mesh reaches {depth:.6} behind its origin along the acceleration, \
@@ -142,6 +177,63 @@ pub enum PlanError {
     },
 }
 
+/// Refuses a shape animation relexport cannot follow: on a body that also turns, on a world line
+/// other than inertial, with the effects off, or with a key interval where some vertex moves at
+/// c or faster in the rest frame.
+fn check_morph(
+    object: usize,
+    spec: &crate::scene::ObjectSpec,
+    scene: &SceneDescription,
+    morph: &crate::mesh::MorphTargets,
+    mesh: &Mesh,
+) -> Result<(), PlanError> {
+    let unsupported = |needs| PlanError::MorphUnsupported {
+        object,
+        name: spec.name.clone(),
+        needs,
+    };
+    if spec.turn(scene.c).is_some() {
+        return Err(unsupported(
+            "on a body that does not also turn (remove spin or rotation_keys)",
+        ));
+    }
+    if !spec.motion.is_inertial() {
+        return Err(unsupported("on an inertial world line"));
+    }
+    if !(scene.effects.contraction && scene.effects.light_delay) {
+        return Err(unsupported(
+            "with the contraction and light_delay effects on",
+        ));
+    }
+    // Rest-frame velocities of each vertex per key interval (scene units: length per time).
+    let rotation = spec.rotation();
+    let mut fastest = (0.0, 0, 0);
+    for k in 0..morph.times.len().saturating_sub(1) {
+        let span = (morph.times[k + 1] - morph.times[k]) * scene.c;
+        for v in 0..mesh.positions.len() {
+            let moved = (0..morph.target_count()).fold(DVec3::ZERO, |acc, i| {
+                acc + morph.displacements[i][v] * (morph.weights[k + 1][i] - morph.weights[k][i])
+            });
+            let speed = (rotation * (moved * spec.scale)).length() / span;
+            if speed.is_nan() || speed > fastest.0 {
+                fastest = (speed, v, k);
+            }
+        }
+    }
+    let (speed, vertex, k) = fastest;
+    if speed.is_nan() || speed >= 1.0 {
+        return Err(PlanError::MorphTooFast {
+            object,
+            name: spec.name.clone(),
+            vertex,
+            speed,
+            from: morph.times[k],
+            to: morph.times[k + 1],
+        });
+    }
+    Ok(())
+}
+
 impl PlanError {
     /// The object at fault (its index in the scene and its name), if one is.
     pub fn object(&self) -> Option<(usize, &str)> {
@@ -152,6 +244,8 @@ impl PlanError {
             | PlanError::BeyondHorizon { object, name, .. }
             | PlanError::SpinTooFast { object, name, .. }
             | PlanError::KeysTooFast { object, name, .. }
+            | PlanError::MorphTooFast { object, name, .. }
+            | PlanError::MorphUnsupported { object, name, .. }
             | PlanError::SpinNeedsEffects { object, name, .. } => Some((*object, name)),
         }
     }
@@ -166,6 +260,8 @@ impl PlanError {
             | PlanError::BeyondHorizon { name, .. }
             | PlanError::SpinTooFast { name, .. }
             | PlanError::KeysTooFast { name, .. }
+            | PlanError::MorphTooFast { name, .. }
+            | PlanError::MorphUnsupported { name, .. }
             | PlanError::SpinNeedsEffects { name, .. } => full
                 .strip_prefix(&format!("object {}: ", crate::scene::quoted(name)))
                 .map_or(full.clone(), str::to_string),
@@ -306,6 +402,9 @@ impl Plan {
                         },
                     });
                 }
+            }
+            if let Some(morph) = &mesh.morph {
+                check_morph(object, spec, &scene, morph, &mesh)?;
             }
             if let Some((depth, horizon)) = beyond_horizon(spec, &mesh) {
                 return Err(PlanError::BeyondHorizon {

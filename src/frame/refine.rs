@@ -125,7 +125,8 @@ impl Plan {
             .par_iter()
             .zip(&frame.objects)
             .map(|(obj, f)| {
-                if obj.stages.static_relative {
+                // Static relative to the observer, or shape-animated: nothing to refine.
+                if obj.stages.static_relative || obj.edges.is_empty() {
                     return Some(None);
                 }
                 if let Some(fixed) = &obj.fixed {
@@ -378,7 +379,7 @@ impl FrameContext {
     ) -> (DVec3, f64) {
         let observer = &self.observation;
         if let Some(spin) = &obj.spinning {
-            let ((x, d, _, _), _) = apparent_spinning(spin, observer, r);
+            let ((x, d, _, _), _) = apparent_spinning(spin, observer, &spin.point(None, r));
             return (x, d);
         }
         if !obj.motion.is_inertial() {
@@ -409,7 +410,7 @@ impl FrameContext {
     ) -> ((DVec3, f64, f64, f64), bool) {
         let observer = &self.observation;
         if let Some(spin) = &obj.spinning {
-            return apparent_spinning(spin, observer, r);
+            return apparent_spinning(spin, observer, &spin.point(None, r));
         }
         if !obj.motion.is_inertial() {
             return apparent_general(obj, observer, r, light_delay);

@@ -79,7 +79,7 @@ pub(super) fn compute_object(
         let mut bounds = PositionBounds::default();
         for (j, &r) in rest.iter().enumerate() {
             let (x, d, tc, l) = if let Some(spin) = spinning {
-                let (v, ok) = apparent_spinning(spin, observer, r);
+                let (v, ok) = apparent_spinning(spin, observer, &spin.point(Some(start + j), r));
                 failed += usize::from(!ok);
                 v
             } else if general {

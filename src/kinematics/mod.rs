@@ -183,9 +183,11 @@ impl Beta {
     }
 }
 
+pub mod morph;
 pub mod spin;
 pub mod worldline;
-pub use spin::{RotationKeys, RotationKeysError, Spin, SpinState, SpinningBody, Turn};
+pub use morph::MorphWeights;
+pub use spin::{BodyPoint, RotationKeys, RotationKeysError, Spin, SpinState, SpinningBody, Turn};
 pub use worldline::{Hyperbolic, Keyframed, Motion, MotionError, PointState};
 
 /// A light ray traced backwards, seen from another frame: a photon that arrives travelling along

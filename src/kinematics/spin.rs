@@ -27,6 +27,7 @@
 //! constant speeds ω_k ρ_k, and its proper time is the sum of Δτ √(1 − ω_k²ρ_k²) over the
 //! intervals it has passed ([`Turn::proper_time`]).
 
+use super::morph::MorphWeights;
 use super::{Beta, Boost, Event};
 use glam::{DMat3, DQuat, DVec3};
 
@@ -154,18 +155,8 @@ impl RotationKeys {
         &self.times
     }
 
-    /// The interval holding time `t`: its index and the time into it, or `None` before the first
-    /// key (`Err(0)`) or after the last (`Err(last)`).
     fn interval(&self, t: f64) -> Result<(usize, f64), usize> {
-        let n = self.times.len();
-        if t <= self.times[0] {
-            return Err(0);
-        }
-        if t >= self.times[n - 1] {
-            return Err(n - 1);
-        }
-        let k = self.times.partition_point(|&x| x <= t) - 1;
-        Ok((k, t - self.times[k]))
+        key_interval(&self.times, t)
     }
 
     /// The orientation at time `t`.
@@ -200,44 +191,15 @@ impl RotationKeys {
     /// The proper time of the point at rest offset `r` at origin time `t`, reading 0 at time 0
     /// like every clock of the body: ∫₀ᵗ √(1 − v²), a sum of Δτ √(1 − v_k²) over the intervals.
     pub fn proper_time(&self, r: DVec3, t: f64) -> f64 {
-        self.clock_from_first(r, t) - self.clock_from_first(r, 0.0)
-    }
-
-    /// F(t): t up to the first key, then the first key's time plus the proper time since.
-    fn clock_from_first(&self, r: DVec3, t: f64) -> f64 {
-        let slow = |v: f64| ((1.0 - v) * (1.0 + v)).sqrt();
-        let first = self.times[0];
-        if t <= first {
-            return t;
-        }
-        let mut tau = first;
-        for (from, to, v) in self.speeds(r) {
-            if t <= to {
-                return tau + (t - from) * slow(v);
-            }
-            tau += (to - from) * slow(v);
-        }
-        tau + (t - self.times[self.times.len() - 1])
+        let speeds: Vec<f64> = self.speeds(r).map(|s| s.2).collect();
+        piecewise_proper_time(&self.times, &speeds, t)
     }
 
     /// The origin time at which the point at rest offset `r` reads proper time `tau`
     /// (the inverse of [`RotationKeys::proper_time`]).
     pub fn rest_time(&self, r: DVec3, tau: f64) -> f64 {
-        let slow = |v: f64| ((1.0 - v) * (1.0 + v)).sqrt();
-        let target = tau + self.clock_from_first(r, 0.0);
-        let first = self.times[0];
-        if target <= first {
-            return target;
-        }
-        let mut at = first;
-        for (from, to, v) in self.speeds(r) {
-            let span = (to - from) * slow(v);
-            if target <= at + span {
-                return from + (target - at) / slow(v);
-            }
-            at += span;
-        }
-        self.times[self.times.len() - 1] + (target - at)
+        let speeds: Vec<f64> = self.speeds(r).map(|s| s.2).collect();
+        piecewise_rest_time(&self.times, &speeds, tau)
     }
 
     /// The largest turning rate |ω| of any interval.
@@ -246,9 +208,74 @@ impl RotationKeys {
     }
 }
 
+/// The interval of the key `times` holding time `t`: its index and the time into it, or the key
+/// it is held at before the first key (`Err(0)`) or after the last (`Err(last)`).
+pub(super) fn key_interval(times: &[f64], t: f64) -> Result<(usize, f64), usize> {
+    let n = times.len();
+    if t <= times[0] {
+        return Err(0);
+    }
+    if t >= times[n - 1] {
+        return Err(n - 1);
+    }
+    let k = times.partition_point(|&x| x <= t) - 1;
+    Ok((k, t - times[k]))
+}
+
+/// √(1 − v²) without cancellation near v = 1.
+fn slow(v: f64) -> f64 {
+    ((1.0 - v) * (1.0 + v)).sqrt()
+}
+
+/// F(t) of a point at rest outside the keys `times` and moving at `speeds[k]` between key k and
+/// k + 1: t up to the first key, then the first key's time plus the proper time since.
+fn clock_from_first(times: &[f64], speeds: &[f64], t: f64) -> f64 {
+    let first = times[0];
+    if t <= first {
+        return t;
+    }
+    let mut tau = first;
+    for (k, &v) in speeds.iter().enumerate() {
+        let (from, to) = (times[k], times[k + 1]);
+        if t <= to {
+            return tau + (t - from) * slow(v);
+        }
+        tau += (to - from) * slow(v);
+    }
+    tau + (t - times[times.len() - 1])
+}
+
+/// The proper time at origin time `t` of a point moving at `speeds[k]` between key k and k + 1
+/// of `times` and at rest outside them, its clock reading 0 at time 0: ∫₀ᵗ √(1 − v²).
+pub(super) fn piecewise_proper_time(times: &[f64], speeds: &[f64], t: f64) -> f64 {
+    clock_from_first(times, speeds, t) - clock_from_first(times, speeds, 0.0)
+}
+
+/// The origin time at which that point reads proper time `tau` (the inverse of
+/// [`piecewise_proper_time`]).
+pub(super) fn piecewise_rest_time(times: &[f64], speeds: &[f64], tau: f64) -> f64 {
+    let target = tau + clock_from_first(times, speeds, 0.0);
+    let first = times[0];
+    if target <= first {
+        return target;
+    }
+    let mut at = first;
+    for (k, &v) in speeds.iter().enumerate() {
+        let (from, to) = (times[k], times[k + 1]);
+        let span = (to - from) * slow(v);
+        if target <= at + span {
+            return from + (target - at) / slow(v);
+        }
+        at += span;
+    }
+    times[times.len() - 1] + (target - at)
+}
+
 /// How a body turns about its origin in the origin's rest frame: steadily or by keys.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Turn {
+    /// No turn: the body keeps its orientation (a shape-animated body that does not turn).
+    Still,
     /// Stationary rigid rotation.
     Steady(Spin),
     /// Keyed orientations, slerped.
@@ -260,6 +287,7 @@ impl Turn {
     #[inline]
     pub fn rotation(&self, t: f64) -> DMat3 {
         match self {
+            Turn::Still => DMat3::IDENTITY,
             Turn::Steady(s) => s.rotation(t),
             Turn::Keyed(k) => k.rotation(t),
         }
@@ -275,6 +303,7 @@ impl Turn {
     #[inline]
     pub fn velocity(&self, x: DVec3, t: f64) -> DVec3 {
         match self {
+            Turn::Still => DVec3::ZERO,
             Turn::Steady(s) => s.velocity(x),
             Turn::Keyed(k) => k.angular_velocity(t).cross(x),
         }
@@ -284,6 +313,7 @@ impl Turn {
     #[inline]
     pub fn body_offset(&self, x: DVec3, t: f64) -> DVec3 {
         match self {
+            Turn::Still => x,
             Turn::Steady(s) => s.body_offset(x, t),
             Turn::Keyed(k) => k.rotation(t).transpose() * x,
         }
@@ -292,6 +322,7 @@ impl Turn {
     /// The proper time of the point at rest offset `r` at origin time `t`.
     pub fn proper_time(&self, r: DVec3, t: f64) -> f64 {
         match self {
+            Turn::Still => t,
             Turn::Steady(s) => {
                 let v = s.speed(r);
                 t * ((1.0 - v) * (1.0 + v)).sqrt()
@@ -303,6 +334,7 @@ impl Turn {
     /// The origin time at which the point at rest offset `r` reads proper time `tau`.
     pub fn rest_time(&self, r: DVec3, tau: f64) -> f64 {
         match self {
+            Turn::Still => tau,
             Turn::Steady(s) => {
                 let v = s.speed(r);
                 tau / ((1.0 - v) * (1.0 + v)).sqrt()
@@ -314,6 +346,7 @@ impl Turn {
     /// The largest turning rate |ω|.
     pub fn max_rate(&self) -> f64 {
         match self {
+            Turn::Still => 0.0,
             Turn::Steady(s) => s.omega.abs(),
             Turn::Keyed(k) => k.max_rate(),
         }
@@ -322,6 +355,7 @@ impl Turn {
     /// The fastest the point at rest offset `r` ever moves, and when: (speed, from, to).
     pub fn fastest(&self, r: DVec3) -> (f64, f64, f64) {
         match self {
+            Turn::Still => (0.0, f64::NEG_INFINITY, f64::INFINITY),
             Turn::Steady(s) => (s.speed(r), f64::NEG_INFINITY, f64::INFINITY),
             Turn::Keyed(k) => {
                 k.speeds(r).fold(
@@ -369,10 +403,10 @@ impl SpinningBody {
         self.boost().apply(Event::new(e.t, e.x - self.origin))
     }
 
-    /// The world state of the point at rest offset `r` at origin proper time `t_rest`.
-    pub fn state_at_rest_time(&self, r: DVec3, t_rest: f64) -> SpinState {
-        let x = self.spin.position(r, t_rest);
-        let v = self.spin.velocity(x, t_rest);
+    /// The world state of body point `point` at origin proper time `t_rest`.
+    pub fn state_at_rest_time(&self, point: &BodyPoint<'_>, t_rest: f64) -> SpinState {
+        let x = point.position(t_rest);
+        let v = point.velocity(t_rest);
         let back = self.boost().inverse();
         let e = back.apply(Event::new(t_rest, x));
         // The 4-velocity γ′(1, v) boosted back: the direction of (1, v) is all that matters.
@@ -380,7 +414,99 @@ impl SpinningBody {
         SpinState {
             event: Event::new(e.t, e.x + self.origin),
             velocity: u.x / u.t,
-            clock: self.spin.proper_time(r, t_rest),
+            clock: point.proper_time(t_rest),
+        }
+    }
+}
+
+/// One point of a body that turns or changes shape, in its origin's rest frame: the point at
+/// rest offset `r`, displaced by its shape animation (if any, [`super::morph`]) and turned with
+/// the body: x′(t′) = R(t′) (r + Σᵢ wᵢ(t′) δᵢ).
+#[derive(Debug, Clone, Copy)]
+pub struct BodyPoint<'a> {
+    turn: &'a Turn,
+    r: DVec3,
+    morph: Option<(&'a MorphWeights, &'a [DVec3])>,
+}
+
+impl<'a> BodyPoint<'a> {
+    /// The point at rest offset `r` of a rigid body turning with `turn`.
+    pub fn rigid(turn: &'a Turn, r: DVec3) -> BodyPoint<'a> {
+        BodyPoint {
+            turn,
+            r,
+            morph: None,
+        }
+    }
+
+    /// The point at rest offset `r` with target displacements `deltas` animated by `weights`.
+    /// Its clock is exact for a body that does not turn ([`Turn::Still`]); the scene refuses
+    /// a turn and a shape animation on one body.
+    pub fn morphing(
+        turn: &'a Turn,
+        r: DVec3,
+        weights: &'a MorphWeights,
+        deltas: &'a [DVec3],
+    ) -> BodyPoint<'a> {
+        BodyPoint {
+            turn,
+            r,
+            morph: Some((weights, deltas)),
+        }
+    }
+
+    /// The point's rest offset before its shape animation.
+    pub fn rest_offset(&self) -> DVec3 {
+        self.r
+    }
+
+    /// The point before the turn: r + Σᵢ wᵢ(t) δᵢ.
+    #[inline]
+    pub fn unturned(&self, t: f64) -> DVec3 {
+        match self.morph {
+            None => self.r,
+            Some((w, d)) => self.r + w.offset(d, t),
+        }
+    }
+
+    /// Where the point is at origin proper time `t`, in the origin's rest frame.
+    #[inline]
+    pub fn position(&self, t: f64) -> DVec3 {
+        self.turn.rotation(t) * self.unturned(t)
+    }
+
+    /// Its velocity there: ω × x + R u, u the shape animation's.
+    #[inline]
+    pub fn velocity(&self, t: f64) -> DVec3 {
+        let x = self.position(t);
+        let turning = self.turn.velocity(x, t);
+        match self.morph {
+            None => turning,
+            Some((w, d)) => turning + self.turn.rotation(t) * w.velocity(d, t),
+        }
+    }
+
+    /// The point's own proper time at origin time `t` (reading 0 at time 0).
+    pub fn proper_time(&self, t: f64) -> f64 {
+        match self.morph {
+            None => self.turn.proper_time(self.r, t),
+            Some((w, d)) => piecewise_proper_time(w.times(), &w.speeds(d), t),
+        }
+    }
+
+    /// The origin time at which the point reads proper time `tau`.
+    pub fn rest_time(&self, tau: f64) -> f64 {
+        match self.morph {
+            None => self.turn.rest_time(self.r, tau),
+            Some((w, d)) => piecewise_rest_time(w.times(), &w.speeds(d), tau),
+        }
+    }
+
+    /// The radius of a sphere about the origin that the point never leaves.
+    pub fn reach(&self) -> f64 {
+        match self.morph {
+            None => self.r.length(),
+            Some((w, d)) => self.r.length() + w.reach(d),
         }
     }
 }
@@ -405,10 +531,11 @@ mod tests {
         };
         // Body point (R, 0, 0) is at the bottom (0, −R, 0) when ω t + φ = −π/2.
         let t = std::f64::consts::FRAC_PI_2 * radius / v;
-        let s = body.state_at_rest_time(DVec3::new(radius, 0.0, 0.0), t);
+        let rim = BodyPoint::rigid(&body.spin, DVec3::new(radius, 0.0, 0.0));
+        let s = body.state_at_rest_time(&rim, t);
         assert!(s.velocity.length() < 1e-15, "{:?}", s.velocity);
         // The top moves at (v + v)/(1 + v²) (relativistic velocity addition), along x.
-        let top = body.state_at_rest_time(DVec3::new(radius, 0.0, 0.0), -t);
+        let top = body.state_at_rest_time(&rim, -t);
         let expected = 2.0 * v / (1.0 + v * v);
         assert!((top.velocity - DVec3::new(expected, 0.0, 0.0)).length() < 1e-14);
         // Its clock runs at √(1 − v²) of the hub's.

@@ -58,7 +58,7 @@
 //! so the emission event, and with it γ and D, stay exact to rounding at every γ where the
 //! general solve loses 2γ²ε.
 
-use crate::kinematics::{Beta, Boost, Event, Hyperbolic, Turn};
+use crate::kinematics::{Beta, BodyPoint, Boost, Event, Hyperbolic};
 use glam::DVec3;
 
 /// Δt = t_e − t_o ≤ 0 for an inertial vertex with velocity `beta` that is at offset `p` from
@@ -240,37 +240,37 @@ pub fn retarded_offset_rest_frame(
     Event::new(e.t + rest_origin.t, e.x + rest_origin.x)
 }
 
-/// The emission time of the body point at rest offset `r` of a body turning with `spin` about
-/// its static origin (steadily, or keyed: its residual's slope then jumps at the keys, which the
-/// safeguarded solve does not mind), seen at `observation` — an event in the origin's rest frame, relative to
-/// the origin, time the origin's proper time: the root of
+/// The emission time of a point of a body that turns (steadily, or keyed: the residual's slope
+/// then jumps at the keys, which the safeguarded solve does not mind) or changes shape about its
+/// static origin ([`BodyPoint`]), seen at `observation` — an event in the origin's rest frame,
+/// relative to the origin, time the origin's proper time: the root of
 ///
 /// ```text
-/// f(t) = (t_o − t) − |x_o − R(ω t + φ) r|,
+/// f(t) = (t_o − t) − |x_o − x(t)|,    x(t) = R(t) (r + Σᵢ wᵢ(t) δᵢ),
 /// ```
 ///
 /// strictly decreasing while the point is slower than light (f′ = −1 + û·v ≤ −(1 − |v|), û the
-/// unit vector from the point to x_o, v = ω × x its velocity), so the root is unique. The
-/// point stays on the sphere of radius |r| about the origin, so the root lies within
-/// t_o − |x_o| ∓ |r|; the safeguarded Newton solve starts from the emission time of the point
-/// held where it is at t_o − |x_o| (the circle's helix in the world frame needs no search of the
-/// world line: one boost in, a few Newton steps on a circle). Returns the root in the origin's
-/// proper time, with status.
-pub fn helix_retarded_time(spin: &Turn, r: DVec3, observation: Event) -> Solution {
+/// unit vector from the point to x_o, v = ẋ its velocity), so the root is unique. The
+/// point stays within the sphere of radius ρ = [`BodyPoint::reach`] about the origin (|r| for a
+/// rigid body), so the root lies within t_o − |x_o| ∓ ρ; the safeguarded Newton solve starts
+/// from the emission time of the point held where it is at t_o − |x_o| (a spinning point's helix
+/// in the world frame needs no search of the world line: one boost in, a few Newton steps on a
+/// circle). Returns the root in the origin's proper time, with status.
+pub fn helix_retarded_time(point: &BodyPoint<'_>, observation: Event) -> Solution {
     let o = observation;
     let h = |t: f64| {
-        let x = spin.position(r, t);
+        let x = point.position(t);
         let d = o.x - x;
         let dist = d.length();
         let along = if dist > 0.0 {
-            d.dot(spin.velocity(x, t)) / dist
+            d.dot(point.velocity(t)) / dist
         } else {
             0.0
         };
         ((o.t - t) - dist, -1.0 + along, (o.t - t).abs().max(dist))
     };
-    let start = o.t - (o.x - spin.position(r, o.t - o.x.length())).length();
-    solve_monotone(h, start, o.x.length() + r.length(), true)
+    let start = o.t - (o.x - point.position(o.t - o.x.length())).length();
+    solve_monotone(h, start, o.x.length() + point.reach(), true)
 }
 
 /// How a bracketed solve ended.

@@ -12,9 +12,11 @@
 //! triangulation would not.
 
 mod builtin;
+mod morph;
 mod texture;
 
 pub use builtin::{Builtin, BuiltinError};
+pub use morph::MorphTargets;
 pub use texture::{Texture, TextureError, MAX_TEXTURE_SIDE, UV_SLACK};
 
 use glam::{DVec2, DVec3};
@@ -59,6 +61,8 @@ pub struct Mesh {
     /// An emissive texture over `uvs` (linear RGB; a white texel emits daylight of luminance
     /// 1, [`crate::shading::ColourPlan::texel_emission`]), added to what the surface reflects.
     pub emission_texture: Option<Arc<Texture>>,
+    /// Shape animation: morph targets and their keyed weights ([`MorphTargets`]).
+    pub morph: Option<Arc<MorphTargets>>,
 }
 
 /// Why a mesh was rejected by [`Mesh::validate`].
@@ -109,6 +113,12 @@ pub enum MeshError {
         index: usize,
         /// Its coordinates.
         uv: [f64; 2],
+    },
+    /// The morph targets or their weight keys do not fit the mesh.
+    #[error("shape animation: {reason}")]
+    Morph {
+        /// What is wrong.
+        reason: String,
     },
     /// The colour array length differs from the vertex count.
     #[error("mesh has {colors} vertex colours for {positions} vertices")]
@@ -198,6 +208,9 @@ impl Mesh {
                     uv: uv.to_array(),
                 });
             }
+        }
+        if let Some(morph) = &self.morph {
+            morph.validate(self.positions.len())?;
         }
         let count = self.positions.len();
         if let Some((triangle, &vertex)) = self
@@ -374,6 +387,7 @@ impl Mesh {
                 .map(|uvs| origin.par_iter().map(|&v| uvs[v]).collect()),
             texture: self.texture.clone(),
             emission_texture: self.emission_texture.clone(),
+            morph: self.morph.as_ref().map(|m| Arc::new(m.gathered(&origin))),
         }
     }
 
@@ -424,10 +438,14 @@ impl Mesh {
             uvs: self.uvs.as_ref().map(|_| Vec::with_capacity(count)),
             texture: self.texture.clone(),
             emission_texture: self.emission_texture.clone(),
+            morph: None,
         };
         let mut triangles = Vec::with_capacity(self.triangles.len());
         let mut normals = Vec::with_capacity(count);
-        let add = |out: &mut Mesh, normals: &mut Vec<DVec3>, v: usize, n: DVec3| {
+        // The original vertex of each new one.
+        let mut origin: Vec<usize> = Vec::with_capacity(count);
+        let mut add = |out: &mut Mesh, normals: &mut Vec<DVec3>, v: usize, n: DVec3| {
+            origin.push(v);
             out.positions.push(self.positions[v]);
             if let (Some(c), Some(src)) = (&mut out.colors, &self.colors) {
                 c.push(src[v]);
@@ -479,6 +497,7 @@ impl Mesh {
         }
         out.triangles = Arc::new(triangles);
         out.normals = Some(normals);
+        out.morph = self.morph.as_ref().map(|m| Arc::new(m.gathered(&origin)));
         out
     }
 

@@ -36,7 +36,7 @@
 pub mod bvh;
 
 use crate::camera::Camera;
-use crate::kinematics::{aberrate_backward, Beta, Boost, Event, SpinningBody};
+use crate::kinematics::{aberrate_backward, Beta, BodyPoint, Boost, Event, SpinningBody};
 use crate::mesh::Builtin;
 use crate::raster::Image;
 use crate::scene::MeshSource;
@@ -108,6 +108,8 @@ pub enum TraceError {
     Unsupported(&'static str),
     /// `samples` is 0.
     NoSamples,
+    /// An object's mesh has a shape animation, which the tracer does not follow (its name).
+    ShapeAnimation(String),
 }
 
 impl std::fmt::Display for TraceError {
@@ -118,6 +120,11 @@ impl std::fmt::Display for TraceError {
                 "the reference tracer follows real light cones and cannot trace with {what}"
             ),
             TraceError::NoSamples => write!(f, "at least one sample per pixel is needed"),
+            TraceError::ShapeAnimation(name) => write!(
+                f,
+                "object {}: the reference tracer does not follow shape animation (morph targets)",
+                crate::scene::quoted(name)
+            ),
         }
     }
 }
@@ -225,9 +232,15 @@ impl<'a> Tracer<'a> {
     ///
     /// # Errors
     /// [`TraceError::Unsupported`] when `contraction` or `light_delay` is off;
-    /// [`TraceError::NoSamples`] for `samples = 0`.
+    /// [`TraceError::NoSamples`] for `samples = 0`; [`TraceError::ShapeAnimation`] for a mesh
+    /// with morph targets.
     pub fn new(plan: &'a Plan, options: &TraceOptions) -> Result<Tracer<'a>, TraceError> {
         let effects = &plan.scene.effects;
+        if let Some(i) = (0..plan.objects.len()).find(|&i| plan.mesh(i).morph.is_some()) {
+            return Err(TraceError::ShapeAnimation(
+                plan.scene.objects[i].name.clone(),
+            ));
+        }
         if !effects.contraction {
             return Err(TraceError::Unsupported("contraction = false"));
         }
@@ -360,7 +373,8 @@ impl<'a> Tracer<'a> {
                 };
                 let at_hit = |lambda: f64, h: &SurfaceHit| {
                     let rest = body.to_rest(event(lambda));
-                    let state = body.state_at_rest_time(h.point, rest.t);
+                    let point = BodyPoint::rigid(&body.spin, h.point);
+                    let state = body.state_at_rest_time(&point, rest.t);
                     Some((
                         seen(state.velocity)?,
                         state.clock,

@@ -28,6 +28,15 @@ accuracy, colour, ambient, the ``relexport`` binary). Everything else comes from
 * **Clock hands** (``patterns``) become ``[[object.pattern]]``, their axis in world axes.
 * **Spin** (``spin``, ``spin_axis``, ``spin_period``, ``spin_phase_deg``) becomes ``spin = { axis,
   period, phase_deg }``, the axis in world axes.
+* **Rotation keyframes** of a mesh object (without ``spin``) become ``rotation_keys``: its world
+  orientation at each keyframe, at the scene time of that frame read as the object's own proper
+  time (a moving body's animation then runs slow in the world by γ, as time dilation says), the
+  mesh written with its scale only. relexport slerps between keys (Blender's own interpolation
+  between keys is drawn only where it is the same: one axis, linear).
+* **Shape keys** animated on the timeline (their ``value`` keyframes) make the mesh a ``.glb``
+  with one morph target per shape key (its offset from the reference key, in the rest frame)
+  and a LINEAR weights animation keyed at those frames, in the object's proper time as above.
+  The reference key's shape is the mesh (modifiers are not applied to a shape-keyed mesh).
 
 Values are checked by relexport itself (``relexport check``) before anything runs or changes in
 Blender, so a refused scene fails with the command line's own message.
@@ -159,9 +168,10 @@ def _fcurves_of(action):
 
 
 def unused_animation(scene):
-    """What of the scene's animation relexport does not take, as messages: an object's rotation
-    and scale keys (objects are rigid and do not turn; the camera's rotation keys become
-    ``turns``), and location keys on objects whose motion is not from their animation."""
+    """What of the scene's animation relexport does not take, as messages: an object's scale
+    keys, its rotation keys when it has ``spin`` (the camera's rotation keys become ``turns``,
+    a mesh's ``rotation_keys``), and location keys on objects whose motion is not from their
+    animation."""
     notes = []
     for o in sorted(scene.objects, key=lambda o: o.name):
         anim = o.animation_data
@@ -169,11 +179,12 @@ def unused_animation(scene):
             continue
         paths = {fc.data_path for fc in _fcurves_of(anim.action)}
         who = "the camera" if o == scene.camera else f"object {_quote(o.name)}"
-        turned = sorted(p for p in paths if (p.startswith("rotation") and o != scene.camera)
-                        or p == "scale")
+        spinning = _get(_settings(o), "spin", False)
+        turned = sorted(p for p in paths if (p.startswith("rotation") and o != scene.camera
+                                             and spinning) or p == "scale")
         if turned:
-            notes.append(f"{who}: {', '.join(turned)} keyframes are not used (relexport keeps "
-                         "its orientation and shape)")
+            notes.append(f"{who}: {', '.join(turned)} keyframes are not used (its scale is fixed; "
+                         "a spinning body turns by its spin)")
         if "location" in paths and _get(_settings(o), "motion", "INERTIAL") != "ANIMATION":
             notes.append(f"{who}: location keyframes are not used (its motion is not "
                          "\"Its animation\")")
@@ -227,15 +238,139 @@ def _turn_lines(camera, scene):
     return [f"turns = [{', '.join(keys)}]"]
 
 
-def write_obj(obj, depsgraph, path, uvs=False):
+def _keyframe_frames(action, prefix):
+    """The frames (sorted, distinct, sub-frames kept) of an action's keys on paths starting with
+    ``prefix``."""
+    if action is None:
+        return []
+    frames = set()
+    for fc in _fcurves_of(action):
+        if fc.data_path.startswith(prefix):
+            frames.update(float(k.co[0]) for k in fc.keyframe_points)
+    return sorted(frames)
+
+
+def _set_frame(scene, f):
+    whole = math.floor(f)
+    scene.frame_set(int(whole), subframe=f - whole)
+
+
+def rotation_keys(obj, scene):
+    """``rotation_keys`` rows of a mesh object's rotation keyframes: (proper time, axis in
+    relexport axes, angle in degrees) of its world orientation at each, or [] without any."""
+    anim = obj.animation_data
+    frames = _keyframe_frames(anim.action if anim else None, "rotation")
+    if not frames or _get(_settings(obj), "spin", False):
+        return []
+    keys = []
+    current = scene.frame_current
+    for f in frames:
+        _set_frame(scene, f)
+        axis, angle = obj.matrix_world.decompose()[1].to_axis_angle()
+        keys.append((scene_time(scene, f), to_relexport(axis), math.degrees(angle)))
+    scene.frame_set(current)
+    return keys
+
+
+def _shape_animation(obj, scene):
+    """A mesh object's animated shape keys: (the relative keys, [(proper time, weights)]) at
+    the frames of their ``value`` keyframes, or None."""
+    keys = obj.data.shape_keys if obj.type == "MESH" else None
+    if keys is None or len(keys.key_blocks) < 2:
+        return None
+    anim = keys.animation_data
+    frames = _keyframe_frames(anim.action if anim else None, "key_blocks")
+    if not frames:
+        return None
+    blocks = [b for b in keys.key_blocks if b != keys.reference_key]
+    current = scene.frame_current
+    rows = []
+    for f in frames:
+        _set_frame(scene, f)
+        rows.append((scene_time(scene, f), [b.value for b in blocks]))
+    scene.frame_set(current)
+    return blocks, rows
+
+
+def write_morph_glb(obj, basis, path, blocks, rows):
+    """Writes a shape-keyed mesh as .glb: the reference key's vertices and the mesh's triangles
+    in the rest frame (``basis`` applied, relexport axes), one morph target per shape key in
+    ``blocks`` and a LINEAR weights animation of ``rows`` (time, weights); returns the number
+    of vertices."""
+    import json
+    import struct
+
+    mesh = obj.data
+    reference = mesh.shape_keys.reference_key
+    mesh.calc_loop_triangles()
+    mirrored = basis.determinant() < 0.0
+    base = [to_relexport(basis @ d.co) for d in reference.data]
+    targets = [[tuple(a - b for a, b in zip(to_relexport(basis @ k.co), p, strict=True))
+                for k, p in zip(block.data, base, strict=True)] for block in blocks]
+    triangles = [tuple(t.vertices) for t in mesh.loop_triangles]
+    if mirrored:
+        triangles = [(a, c, b) for a, b, c in triangles]
+    chunks, views, accessors = [], [], []
+
+    def add(data, count, kind, component=5126, bounds=None):
+        offset = sum(len(c) for c in chunks)
+        chunks.append(data + b"\0" * (-len(data) % 4))
+        views.append({"buffer": 0, "byteOffset": offset, "byteLength": len(data)})
+        acc = {"bufferView": len(views) - 1, "componentType": component, "count": count,
+               "type": kind}
+        if bounds is not None:
+            acc["min"], acc["max"] = bounds
+        accessors.append(acc)
+        return len(accessors) - 1
+
+    def vec3(values):
+        return b"".join(struct.pack("<3f", *v) for v in values)
+
+    lo = [min(p[i] for p in base) for i in range(3)]
+    hi = [max(p[i] for p in base) for i in range(3)]
+    position = add(vec3(base), len(base), "VEC3", bounds=(lo, hi))
+    morphs = [{"POSITION": add(vec3(t), len(t), "VEC3")} for t in targets]
+    indices = add(b"".join(struct.pack("<3I", *t) for t in triangles), 3 * len(triangles),
+                  "SCALAR", component=5125)
+    times = [t for t, _ in rows]
+    time_acc = add(struct.pack(f"<{len(times)}f", *times), len(times), "SCALAR",
+                   bounds=([min(times)], [max(times)]))
+    weights = [w for _, ws in rows for w in ws]
+    weight_acc = add(struct.pack(f"<{len(weights)}f", *weights), len(weights), "SCALAR")
+    blob = b"".join(chunks)
+    doc = {
+        "asset": {"version": "2.0", "generator": "relexport_blender"},
+        "scene": 0, "scenes": [{"nodes": [0]}],
+        "nodes": [{"name": obj.name, "mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": position}, "indices": indices,
+                                    "targets": morphs}],
+                    "weights": [0.0] * len(blocks),
+                    "extras": {"targetNames": [b.name for b in blocks]}}],
+        "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}],
+                        "samplers": [{"input": time_acc, "output": weight_acc,
+                                      "interpolation": "LINEAR"}]}],
+        "accessors": accessors, "bufferViews": views,
+        "buffers": [{"byteLength": len(blob)}],
+    }
+    text = json.dumps(doc, separators=(",", ":")).encode()
+    text += b" " * (-len(text) % 4)
+    with open(path, "wb") as f:
+        f.write(struct.pack("<III", 0x46546C67, 2, 12 + 8 + len(text) + 8 + len(blob)))
+        f.write(struct.pack("<II", len(text), 0x4E4F534A) + text)
+        f.write(struct.pack("<II", len(blob), 0x004E4942) + blob)
+    return len(base)
+
+
+def write_obj(obj, depsgraph, path, uvs=False, basis=None):
     """Writes the evaluated mesh of ``obj`` in its rest frame (rotation and scale applied,
-    relexport axes) as OBJ; returns the number of vertices. With ``uvs``, its active UV map as
+    relexport axes; or ``basis`` instead) as OBJ; returns the number of vertices. With ``uvs``,
+    its active UV map as
     ``vt`` too: one per vertex where every corner of a vertex has the same coordinates (the
     vertex order survives), else one per corner."""
     evaluated = obj.evaluated_get(depsgraph)
     mesh = evaluated.to_mesh()
     try:
-        basis = obj.matrix_world.to_3x3()
+        basis = obj.matrix_world.to_3x3() if basis is None else basis
         mirrored = basis.determinant() < 0.0
         layer = mesh.uv_layers.active if uvs else None
         if uvs and layer is None:
@@ -277,6 +412,7 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
     (named ``<mesh_prefix>/<object>.obj`` in the file). Raises AuthorError for what cannot be
     expressed (no active camera, too few keyframes)."""
     import bpy
+    from mathutils import Matrix
 
     s = _settings(scene)
     camera = scene.camera
@@ -362,7 +498,20 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
         file = f"{o.name}.obj"
         bands = _get(os_, "colour", "MATERIAL") == "BANDS"
         texture = None if bands else _texture(o)
-        write_obj(o, depsgraph, os.path.join(mesh_dir, file), uvs=texture is not None)
+        keyed = rotation_keys(o, scene)
+        # A body with rotation keys is written unturned, the keys carrying its orientation.
+        basis = Matrix.Diagonal(o.matrix_world.to_scale()) if keyed else None
+        shape = _shape_animation(o, scene)
+        if shape is not None:
+            if texture is not None:
+                raise AuthorError(f"object {o.name!r}: shape keys on a textured mesh are not "
+                                  "written yet (remove the texture or the shape keys)")
+            file = f"{o.name}.glb"
+            write_morph_glb(o, basis if basis is not None else o.matrix_world.to_3x3(),
+                            os.path.join(mesh_dir, file), *shape)
+        else:
+            write_obj(o, depsgraph, os.path.join(mesh_dir, file), uvs=texture is not None,
+                      basis=basis)
         lines += [
             "[[object]]",
             f"name = {_quote(o.name)}",
@@ -396,6 +545,10 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
                 f"period = {_fmt(_get(os_, 'spin_period', 10.0))}, "
                 f"phase_deg = {_fmt(_get(os_, 'spin_phase_deg', 0.0))} }}"
             )
+        if keyed:
+            rows = ", ".join("[" + ", ".join(_fmt(x) for x in (t, *axis, angle)) + "]"
+                             for t, axis, angle in keyed)
+            lines.append(f"rotation_keys = [{rows}]")
         for hand in _get(os_, "patterns", []):
             lines += [
                 "[[object.pattern]]",

@@ -9,10 +9,15 @@ or accelerated motion), every ``[[light]]`` a sun lamp, and ``[time]``, ``[effec
 ``[accuracy]``, ``[colour]``, ``[ambient]`` and ``c`` the scene's settings. Authoring the result
 (:func:`.author.author`) writes the same scene again, up to Blender's single-precision storage.
 
+``rotation_keys`` become rotation keyframes (quaternions, linear) and a mesh's morph targets
+shape keys with their ``value`` keyframed (linear), each key at the Blender frame whose scene
+time is the key's proper time — the inverse of what ``author`` reads.
+
 Not expressible in the panel (refused with the key named): keyframed motions, turning cameras
 and meshes with their own normals.
 """
 
+import json
 import math
 import os
 import subprocess
@@ -139,6 +144,59 @@ def _set_motion(settings, spec, where):
     settings.motion = "ACCELERATED"
     settings.acceleration = to_blender(motion.get("acceleration", (0.0, 0.0, 0.0)))
     settings.start_velocity = to_blender(motion.get("start_velocity", (0.0, 0.0, 0.0)))
+
+
+def _frame_of(scene, t):
+    """The (fractional) Blender frame whose scene time is ``t`` (the inverse of
+    :func:`.author.scene_time`)."""
+    fps = scene.render.fps / scene.render.fps_base
+    s = scene.relativity
+    return (t - s.time_offset) / s.time_scale * fps
+
+
+def _linear(id_block):
+    """Every keyframe of ``id_block``'s action made linear."""
+    from .author import _fcurves_of
+
+    anim = id_block.animation_data
+    for fc in _fcurves_of(anim.action) if anim and anim.action else []:
+        for k in fc.keyframe_points:
+            k.interpolation = "LINEAR"
+
+
+def _rotation_keys(obj, scene, keys, rest):
+    """``rotation_keys`` as the object's quaternion keyframes: each key's rotation (Blender
+    axes) after ``rest``, the object's own rotation from ``rotation_deg``."""
+    from mathutils import Quaternion, Vector
+
+    obj.rotation_mode = "QUATERNION"
+    for t, ax, ay, az, angle in keys:
+        turn = Quaternion(Vector(to_blender((ax, ay, az))).normalized(), math.radians(angle))
+        obj.rotation_quaternion = turn @ rest
+        obj.keyframe_insert("rotation_quaternion", frame=_frame_of(scene, t))
+    _linear(obj)
+
+
+def _shape_keys(obj, scene, morph):
+    """A mesh's morph targets (``relexport meshes``' JSON) as shape keys, their weights keyed
+    at the frames of the animation's times."""
+    obj.shape_key_add(name="Basis", from_mix=False)
+    basis = [v.co.copy() for v in obj.data.vertices]
+    weights = morph["weights"]
+    blocks = []
+    for i, target in enumerate(morph["displacements"]):
+        block = obj.shape_key_add(name=f"target {i}", from_mix=False)
+        for point, rest, d in zip(block.data, basis, target, strict=True):
+            point.co = rest + type(rest)(to_blender(d))
+        values = [w[i] for w in weights]
+        block.slider_min = min(-10.0, *values)
+        block.slider_max = max(10.0, *values)
+        blocks.append(block)
+    for t, row in zip(morph["times"], weights, strict=True):
+        for block, w in zip(blocks, row, strict=True):
+            block.value = w
+            block.keyframe_insert("value", frame=_frame_of(scene, t))
+    _linear(obj.data.shape_keys)
 
 
 def build(toml_path, binary=None, mesh_dir=None, scene=None):
@@ -268,6 +326,13 @@ def build(toml_path, binary=None, mesh_dir=None, scene=None):
         if emission is not None:
             r.emission_k = emission["blackbody_k"]
             r.radiance = emission.get("radiance", 1.0)
+        if "rotation_keys" in spec:
+            rest = linear.to_4x4().decompose()[1]
+            _rotation_keys(obj, scene, spec["rotation_keys"], rest)
+        morph_file = os.path.splitext(files[i])[0] + ".morph.json"
+        if os.path.isfile(morph_file):
+            with open(morph_file, encoding="utf-8") as f:
+                _shape_keys(obj, scene, json.load(f))
         spin = spec.get("spin")
         if spin is not None:
             r.spin = True

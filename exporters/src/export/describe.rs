@@ -166,8 +166,9 @@ pub fn describe_plan(loaded: &LoadedScene) -> String {
     )
     .unwrap();
     writeln!(w, "  objects:").unwrap();
-    for (obj, spec) in loaded.plan.objects.iter().zip(&s.objects) {
+    for (i, (obj, spec)) in loaded.plan.objects.iter().zip(&s.objects).enumerate() {
         let st = obj.stages;
+        let morph = loaded.plan.mesh(i).morph.as_deref();
         let per_frame = if st.static_relative {
             "static relative to observer: geometry computed once, clock advanced per frame"
                 .to_string()
@@ -180,7 +181,17 @@ pub fn describe_plan(loaded: &LoadedScene) -> String {
                      shading with its turned normal)",
                     p.period.abs()
                 )),
-                (None, 0) => None,
+                (None, 0) => morph.map(|m| {
+                    format!(
+                        "shape animation ({} morph targets, {} keys from {} to {} of proper time; \
+                         light-cone solve on each vertex's path, shading with its bent normal, \
+                         no subdivision)",
+                        m.target_count(),
+                        m.times.len(),
+                        m.times[0],
+                        m.times[m.times.len() - 1]
+                    )
+                }),
                 (None, n) => Some(format!(
                     "rotation keys ({n}, slerped in proper time; light-cone solve on each point's \
                      arcs, shading with its turned normal)"
@@ -224,7 +235,7 @@ pub fn describe_plan(loaded: &LoadedScene) -> String {
             if obj.has_patterns() {
                 v.push("clock patterns");
             }
-            if s.accuracy.subdivide {
+            if s.accuracy.subdivide && morph.is_none() {
                 v.push("adaptive subdivision");
             }
             format!("per frame: {}", v.join(", "))

@@ -194,10 +194,18 @@ pub fn mesh_file_name(index: usize) -> String {
     format!("object_{index:03}.obj")
 }
 
+/// The JSON file beside object `index`'s OBJ holding its morph targets, when it has any:
+/// `{"displacements": [[[x, y, z], ...] per target], "times": [...], "weights": [[...] per key]}`,
+/// the displacements in the OBJ's vertex order and axes, the times in the object's proper time.
+pub fn morph_file_name(index: usize) -> String {
+    format!("object_{index:03}.morph.json")
+}
+
 /// Writes every object's mesh of the scene at `scene_path` into `out` as OBJ
 /// ([`mesh_file_name`]): the mesh as the scene gives it (builtins built), before scale and
 /// rotation, in relexport's axes, vertex colours as `v x y z r g b` where the mesh has them, and
-/// its normals as `vn` where it carries its own. Returns each object's name and file.
+/// its normals as `vn` where it carries its own; a shape-animated mesh's morph targets beside it
+/// as JSON ([`morph_file_name`]). Returns each object's name and file.
 ///
 /// # Errors
 /// The scene's and the meshes' errors; I/O errors with the path.
@@ -240,6 +248,22 @@ pub fn write_meshes(scene_path: &Path, out: &Path) -> Result<Vec<(String, PathBu
                 (false, true) => writeln!(t, "f {a}//{a} {b}//{b} {c}//{c}"),
                 (false, false) => writeln!(t, "f {a} {b} {c}"),
             };
+        }
+        if let Some(morph) = &mesh.morph {
+            let json = serde_json::json!({
+                "displacements": morph.displacements.iter()
+                    .map(|d| d.iter().map(|v| v.to_array()).collect::<Vec<_>>())
+                    .collect::<Vec<_>>(),
+                "times": morph.times,
+                "weights": morph.weights,
+            });
+            write_atomic(&out.join(morph_file_name(i)), json.to_string().as_bytes())?;
+        } else {
+            // No morph file of an earlier scene's mesh left beside this one.
+            let stale = out.join(morph_file_name(i));
+            if stale.exists() {
+                std::fs::remove_file(&stale).map_err(|e| ExportError::io(&stale, e))?;
+            }
         }
         let path = out.join(mesh_file_name(i));
         write_atomic(&path, t.as_bytes())?;
