@@ -21,6 +21,8 @@ mkdir -p "$out"
 "$bin" preview examples/braking_observer.toml --frame 10 --side-by-side --size 480x270 -o "$out/braking_observer.png" --quiet
 "$bin" preview examples/spinning_planet.toml  --frame 45  --side-by-side --size 480x270 -o "$out/spinning_planet.png" --quiet
 "$bin" preview examples/rolling_wheel.toml    --frame 6   --side-by-side --size 480x270 -o "$out/rolling_wheel.png" --quiet
+"$bin" preview examples/tumbling_cube.toml    --frame 60  --side-by-side --size 480x270 -o "$out/tumbling_cube.png" --quiet
+"$bin" preview examples/pulsing_star.toml     --frame 16  --side-by-side --size 480x270 -o "$out/pulsing_star.png" --quiet
 "$bin" preview examples/plate4_city.toml      --frames 0..160 --gif "$out/plate4_city.gif" --size 320x180 --quiet
 "$bin" preview examples/braking_observer.toml --frames 0..59 --gif "$out/braking_observer.gif" --size 320x180 --quiet
 
@@ -40,6 +42,32 @@ done
 PYTHONPATH=exporters/blender "$RELEXPORT_BLENDER_PYTHON" -m relexport_blender render "$tmp/rolling_wheel" \
   --frame 6 --size 480x270 --samples 32 --keep-hue -o "$out/blender_rolling_wheel.png" >/dev/null 2>&1
 echo "gallery: $out/blender_rolling_wheel.png"
+# The spinning planet and the pulsing star through the tracer (the planet) and Blender.
+"$bin" trace examples/spinning_planet.toml --frame 45 --size 480x270 -o "$out/trace_spinning_planet.png" --quiet
+for spec in spinning_planet:45 pulsing_star:16; do
+  name=${spec%%:*}; k=${spec##*:}
+  "$bin" export "examples/$name.toml" -o "$tmp/$name" --frames "$k" --quiet
+  PYTHONPATH=exporters/blender "$RELEXPORT_BLENDER_PYTHON" -m relexport_blender render "$tmp/$name" \
+    --frame "$k" --size 480x270 --samples 32 --keep-hue -o "$out/blender_$name.png" >/dev/null 2>&1
+  echo "gallery: $out/blender_$name.png"
+done
+# The pulsing star's beat as seen: every second frame, fast coming in, slow going away.
+"$bin" preview examples/pulsing_star.toml --frames 0..80 --size 160x90 -o "$tmp/beat" --quiet
+"$RELEXPORT_PYTHON" - "$tmp/beat" "$out/pulsing_star_beat.png" <<'PY'
+import sys
+from PIL import Image, ImageDraw
+src, dst = sys.argv[1], sys.argv[2]
+frames = list(range(0, 81, 2))
+cols = 9
+tiles = [Image.open(f"{src}/frame_{k:05}.png").convert("RGB") for k in frames]
+w, h = tiles[0].size
+sheet = Image.new("RGB", (cols * (w + 4), ((len(tiles) + cols - 1) // cols) * (h + 4)), (40, 40, 40))
+for i, (k, t) in enumerate(zip(frames, tiles)):
+    ImageDraw.Draw(t).text((3, 2), str(k), fill=(200, 200, 200))
+    sheet.paste(t, ((i % cols) * (w + 4), (i // cols) * (h + 4)))
+sheet.save(dst)
+PY
+echo "gallery: $out/pulsing_star_beat.png"
 # The accelerating rocket through Blender with its emission blinking on its own clock: every
 # fourth frame, the blinks stretching as the rocket's clock is seen ever slower.
 "$bin" export examples/rocket.toml -o "$tmp/rocket-all" --bundle --quiet
