@@ -21,6 +21,7 @@ mkdir -p "$out"
 "$bin" preview examples/braking_observer.toml --frame 10 --side-by-side --size 480x270 -o "$out/braking_observer.png" --quiet
 "$bin" preview examples/spinning_planet.toml  --frame 45  --side-by-side --size 480x270 -o "$out/spinning_planet.png" --quiet
 "$bin" preview examples/rolling_wheel.toml    --frame 6   --side-by-side --size 480x270 -o "$out/rolling_wheel.png" --quiet
+"$bin" preview examples/wheel_street.toml     --frame 4   --side-by-side --size 480x270 -o "$out/wheel_street.png" --quiet
 "$bin" preview examples/tumbling_cube.toml    --frame 60  --side-by-side --size 480x270 -o "$out/tumbling_cube.png" --quiet
 "$bin" preview examples/pulsing_star.toml     --frame 16  --side-by-side --size 480x270 -o "$out/pulsing_star.png" --quiet
 "$bin" preview examples/plate4_city.toml      --frames 0..160 --gif "$out/plate4_city.gif" --size 320x180 --quiet
@@ -42,9 +43,11 @@ done
 PYTHONPATH=exporters/blender "$RELEXPORT_BLENDER_PYTHON" -m relexport_blender render "$tmp/rolling_wheel" \
   --frame 6 --size 480x270 --samples 32 --keep-hue -o "$out/blender_rolling_wheel.png" >/dev/null 2>&1
 echo "gallery: $out/blender_rolling_wheel.png"
-# The spinning planet and the pulsing star through the tracer (the planet) and Blender.
+# The spinning planet, the pulsing star and the painted wheel through the tracer (not the star,
+# which it does not follow) and Blender.
 "$bin" trace examples/spinning_planet.toml --frame 45 --size 480x270 -o "$out/trace_spinning_planet.png" --quiet
-for spec in spinning_planet:45 pulsing_star:16; do
+"$bin" trace examples/wheel_street.toml --frame 4 --size 480x270 -o "$out/trace_wheel_street.png" --quiet
+for spec in spinning_planet:45 pulsing_star:16 wheel_street:4; do
   name=${spec%%:*}; k=${spec##*:}
   "$bin" export "examples/$name.toml" -o "$tmp/$name" --frames "$k" --quiet
   PYTHONPATH=exporters/blender "$RELEXPORT_BLENDER_PYTHON" -m relexport_blender render "$tmp/$name" \

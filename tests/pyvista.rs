@@ -51,7 +51,14 @@ fn render_frame(out: &std::path::Path, k: u32, size: &str) -> image::RgbImage {
 
 #[test]
 fn pyvista_silhouette_agrees_with_the_preview() {
-    for (name, k) in [("plate6_board.toml", 60u32), ("terrell_cube.toml", 40)] {
+    // Rigid, turning (keyed and spinning) and shape-animated bodies.
+    for (name, k) in [
+        ("plate6_board.toml", 60u32),
+        ("terrell_cube.toml", 40),
+        ("tumbling_cube.toml", 60),
+        ("rolling_wheel.toml", 6),
+        ("pulsing_star.toml", 16),
+    ] {
         let out = export_frames(name, &k.to_string());
         let rendered = render_frame(&out, k, "160x90");
         assert_eq!((rendered.width(), rendered.height()), (160, 90));

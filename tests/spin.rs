@@ -496,3 +496,41 @@ fn rotation_keys_that_cannot_be_are_refused_naming_the_interval() {
     assert_eq!(code, Some(1), "{err}");
     assert!(err.contains("not both"), "{err}");
 }
+
+#[test]
+fn the_mesh_pipeline_agrees_with_the_tracer_on_the_painted_wheel_down_the_street() {
+    // examples/wheel_street.toml: the textured wheel rolling at 0.9c, each texel baked at its
+    // own emission, against the tracer's lookup at each hit's turned body point. The bake takes
+    // D from the mesh's vertices (ln D interpolated per texel), so it is looser than the
+    // untextured wheel's; a texture whose faces share texels (front and back painted through one
+    // projection) is off by twice this.
+    let loaded =
+        relexport_exporters::export::load_scene(&repo().join("examples/wheel_street.toml"))
+            .unwrap();
+    use relexport::trace::{agreement, Geometry, Shading, TraceOptions, Tracer};
+    let tracer = Tracer::new(
+        &loaded.plan,
+        &TraceOptions {
+            samples: 2,
+            size: Some([480, 270]),
+            geometry: Geometry::Mesh,
+            shading: Shading::Smooth,
+        },
+    )
+    .unwrap();
+    for k in [4, 10] {
+        let raster = relexport_exporters::preview::render(
+            &loaded.plan,
+            None,
+            k,
+            &relexport_exporters::preview::PreviewOptions {
+                size: Some([480, 270]),
+                ..Default::default()
+            },
+        );
+        let a = agreement(&tracer.trace(k, &|| {}), &raster);
+        assert!(a.object_pixels > 70_000, "frame {k}: {a:?}");
+        assert!(a.coverage_mismatch < 0.003, "frame {k}: {a:?}");
+        assert!(a.luminance_error_mean < 0.025, "frame {k}: {a:?}");
+    }
+}
