@@ -4,8 +4,9 @@ radius 1 to the rim's outer edge, 0.16 thick. With ``--textured``, each vertex a
 coordinates projected along the axle, the front side (z > 0) on the left of the image and the
 back side beside it (u = 0.45 (1 + x)/2, plus 0.5 behind; v = (1 − y)/2 in glTF's convention),
 and every other face (the rim's and the spokes' edges) a small rectangle of its own in the strip
-u > 0.96: relexport bakes each texel for one surface point, so no two faces may share texels. As examples/meshes/wheel_textured.obj, for the painted wheel examples/meshes/wheel.png
-that scripts/wheel_texture.py draws."""
+u > 0.96: relexport bakes each texel for one surface point, so no two faces may share texels.
+As examples/meshes/wheel_textured.obj, for the painted wheel examples/meshes/wheel.png that
+scripts/wheel_texture.py draws."""
 import math
 import sys
 
@@ -66,9 +67,9 @@ with open(out, "w") as f:
                     corner.append(len(uv))
             refs.append(corner)
         for a, b in uv:
-            f.write("vt {:.6f} {:.6f}\n".format(a, b))
-        for q, corner in zip(faces, refs):
-            f.write("f " + " ".join(f"{i}/{c}" for i, c in zip(q, corner)) + "\n")
+            f.write(f"vt {a:.6f} {b:.6f}\n")
+        for q, corner in zip(faces, refs, strict=True):
+            f.write("f " + " ".join(f"{i}/{c}" for i, c in zip(q, corner, strict=True)) + "\n")
     else:
         for q in faces:
             f.write("f " + " ".join(map(str, q)) + "\n")

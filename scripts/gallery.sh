@@ -9,6 +9,24 @@ cargo build --release --quiet
 bin=target/release/relexport
 out=examples/gallery
 mkdir -p "$out"
+# sheet SRC PREFIX DST LAST STEP COLS: frames 0, STEP, … LAST of SRC/PREFIX_NNNNN.png as a
+# contact sheet of COLS columns, each tile labelled with its frame.
+sheet() {
+  "$RELEXPORT_PYTHON" - "$@" <<'PY'
+import sys
+from PIL import Image, ImageDraw
+src, prefix, dst = sys.argv[1:4]
+last, step, cols = (int(a) for a in sys.argv[4:7])
+frames = list(range(0, last + 1, step))
+tiles = [Image.open(f"{src}/{prefix}_{k:05}.png").convert("RGB") for k in frames]
+w, h = tiles[0].size
+sheet = Image.new("RGB", (cols * (w + 4), ((len(tiles) + cols - 1) // cols) * (h + 4)), (40, 40, 40))
+for i, (k, t) in enumerate(zip(frames, tiles)):
+    ImageDraw.Draw(t).text((3, 2), str(k), fill=(200, 200, 200))
+    sheet.paste(t, ((i % cols) * (w + 4), (i // cols) * (h + 4)))
+sheet.save(dst)
+PY
+}
 "$bin" preview examples/plate4_city.toml      --frame 80  --side-by-side --size 480x270 -o "$out/plate4_city.png" --quiet
 "$bin" preview examples/plate2_two_ships.toml --frame 220 --side-by-side --size 480x270 -o "$out/plate2_two_ships.png" --quiet
 "$bin" preview examples/plate6_board.toml     --frame 60  --side-by-side --size 480x270 -o "$out/plate6_board.png" --quiet
@@ -56,40 +74,14 @@ for spec in spinning_planet:45 pulsing_star:16 wheel_street:4; do
 done
 # The pulsing star's beat as seen: every second frame, fast coming in, slow going away.
 "$bin" preview examples/pulsing_star.toml --frames 0..80 --size 160x90 -o "$tmp/beat" --quiet
-"$RELEXPORT_PYTHON" - "$tmp/beat" "$out/pulsing_star_beat.png" <<'PY'
-import sys
-from PIL import Image, ImageDraw
-src, dst = sys.argv[1], sys.argv[2]
-frames = list(range(0, 81, 2))
-cols = 9
-tiles = [Image.open(f"{src}/frame_{k:05}.png").convert("RGB") for k in frames]
-w, h = tiles[0].size
-sheet = Image.new("RGB", (cols * (w + 4), ((len(tiles) + cols - 1) // cols) * (h + 4)), (40, 40, 40))
-for i, (k, t) in enumerate(zip(frames, tiles)):
-    ImageDraw.Draw(t).text((3, 2), str(k), fill=(200, 200, 200))
-    sheet.paste(t, ((i % cols) * (w + 4), (i // cols) * (h + 4)))
-sheet.save(dst)
-PY
+sheet "$tmp/beat" frame "$out/pulsing_star_beat.png" 80 2 9
 echo "gallery: $out/pulsing_star_beat.png"
 # The accelerating rocket through Blender with its emission blinking on its own clock: every
 # fourth frame, the blinks stretching as the rocket's clock is seen ever slower.
 "$bin" export examples/rocket.toml -o "$tmp/rocket-all" --bundle --quiet
 PYTHONPATH=exporters/blender "$RELEXPORT_BLENDER_PYTHON" -m relexport_blender render "$tmp/rocket-all" \
   --frames 0..80 --blink 8 --size 128x72 --samples 8 -o "$tmp/rocket-blink" >/dev/null 2>&1
-"$RELEXPORT_PYTHON" - "$tmp/rocket-blink" "$out/blender_rocket_blink.png" <<'PY'
-import sys
-from PIL import Image, ImageDraw
-src, dst = sys.argv[1], sys.argv[2]
-frames = list(range(0, 81, 4))
-cols = 7
-tiles = [Image.open(f"{src}/render_{k:05}.png").convert("RGB") for k in frames]
-w, h = tiles[0].size
-sheet = Image.new("RGB", (cols * (w + 4), ((len(tiles) + cols - 1) // cols) * (h + 4)), (40, 40, 40))
-for i, (k, t) in enumerate(zip(frames, tiles)):
-    ImageDraw.Draw(t).text((3, 2), str(k), fill=(200, 200, 200))
-    sheet.paste(t, ((i % cols) * (w + 4), (i // cols) * (h + 4)))
-sheet.save(dst)
-PY
+sheet "$tmp/rocket-blink" render "$out/blender_rocket_blink.png" 80 4 7
 echo "gallery: $out/blender_rocket_blink.png"
 # POV-Ray and pyvista, one frame each.
 "$bin" export examples/plate6_board.toml -o "$tmp/pov" --frames 60 --format pov --quiet

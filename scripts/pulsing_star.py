@@ -2,10 +2,10 @@
 examples/meshes/pulsing_star.glb): a UV sphere of radius 1 (24 rings, 48 segments) with one morph
 target that moves every vertex 0.3 outwards, and a LINEAR weights animation keyed every 0.25 s
 over 0..60 s: w(τ) = (1 − cos(2πτ/4))/2, one beat per 4 units of the star's own time."""
-import json
+import importlib.util
 import math
-import struct
 import sys
+from pathlib import Path
 
 out = sys.argv[1]
 rings, segments, swell = 24, 48, 0.3
@@ -32,47 +32,11 @@ target = [tuple(swell * c for c in v) for v in verts]
 times = [0.25 * k for k in range(241)]
 weights = [(1 - math.cos(2 * math.pi * t / 4.0)) / 2 for t in times]
 
-chunks, views, accessors = [], [], []
-
-
-def add(data, count, kind, component=5126, bounds=None):
-    offset = sum(len(c) for c in chunks)
-    chunks.append(data + b"\0" * (-len(data) % 4))
-    views.append({"buffer": 0, "byteOffset": offset, "byteLength": len(data)})
-    acc = {"bufferView": len(views) - 1, "componentType": component, "count": count, "type": kind}
-    if bounds is not None:
-        acc["min"], acc["max"] = bounds
-    accessors.append(acc)
-    return len(accessors) - 1
-
-
-def vec3(values):
-    return b"".join(struct.pack("<3f", *v) for v in values)
-
-
-position = add(vec3(verts), len(verts), "VEC3", bounds=([-1.0] * 3, [1.0] * 3))
-swollen = add(vec3(target), len(target), "VEC3")
-indices = add(b"".join(struct.pack("<3H", *t) for t in tris), 3 * len(tris), "SCALAR", 5123)
-time_acc = add(struct.pack(f"<{len(times)}f", *times), len(times), "SCALAR",
-               bounds=([times[0]], [times[-1]]))
-weight_acc = add(struct.pack(f"<{len(weights)}f", *weights), len(weights), "SCALAR")
-blob = b"".join(chunks)
-doc = {
-    "asset": {"version": "2.0", "generator": "scripts/pulsing_star.py"},
-    "scene": 0, "scenes": [{"nodes": [0]}],
-    "nodes": [{"name": "star", "mesh": 0}],
-    "meshes": [{"primitives": [{"attributes": {"POSITION": position}, "indices": indices,
-                                "targets": [{"POSITION": swollen}]}],
-                "weights": [0.0], "extras": {"targetNames": ["swell"]}}],
-    "animations": [{"name": "beat",
-                    "channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}],
-                    "samplers": [{"input": time_acc, "output": weight_acc,
-                                  "interpolation": "LINEAR"}]}],
-    "accessors": accessors, "bufferViews": views, "buffers": [{"byteLength": len(blob)}],
-}
-text = json.dumps(doc, separators=(",", ":")).encode()
-text += b" " * (-len(text) % 4)
+# The add-on's own writer (pure Python), loaded from its file without Blender.
+spec = importlib.util.spec_from_file_location(
+    "relexport_author", Path(__file__).resolve().parent.parent / "exporters/blender/relexport_blender/author.py")
+author = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(author)
+rows = [(t, [w]) for t, w in zip(times, weights, strict=True)]
 with open(out, "wb") as f:
-    f.write(struct.pack("<III", 0x46546C67, 2, 12 + 8 + len(text) + 8 + len(blob)))
-    f.write(struct.pack("<II", len(text), 0x4E4F534A) + text)
-    f.write(struct.pack("<II", len(blob), 0x004E4942) + blob)
+    f.write(author.morph_glb("star", verts, tris, [target], ["swell"], rows))

@@ -405,8 +405,7 @@ impl SpinningBody {
 
     /// The world state of body point `point` at origin proper time `t_rest`.
     pub fn state_at_rest_time(&self, point: &BodyPoint<'_>, t_rest: f64) -> SpinState {
-        let x = point.position(t_rest);
-        let v = point.velocity(t_rest);
+        let (x, v) = point.position_velocity(t_rest);
         let back = self.boost().inverse();
         let e = back.apply(Event::new(t_rest, x));
         // The 4-velocity γ′(1, v) boosted back: the direction of (1, v) is all that matters.
@@ -478,11 +477,19 @@ impl<'a> BodyPoint<'a> {
     /// Its velocity there: ω × x + R u, u the shape animation's.
     #[inline]
     pub fn velocity(&self, t: f64) -> DVec3 {
-        let x = self.position(t);
+        self.position_velocity(t).1
+    }
+
+    /// Where the point is at origin proper time `t` and its velocity there, the rotation
+    /// evaluated once.
+    #[inline]
+    pub fn position_velocity(&self, t: f64) -> (DVec3, DVec3) {
+        let rotation = self.turn.rotation(t);
+        let x = rotation * self.unturned(t);
         let turning = self.turn.velocity(x, t);
         match self.morph {
-            None => turning,
-            Some((w, d)) => turning + self.turn.rotation(t) * w.velocity(d, t),
+            None => (x, turning),
+            Some((w, d)) => (x, turning + rotation * w.velocity(d, t)),
         }
     }
 

@@ -259,14 +259,10 @@ pub fn retarded_offset_rest_frame(
 pub fn helix_retarded_time(point: &BodyPoint<'_>, observation: Event) -> Solution {
     let o = observation;
     let h = |t: f64| {
-        let x = point.position(t);
+        let (x, v) = point.position_velocity(t);
         let d = o.x - x;
         let dist = d.length();
-        let along = if dist > 0.0 {
-            d.dot(point.velocity(t)) / dist
-        } else {
-            0.0
-        };
+        let along = if dist > 0.0 { d.dot(v) / dist } else { 0.0 };
         ((o.t - t) - dist, -1.0 + along, (o.t - t).abs().max(dist))
     };
     let start = o.t - (o.x - point.position(o.t - o.x.length())).length();

@@ -292,24 +292,14 @@ def _shape_animation(obj, scene):
     return blocks, rows
 
 
-def write_morph_glb(obj, basis, path, blocks, rows):
-    """Writes a shape-keyed mesh as .glb: the reference key's vertices and the mesh's triangles
-    in the rest frame (``basis`` applied, relexport axes), one morph target per shape key in
-    ``blocks`` and a LINEAR weights animation of ``rows`` (time, weights); returns the number
-    of vertices."""
+def morph_glb(name, positions, triangles, targets, target_names, rows):
+    """A .glb of one mesh node ``name``: ``positions`` and ``triangles`` (vertex index triples),
+    one morph target per entry of ``targets`` (each vertex's displacement) named by
+    ``target_names``, and a LINEAR weights animation of ``rows`` (time, weights). Pure Python:
+    :func:`write_morph_glb` and ``scripts/pulsing_star.py`` write their meshes with it."""
     import json
     import struct
 
-    mesh = obj.data
-    reference = mesh.shape_keys.reference_key
-    mesh.calc_loop_triangles()
-    mirrored = basis.determinant() < 0.0
-    base = [to_relexport(basis @ d.co) for d in reference.data]
-    targets = [[tuple(a - b for a, b in zip(to_relexport(basis @ k.co), p, strict=True))
-                for k, p in zip(block.data, base, strict=True)] for block in blocks]
-    triangles = [tuple(t.vertices) for t in mesh.loop_triangles]
-    if mirrored:
-        triangles = [(a, c, b) for a, b, c in triangles]
     chunks, views, accessors = [], [], []
 
     def add(data, count, kind, component=5126, bounds=None):
@@ -326,9 +316,9 @@ def write_morph_glb(obj, basis, path, blocks, rows):
     def vec3(values):
         return b"".join(struct.pack("<3f", *v) for v in values)
 
-    lo = [min(p[i] for p in base) for i in range(3)]
-    hi = [max(p[i] for p in base) for i in range(3)]
-    position = add(vec3(base), len(base), "VEC3", bounds=(lo, hi))
+    lo = [min(p[i] for p in positions) for i in range(3)]
+    hi = [max(p[i] for p in positions) for i in range(3)]
+    position = add(vec3(positions), len(positions), "VEC3", bounds=(lo, hi))
     morphs = [{"POSITION": add(vec3(t), len(t), "VEC3")} for t in targets]
     indices = add(b"".join(struct.pack("<3I", *t) for t in triangles), 3 * len(triangles),
                   "SCALAR", component=5125)
@@ -341,11 +331,11 @@ def write_morph_glb(obj, basis, path, blocks, rows):
     doc = {
         "asset": {"version": "2.0", "generator": "relexport_blender"},
         "scene": 0, "scenes": [{"nodes": [0]}],
-        "nodes": [{"name": obj.name, "mesh": 0}],
+        "nodes": [{"name": name, "mesh": 0}],
         "meshes": [{"primitives": [{"attributes": {"POSITION": position}, "indices": indices,
                                     "targets": morphs}],
-                    "weights": [0.0] * len(blocks),
-                    "extras": {"targetNames": [b.name for b in blocks]}}],
+                    "weights": [0.0] * len(targets),
+                    "extras": {"targetNames": list(target_names)}}],
         "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}],
                         "samplers": [{"input": time_acc, "output": weight_acc,
                                       "interpolation": "LINEAR"}]}],
@@ -354,10 +344,27 @@ def write_morph_glb(obj, basis, path, blocks, rows):
     }
     text = json.dumps(doc, separators=(",", ":")).encode()
     text += b" " * (-len(text) % 4)
+    header = struct.pack("<III", 0x46546C67, 2, 12 + 8 + len(text) + 8 + len(blob))
+    return (header + struct.pack("<II", len(text), 0x4E4F534A) + text
+            + struct.pack("<II", len(blob), 0x004E4942) + blob)
+
+
+def write_morph_glb(obj, basis, path, blocks, rows):
+    """Writes a shape-keyed mesh as .glb (:func:`morph_glb`): the reference key's vertices and
+    the mesh's triangles in the rest frame (``basis`` applied, relexport axes), one morph target
+    per shape key in ``blocks`` and a LINEAR weights animation of ``rows`` (time, weights);
+    returns the number of vertices."""
+    mesh = obj.data
+    reference = mesh.shape_keys.reference_key
+    mesh.calc_loop_triangles()
+    base = [to_relexport(basis @ d.co) for d in reference.data]
+    targets = [[tuple(a - b for a, b in zip(to_relexport(basis @ k.co), p, strict=True))
+                for k, p in zip(block.data, base, strict=True)] for block in blocks]
+    triangles = [tuple(t.vertices) for t in mesh.loop_triangles]
+    if basis.determinant() < 0.0:
+        triangles = [(a, c, b) for a, b, c in triangles]
     with open(path, "wb") as f:
-        f.write(struct.pack("<III", 0x46546C67, 2, 12 + 8 + len(text) + 8 + len(blob)))
-        f.write(struct.pack("<II", len(text), 0x4E4F534A) + text)
-        f.write(struct.pack("<II", len(blob), 0x004E4942) + blob)
+        f.write(morph_glb(obj.name, base, triangles, targets, [b.name for b in blocks], rows))
     return len(base)
 
 

@@ -49,12 +49,17 @@ fn plan_scene(desc: scene::SceneDescription) -> anyhow::Result<Plan> {
     let meshes = desc
         .objects
         .iter()
-        .map(|o| match &o.mesh {
-            MeshSource::Builtin { shape, segments } => Ok(shape.mesh(*segments)?),
-            MeshSource::File(f) => anyhow::bail!("bench scenes use builtins, not {f}"),
-        })
+        .map(builtin_mesh)
         .collect::<anyhow::Result<Vec<_>>>()?;
     Ok(Plan::try_new(desc, meshes)?)
+}
+
+/// The mesh of a bench object (always a builtin).
+fn builtin_mesh(o: &scene::ObjectSpec) -> anyhow::Result<relexport::mesh::Mesh> {
+    match &o.mesh {
+        MeshSource::Builtin { shape, segments } => Ok(shape.mesh(*segments)?),
+        MeshSource::File(f) => anyhow::bail!("bench scenes use builtins, not {f}"),
+    }
 }
 
 fn pool(threads: usize) -> anyhow::Result<rayon::ThreadPool> {
@@ -912,11 +917,24 @@ fn motion(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         ("accelerated (bracketed Newton)", with_motion(accelerated)),
         ("keyframes (bracketed Newton)", with_motion(keyframed)),
         ("spinning (helix solve, turned shading)", spinning),
+        (
+            "shape-animated (one morph target, path solve, bent shading)",
+            base.clone(),
+        ),
     ];
-    let plans: Vec<Plan> = kinds
+    let mut plans: Vec<Plan> = kinds[..4]
         .iter()
         .map(|(_, desc)| plan_scene(desc.clone()))
         .collect::<anyhow::Result<_>>()?;
+    // The same sphere swelling by a tenth of its radius over 100 time units (a vertex at about
+    // 10⁻³ c), keyed at both ends.
+    let mut swelling = builtin_mesh(&base.objects[0])?;
+    swelling.morph = Some(std::sync::Arc::new(relexport::mesh::MorphTargets {
+        displacements: vec![swelling.positions.iter().map(|p| *p * 0.1).collect()],
+        times: vec![-50.0, 50.0],
+        weights: vec![vec![0.0], vec![1.0]],
+    }));
+    plans.push(Plan::try_new(base.clone(), vec![swelling])?);
     let n = plans[0].objects[0].vertex_count();
     let one = pool(1)?;
     let mut frames: Vec<relexport::Frame> = plans.iter().map(|p| p.frame(3)).collect();
