@@ -45,32 +45,23 @@ PY
 "$bin" preview examples/plate4_city.toml      --frames 0..160 --gif "$out/plate4_city.gif" --size 320x180 --quiet
 "$bin" preview examples/braking_observer.toml --frames 0..59 --gif "$out/braking_observer.gif" --size 320x180 --quiet
 
-# The same frames through Blender: export the one frame, import it headless, render with Cycles.
+# The same frames through Blender: export the one frame, import it headless, render with Cycles
+# (the turning and shape-animated examples at the frames of their previews too).
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-for spec in plate4_city:80 plate2_two_ships:220 plate6_board:60 terrell_cube:40 penrose_sphere:30 lamp_row:80; do
+for spec in plate4_city:80 plate2_two_ships:220 plate6_board:60 terrell_cube:40 penrose_sphere:30 lamp_row:80 \
+    rolling_wheel:6 spinning_planet:45 pulsing_star:16 wheel_street:4; do
   name=${spec%%:*}; k=${spec##*:}
   "$bin" export "examples/$name.toml" -o "$tmp/$name" --frames "$k" --quiet
   PYTHONPATH=exporters/blender "$RELEXPORT_BLENDER_PYTHON" -m relexport_blender render "$tmp/$name" \
     --frame "$k" --size 480x270 --samples 32 --keep-hue -o "$out/blender_$name.png" >/dev/null 2>&1
   echo "gallery: $out/blender_$name.png"
 done
-# The rolling wheel through the reference tracer and Blender (Cycles), the frame of its preview.
-"$bin" trace examples/rolling_wheel.toml --frame 6 --size 480x270 -o "$out/trace_rolling_wheel.png" --quiet
-"$bin" export examples/rolling_wheel.toml -o "$tmp/rolling_wheel" --frames 6 --quiet
-PYTHONPATH=exporters/blender "$RELEXPORT_BLENDER_PYTHON" -m relexport_blender render "$tmp/rolling_wheel" \
-  --frame 6 --size 480x270 --samples 32 --keep-hue -o "$out/blender_rolling_wheel.png" >/dev/null 2>&1
-echo "gallery: $out/blender_rolling_wheel.png"
-# The spinning planet, the pulsing star and the painted wheel through the tracer (not the star,
-# which it does not follow) and Blender.
-"$bin" trace examples/spinning_planet.toml --frame 45 --size 480x270 -o "$out/trace_spinning_planet.png" --quiet
-"$bin" trace examples/wheel_street.toml --frame 4 --size 480x270 -o "$out/trace_wheel_street.png" --quiet
-for spec in spinning_planet:45 pulsing_star:16 wheel_street:4; do
+# The turning examples through the reference tracer (not the pulsing star, which it does not
+# follow), the frames of their previews.
+for spec in rolling_wheel:6 spinning_planet:45 wheel_street:4; do
   name=${spec%%:*}; k=${spec##*:}
-  "$bin" export "examples/$name.toml" -o "$tmp/$name" --frames "$k" --quiet
-  PYTHONPATH=exporters/blender "$RELEXPORT_BLENDER_PYTHON" -m relexport_blender render "$tmp/$name" \
-    --frame "$k" --size 480x270 --samples 32 --keep-hue -o "$out/blender_$name.png" >/dev/null 2>&1
-  echo "gallery: $out/blender_$name.png"
+  "$bin" trace "examples/$name.toml" --frame "$k" --size 480x270 -o "$out/trace_$name.png" --quiet
 done
 # The pulsing star's beat as seen: every second frame, fast coming in, slow going away.
 "$bin" preview examples/pulsing_star.toml --frames 0..80 --size 160x90 -o "$tmp/beat" --quiet
