@@ -291,6 +291,22 @@ fn spins_that_cannot_be_are_refused_at_load_naming_the_object() {
         "{err}"
     );
     assert!(!err.contains("panicked"), "{err}");
+    // Accelerating at α = 0.2 from rest, the rim at 2 turning at 0.63c about +y: the point 2
+    // behind the origin along the acceleration is where the comoving light speed is 1 − 0.4 = 0.6,
+    // so it would move at 1.05 of it; refused, and accepted turning 10 % slower.
+    let accelerated = "motion = { kind = \"accelerated\", acceleration = [0.2, 0.0, 0.0] }\n";
+    let (code, err) = check(&format!(
+        "{body}{accelerated}spin = {{ axis = [0.0, 1.0, 0.0], period = 20.0 }}\n"
+    ));
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("\"wheel\"") && err.contains("1.047198c"),
+        "{err}"
+    );
+    let (code, err) = check(&format!(
+        "{body}{accelerated}spin = {{ axis = [0.0, 1.0, 0.0], period = 22.0 }}\n"
+    ));
+    assert_eq!(code, Some(0), "{err}");
     // A period just long enough is accepted.
     let (code, err) = check(&format!(
         "{body}spin = {{ axis = [0.0, 1.0, 0.0], period = 12.6 }}\n"
@@ -307,8 +323,14 @@ fn spins_that_cannot_be_are_refused_at_load_naming_the_object() {
         ),
         (
             "spin = { axis = [0.0, 1.0, 0.0], period = 100.0 }\n\
-             motion = { kind = \"accelerated\", acceleration = [0.1, 0.0, 0.0] }\n",
-            "spin needs an inertial motion",
+             motion = { kind = \"accelerated\", acceleration = [0.1, 0.0, 0.0], \
+             start_velocity = [0.2, 0.0, 0.0] }\n",
+            "needs it to start from rest",
+        ),
+        (
+            "spin = { axis = [0.0, 1.0, 0.0], period = 100.0 }\n\
+             motion = { kind = \"keyframes\", keys = [[0.0, 0.0, 0.0, -5.0], [10.0, 1.0, 0.0, -5.0]] }\n",
+            "spin needs an inertial or an accelerated motion",
         ),
     ] {
         let (code, err) = check(&format!("{body}{extra}"));
@@ -533,4 +555,160 @@ fn the_mesh_pipeline_agrees_with_the_tracer_on_the_painted_wheel_down_the_street
         assert!(a.coverage_mismatch < 0.003, "frame {k}: {a:?}");
         assert!(a.luminance_error_mean < 0.025, "frame {k}: {a:?}");
     }
+}
+
+/// A sphere of radius 1 accelerating from rest along +x at proper α = 0.04 from (−6, 0, −12),
+/// spinning about +x (the acceleration: every point keeps its height) with rim speed 0.5, or
+/// with `period` given; observed at rest from the origin at `t_o`.
+fn accelerating_spinning_sphere(t_o: f64, period: f64) -> relexport::Plan {
+    plan(&format!(
+        "[time]\nstart = {t_o}\nend = {t_o}\nframes = 1\n[observer]\nfov_deg = 60\n\
+         [accuracy]\nsubdivide = false\n\
+         [[object]]\nname = \"ball\"\nmesh = \"builtin:sphere\"\nsegments = 24\n\
+         position = [-6.0, 0.0, -12.0]\nemission = {{ blackbody_k = 5000 }}\n\
+         motion = {{ kind = \"accelerated\", acceleration = [0.04, 0.0, 0.0] }}\n\
+         spin = {{ axis = [1.0, 0.0, 0.0], period = {period} }}\n"
+    ))
+}
+
+#[test]
+fn a_spinning_body_accelerating_from_rest_is_carried_by_its_comoving_frames() {
+    // Each vertex's world line, written here from the Rindler chart: at origin proper time τ ≥ 0
+    // the point at comoving offset ξ(τ) = R(ωτ) r is at t = L sinh ατ, x = X₀ + ξ⊥ + x̂ (L cosh ατ
+    // − 1/α), L = 1/α + ξ·x̂ (at rest at X₀ + ξ(τ) before); the test bisects the light cone on it
+    // and checks the frame's position, D (from the tangent dE/dτ) and clock, which for an axis
+    // along the acceleration has the closed form τ √((1 + αξ∥)² − ω²ρ²).
+    let (alpha, omega) = (0.04, 0.5);
+    let x0 = DVec3::new(-6.0, 0.0, -12.0);
+    for t_o in [9.0, 30.0] {
+        let plan = accelerating_spinning_sphere(t_o, std::f64::consts::TAU / omega);
+        let frame = plan.frame(0);
+        let f = &frame.objects[0];
+        let rest = plan.objects[0].rest_positions().to_vec();
+        let mut after_start = 0;
+        for (v, r) in rest.iter().enumerate() {
+            let height = 1.0 / alpha + r.x;
+            let world = |tau: f64| -> (f64, DVec3, f64, DVec3) {
+                let xi = rotate(*r, DVec3::X, omega * tau);
+                let xi_dot = DVec3::X.cross(xi) * omega;
+                if tau < 0.0 {
+                    return (tau, x0 + xi, 1.0, xi_dot);
+                }
+                let (sh, ch) = ((alpha * tau).sinh(), (alpha * tau).cosh());
+                let perp = DVec3::new(0.0, xi.y, xi.z);
+                let x = x0 + perp + DVec3::X * (height * ch - 1.0 / alpha);
+                let dx = DVec3::new(0.0, xi_dot.y, xi_dot.z) + DVec3::X * (alpha * height * sh);
+                (height * sh, x, alpha * height * ch, dx)
+            };
+            let g = |tau: f64| {
+                let (t, x, _, _) = world(tau);
+                (t_o - t) - x.length()
+            };
+            let (mut lo, mut hi) = (-40.0, t_o);
+            assert!(g(lo) > 0.0 && g(hi) < 0.0, "vertex {v}");
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if g(mid) > 0.0 {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            let tau = 0.5 * (lo + hi);
+            after_start += usize::from(tau > 0.0);
+            let (_, x, dt, dx) = world(tau);
+            assert!(
+                (f.positions[v] - x).length() < 1e-9,
+                "t_o {t_o} vertex {v}: {:?} against {x:?}",
+                f.positions[v]
+            );
+            let beta = dx / dt;
+            let n = -x / x.length();
+            let gamma = 1.0 / (1.0 - beta.length_squared()).sqrt();
+            let d = 1.0 / (gamma * (1.0 - beta.dot(n)));
+            assert!(
+                rel(f.doppler[v], d) < 1e-9,
+                "vertex {v}: D {} against {d}",
+                f.doppler[v]
+            );
+            let rho2 = r.y * r.y + r.z * r.z;
+            let rate = if tau > 0.0 { 1.0 + alpha * r.x } else { 1.0 };
+            let clock = tau * (rate * rate - omega * omega * rho2).sqrt();
+            assert!(
+                (f.clock[v] - clock).abs() < 1e-9 * clock.abs().max(1.0),
+                "vertex {v}: clock {} against {clock}",
+                f.clock[v]
+            );
+        }
+        // The late frame is seen after the start, the early one before it.
+        if t_o > 20.0 {
+            assert_eq!(after_start, rest.len());
+        } else {
+            assert!(after_start < rest.len());
+        }
+    }
+}
+
+#[test]
+fn an_accelerating_body_that_hardly_spins_is_the_accelerating_body() {
+    // A turn per 10¹² time units against the same body without spin, through the general
+    // solve on the hyperbola (an independent route).
+    let spinning = accelerating_spinning_sphere(30.0, 1e12);
+    let mut desc = spinning.scene.clone();
+    desc.objects[0].spin = None;
+    let still = plan_meshes(desc, vec![Builtin::Sphere.mesh(24).unwrap()]);
+    let (a, b) = (spinning.frame(0), still.frame(0));
+    let (a, b) = (&a.objects[0], &b.objects[0]);
+    for v in 0..a.positions.len() {
+        assert!(
+            (a.positions[v] - b.positions[v]).length() < 1e-9,
+            "vertex {v}"
+        );
+        assert!(rel(a.doppler[v], b.doppler[v]) < 1e-9, "vertex {v}");
+        assert!((a.clock[v] - b.clock[v]).abs() < 1e-9, "vertex {v}");
+    }
+}
+
+#[test]
+fn the_mesh_pipeline_agrees_with_the_tracer_on_an_accelerating_spinning_sphere() {
+    // Lit, turning about a tilted axis while it accelerates from rest: the tracer marches each
+    // ray through the comoving frames, the body turned back at each event's comoving time.
+    let plan = plan(
+        "[time]\nstart = 0.0\nend = 24.0\nframes = 13\n[observer]\nfov_deg = 30.0\n\
+         resolution = [160, 90]\n[[light]]\ndirection = [1.0, 0.5, 1.0]\n\
+         [[object]]\nname = \"planet\"\nmesh = \"builtin:sphere\"\nsegments = 128\nscale = 2.0\n\
+         position = [-8.0, 0.0, -14.0]\nalbedo = [0.6, 0.5, 0.4]\n\
+         motion = { kind = \"accelerated\", acceleration = [0.03, 0.0, 0.0] }\n\
+         spin = { axis = [0.3, 1.0, 0.0], period = 16.0 }\n",
+    );
+    let a = crate::trace::trace_and_preview(&plan, 12, [160, 90]);
+    assert!(a.object_pixels > 600, "{a:?}");
+    assert!(a.coverage_mismatch < 0.01, "{a:?}");
+    assert!(a.luminance_error_mean < 0.005, "{a:?}");
+    // Without its spin the tracer draws another picture (the rim's D): the test sees the turn.
+    let mut desc = plan.scene.clone();
+    desc.objects[0].spin = None;
+    let still = plan_meshes(desc, vec![Builtin::Sphere.mesh(128).unwrap()]);
+    let tracer = relexport::trace::Tracer::new(
+        &still,
+        &relexport::trace::TraceOptions {
+            size: Some([160, 90]),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let raster = relexport_exporters::preview::render(
+        &plan,
+        None,
+        12,
+        &relexport_exporters::preview::PreviewOptions {
+            size: Some([160, 90]),
+            ..Default::default()
+        },
+    );
+    let turned = relexport::trace::agreement(&tracer.trace(12, &|| {}), &raster);
+    assert!(
+        turned.luminance_error_mean > 20.0 * a.luminance_error_mean.max(1e-4),
+        "{turned:?} against {a:?}"
+    );
 }

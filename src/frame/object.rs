@@ -354,6 +354,7 @@ pub(super) fn plan_object(
             origin: spec.position,
             beta,
             spin: turn.unwrap_or(crate::kinematics::Turn::Still),
+            acceleration: spec.motion.carrier(),
         },
         c: scene.c,
         galilean: observer.galilean,

@@ -177,6 +177,19 @@ pub enum PlanError {
     },
 }
 
+/// The lowest â·x a point at rest offset `r` reaches as the body turns: exact on a steady spin's
+/// circle, the sphere |x| = |r| for keys.
+fn lowest_height(turn: &crate::kinematics::Turn, r: DVec3, a: DVec3) -> f64 {
+    match turn {
+        crate::kinematics::Turn::Steady(s) => {
+            let centre = s.axis * s.axis.dot(r);
+            let radius = (r - centre).length();
+            a.dot(centre) - radius * (a - s.axis * a.dot(s.axis)).length()
+        }
+        _ => -r.length(),
+    }
+}
+
 /// Refuses a shape animation relexport cannot follow: on a body that also turns, on a world line
 /// other than inertial, with the effects off, or with a key interval where some vertex moves at
 /// c or faster in the rest frame.
@@ -368,13 +381,24 @@ impl Plan {
                         name: spec.name.clone(),
                     });
                 }
-                // The fastest point, and when (a key interval; all the time for a spin).
+                // The fastest point, and when (a key interval; all the time for a spin): on an
+                // accelerated body, against the light speed 1 + α â·x of the comoving frame at
+                // the lowest height its turn takes it to.
+                let carrier = spec.motion.carrier();
                 let (speed, from, to, distance) = mesh
                     .positions
                     .iter()
                     .map(|p| {
                         let r = rotation * (*p * spec.scale);
                         let (speed, from, to) = turn.fastest(r);
+                        let local = carrier.map_or(1.0, |(a, alpha)| {
+                            (1.0 + alpha * lowest_height(&turn, r, a)).min(1.0)
+                        });
+                        let speed = if local > 0.0 {
+                            speed / local
+                        } else {
+                            f64::INFINITY
+                        };
                         (speed, from, to, r)
                     })
                     .fold(

@@ -19,7 +19,7 @@
 use super::kernel::seen_doppler;
 use super::{ObjectPlan, Observation};
 use crate::kinematics::{Beta, BodyPoint, Event, MorphWeights, SpinningBody};
-use crate::lightcone::{helix_retarded_time, SolveStatus};
+use crate::lightcone::{carried_retarded_time, helix_retarded_time, SolveStatus};
 use crate::shading::ColourPlan;
 use glam::DVec3;
 use std::sync::Arc;
@@ -99,7 +99,11 @@ pub(super) fn apparent_spinning(
         let x = body.origin + body.beta.vector() * t + point.position(t) - e_o.x;
         return ((x, 1.0, t, 0.0), true);
     }
-    let solution = helix_retarded_time(point, body.to_rest(e_o));
+    let solution = if body.acceleration.is_some() {
+        carried_retarded_time(body, point, e_o)
+    } else {
+        helix_retarded_time(point, body.to_rest(e_o))
+    };
     let s = body.state_at_rest_time(point, solution.t);
     let d = s.event.x - e_o.x;
     let seen = observer.boost.apply(Event::new(s.event.t - e_o.t, d)).x;
@@ -145,7 +149,7 @@ fn emission_normal(
     let t_rest = if spin.galilean {
         clock * spin.c
     } else {
-        point.rest_time(clock * spin.c)
+        spin.body.rest_time(&point, clock * spin.c)
     };
     let bent = match (&spin.morph, v) {
         (Some(m), Some(v)) => (normal + m.weights.offset(m.of(&m.normal_deltas, v), t_rest))

@@ -26,8 +26,31 @@
 //! the first key and after the last it holds still. So each point moves on arcs of circles at
 //! constant speeds ω_k ρ_k, and its proper time is the sum of Δτ √(1 − ω_k²ρ_k²) over the
 //! intervals it has passed ([`Turn::proper_time`]).
+//!
+//! # Carried frames
+//!
+//! A body accelerating Born-rigidly from rest with proper acceleration α along â (from world time
+//! 0, [`super::Hyperbolic`]) turns in its comoving frames: the instantaneous rest frames of its
+//! origin, which for rectilinear acceleration follow each other by boosts along â alone — a
+//! Fermi–Walker transported frame, with no Thomas precession. In the Rindler chart of those
+//! frames (Rindler, *Relativity: Special, General and Cosmological*, 2nd ed., §12.4) the point
+//! at comoving position ξ at origin proper time τ ≥ 0 is the world event
+//!
+//! ```text
+//! t = L sinh ατ,   x = X₀ + ξ⊥ + â (L cosh ατ − 1/α),   L = 1/α + â·ξ,
+//! ```
+//!
+//! and before the start (τ < 0) at rest at X₀ + ξ. A turning point has ξ(τ) = R(τ) x₀; the
+//! metric ds² = (1 + α â·ξ)² dτ² − |dξ|² gives its clock ∫ √((1 + α â·ξ)² − |ξ̇|²) dτ
+//! ([`SpinningBody::clock`], by Gauss–Legendre quadrature: a closed form only when â·ξ is
+//! constant, an axis along â) and its speed limit |ξ̇| < 1 + α â·ξ, the comoving light speed at
+//! its height, which the scene checks at the lowest height the turn reaches. A body that starts
+//! with a velocity is not carried (its points start accelerating together in the world frame,
+//! not Born-rigidly), nor is a keyframed one (its frame would need the Thomas precession of a
+//! curved path).
 
 use super::morph::MorphWeights;
+use super::worldline::GAUSS;
 use super::{Beta, Boost, Event};
 use glam::{DMat3, DQuat, DVec3};
 
@@ -379,16 +402,19 @@ pub struct SpinState {
     pub clock: f64,
 }
 
-/// A spinning body on an inertial world line: the origin at `origin` at world time 0 with
-/// velocity `beta`, turning with `spin` in its rest frame.
+/// A spinning body: the origin at `origin` at world time 0 with velocity `beta`, turning with
+/// `spin` in its rest frame — an inertial one, or, with `acceleration`, the comoving frames of a
+/// body accelerating Born-rigidly from rest at world time 0 (module docs, "Carried frames").
 #[derive(Debug, Clone, PartialEq)]
 pub struct SpinningBody {
     /// Where the origin is at world time 0 (internal units).
     pub origin: DVec3,
-    /// The origin's velocity.
+    /// The origin's velocity (zero for an accelerated body: it starts from rest).
     pub beta: Beta,
     /// The rotation in the origin's rest frame.
     pub spin: Turn,
+    /// Uniform proper acceleration of the origin from world time 0: (unit direction â, α).
+    pub acceleration: Option<(DVec3, f64)>,
 }
 
 impl SpinningBody {
@@ -406,15 +432,117 @@ impl SpinningBody {
     /// The world state of body point `point` at origin proper time `t_rest`.
     pub fn state_at_rest_time(&self, point: &BodyPoint<'_>, t_rest: f64) -> SpinState {
         let (x, v) = point.position_velocity(t_rest);
-        let back = self.boost().inverse();
-        let e = back.apply(Event::new(t_rest, x));
-        // The 4-velocity γ′(1, v) boosted back: the direction of (1, v) is all that matters.
-        let u = back.apply(Event::new(1.0, v));
+        let (e, u) = self.carried(t_rest, x, v);
         SpinState {
-            event: Event::new(e.t, e.x + self.origin),
+            event: e,
             velocity: u.x / u.t,
-            clock: point.proper_time(t_rest),
+            clock: self.clock(point, t_rest),
         }
+    }
+
+    /// The world event of the comoving point at `x` at origin proper time `tau`, and the world
+    /// line's tangent there for a point moving at `v` in the comoving frame (its time component
+    /// the rate of world time per origin proper time).
+    pub fn carried(&self, tau: f64, x: DVec3, v: DVec3) -> (Event, Event) {
+        match self.acceleration {
+            None => {
+                let back = self.boost().inverse();
+                let e = back.apply(Event::new(tau, x));
+                // The 4-velocity γ′(1, v) boosted back: its direction is all that matters.
+                let u = back.apply(Event::new(1.0, v));
+                (Event::new(e.t, e.x + self.origin), u)
+            }
+            Some(_) if tau < 0.0 => (Event::new(tau, x + self.origin), Event::new(1.0, v)),
+            Some((a, alpha)) => {
+                let along = x.dot(a);
+                let height = 1.0 / alpha + along;
+                let rate = v.dot(a);
+                let (sh, ch) = ((alpha * tau).sinh(), (alpha * tau).cosh());
+                let e = Event::new(
+                    height * sh,
+                    self.origin + (x - a * along) + a * (height * ch - 1.0 / alpha),
+                );
+                let u = Event::new(
+                    rate * sh + alpha * height * ch,
+                    (v - a * rate) + a * (rate * ch + alpha * height * sh),
+                );
+                (e, u)
+            }
+        }
+    }
+
+    /// A world event in the comoving coordinates (origin proper time, position relative to the
+    /// origin), or `None` outside the accelerated body's Rindler wedge.
+    pub fn comoving(&self, e: Event) -> Option<Event> {
+        let Some((a, alpha)) = self.acceleration else {
+            return Some(self.to_rest(e));
+        };
+        let d = e.x - self.origin;
+        if e.t < 0.0 {
+            return Some(Event::new(e.t, d));
+        }
+        let along = d.dot(a);
+        let u = along + 1.0 / alpha;
+        if u <= e.t {
+            return None;
+        }
+        let height = ((u - e.t) * (u + e.t)).sqrt();
+        let tau = (e.t / u).atanh() / alpha;
+        Some(Event::new(
+            tau,
+            (d - a * along) + a * (height - 1.0 / alpha),
+        ))
+    }
+
+    /// The proper time of body point `point` at origin proper time `tau` (reading 0 at 0):
+    /// ∫₀^τ √(h(τ′)² − |v(τ′)|²) dτ′, h = 1 + α â·x the comoving clock rate at the point's height
+    /// (1 in an inertial frame and before an accelerated body starts).
+    pub fn clock(&self, point: &BodyPoint<'_>, tau: f64) -> f64 {
+        let Some((a, alpha)) = self.acceleration.filter(|_| tau > 0.0) else {
+            return point.proper_time(tau);
+        };
+        let rate = |t: f64| {
+            let (x, v) = point.position_velocity(t);
+            let h = 1.0 + alpha * x.dot(a);
+            ((h - v.length()) * (h + v.length())).max(0.0).sqrt()
+        };
+        // Panels of at most π/16 of turn, eight Gauss–Legendre nodes each (the integrand is
+        // smooth between keys; a keyed turn's kinks fall on panel ends only approximately).
+        let turn = self.spin.max_rate() * tau;
+        let panels = ((turn / (std::f64::consts::PI / 16.0)).ceil() as usize).clamp(1, 65_536);
+        let h = tau / panels as f64;
+        (0..panels)
+            .map(|k| {
+                let mid = (k as f64 + 0.5) * h;
+                GAUSS
+                    .iter()
+                    .map(|(x, w)| w * rate(mid + 0.5 * h * x))
+                    .sum::<f64>()
+                    * 0.5
+                    * h
+            })
+            .sum()
+    }
+
+    /// The origin proper time at which body point `point` reads proper time `clock` (the
+    /// inverse of [`SpinningBody::clock`]; Newton on the clock, whose slope is its rate).
+    pub fn rest_time(&self, point: &BodyPoint<'_>, clock: f64) -> f64 {
+        let Some((a, alpha)) = self.acceleration.filter(|_| clock > 0.0) else {
+            return point.rest_time(clock);
+        };
+        let mut tau = clock;
+        for _ in 0..50 {
+            let (x, v) = point.position_velocity(tau);
+            let h = 1.0 + alpha * x.dot(a);
+            let slope = ((h - v.length()) * (h + v.length())).max(1e-300).sqrt();
+            let next = (tau - (self.clock(point, tau) - clock) / slope).max(0.0);
+            let done = (next - tau).abs() <= 1e-14 * tau.abs().max(1.0);
+            tau = next;
+            if done {
+                break;
+            }
+        }
+        tau
     }
 }
 
@@ -535,6 +663,7 @@ mod tests {
                 omega: -v / radius,
                 phase: 0.0,
             }),
+            acceleration: None,
         };
         // Body point (R, 0, 0) is at the bottom (0, −R, 0) when ω t + φ = −π/2.
         let t = std::f64::consts::FRAC_PI_2 * radius / v;

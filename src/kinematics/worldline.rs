@@ -131,6 +131,15 @@ pub enum Motion {
 }
 
 impl Motion {
+    /// The uniform proper acceleration (unit direction, α) that carries a turning body's rest
+    /// frame, for accelerated motion ([`crate::kinematics::SpinningBody::acceleration`]).
+    pub fn carrier(&self) -> Option<(DVec3, f64)> {
+        match self {
+            Motion::Accelerated(h) => Some((h.direction, h.acceleration)),
+            _ => None,
+        }
+    }
+
     /// True for constant velocity.
     pub fn is_inertial(&self) -> bool {
         matches!(self, Motion::Inertial(_))
@@ -448,7 +457,7 @@ pub struct Keyframed {
 pub const SPEED_SAMPLES: usize = 256;
 
 /// Gauss–Legendre nodes and weights on [−1, 1], 8 points.
-const GAUSS: [(f64, f64); 8] = [
+pub(super) const GAUSS: [(f64, f64); 8] = [
     (-0.960_289_856_497_536_2, 0.101_228_536_290_376_26),
     (-0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
     (-0.525_532_409_916_329, 0.313_706_645_877_887_3),

@@ -58,7 +58,7 @@
 //! so the emission event, and with it γ and D, stay exact to rounding at every γ where the
 //! general solve loses 2γ²ε.
 
-use crate::kinematics::{Beta, BodyPoint, Boost, Event, Hyperbolic};
+use crate::kinematics::{Beta, BodyPoint, Boost, Event, Hyperbolic, SpinningBody};
 use glam::DVec3;
 
 /// Δt = t_e − t_o ≤ 0 for an inertial vertex with velocity `beta` that is at offset `p` from
@@ -267,6 +267,37 @@ pub fn helix_retarded_time(point: &BodyPoint<'_>, observation: Event) -> Solutio
     };
     let start = o.t - (o.x - point.position(o.t - o.x.length())).length();
     solve_monotone(h, start, o.x.length() + point.reach(), true)
+}
+
+/// The emission time (origin proper time) of body point `point` of a turning body carried by
+/// `body`'s frames (an accelerated body's comoving frames, [`SpinningBody::carried`]), seen at
+/// world event `observation`: the root of f(τ) = (t_o − t(τ)) − |x_o − x(τ)| along the point's
+/// world line, strictly decreasing while the point is slower than the local light speed
+/// (f′ = −ṫ + û·ẋ < 0 for a timelike tangent), by the same safeguarded Newton–bisection solve,
+/// from the origin's emission time held at its start.
+pub fn carried_retarded_time(
+    body: &SpinningBody,
+    point: &BodyPoint<'_>,
+    observation: Event,
+) -> Solution {
+    let o = observation;
+    let h = |tau: f64| {
+        let (x, v) = point.position_velocity(tau);
+        let (e, u) = body.carried(tau, x, v);
+        let d = o.x - e.x;
+        let dist = d.length();
+        let along = if dist > 0.0 { d.dot(u.x) / dist } else { 0.0 };
+        (
+            (o.t - e.t) - dist,
+            -u.t + along,
+            (o.t - e.t).abs().max(dist),
+        )
+    };
+    let reach = (o.x - body.origin).length();
+    let start = body
+        .comoving(Event::new(o.t - reach, body.origin))
+        .map_or(o.t - reach, |e| e.t);
+    solve_monotone(h, start, reach + point.reach(), true)
 }
 
 /// How a bracketed solve ended.

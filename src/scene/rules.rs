@@ -461,15 +461,23 @@ pub(crate) fn turn_axis(axis: DVec3, what: &str) -> Checked<DVec3> {
     }
 }
 
-/// What a spinning body cannot be combined with yet: a motion other than inertial (the rotating
-/// frame would have to be carried along an accelerated world line).
+/// What a spinning body cannot be combined with yet: a keyframed motion (its frame would have to
+/// be carried along a curved path), or an accelerated one that does not start from rest (its
+/// points start accelerating together in the world frame, not Born-rigidly).
 pub(crate) fn spin_fits(motion: &crate::kinematics::Motion, owner: &str) -> Checked<()> {
-    if !motion.is_inertial() {
-        return out_of_range(format!(
-            "{owner}: spin needs an inertial motion (a spinning accelerated or keyframed body is not supported)"
-        ));
+    use crate::kinematics::Motion;
+    match motion {
+        Motion::Inertial(_) => Ok(()),
+        Motion::Accelerated(h) if h.start_offset() == 0.0 => Ok(()),
+        Motion::Accelerated(_) => out_of_range(format!(
+            "{owner}: spin on an accelerated body needs it to start from rest (no \
+             start_velocity): relexport carries a turning body's frame from rest only"
+        )),
+        Motion::Keyframes(_) => out_of_range(format!(
+            "{owner}: spin needs an inertial or an accelerated motion (a spinning keyframed body \
+             is not supported)"
+        )),
     }
-    Ok(())
 }
 
 /// Orientation keys: finite, strictly increasing times within the time limits, non-zero axes,

@@ -290,6 +290,7 @@ impl<'a> Tracer<'a> {
                         origin: obj.origin(),
                         beta: obj.beta,
                         spin: turn,
+                        acceleration: spec.motion.carrier(),
                     }),
                     contracted: effects.contraction,
                     radius: obj
@@ -366,13 +367,14 @@ impl<'a> Tracer<'a> {
                 Some(energy_w * aberrate_backward(n_w, b).1)
             };
             let marched = if let Some(body) = &obj.spin {
-                // The body point the ray passes at each event, in the turning body's own axes.
+                // The body point the ray passes at each event, in the turning body's own axes
+                // (the event in the origin's rest or comoving frame, turned back).
                 let q = |lambda: f64| {
-                    let rest = body.to_rest(event(lambda));
+                    let rest = body.comoving(event(lambda))?;
                     Some(body.spin.body_offset(rest.x, rest.t))
                 };
                 let at_hit = |lambda: f64, h: &SurfaceHit| {
-                    let rest = body.to_rest(event(lambda));
+                    let rest = body.comoving(event(lambda))?;
                     let point = BodyPoint::rigid(&body.spin, h.point);
                     let state = body.state_at_rest_time(&point, rest.t);
                     Some((
@@ -381,18 +383,27 @@ impl<'a> Tracer<'a> {
                         body.spin.rotation(rest.t),
                     ))
                 };
-                // In the origin's rest frame the ray is straight and the body stays inside its
-                // bounding sphere whatever its turn: march only where the ray is inside it.
-                let (u, factor) = aberrate_backward(n_w, obj.beta);
-                let a = energy_w * factor;
-                let start = body.to_rest(e_o);
-                let Some((s0, s1)) = sphere_span(start.x, u, obj.radius) else {
-                    continue;
-                };
-                // Chords short enough that the turn bends none of them by more than ~10⁻⁶ of the
-                // radius (a turn of 1/256 rad per chord), so no grazing crossing is missed.
-                let max_chord = 1.0 / (256.0 * body.spin.max_rate() * a).max(1e-300);
-                obj.march(q, at_hit, (s0 / a, s1 / a), max_chord, limit)
+                if let Some((_, alpha)) = body.acceleration {
+                    // Comoving time runs at most 1/(1 − α r) as fast as world time near the body:
+                    // chords that turn it by at most 1/256 rad there.
+                    let slowest = (1.0 - alpha * obj.radius).max(1e-3);
+                    let max_chord = slowest / (256.0 * body.spin.max_rate() * energy_w).max(1e-300);
+                    obj.march(q, at_hit, (0.0, f64::INFINITY), max_chord, limit)
+                } else {
+                    // In the origin's rest frame the ray is straight and the body stays inside
+                    // its bounding sphere whatever its turn: march only where the ray is inside.
+                    let (u, factor) = aberrate_backward(n_w, obj.beta);
+                    let a = energy_w * factor;
+                    let start = body.to_rest(e_o);
+                    let Some((s0, s1)) = sphere_span(start.x, u, obj.radius) else {
+                        continue;
+                    };
+                    // Chords short enough that the turn bends none of them by more than ~10⁻⁶
+                    // of the radius (a turn of 1/256 rad per chord), so no grazing crossing is
+                    // missed.
+                    let max_chord = 1.0 / (256.0 * body.spin.max_rate() * a).max(1e-300);
+                    obj.march(q, at_hit, (s0 / a, s1 / a), max_chord, limit)
+                }
             } else if let Some(motion) = &obj.motion {
                 let q = |lambda: f64| {
                     let e = event(lambda);
