@@ -980,3 +980,24 @@ print("UNCHANGED", len(bpy.data.objects) == objects)
         "the .blend is never changed"
     );
 }
+
+#[test]
+fn cycles_renders_turning_and_shape_animated_bodies_as_the_preview_draws_them() {
+    // The spinning planet (each vertex lit with its turned normal, shifted by its own D) and the
+    // pulsing star (each vertex at its own emission's shape): Cycles shows the colours the
+    // frame files carry, as the preview draws them.
+    for (name, k) in [("spinning_planet", 45u32), ("pulsing_star", 16)] {
+        let scene = repo().join("examples").join(format!("{name}.toml"));
+        let out = scratch(&format!("cycles-{name}"));
+        let o = relexport()
+            .args(["export", "--quiet", "--frames", &k.to_string()])
+            .arg(&scene)
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let (got, expected) = cycles_and_preview_at_a_flat_spot(&scene, &out, k, &["--keep-hue"]);
+        assert_close(got, expected, &format!("{name}, frame {k}"));
+    }
+}
