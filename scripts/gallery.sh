@@ -40,6 +40,7 @@ PY
 "$bin" preview examples/spinning_planet.toml  --frame 45  --side-by-side --size 480x270 -o "$out/spinning_planet.png" --quiet
 "$bin" preview examples/rolling_wheel.toml    --frame 6   --side-by-side --size 480x270 -o "$out/rolling_wheel.png" --quiet
 "$bin" preview examples/wheel_street.toml     --frame 4   --side-by-side --size 480x270 -o "$out/wheel_street.png" --quiet
+"$bin" preview examples/accelerating_wheel.toml --frame 40 --side-by-side --size 480x270 -o "$out/accelerating_wheel.png" --quiet
 "$bin" preview examples/tumbling_cube.toml    --frame 60  --side-by-side --size 480x270 -o "$out/tumbling_cube.png" --quiet
 "$bin" preview examples/pulsing_star.toml     --frame 16  --side-by-side --size 480x270 -o "$out/pulsing_star.png" --quiet
 "$bin" preview examples/plate4_city.toml      --frames 0..160 --gif "$out/plate4_city.gif" --size 320x180 --quiet

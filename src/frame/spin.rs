@@ -95,8 +95,14 @@ pub(super) fn apparent_spinning(
     let body = &spin.body;
     let e_o = observer.event;
     if observer.galilean {
+        // The body where its origin is at world time t (on its hyperbola when accelerated),
+        // turned as at t.
         let t = e_o.t;
-        let x = body.origin + body.beta.vector() * t + point.position(t) - e_o.x;
+        let path = match body.acceleration {
+            Some((a, alpha)) if t > 0.0 => a * ((1.0 / alpha).hypot(t) - 1.0 / alpha),
+            _ => body.beta.vector() * t,
+        };
+        let x = body.origin + path + point.position(t) - e_o.x;
         return ((x, 1.0, t, 0.0), true);
     }
     let solution = if body.acceleration.is_some() {

@@ -214,7 +214,11 @@ pub fn describe_plan(loaded: &LoadedScene) -> String {
                 }
                 relexport::kinematics::Motion::Keyframes(_) => v.push("keyframed path"),
             }
-            if !motion.is_inertial() {
+            if spin.is_some() && !motion.is_inertial() {
+                v.push(
+                    "turning in its comoving frames (light-cone solve on each point's world line)",
+                );
+            } else if !motion.is_inertial() {
                 v.push(if st.light_delay {
                     "light-cone solve (bracketed Newton per vertex)"
                 } else {
