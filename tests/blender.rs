@@ -881,6 +881,19 @@ fn every_bundled_example_round_trips_through_blender() {
     )
     .unwrap();
     examples.push(bands);
+    // And a motion Blender can only hold in single precision: a start velocity parallel to a
+    // tilted acceleration (relexport accepts it within single-precision rounding).
+    let tilted = dir.join("tilted.toml");
+    std::fs::write(
+        &tilted,
+        "name = \"tilted\"\n[time]\nstart = 1.0\nend = 3.0\nframes = 3\n[accuracy]\nsubdivide = false\n\
+         [[object]]\nname = \"ship\"\nmesh = \"builtin:sphere\"\nsegments = 16\n\
+         position = [0.0, 0.0, -9.0]\nemission = { blackbody_k = 5000 }\n\
+         motion = { kind = \"accelerated\", acceleration = [0.12, 0.0, -0.3], \
+         start_velocity = [0.08, 0.0, -0.2] }\n",
+    )
+    .unwrap();
+    examples.push(tilted);
     for (i, example) in examples.iter().enumerate() {
         let name = example.file_stem().unwrap().to_string_lossy().into_owned();
         let seed = [0, 1, 12345][i % 3];

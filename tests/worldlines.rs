@@ -434,3 +434,43 @@ fn doppler_of_keyframed_sources_near_c_is_exact_receding_and_approaching() {
         );
     }
 }
+
+#[test]
+fn a_start_velocity_parallel_in_single_precision_is_accepted_as_parallel() {
+    // Blender's (0.12, 0.3, 0) and (0.08, 0.2, 0), each component rounded to f32 as Blender
+    // stores it: parallel only to ~10⁻⁷. Accepted, with frames equal to the exactly parallel
+    // motion's to single precision; a component across the acceleration of 10⁻⁵ of the speed
+    // is still refused.
+    let scene = |acceleration: [f64; 3], start: [f64; 3]| {
+        format!(
+            "[time]\nstart = 2.0\nend = 6.0\nframes = 3\n[accuracy]\nsubdivide = false\n\
+             [[object]]\nname = \"ship\"\nmesh = \"builtin:sphere\"\nsegments = 16\n\
+             position = [-3.0, 0.0, -12.0]\nemission = {{ blackbody_k = 5000 }}\n\
+             motion = {{ kind = \"accelerated\", acceleration = {acceleration:?}, \
+             start_velocity = {start:?} }}\n"
+        )
+    };
+    let single = |x: f64| f64::from(x as f32);
+    let exact = plan(&scene([0.12, 0.3, 0.0], [0.08, 0.2, 0.0]));
+    let rounded = plan(&scene(
+        [single(0.12), single(0.3), 0.0],
+        [single(0.08), single(0.2), 0.0],
+    ));
+    for k in 0..3 {
+        let (a, b) = (exact.frame(k), rounded.frame(k));
+        let (a, b) = (&a.objects[0], &b.objects[0]);
+        for v in 0..a.positions.len() {
+            assert!(
+                (a.positions[v] - b.positions[v]).length() < 1e-5,
+                "frame {k} vertex {v}"
+            );
+            assert!(
+                rel(a.doppler[v], b.doppler[v]) < 1e-5,
+                "frame {k} vertex {v}"
+            );
+        }
+    }
+    let desc = relexport::scene::parse(&scene([1.0, 0.0, 0.0], [0.3, 3e-6, 0.0]), "s.toml");
+    let err = desc.map(|_| ()).unwrap_err().to_string();
+    assert!(err.contains("parallel") && err.contains("s.toml:"), "{err}");
+}

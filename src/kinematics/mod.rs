@@ -188,7 +188,7 @@ pub mod spin;
 pub mod worldline;
 pub use morph::MorphWeights;
 pub use spin::{BodyPoint, RotationKeys, RotationKeysError, Spin, SpinState, SpinningBody, Turn};
-pub use worldline::{Hyperbolic, Keyframed, Motion, MotionError, PointState};
+pub use worldline::{Hyperbolic, Keyframed, Motion, MotionError, PointState, PARALLEL_TOLERANCE};
 
 /// A light ray traced backwards, seen from another frame: a photon that arrives travelling along
 /// −n̂ with energy 1 in frame F (so the backward ray leaves along n̂) has, in the frame F′ moving

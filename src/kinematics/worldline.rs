@@ -259,6 +259,14 @@ pub struct PointState {
     pub clock: f64,
 }
 
+/// How far from parallel a start velocity may be to its acceleration and still be taken as
+/// parallel, relative to its length: eight units in the last place of single precision
+/// (8 × 2⁻²³ ≈ 9.5 × 10⁻⁷). Vectors typed or stored in single precision (a Blender property
+/// holds f32) are parallel only to a few such units; within this tolerance the start velocity's
+/// component across the acceleration is dropped ([`Hyperbolic::new`], the one place it is made
+/// exact), beyond it the motion is refused as not Born-rigid.
+pub const PARALLEL_TOLERANCE: f64 = 8.0 * f32::EPSILON as f64;
+
 /// Hyperbolic motion of a Born-rigid body.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Hyperbolic {
@@ -333,14 +341,22 @@ impl Hyperbolic {
         let direction = acceleration / a;
         let v = start.vector();
         let along = v.dot(direction);
-        if (v - direction * along).length() > 1e-12 * v.length().max(1e-300) && v.length() > 0.0 {
+        let across = (v - direction * along).length();
+        if across > PARALLEL_TOLERANCE * v.length() && v.length() > 0.0 {
             return Err(MotionError::NotParallel);
         }
+        // Parallel to rounding: the start velocity as given. Parallel to single precision only:
+        // its component across the acceleration dropped, γ that of what is left.
+        let gamma = if across <= 1e-12 * v.length() {
+            start.lorentz_factor()
+        } else {
+            1.0 / ((1.0 - along.abs()) * (1.0 + along.abs())).sqrt()
+        };
         Ok(Hyperbolic {
             origin,
             direction,
             acceleration: a,
-            s0: start.lorentz_factor() * along / a,
+            s0: gamma * along / a,
         })
     }
 
