@@ -1014,3 +1014,60 @@ fn cycles_renders_turning_and_shape_animated_bodies_as_the_preview_draws_them() 
         assert_close(got, expected, &format!("{name}, frame {k}"));
     }
 }
+
+#[test]
+fn export_change_export_again_replaces_the_sequence_on_the_frames_it_came_from() {
+    // tests/blender/export_again.py on examples/clock_flyby.toml built in Blender: authored from
+    // Blender frames 40..43, twice, then with a changed velocity into the same folder.
+    let dir = scratch("export-again");
+    let home = dir.join("blender-home");
+    let blend = dir.join("flyby.blend");
+    let mut c = bpy(0, &home);
+    c.args(["-m", "relexport_blender", "build"])
+        .arg(repo().join("examples/clock_flyby.toml"))
+        .arg("-o")
+        .arg(&blend)
+        .arg("--relexport")
+        .arg(env!("CARGO_BIN_EXE_relexport"));
+    run(c, "building the fly-by");
+    let report = dir.join("report.json");
+    let mut c = bpy(0, &home);
+    c.arg(repo().join("tests/blender/export_again.py"))
+        .arg(&blend)
+        .arg(env!("CARGO_BIN_EXE_relexport"))
+        .arg(&dir)
+        .arg("--report")
+        .arg(&report);
+    run(c, "exporting again");
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    for step in ["first", "again", "changed"] {
+        let s = &r[step];
+        // The frame range kept, one authored collection, the one object only (never the
+        // imported frames), sequence frame k shown at Blender frame 40 + k.
+        assert_eq!(s["range"], serde_json::json!([40, 43]), "{step}: {s}");
+        assert_eq!(s["collections"], 1, "{step}: {s}");
+        assert_eq!(s["objects"], 1, "{step}: {s}");
+        assert_eq!(s["shown"]["40"], 0, "{step}: {s}");
+        assert_eq!(s["shown"]["42"], 2, "{step}: {s}");
+    }
+    // The second export wrote what the first did; the changed one, written over the first
+    // folder, is what a fresh export of the changed file gives.
+    assert_eq!(r["again_is_first"], true, "{r}");
+    let fresh = dir.join("fresh");
+    let c = author_cmd(0, &home, &dir.join("changed.blend"), &fresh, &["--no-import"]);
+    run(c, "authoring the changed file afresh");
+    for k in 0..4 {
+        let file = format!("frame_{k:05}.glb");
+        assert_eq!(
+            std::fs::read(dir.join("first").join(&file)).unwrap(),
+            std::fs::read(fresh.join(&file)).unwrap(),
+            "frame {k}"
+        );
+        // And the change shows: the first export's frames differ from the changed one's.
+        assert_ne!(
+            std::fs::read(dir.join("again").join(&file)).unwrap(),
+            std::fs::read(fresh.join(&file)).unwrap(),
+            "frame {k}"
+        );
+    }
+}

@@ -97,7 +97,7 @@ if bpy is not None:
 
         bl_idname = "export_scene.relexport_author"
         bl_label = "Export relativistic sequence"
-        bl_options = {"REGISTER"}
+        bl_options = {"REGISTER", "UNDO"}
 
         directory: StringProperty(name="Folder", subtype="DIR_PATH",
                                   description="Folder for the frames (and its scene/ subfolder)")
@@ -165,11 +165,10 @@ if bpy is not None:
             context.workspace.status_text_set(None)
 
         def _finish(self, context):
-            from .author import unused_animation
-            from .importer import import_sequence
+            from .author import import_authored, unused_animation
 
             try:
-                result = import_sequence(self._job.directory)
+                result = import_authored(context.scene, self._job.directory)
             except (OSError, ValueError) as e:
                 self.report({"ERROR"}, str(e))
                 return {"CANCELLED"}

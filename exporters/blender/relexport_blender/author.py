@@ -40,6 +40,11 @@ accuracy, colour, ambient, the ``relexport`` binary). Everything else comes from
 
 Values are checked by relexport itself (``relexport check``) before anything runs or changes in
 Blender, so a refused scene fails with the command line's own message.
+
+**Export, change, export again**: the frames come back into a collection of their own
+(:func:`import_authored`, marked :data:`AUTHORED`) on the Blender frames they were authored
+from; authoring never reads that collection, keeps using the camera that was the observer, and
+the next authored import replaces it.
 """
 
 import math
@@ -48,6 +53,11 @@ import shutil
 import subprocess
 
 AXES_NOTE = "relexport (x, y, z) = Blender (x, z, -y)"
+
+
+AUTHORED = "relexport_authored"
+"""The custom property that marks the collection an authored export was imported into: authoring
+never reads its objects, and the next authored import replaces it."""
 
 
 class AuthorError(ValueError):
@@ -175,7 +185,7 @@ def unused_animation(scene):
     notes = []
     for o in sorted(scene.objects, key=lambda o: o.name):
         anim = o.animation_data
-        if anim is None or anim.action is None or o.type not in ("MESH", "CAMERA"):
+        if anim is None or anim.action is None or o.type not in ("MESH", "CAMERA") or is_imported(o):
             continue
         paths = {fc.data_path for fc in _fcurves_of(anim.action)}
         who = "the camera" if o == scene.camera else f"object {_quote(o.name)}"
@@ -422,7 +432,7 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
     from mathutils import Matrix
 
     s = _settings(scene)
-    camera = scene.camera
+    camera = observer_camera(scene)
     if camera is None or camera.type != "CAMERA":
         raise AuthorError(f"scene {scene.name!r}: no active camera (the observer)")
     fps = scene.render.fps / scene.render.fps_base
@@ -479,7 +489,8 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
     depsgraph = bpy.context.evaluated_depsgraph_get()
     os.makedirs(mesh_dir, exist_ok=True)
     objects = sorted(
-        (o for o in scene.objects if o.visible_get() and o.type in ("MESH", "LIGHT")),
+        (o for o in scene.objects
+         if o.visible_get() and o.type in ("MESH", "LIGHT") and not is_imported(o)),
         key=lambda o: o.name,
     )
     for o in objects:
@@ -590,6 +601,57 @@ def find_binary(scene=None):
     return found
 
 
+def is_imported(obj):
+    """True for an object of an authored import (in a collection marked :data:`AUTHORED`)."""
+    return any(c.get(AUTHORED) for c in obj.users_collection)
+
+
+def observer_camera(scene):
+    """The camera authoring reads as the observer: the active one, or — while the active camera
+    is an authored import's observer — the camera that was active when that export was made."""
+    camera = scene.camera
+    if camera is not None and is_imported(camera):
+        import bpy
+
+        camera = bpy.data.objects.get(scene.get("relexport_observer", ""))
+    return camera
+
+
+def remove_authored(scene):
+    """Removes every authored import from ``scene``: its collections, their objects and the
+    meshes only they used."""
+    import bpy
+
+    for c in [c for c in scene.collection.children_recursive if c.get(AUTHORED)]:
+        meshes = {o.data for o in c.objects if o.type == "MESH"}
+        for o in list(c.objects):
+            bpy.data.objects.remove(o, do_unlink=True)
+        for m in meshes:
+            if m.users == 0:
+                bpy.data.meshes.remove(m)
+        bpy.data.collections.remove(c)
+
+
+def import_authored(scene, directory):
+    """Imports the frames an authored export wrote into ``directory`` back into ``scene`` as the
+    second click of Export should leave it: the previous authored import replaced, the frames in
+    a collection of their own (:data:`AUTHORED`, never read by authoring) on the Blender frames
+    they were authored from, the scene's frame range kept, and the observer camera active for
+    rendering (the authoring camera remembered, :func:`observer_camera`). Returns the import."""
+    from .importer import import_sequence
+
+    observer = observer_camera(scene)
+    start, end = scene.frame_start, scene.frame_end
+    remove_authored(scene)
+    result = import_sequence(directory, source="frames", frame_offset=start)
+    result.collection[AUTHORED] = True
+    scene.frame_start, scene.frame_end = start, end
+    scene.frame_set(start)
+    if observer is not None:
+        scene["relexport_observer"] = observer.name
+    return result
+
+
 def _first_error(stderr):
     lines = [line for line in stderr.splitlines() if line.strip()]
     errors = [line for line in lines if line.startswith("error")]
@@ -625,13 +687,17 @@ class ExportJob:
                 if first.isdigit() and last.isdigit():
                     self.total = int(last) - int(first) + 1
         self._stderr = tempfile.TemporaryFile(mode="w+", encoding="utf-8")
+        import time
+
+        self.started = time.time()
         cmd = [binary, "export", toml, "-o", directory, "--replace", *extra_args]
         self.process = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=self._stderr)
         self.cancelled = False
 
     def done(self):
-        """Frames written so far."""
-        return min(self.total, _frames_done(self.directory))
+        """Frames this export has written so far (files from an earlier export in the folder
+        do not count)."""
+        return min(self.total, _frames_done(self.directory, self.started))
 
     def poll(self):
         """True once the export has finished; AuthorError with relexport's message if it failed
@@ -689,9 +755,7 @@ def author(scene, directory, binary=None, progress=None, import_frames=True, ext
         progress(job.total, job.total)
     if not import_frames:
         return None
-    from .importer import import_sequence
-
-    return import_sequence(directory)
+    return import_authored(scene, directory)
 
 
 def _with_frame(scene, message):
@@ -707,9 +771,12 @@ def _with_frame(scene, message):
     return f"{message} (Blender frame {frame:.6g})"
 
 
-def _frames_done(directory):
+def _frames_done(directory, since):
+    """Frame files in ``directory`` written at or after ``since`` (seconds since the epoch, to
+    the whole second: some file systems keep no finer times)."""
     try:
-        return sum(1 for n in os.listdir(directory) if n.startswith("frame_") and n.endswith(".glb"))
+        names = [n for n in os.listdir(directory) if n.startswith("frame_") and n.endswith(".glb")]
+        return sum(1 for n in names if os.path.getmtime(os.path.join(directory, n)) >= math.floor(since))
     except OSError:
         return 0
 

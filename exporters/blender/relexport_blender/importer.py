@@ -259,13 +259,16 @@ def _progress(what, i, n):
         print(f"\r{what} {i}/{n}", end="" if i < n else "\n", file=sys.stderr, flush=True)
 
 
-def import_sequence(directory, source="auto", frames=None, keep_hue=False, blink_period=None):
+def import_sequence(directory, source="auto", frames=None, keep_hue=False, blink_period=None,
+                    frame_offset=0):
     """Imports the sequence in ``directory`` into the current scene.
 
     ``source``: "bundle" (``sequence.glb``, from ``export --bundle``), "frames" (the per-frame
     .glb files) or "auto" (the bundle when the manifest lists one). ``frames``: an inclusive
     (first, last) range of frame indices to import (per-frame files only), default all listed.
-    ``keep_hue``, ``blink_period``: see :func:`emission_material`. Returns an
+    ``keep_hue``, ``blink_period``: see :func:`emission_material`. ``frame_offset``: the Blender
+    frame that shows sequence frame 0 (per-frame files; :func:`.author.import_authored` puts an
+    authored sequence on the frames it was authored from). Returns an
     :class:`ImportResult`; raises ValueError naming the file for unusable input.
     """
     import bpy
@@ -315,7 +318,7 @@ def import_sequence(directory, source="auto", frames=None, keep_hue=False, blink
                 for o in objs:
                     if o.type == "MESH" and o.parent is None:
                         o.parent = empty
-                _key_visibility(empty, k, first, last)
+                _key_visibility(empty, k + frame_offset, first + frame_offset, last + frame_offset)
                 created += objs + [empty]
                 result.frames.append((k, empty))
             _progress("importing frames", len(entries), len(entries))
@@ -354,8 +357,8 @@ def import_sequence(directory, source="auto", frames=None, keep_hue=False, blink
     result.frames.sort(key=lambda f: f[0])
     fps, base = blender_fps(m["fps"])
     scene.render.fps, scene.render.fps_base = fps, base
-    scene.frame_start = result.frames[0][0]
-    scene.frame_end = result.frames[-1][0]
+    scene.frame_start = result.frames[0][0] + frame_offset
+    scene.frame_end = result.frames[-1][0] + frame_offset
     scene.frame_set(scene.frame_start)
     scene.camera = camera
     scene.render.resolution_x, scene.render.resolution_y = m["camera"]["resolution"]
