@@ -369,6 +369,14 @@ assert "FINISHED" in bpy.ops.import_scene.relexport_sequence(filepath=seq)
 names = sorted(o.name for o in bpy.data.objects if o.name.startswith("frame_"))
 print("FRAMES", " ".join(names))
 print("CAMERA", bpy.context.scene.camera.name)
+# Disabling the extension leaves no property group behind; enabling it again brings them back.
+module = "bl_ext.user_default.relexport_blender"
+assert hasattr(bpy.types.Object, "relativity") and hasattr(bpy.types.Scene, "relativity")
+bpy.ops.preferences.addon_disable(module=module)
+print("DISABLED", hasattr(bpy.types.Object, "relativity"), hasattr(bpy.types.Scene, "relativity"),
+      hasattr(bpy.types, "RelexportObjectSettings"))
+bpy.ops.preferences.addon_enable(module=module)
+print("ENABLED", hasattr(bpy.types.Object, "relativity"), hasattr(bpy.types.Scene, "relativity"))
 "#;
     let mut c = bpy(0, &dir.join("home"));
     c.env_remove("PYTHONPATH")
@@ -381,6 +389,8 @@ print("CAMERA", bpy.context.scene.camera.name)
         "{stdout}"
     );
     assert!(stdout.contains("CAMERA observer"), "{stdout}");
+    assert!(stdout.contains("DISABLED False False False"), "{stdout}");
+    assert!(stdout.contains("ENABLED True True"), "{stdout}");
 }
 
 #[test]
@@ -915,6 +925,13 @@ fn every_bundled_example_round_trips_through_blender() {
             &["--no-import", "--", "--frames", "0..2"],
         );
         run(c, &format!("authoring {name}"));
+        // The authored folder stands on its own: textures beside its meshes, named relatively.
+        let authored = std::fs::read_to_string(out.join("scene/scene.toml")).unwrap();
+        for line in authored.lines().filter(|l| l.starts_with("texture = ")) {
+            let file = line.trim_start_matches("texture = ").trim_matches('"');
+            assert!(file.starts_with("meshes/"), "{name}: {line}");
+            assert!(out.join("scene").join(file).is_file(), "{name}: {line}");
+        }
         let reference = dir.join(format!("{name}-exported"));
         let o = relexport()
             .args(["export", "--quiet", "--frames", "0..2"])

@@ -281,7 +281,10 @@ if bpy is not None:
         bpy.types.TOPBAR_MT_file_export.append(_export_menu)
 
     def unregister():
+        from .author import unregister_properties
+
         bpy.types.TOPBAR_MT_file_export.remove(_export_menu)
         bpy.types.TOPBAR_MT_file_import.remove(_menu)
         for cls in reversed(_classes):
             bpy.utils.unregister_class(cls)
+        unregister_properties()

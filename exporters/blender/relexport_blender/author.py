@@ -13,7 +13,8 @@ accuracy, colour, ambient, the ``relexport`` binary). Everything else comes from
   frame: local coordinates times the rotation and scale of its world matrix (so ``scale`` and
   ``rotation_deg`` are 1 and 0 in the scene file), the world translation as ``position``.
   ``albedo`` is the base colour of the first material's Principled BSDF, or the object's Betts'
-  ``bands`` when its colour says so.
+  ``bands`` when its colour says so; an image feeding that base colour becomes ``texture``,
+  copied beside the meshes and named relative to the scene file (the folder stands on its own).
 * **Time**: Blender frame f is scene time f / fps × ``time_scale`` + ``time_offset``; ``[time]`` runs from the
   scene's first to its last frame, one relexport frame per Blender frame, at the render fps.
 * **The observer** is the active camera: its position, its −Z axis as ``look`` and +Y as ``up``
@@ -541,11 +542,17 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
         elif texture is not None:
             image, factor = texture
             path = bpy.path.abspath(image.filepath) if image.filepath else ""
-            if not path or not os.path.isfile(path):
-                # A packed or generated image: saved beside the meshes.
-                path = os.path.join(mesh_dir, f"{o.name}.png")
-                image.save_render(path)
-            lines.append(f"texture = {_quote(os.path.abspath(path))}")
+            # The image beside the meshes, named relative to the scene file, so that the
+            # authored folder can be moved or shared whole.
+            if path and os.path.isfile(path):
+                name = f"{o.name}{os.path.splitext(path)[1].lower()}"
+                if os.path.abspath(path) != os.path.abspath(os.path.join(mesh_dir, name)):
+                    shutil.copyfile(path, os.path.join(mesh_dir, name))
+            else:
+                # A packed or generated image: saved as PNG.
+                name = f"{o.name}.png"
+                image.save_render(os.path.join(mesh_dir, name))
+            lines.append(f"texture = {_quote(mesh_prefix + '/' + name)}")
             if factor is not None:
                 lines.append(f"albedo = {_vec(factor)}")
         else:
@@ -885,7 +892,7 @@ def register_properties():
             ("ARCMIN", "Arc minutes", "tolerance_arcmin: of the observer's view")])
         tolerance_px: FloatProperty(name="Tolerance (px)", default=0.5, min=0.001)
         tolerance_arcmin: FloatProperty(name="Tolerance (arcmin)", default=1.0, min=0.001)
-        max_depth: bpy.props.IntProperty(name="Max depth", default=12, min=0, max=30)
+        max_depth: bpy.props.IntProperty(name="Max depth", default=12, min=0, max=24)
         max_triangles: bpy.props.IntProperty(name="Max triangles", default=5_000_000, min=1)
         doppler_tolerance: FloatProperty(name="Doppler tolerance (ln D)", default=0.05, min=0.0)
         topology: EnumProperty(name="Topology", default="ADAPTIVE", items=[
@@ -908,3 +915,22 @@ def register_properties():
         bpy.utils.register_class(cls)
     bpy.types.Object.relativity = bpy.props.PointerProperty(type=RelexportObjectSettings)
     bpy.types.Scene.relativity = bpy.props.PointerProperty(type=RelexportSceneSettings)
+    _registered.extend((RelexportPattern, RelexportObjectSettings, RelexportSceneSettings))
+
+
+_registered = []
+"""The property-group classes :func:`register_properties` registered, for
+:func:`unregister_properties`."""
+
+
+def unregister_properties():
+    """Removes ``object.relativity`` and ``scene.relativity`` and unregisters their property
+    groups (what disabling the extension must undo)."""
+    import bpy
+
+    for owner in (bpy.types.Object, bpy.types.Scene):
+        if hasattr(owner, "relativity"):
+            del owner.relativity
+    for cls in reversed(_registered):
+        bpy.utils.unregister_class(cls)
+    _registered.clear()
