@@ -369,8 +369,14 @@ assert "FINISHED" in bpy.ops.import_scene.relexport_sequence(filepath=seq)
 names = sorted(o.name for o in bpy.data.objects if o.name.startswith("frame_"))
 print("FRAMES", " ".join(names))
 print("CAMERA", bpy.context.scene.camera.name)
-# Disabling the extension leaves no property group behind; enabling it again brings them back.
+# The binary's path lives in the extension's preferences, checked with `relexport --version`;
+# the import records which relexport wrote the sequence (the scene panel shows both).
 module = "bl_ext.user_default.relexport_blender"
+bpy.context.preferences.addons[module].preferences.binary = sys.argv[3]
+author = sys.modules[module + ".author"]
+print("BINARY", author.find_binary(bpy.context.scene) == sys.argv[3], author.binary_version())
+print("GENERATOR", bpy.context.scene["relexport"]["generator"])
+# Disabling the extension leaves no property group behind; enabling it again brings them back.
 assert hasattr(bpy.types.Object, "relativity") and hasattr(bpy.types.Scene, "relativity")
 bpy.ops.preferences.addon_disable(module=module)
 print("DISABLED", hasattr(bpy.types.Object, "relativity"), hasattr(bpy.types.Scene, "relativity"),
@@ -382,13 +388,20 @@ print("ENABLED", hasattr(bpy.types.Object, "relativity"), hasattr(bpy.types.Scen
     c.env_remove("PYTHONPATH")
         .args(["-c", script])
         .arg(&zip)
-        .arg(out.join("sequence.json"));
+        .arg(out.join("sequence.json"))
+        .arg(env!("CARGO_BIN_EXE_relexport"));
     let stdout = run(c, "extension install");
     assert!(
         stdout.contains("FRAMES frame_00000 frame_00001 frame_00002 frame_00003"),
         "{stdout}"
     );
     assert!(stdout.contains("CAMERA observer"), "{stdout}");
+    let version = String::from_utf8(relexport().arg("--version").output().unwrap().stdout).unwrap();
+    assert!(
+        stdout.contains(&format!("BINARY True {}", version.trim())),
+        "{stdout}"
+    );
+    assert!(stdout.contains("GENERATOR relexport "), "{stdout}");
     assert!(stdout.contains("DISABLED False False False"), "{stdout}");
     assert!(stdout.contains("ENABLED True True"), "{stdout}");
 }

@@ -255,12 +255,40 @@ if bpy is not None:
                          "illumination_aberration", "subdivide", "tolerance_unit", "tolerance_px",
                          "tolerance_arcmin", "max_depth", "max_triangles", "doppler_tolerance",
                          "topology", "colour_model", "exposure", "shift_compress", "white_balance",
-                         "use_ambient", "ambient", "binary"):
+                         "use_ambient", "ambient"):
                 col.prop(s, name)
             col.operator(EXPORT_SCENE_OT_relexport_author.bl_idname)
+            from .author import AuthorError, binary_version
 
-    _classes = (IMPORT_SCENE_OT_relexport_sequence, EXPORT_SCENE_OT_relexport_author,
-                OBJECT_OT_relexport_pattern, OBJECT_PT_relexport, SCENE_PT_relexport)
+            try:
+                col.label(text=f"Exports with {binary_version()}")
+            except AuthorError as e:
+                col.label(text=str(e), icon="ERROR")
+            imported = context.scene.get("relexport")
+            if imported is not None and imported.get("generator"):
+                col.label(text=f"Imported sequence written by {imported['generator']}")
+
+    class RelexportPreferences(bpy.types.AddonPreferences):
+        """Where the relexport program is: kept with Blender's preferences, not in each .blend."""
+
+        bl_idname = __package__
+
+        binary: StringProperty(name="relexport binary", subtype="FILE_PATH", default="",
+                               description="Path to the relexport program (empty: found on PATH)")
+
+        def draw(self, context):
+            from .author import AuthorError, binary_version
+
+            col = self.layout.column()
+            col.prop(self, "binary")
+            try:
+                col.label(text=binary_version(), icon="CHECKMARK")
+            except AuthorError as e:
+                col.label(text=str(e), icon="ERROR")
+
+    _classes = (RelexportPreferences, IMPORT_SCENE_OT_relexport_sequence,
+                EXPORT_SCENE_OT_relexport_author, OBJECT_OT_relexport_pattern,
+                OBJECT_PT_relexport, SCENE_PT_relexport)
 
     def _menu(self, context):
         self.layout.operator(

@@ -594,18 +594,54 @@ def _vector(v):
 
 
 def find_binary(scene=None):
-    """The ``relexport`` binary: the scene's setting, ``RELEXPORT_BINARY``, else on PATH."""
-    given = _get(_settings(scene), "binary", "") if scene is not None else ""
-    for candidate in (given, os.environ.get("RELEXPORT_BINARY", "")):
+    """The ``relexport`` binary: the add-on's preference (Edit ▸ Preferences ▸ Add-ons), a path
+    kept in an older .blend's scene settings, ``RELEXPORT_BINARY``, else on PATH."""
+    given = [preferred_binary()]
+    if scene is not None:
+        given.append(_get(_settings(scene), "binary", ""))
+    for candidate in (*given, os.environ.get("RELEXPORT_BINARY", "")):
         if candidate:
             if not os.path.isfile(candidate):
                 raise AuthorError(f"relexport binary {candidate!r}: no such file")
             return candidate
     found = shutil.which("relexport")
     if found is None:
-        raise AuthorError("relexport binary: not on PATH (set it in the scene's relexport settings "
-                          "or RELEXPORT_BINARY)")
+        raise AuthorError("relexport binary: not on PATH (set it in the add-on's preferences or "
+                          "RELEXPORT_BINARY)")
     return found
+
+
+def preferred_binary():
+    """The binary path set in the add-on's preferences, or "" (also outside Blender and when the
+    package runs from PYTHONPATH without being enabled)."""
+    try:
+        import bpy
+
+        addon = bpy.context.preferences.addons.get(__package__)
+    except (ImportError, AttributeError):
+        return ""
+    prefs = getattr(addon, "preferences", None)
+    return getattr(prefs, "binary", "") or ""
+
+
+_versions = {}
+
+
+def binary_version(binary=None):
+    """What ``relexport --version`` prints for the binary :func:`find_binary` finds (or
+    ``binary``), remembered per path; AuthorError naming the binary when it cannot run."""
+    binary = binary or find_binary()
+    if binary not in _versions:
+        try:
+            run = subprocess.run([binary, "--version"], capture_output=True, text=True, timeout=20,
+                                 check=False)
+        except (OSError, subprocess.TimeoutExpired) as e:
+            raise AuthorError(f"relexport binary {binary!r}: cannot run it ({e})") from e
+        if run.returncode != 0 or not run.stdout.startswith("relexport"):
+            raise AuthorError(f"relexport binary {binary!r}: `--version` did not answer as "
+                              "relexport does")
+        _versions[binary] = run.stdout.strip()
+    return _versions[binary]
 
 
 def is_imported(obj):
@@ -909,7 +945,8 @@ def register_properties():
                                   description="Set the ambient light (else relexport's default)")
         ambient: FloatProperty(name="Ambient intensity", default=0.0, min=0.0)
         binary: StringProperty(name="relexport binary", subtype="FILE_PATH", default="",
-                               description="Path to relexport (empty: found on PATH)")
+                               description="Read from older files only: the path now lives in "
+                               "the add-on's preferences")
 
     for cls in (RelexportPattern, RelexportObjectSettings, RelexportSceneSettings):
         bpy.utils.register_class(cls)
