@@ -1101,3 +1101,46 @@ fn export_change_export_again_replaces_the_sequence_on_the_frames_it_came_from()
         );
     }
 }
+
+#[test]
+fn the_extension_manifest_passes_blender_s_own_validation() {
+    // Blender's extension tool (bl_pkg's blender_ext.py, as `blender --command extension
+    // validate` runs it) on the add-on's folder: the 4.2+ manifest schema, strictly.
+    let dir = scratch("manifest");
+    let mut c = bpy(0, &dir);
+    c.args([
+        "-c",
+        "import bpy, os; print(os.path.join(bpy.utils.system_resource('SCRIPTS'), \
+         'addons_core', 'bl_pkg', 'cli', 'blender_ext.py'))",
+    ]);
+    let tool = run(c, "finding blender_ext.py");
+    let tool = tool.lines().last().unwrap().trim().to_string();
+    let out = std::process::Command::new(blender_python())
+        .arg(&tool)
+        .arg("validate")
+        .arg(repo().join("exporters/blender/relexport_blender"))
+        .output()
+        .unwrap();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.status.success(), "{text}");
+    assert!(!text.contains("invalid") && !text.contains("Error"), "{text}");
+    // The same tool refuses a manifest that breaks its rules (the test can fail).
+    let bad = dir.join("bad");
+    std::fs::create_dir_all(&bad).unwrap();
+    let manifest =
+        std::fs::read_to_string(repo().join("exporters/blender/relexport_blender/blender_manifest.toml"))
+            .unwrap()
+            .replace("version = \"0.1.0\"", "version = \"zero\"");
+    std::fs::write(bad.join("blender_manifest.toml"), manifest).unwrap();
+    let out = std::process::Command::new(blender_python())
+        .arg(&tool)
+        .arg("validate")
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+}
