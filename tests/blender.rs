@@ -1084,7 +1084,13 @@ fn export_change_export_again_replaces_the_sequence_on_the_frames_it_came_from()
     // folder, is what a fresh export of the changed file gives.
     assert_eq!(r["again_is_first"], true, "{r}");
     let fresh = dir.join("fresh");
-    let c = author_cmd(0, &home, &dir.join("changed.blend"), &fresh, &["--no-import"]);
+    let c = author_cmd(
+        0,
+        &home,
+        &dir.join("changed.blend"),
+        &fresh,
+        &["--no-import"],
+    );
     run(c, "authoring the changed file afresh");
     for k in 0..4 {
         let file = format!("frame_{k:05}.glb");
@@ -1127,14 +1133,18 @@ fn the_extension_manifest_passes_blender_s_own_validation() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(out.status.success(), "{text}");
-    assert!(!text.contains("invalid") && !text.contains("Error"), "{text}");
+    assert!(
+        !text.contains("invalid") && !text.contains("Error"),
+        "{text}"
+    );
     // The same tool refuses a manifest that breaks its rules (the test can fail).
     let bad = dir.join("bad");
     std::fs::create_dir_all(&bad).unwrap();
-    let manifest =
-        std::fs::read_to_string(repo().join("exporters/blender/relexport_blender/blender_manifest.toml"))
-            .unwrap()
-            .replace("version = \"0.1.0\"", "version = \"zero\"");
+    let manifest = std::fs::read_to_string(
+        repo().join("exporters/blender/relexport_blender/blender_manifest.toml"),
+    )
+    .unwrap()
+    .replace("version = \"0.1.0\"", "version = \"zero\"");
     std::fs::write(bad.join("blender_manifest.toml"), manifest).unwrap();
     let out = std::process::Command::new(blender_python())
         .arg(&tool)
@@ -1143,4 +1153,121 @@ fn the_extension_manifest_passes_blender_s_own_validation() {
         .output()
         .unwrap();
     assert!(!out.status.success());
+}
+
+/// An 8×8 PNG: a pattern of `colour` and its complement.
+fn pattern_png(colour: [u8; 3]) -> Vec<u8> {
+    let img = image::RgbImage::from_fn(8, 8, |x, y| {
+        if (x / 2 + y / 2) % 2 == 0 {
+            image::Rgb(colour)
+        } else {
+            image::Rgb(colour.map(|c| 255 - c))
+        }
+    });
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut bytes, image::ImageFormat::Png).unwrap();
+    bytes.into_inner()
+}
+
+#[test]
+fn a_mesh_file_s_own_textures_reach_build_and_come_back_from_author() {
+    // A quad whose glTF material has a base colour texture and an emissive texture (the scene
+    // names neither): build shows both in Blender, author writes them back as `texture` and
+    // `emission_texture` beside its meshes, and the frames are the original scene's.
+    let dir = scratch("mesh-textures");
+    let home = dir.join("blender-home");
+    let mut bin: Vec<u8> = Vec::new();
+    for p in [
+        [-1.0f32, -1.0, 0.0],
+        [1.0, -1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [-1.0, 1.0, 0.0],
+    ] {
+        bin.extend(p.iter().flat_map(|c| c.to_le_bytes()));
+    }
+    for uv in [[0.0f32, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]] {
+        bin.extend(uv.iter().flat_map(|c| c.to_le_bytes()));
+    }
+    for i in [0u16, 1, 2, 0, 2, 3] {
+        bin.extend(i.to_le_bytes());
+    }
+    let uri = |png: Vec<u8>| format!("data:image/png;base64,{}", base64(&png));
+    let gltf = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],
+        "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"TEXCOORD_0":1}},"indices":2,"material":0}}]}}],
+        "materials":[{{"pbrMetallicRoughness":{{"baseColorTexture":{{"index":0}}}},
+            "emissiveTexture":{{"index":1}},"emissiveFactor":[1.0,1.0,1.0]}}],
+        "textures":[{{"source":0}},{{"source":1}}],
+        "images":[{{"uri":"{}"}},{{"uri":"{}"}}],
+        "accessors":[
+            {{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3","min":[-1,-1,0],"max":[1,1,0]}},
+            {{"bufferView":1,"componentType":5126,"count":4,"type":"VEC2"}},
+            {{"bufferView":2,"componentType":5123,"count":6,"type":"SCALAR"}}],
+        "bufferViews":[{{"buffer":0,"byteLength":48}},{{"buffer":0,"byteOffset":48,"byteLength":32}},
+            {{"buffer":0,"byteOffset":80,"byteLength":12}}],
+        "buffers":[{{"byteLength":92,"uri":"data:application/octet-stream;base64,{}"}}]}}"#,
+        uri(pattern_png([200, 60, 20])),
+        uri(pattern_png([30, 30, 90])),
+        base64(&bin)
+    );
+    std::fs::write(dir.join("quad.gltf"), gltf).unwrap();
+    let scene = dir.join("quad.toml");
+    std::fs::write(
+        &scene,
+        "name = \"quad\"\n[time]\nstart = 0.0\nend = 2.0\nframes = 3\n[accuracy]\nsubdivide = false\n\
+         [[light]]\ndirection = [0.0, 0.5, 1.0]\n\
+         [[object]]\nname = \"quad\"\nmesh = \"quad.gltf\"\nposition = [0.0, 0.0, -6.0]\n\
+         velocity = [0.3, 0.0, 0.0]\n",
+    )
+    .unwrap();
+    let blend = dir.join("quad.blend");
+    let mut c = bpy(0, &home);
+    c.args(["-m", "relexport_blender", "build"])
+        .arg(&scene)
+        .arg("-o")
+        .arg(&blend)
+        .arg("--relexport")
+        .arg(env!("CARGO_BIN_EXE_relexport"));
+    run(c, "building the quad");
+    let out = dir.join("authored");
+    run(
+        author_cmd(0, &home, &blend, &out, &["--no-import"]),
+        "authoring the quad",
+    );
+    let authored = std::fs::read_to_string(out.join("scene/scene.toml")).unwrap();
+    assert!(
+        authored.contains("texture = \"meshes/quad.png\""),
+        "{authored}"
+    );
+    assert!(
+        authored.contains("emission_texture = \"meshes/quad.emission.png\""),
+        "{authored}"
+    );
+    let reference = dir.join("exported");
+    let o = relexport()
+        .args(["export", "--quiet"])
+        .arg(&scene)
+        .arg("-o")
+        .arg(&reference)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for k in 0..3 {
+        let file = format!("frame_{k:05}.glb");
+        // The baked textures: the same texels (8-bit sRGB; Blender keeps the velocity in single
+        // precision, so a texel may round the other way).
+        let (_, a) = crate::texture::frame_image(&out.join(&file));
+        let (_, b) = crate::texture::frame_image(&reference.join(&file));
+        assert_eq!(a.dimensions(), b.dimensions(), "frame {k}");
+        let worst = a
+            .as_raw()
+            .iter()
+            .zip(b.as_raw())
+            .map(|(x, y)| x.abs_diff(*y))
+            .max()
+            .unwrap();
+        assert!(worst <= 1, "frame {k}: texels differ by {worst}");
+        // And the picture is not empty: the emissive texture shows in it.
+        assert!(a.as_raw().iter().any(|&c| c > 40), "frame {k}");
+    }
 }

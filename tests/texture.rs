@@ -293,7 +293,7 @@ fn a_gltf_base_colour_texture_and_texcoord_0_are_read() {
 }
 
 /// A frame file's glTF document and its (first) image, decoded.
-fn frame_image(path: &std::path::Path) -> (gltf::Gltf, image::RgbImage) {
+pub fn frame_image(path: &std::path::Path) -> (gltf::Gltf, image::RgbImage) {
     let doc = gltf::Gltf::from_slice(&std::fs::read(path).unwrap()).unwrap();
     let blob = doc.blob.as_deref().unwrap();
     let img = doc.images().next().expect("an image");

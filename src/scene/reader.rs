@@ -133,6 +133,7 @@ struct RawObject {
     bands: Option<Spanned<[f64; 5]>>,
     emission: Option<Spanned<RawEmission>>,
     texture: Option<Spanned<String>>,
+    emission_texture: Option<Spanned<String>>,
     motion: Option<Spanned<RawMotion>>,
     pattern: Option<Vec<Spanned<RawPattern>>>,
     spin: Option<Spanned<RawSpin>>,
@@ -615,22 +616,26 @@ fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>, c: f64) -> Result<ObjectS
         )?),
         None => None,
     };
-    let texture = match &o.texture {
-        Some(t) => {
-            ctx.at(
-                t.span().start,
-                rules::texture(
-                    t.get_ref(),
-                    &mesh,
-                    bands.is_some(),
-                    o.pattern.as_ref().is_some_and(|p| !p.is_empty()),
-                    &owner,
-                ),
-            )?;
-            Some(t.get_ref().clone())
+    let textured = |t: &Option<Spanned<String>>| -> Result<Option<String>, SceneError> {
+        match t {
+            Some(t) => {
+                ctx.at(
+                    t.span().start,
+                    rules::texture(
+                        t.get_ref(),
+                        &mesh,
+                        bands.is_some(),
+                        o.pattern.as_ref().is_some_and(|p| !p.is_empty()),
+                        &owner,
+                    ),
+                )?;
+                Ok(Some(t.get_ref().clone()))
+            }
+            None => Ok(None),
         }
-        None => None,
     };
+    let texture = textured(&o.texture)?;
+    let emission_texture = textured(&o.emission_texture)?;
     let given = Given {
         motion: o.motion.as_ref(),
         position: o.position.is_some(),
@@ -677,6 +682,7 @@ fn parse_object(ctx: &Ctx<'_>, o: &Spanned<RawObject>, c: f64) -> Result<ObjectS
         bands,
         emission,
         texture,
+        emission_texture,
         motion,
         patterns,
         spin,

@@ -140,6 +140,11 @@ pub struct ObjectSpec {
     /// texture coordinates; it replaces the mesh file's own texture and, multiplied by `albedo`
     /// when that is given, its colours.
     pub texture: Option<String>,
+    /// An emissive texture (.png or .jpg path, relative to the scene file) over the mesh's
+    /// texture coordinates: linear RGB, a white texel emitting daylight of luminance 1
+    /// ([`crate::shading::ColourPlan::texel_emission`]), added to what the surface reflects; it
+    /// replaces the mesh file's own emissive texture. Default: none.
+    pub emission_texture: Option<String>,
     /// How the object moves (internal units). Default: inertial from `position` with `beta`.
     /// For the other kinds `position` and `beta` are the reference point's at world time 0.
     pub motion: Motion,
@@ -167,8 +172,11 @@ impl std::fmt::Debug for ObjectSpec {
             .field("albedo", &self.albedo)
             .field("bands", &self.bands)
             .field("emission", &self.emission)
-            .field("texture", &self.texture)
-            .field("motion", &self.motion)
+            .field("texture", &self.texture);
+        if let Some(glow) = &self.emission_texture {
+            s.field("emission_texture", glow);
+        }
+        s.field("motion", &self.motion)
             .field("patterns", &self.patterns);
         if let Some(spin) = &self.spin {
             s.field("spin", spin);
@@ -513,6 +521,7 @@ impl ObjectSpec {
             bands: None,
             emission: None,
             texture: None,
+            emission_texture: None,
             motion: Motion::Inertial(Inertial {
                 origin: DVec3::ZERO,
                 beta: Beta::ZERO,
@@ -569,7 +578,7 @@ impl ObjectSpec {
         if let Some(e) = self.emission {
             rules::emission(e.temperature_k, e.radiance, &format!("{owner}: emission"))?;
         }
-        if let Some(t) = &self.texture {
+        for t in self.texture.iter().chain(&self.emission_texture) {
             rules::texture(
                 t,
                 &self.mesh,

@@ -148,6 +148,39 @@ def _texture(obj):
     return None
 
 
+def _emission_texture(obj):
+    """The image a textured object's first material feeds into its Principled emission colour,
+    or None (what ``build`` makes of an ``emission_texture``)."""
+    for slot in obj.material_slots:
+        m = slot.material
+        if m is None or not m.use_nodes:
+            continue
+        for node in m.node_tree.nodes:
+            if node.type != "BSDF_PRINCIPLED" or not node.inputs["Emission Color"].is_linked:
+                continue
+            source = node.inputs["Emission Color"].links[0].from_node
+            if source.type == "TEX_IMAGE" and source.image is not None:
+                return source.image
+    return None
+
+
+def _texture_file(image, mesh_dir, name):
+    """The image saved or copied into ``mesh_dir`` as ``name`` (plus its extension); returns the
+    file name."""
+    import bpy
+
+    path = bpy.path.abspath(image.filepath) if image.filepath else ""
+    if path and os.path.isfile(path):
+        name = f"{name}{os.path.splitext(path)[1].lower()}"
+        if os.path.abspath(path) != os.path.abspath(os.path.join(mesh_dir, name)):
+            shutil.copyfile(path, os.path.join(mesh_dir, name))
+        return name
+    # A packed or generated image: saved as PNG.
+    name = f"{name}.png"
+    image.save_render(os.path.join(mesh_dir, name))
+    return name
+
+
 def _location_keys(obj, scene):
     """World locations at the frames of the object's location keyframes (sorted, distinct)."""
     anim = obj.animation_data
@@ -517,20 +550,21 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
         file = f"{o.name}.obj"
         bands = _get(os_, "colour", "MATERIAL") == "BANDS"
         texture = None if bands else _texture(o)
+        glow = None if bands else _emission_texture(o)
         keyed = rotation_keys(o, scene)
         # A body with rotation keys is written unturned, the keys carrying its orientation.
         basis = Matrix.Diagonal(o.matrix_world.to_scale()) if keyed else None
         shape = _shape_animation(o, scene)
         if shape is not None:
-            if texture is not None:
+            if texture is not None or glow is not None:
                 raise AuthorError(f"object {o.name!r}: shape keys on a textured mesh are not "
                                   "written yet (remove the texture or the shape keys)")
             file = f"{o.name}.glb"
             write_morph_glb(o, basis if basis is not None else o.matrix_world.to_3x3(),
                             os.path.join(mesh_dir, file), *shape)
         else:
-            write_obj(o, depsgraph, os.path.join(mesh_dir, file), uvs=texture is not None,
-                      basis=basis)
+            write_obj(o, depsgraph, os.path.join(mesh_dir, file),
+                      uvs=texture is not None or glow is not None, basis=basis)
         lines += [
             "[[object]]",
             f"name = {_quote(o.name)}",
@@ -541,17 +575,9 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
             lines.append(f"bands = {_vec(_get(os_, 'bands', (0.5,) * 5))}")
         elif texture is not None:
             image, factor = texture
-            path = bpy.path.abspath(image.filepath) if image.filepath else ""
             # The image beside the meshes, named relative to the scene file, so that the
             # authored folder can be moved or shared whole.
-            if path and os.path.isfile(path):
-                name = f"{o.name}{os.path.splitext(path)[1].lower()}"
-                if os.path.abspath(path) != os.path.abspath(os.path.join(mesh_dir, name)):
-                    shutil.copyfile(path, os.path.join(mesh_dir, name))
-            else:
-                # A packed or generated image: saved as PNG.
-                name = f"{o.name}.png"
-                image.save_render(os.path.join(mesh_dir, name))
+            name = _texture_file(image, mesh_dir, o.name)
             lines.append(f"texture = {_quote(mesh_prefix + '/' + name)}")
             if factor is not None:
                 lines.append(f"albedo = {_vec(factor)}")
@@ -559,6 +585,9 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
             albedo = _albedo(o)
             if albedo is not None:
                 lines.append(f"albedo = {_vec(albedo)}")
+        if glow is not None:
+            name = _texture_file(glow, mesh_dir, f"{o.name}.emission")
+            lines.append(f"emission_texture = {_quote(mesh_prefix + '/' + name)}")
         if _get(os_, "emission_k", 0.0) > 0.0:
             lines.append(
                 f"emission = {{ blackbody_k = {_fmt(_get(os_, 'emission_k', 0.0))}, "

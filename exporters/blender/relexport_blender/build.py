@@ -98,15 +98,27 @@ def _read_obj(path):
     return verts, colors, faces, normals, (uvs, corners) if uvs else None
 
 
-def _texture_material(name, image_path, albedo):
+def _texture_material(name, image_path, albedo, emission_path=None):
     """A material whose Principled base colour is the image at ``image_path`` (what ``author``
-    writes back as the object's ``texture``); an ``albedo`` multiplies it."""
+    writes back as the object's ``texture``; None: ``albedo`` alone) and whose emission colour
+    is the image at ``emission_path`` at strength 1 (its ``emission_texture``); an ``albedo``
+    multiplies the base colour."""
     import bpy
 
     m = bpy.data.materials.new(name)
     m.use_nodes = True
     nodes, links = m.node_tree.nodes, m.node_tree.links
     bsdf = next(n for n in nodes if n.type == "BSDF_PRINCIPLED")
+    if emission_path is not None:
+        glow = nodes.new("ShaderNodeTexImage")
+        glow.image = bpy.data.images.load(emission_path, check_existing=True)
+        glow.location = (-600, -100)
+        links.new(glow.outputs["Color"], bsdf.inputs["Emission Color"])
+        bsdf.inputs["Emission Strength"].default_value = 1.0
+    if image_path is None:
+        if albedo is not None:
+            bsdf.inputs["Base Color"].default_value = (*albedo, 1.0)
+        return m
     tex = nodes.new("ShaderNodeTexImage")
     tex.image = bpy.data.images.load(image_path, check_existing=True)
     tex.location = (-600, 300)
@@ -313,9 +325,16 @@ def build(toml_path, binary=None, mesh_dir=None, scene=None):
                                     @ Matrix.Diagonal(Vector(scale)))
         obj.matrix_world = Matrix.Translation(Vector(to_blender(spec.get("position", (0, 0, 0))))) \
             @ linear.to_4x4()
-        if "texture" in spec:
-            image = os.path.join(os.path.dirname(os.path.abspath(toml_path)), spec["texture"])
-            obj.data.materials.append(_texture_material(name, image, spec.get("albedo")))
+        # Textures named by the scene, else the mesh file's own (`relexport meshes` writes them
+        # beside the OBJ).
+        here = os.path.dirname(os.path.abspath(toml_path))
+        stem = os.path.splitext(files[i])[0]
+        image = (os.path.join(here, spec["texture"]) if "texture" in spec
+                 else stem + ".png" if os.path.isfile(stem + ".png") else None)
+        glow = (os.path.join(here, spec["emission_texture"]) if "emission_texture" in spec
+                else stem + ".emission.png" if os.path.isfile(stem + ".emission.png") else None)
+        if image is not None or glow is not None:
+            obj.data.materials.append(_texture_material(name, image, spec.get("albedo"), glow))
         elif "albedo" in spec:
             obj.data.materials.append(_material(name, spec["albedo"]))
         r = obj.relativity

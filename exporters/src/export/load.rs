@@ -122,7 +122,10 @@ fn load_meshes(
             ),
             MeshSource::File(rel) => {
                 let p = dir.join(rel);
-                let key = (p.clone(), obj.texture.is_some());
+                let key = (
+                    p.clone(),
+                    obj.texture.is_some() || obj.emission_texture.is_some(),
+                );
                 let mesh = match cache.get(&key) {
                     Some(m) => m.clone(),
                     None => {
@@ -155,7 +158,12 @@ fn load_meshes(
             }
         };
         let mut mesh = mesh;
-        if let Some(rel) = &obj.texture {
+        for (rel, emissive) in obj
+            .texture
+            .iter()
+            .map(|t| (t, false))
+            .chain(obj.emission_texture.iter().map(|t| (t, true)))
+        {
             let p = dir.join(rel);
             let texture = match textures.get(&p) {
                 Some(t) => std::sync::Arc::clone(t),
@@ -181,7 +189,11 @@ fn load_meshes(
                     ),
                 });
             }
-            mesh.texture = Some(texture);
+            if emissive {
+                mesh.emission_texture = Some(texture);
+            } else {
+                mesh.texture = Some(texture);
+            }
         }
         meshes.push(mesh);
         sources.push(source);
@@ -194,6 +206,16 @@ pub fn mesh_file_name(index: usize) -> String {
     format!("object_{index:03}.obj")
 }
 
+/// The PNG beside object `index`'s OBJ holding its mesh's albedo texture (or, `emissive`, its
+/// emissive texture), when it has one: the texels in 8-bit sRGB.
+pub fn texture_file_name(index: usize, emissive: bool) -> String {
+    if emissive {
+        format!("object_{index:03}.emission.png")
+    } else {
+        format!("object_{index:03}.png")
+    }
+}
+
 /// The JSON file beside object `index`'s OBJ holding its morph targets, when it has any:
 /// `{"displacements": [[[x, y, z], ...] per target], "times": [...], "weights": [[...] per key]}`,
 /// the displacements in the OBJ's vertex order and axes, the times in the object's proper time.
@@ -204,8 +226,9 @@ pub fn morph_file_name(index: usize) -> String {
 /// Writes every object's mesh of the scene at `scene_path` into `out` as OBJ
 /// ([`mesh_file_name`]): the mesh as the scene gives it (builtins built), before scale and
 /// rotation, in relexport's axes, vertex colours as `v x y z r g b` where the mesh has them, and
-/// its normals as `vn` where it carries its own; a shape-animated mesh's morph targets beside it
-/// as JSON ([`morph_file_name`]). Returns each object's name and file.
+/// its normals as `vn` where it carries its own; its textures beside it as PNG
+/// ([`texture_file_name`]) and a shape-animated mesh's morph targets as JSON
+/// ([`morph_file_name`]). Returns each object's name and file.
 ///
 /// # Errors
 /// The scene's and the meshes' errors; I/O errors with the path.
@@ -248,6 +271,20 @@ pub fn write_meshes(scene_path: &Path, out: &Path) -> Result<Vec<(String, PathBu
                 (false, true) => writeln!(t, "f {a}//{a} {b}//{b} {c}//{c}"),
                 (false, false) => writeln!(t, "f {a} {b} {c}"),
             };
+        }
+        // The mesh's own textures (from the mesh file or the scene) beside it, for `build`.
+        for (texture, name) in [
+            (&mesh.texture, texture_file_name(i, false)),
+            (&mesh.emission_texture, texture_file_name(i, true)),
+        ] {
+            let path = out.join(name);
+            match texture {
+                Some(t) => write_atomic(&path, &crate::gltf_writer::texture_png(t))?,
+                None if path.exists() => {
+                    std::fs::remove_file(&path).map_err(|e| ExportError::io(&path, e))?
+                }
+                None => {}
+            }
         }
         if let Some(morph) = &mesh.morph {
             let json = serde_json::json!({

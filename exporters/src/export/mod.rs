@@ -12,8 +12,8 @@ use bundle::Bundler;
 pub use describe::{describe_plan, timings_table};
 pub use jobs::{available_memory, parse_frame_range, shard_ranges, MemoryEstimate};
 pub use load::{
-    load_scene, mesh_file_name, morph_file_name, read_scene_text, write_meshes, LoadedScene,
-    SCENE_FILE_LIMIT,
+    load_scene, mesh_file_name, morph_file_name, read_scene_text, texture_file_name, write_meshes,
+    LoadedScene, SCENE_FILE_LIMIT,
 };
 use writer::FrameWriter;
 
