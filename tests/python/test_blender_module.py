@@ -84,3 +84,22 @@ class Arguments(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class ExportProgress(unittest.TestCase):
+    def test_only_frames_written_since_the_export_began_count(self):
+        from relexport_blender.author import _frames_done
+
+        with tempfile.TemporaryDirectory() as d:
+            for k in range(4):
+                path = os.path.join(d, f"frame_{k:05}.glb")
+                with open(path, "wb") as f:
+                    f.write(b"x")
+                # Frames 0 and 1 are left from an export an hour ago.
+                if k < 2:
+                    os.utime(path, (os.path.getmtime(path) - 3600,) * 2)
+            with open(os.path.join(d, "sequence.json"), "w") as f:
+                f.write("{}")
+            self.assertEqual(_frames_done(d, os.path.getmtime(os.path.join(d, "frame_00003.glb"))), 2)
+            self.assertEqual(_frames_done(d, 0.0), 4)
+            self.assertEqual(_frames_done(os.path.join(d, "missing"), 0.0), 0)
