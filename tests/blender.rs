@@ -602,6 +602,25 @@ fn assert_frames_close(a: &Path, b: &Path, sorted: bool, what: &str) {
     }
 }
 
+/// `python -m relexport_blender build SCENE -o BLEND` with this build's relexport, under hash
+/// seed `seed`.
+fn build_in_blender(
+    seed: u32,
+    home: &Path,
+    scene: impl AsRef<std::ffi::OsStr>,
+    blend: &Path,
+    what: &str,
+) {
+    let mut c = bpy(seed, home);
+    c.args(["-m", "relexport_blender", "build"])
+        .arg(scene)
+        .arg("-o")
+        .arg(blend)
+        .arg("--relexport")
+        .arg(env!("CARGO_BIN_EXE_relexport"));
+    run(c, what);
+}
+
 /// Runs tests/blender/author_scene.py: the test scene saved as `blend`, with `flags`, the
 /// panel's report in `report`.
 fn build_scene(home: &Path, blend: &Path, flags: &[&str], report: &Path) {
@@ -921,14 +940,13 @@ fn every_bundled_example_round_trips_through_blender() {
         let name = example.file_stem().unwrap().to_string_lossy().into_owned();
         let seed = [0, 1, 12345][i % 3];
         let blend = dir.join(format!("{name}.blend"));
-        let mut c = bpy(seed, &home);
-        c.args(["-m", "relexport_blender", "build"])
-            .arg(example)
-            .arg("-o")
-            .arg(&blend)
-            .arg("--relexport")
-            .arg(env!("CARGO_BIN_EXE_relexport"));
-        run(c, &format!("building {name} in Blender"));
+        build_in_blender(
+            seed,
+            &home,
+            example,
+            &blend,
+            &format!("building {name} in Blender"),
+        );
         let out = dir.join(format!("{name}-authored"));
         let c = author_cmd(
             seed,
@@ -974,14 +992,13 @@ fn a_cancelled_export_stops_relexport_and_imports_nothing() {
     let dir = scratch("author-cancel");
     let home = dir.join("blender-home");
     let blend = dir.join("city.blend");
-    let mut c = bpy(0, &home);
-    c.args(["-m", "relexport_blender", "build"])
-        .arg(repo().join("examples/plate4_city.toml"))
-        .arg("-o")
-        .arg(&blend)
-        .arg("--relexport")
-        .arg(env!("CARGO_BIN_EXE_relexport"));
-    run(c, "building the city in Blender");
+    build_in_blender(
+        0,
+        &home,
+        repo().join("examples/plate4_city.toml"),
+        &blend,
+        "building the city in Blender",
+    );
     let before = std::fs::read(&blend).unwrap();
     let script = r#"
 import os, sys, time, bpy
@@ -1052,14 +1069,13 @@ fn export_change_export_again_replaces_the_sequence_on_the_frames_it_came_from()
     let dir = scratch("export-again");
     let home = dir.join("blender-home");
     let blend = dir.join("flyby.blend");
-    let mut c = bpy(0, &home);
-    c.args(["-m", "relexport_blender", "build"])
-        .arg(repo().join("examples/clock_flyby.toml"))
-        .arg("-o")
-        .arg(&blend)
-        .arg("--relexport")
-        .arg(env!("CARGO_BIN_EXE_relexport"));
-    run(c, "building the fly-by");
+    build_in_blender(
+        0,
+        &home,
+        repo().join("examples/clock_flyby.toml"),
+        &blend,
+        "building the fly-by",
+    );
     let report = dir.join("report.json");
     let mut c = bpy(0, &home);
     c.arg(repo().join("tests/blender/export_again.py"))
@@ -1221,14 +1237,7 @@ fn a_mesh_file_s_own_textures_reach_build_and_come_back_from_author() {
     )
     .unwrap();
     let blend = dir.join("quad.blend");
-    let mut c = bpy(0, &home);
-    c.args(["-m", "relexport_blender", "build"])
-        .arg(&scene)
-        .arg("-o")
-        .arg(&blend)
-        .arg("--relexport")
-        .arg(env!("CARGO_BIN_EXE_relexport"));
-    run(c, "building the quad");
+    build_in_blender(0, &home, &scene, &blend, "building the quad");
     let out = dir.join("authored");
     run(
         author_cmd(0, &home, &blend, &out, &["--no-import"]),

@@ -16,6 +16,20 @@ fn rotate(v: DVec3, axis: DVec3, angle: f64) -> DVec3 {
     v * c + axis.cross(v) * s + axis * axis.dot(v) * (1.0 - c)
 }
 
+/// The root of a decreasing `g` in (lo, hi), which must bracket it, by 200 bisections.
+fn bisect(g: impl Fn(f64) -> f64, (mut lo, mut hi): (f64, f64)) -> f64 {
+    assert!(g(lo) > 0.0 && g(hi) < 0.0, "no root in ({lo}, {hi})");
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if g(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
 /// A sphere of radius 1 spinning about +Y with rim speed `beta` at rest at (0, 0, −L), seen from
 /// the origin at time `t_o` (one frame), emitting (no lights).
 fn far_spinning_sphere(beta: f64, far: f64, t_o: f64, segments: u32) -> relexport::Plan {
@@ -42,17 +56,7 @@ fn every_vertex_of_a_spinning_sphere_is_where_its_own_retarded_time_puts_it() {
     for (v, r) in rest.iter().enumerate() {
         // g(t) = (t_o − t) − |centre + R(ω t) r| decreases; bisect on [t_o − far − 2, t_o].
         let g = |t: f64| (t_o - t) - (centre + rotate(*r, DVec3::Y, omega * t)).length();
-        let (mut lo, mut hi) = (t_o - far - 2.0, t_o);
-        assert!(g(lo) > 0.0 && g(hi) < 0.0);
-        for _ in 0..200 {
-            let mid = 0.5 * (lo + hi);
-            if g(mid) > 0.0 {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        let t_e = 0.5 * (lo + hi);
+        let t_e = bisect(g, (t_o - far - 2.0, t_o));
         let expected = centre + rotate(*r, DVec3::Y, omega * t_e);
         let got = f.positions[v];
         assert!(
@@ -604,17 +608,7 @@ fn a_spinning_body_accelerating_from_rest_is_carried_by_its_comoving_frames() {
                 let (t, x, _, _) = world(tau);
                 (t_o - t) - x.length()
             };
-            let (mut lo, mut hi) = (-40.0, t_o);
-            assert!(g(lo) > 0.0 && g(hi) < 0.0, "vertex {v}");
-            for _ in 0..200 {
-                let mid = 0.5 * (lo + hi);
-                if g(mid) > 0.0 {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            let tau = 0.5 * (lo + hi);
+            let tau = bisect(g, (-40.0, t_o));
             after_start += usize::from(tau > 0.0);
             let (_, x, dt, dx) = world(tau);
             assert!(

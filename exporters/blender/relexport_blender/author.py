@@ -125,42 +125,41 @@ def _albedo(obj):
     return None
 
 
-def _texture(obj):
-    """The image a textured object's first material feeds into its Principled base colour
-    (directly, or multiplied by a colour in a Mix node): (absolute file path, that colour or
-    None), or None. An image without a file on disk is saved as PNG beside the meshes first
-    (see ``scene_text``)."""
+def _principled_source(obj, socket):
+    """The node feeding input ``socket`` of the first Principled BSDF (of the object's first
+    material using nodes) that has it linked, or None."""
     for slot in obj.material_slots:
         m = slot.material
         if m is None or not m.use_nodes:
             continue
         for node in m.node_tree.nodes:
-            if node.type != "BSDF_PRINCIPLED" or not node.inputs["Base Color"].is_linked:
-                continue
-            source = node.inputs["Base Color"].links[0].from_node
-            factor = None
-            if source.type == "MIX" and getattr(source, "blend_type", "") == "MULTIPLY":
-                factor = tuple(source.inputs[7].default_value[:3])
-                linked = source.inputs[6].links
-                source = linked[0].from_node if linked else None
-            if source is not None and source.type == "TEX_IMAGE" and source.image is not None:
-                return source.image, factor
+            if node.type == "BSDF_PRINCIPLED" and node.inputs[socket].is_linked:
+                return node.inputs[socket].links[0].from_node
+    return None
+
+
+def _texture(obj):
+    """The image a textured object's first material feeds into its Principled base colour
+    (directly, or multiplied by a colour in a Mix node): (the image, that colour or None), or
+    None. An image without a file on disk is saved as PNG beside the meshes (see
+    ``scene_text``)."""
+    source = _principled_source(obj, "Base Color")
+    factor = None
+    if source is not None and source.type == "MIX" and getattr(source, "blend_type", "") == "MULTIPLY":
+        factor = tuple(source.inputs[7].default_value[:3])
+        linked = source.inputs[6].links
+        source = linked[0].from_node if linked else None
+    if source is not None and source.type == "TEX_IMAGE" and source.image is not None:
+        return source.image, factor
     return None
 
 
 def _emission_texture(obj):
     """The image a textured object's first material feeds into its Principled emission colour,
     or None (what ``build`` makes of an ``emission_texture``)."""
-    for slot in obj.material_slots:
-        m = slot.material
-        if m is None or not m.use_nodes:
-            continue
-        for node in m.node_tree.nodes:
-            if node.type != "BSDF_PRINCIPLED" or not node.inputs["Emission Color"].is_linked:
-                continue
-            source = node.inputs["Emission Color"].links[0].from_node
-            if source.type == "TEX_IMAGE" and source.image is not None:
-                return source.image
+    source = _principled_source(obj, "Emission Color")
+    if source is not None and source.type == "TEX_IMAGE" and source.image is not None:
+        return source.image
     return None
 
 
