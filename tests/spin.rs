@@ -16,6 +16,18 @@ fn rotate(v: DVec3, axis: DVec3, angle: f64) -> DVec3 {
     v * c + axis.cross(v) * s + axis * axis.dot(v) * (1.0 - c)
 }
 
+/// Every vertex of two frames of one object at the same position, D and clock (to 1e-9).
+fn assert_same_vertices(a: &relexport::frame::ObjectFrame, b: &relexport::frame::ObjectFrame) {
+    for v in 0..a.positions.len() {
+        assert!(
+            (a.positions[v] - b.positions[v]).length() < 1e-9,
+            "vertex {v}"
+        );
+        assert!(rel(a.doppler[v], b.doppler[v]) < 1e-9, "vertex {v}");
+        assert!((a.clock[v] - b.clock[v]).abs() < 1e-9, "vertex {v}");
+    }
+}
+
 /// The root of a decreasing `g` in (lo, hi), which must bracket it, by 200 bisections.
 fn bisect(g: impl Fn(f64) -> f64, (mut lo, mut hi): (f64, f64)) -> f64 {
     assert!(g(lo) > 0.0 && g(hi) < 0.0, "no root in ({lo}, {hi})");
@@ -448,13 +460,8 @@ fn rotation_keys_along_a_steady_turn_give_the_spin_s_frames() {
         let keyed = turning_sphere(&format!("rotation_keys = [{}]", keys.join(", ")), t_o);
         let (a, b) = (steady.frame(0), keyed.frame(0));
         let (a, b) = (&a.objects[0], &b.objects[0]);
+        assert_same_vertices(a, b);
         for v in 0..a.positions.len() {
-            assert!(
-                (a.positions[v] - b.positions[v]).length() < 1e-9,
-                "vertex {v}"
-            );
-            assert!(rel(a.doppler[v], b.doppler[v]) < 1e-9, "vertex {v}");
-            assert!((a.clock[v] - b.clock[v]).abs() < 1e-9, "vertex {v}");
             assert!((a.rgb_hdr[v] - b.rgb_hdr[v]).length() < 1e-9 * (1.0 + a.rgb_hdr[v].length()));
         }
     }
@@ -652,15 +659,7 @@ fn an_accelerating_body_that_hardly_spins_is_the_accelerating_body() {
     desc.objects[0].spin = None;
     let still = plan_meshes(desc, vec![Builtin::Sphere.mesh(24).unwrap()]);
     let (a, b) = (spinning.frame(0), still.frame(0));
-    let (a, b) = (&a.objects[0], &b.objects[0]);
-    for v in 0..a.positions.len() {
-        assert!(
-            (a.positions[v] - b.positions[v]).length() < 1e-9,
-            "vertex {v}"
-        );
-        assert!(rel(a.doppler[v], b.doppler[v]) < 1e-9, "vertex {v}");
-        assert!((a.clock[v] - b.clock[v]).abs() < 1e-9, "vertex {v}");
-    }
+    assert_same_vertices(&a.objects[0], &b.objects[0]);
 }
 
 #[test]
