@@ -110,13 +110,6 @@ impl MorphWeights {
             .fold(DVec3::ZERO, |acc, ((a, b), d)| acc + *d * ((b - a) / span))
     }
 
-    /// The point's speed in each key interval.
-    pub fn speeds(&self, deltas: &[DVec3]) -> Vec<f64> {
-        (0..self.times.len() - 1)
-            .map(|k| self.interval_velocity(deltas, k).length())
-            .collect()
-    }
-
     /// The largest |Σᵢ wᵢ δᵢ| at any key: how far the animation takes the point from where it
     /// rests (the offset is linear between keys, so its extreme is at one).
     pub fn reach(&self, deltas: &[DVec3]) -> f64 {
@@ -148,7 +141,7 @@ mod tests {
         // (1, 0) − (0, 1) over 2 time units.
         assert!((w.velocity(&d, 2.0) - DVec3::new(0.5, -0.5, 0.0)).length() < 1e-15);
         assert_eq!(w.velocity(&d, 4.0), DVec3::ZERO);
-        assert!((w.speeds(&d)[0] - 0.5f64.sqrt()).abs() < 1e-15);
+        assert!((w.interval_velocity(&d, 0).length() - 0.5f64.sqrt()).abs() < 1e-15);
         assert!((w.reach(&d) - 1.0).abs() < 1e-15);
         assert!(MorphWeights::new(&[1.0, 1.0], &[vec![0.0], vec![1.0]], 1).is_none());
         assert!(MorphWeights::new(&[1.0], &[vec![0.0, f64::NAN]], 2).is_none());

@@ -203,26 +203,27 @@ impl RotationKeys {
 
     /// Per interval (from, to, the speed of the point at rest offset `r` then).
     pub fn speeds(&self, r: DVec3) -> impl Iterator<Item = (f64, f64, f64)> + '_ {
-        (0..self.turns.len()).map(move |k| {
-            let (axis, rate) = self.turns[k];
-            let x = DMat3::from_quat(self.orientations[k]) * r;
-            let speed = rate.abs() * (x - axis * x.dot(axis)).length();
-            (self.times[k], self.times[k + 1], speed)
-        })
+        (0..self.turns.len())
+            .map(move |k| (self.times[k], self.times[k + 1], self.interval_speed(r, k)))
+    }
+
+    /// The speed of the point at rest offset `r` between key `k` and key `k + 1`.
+    fn interval_speed(&self, r: DVec3, k: usize) -> f64 {
+        let (axis, rate) = self.turns[k];
+        let x = DMat3::from_quat(self.orientations[k]) * r;
+        rate.abs() * (x - axis * x.dot(axis)).length()
     }
 
     /// The proper time of the point at rest offset `r` at origin time `t`, reading 0 at time 0
     /// like every clock of the body: ∫₀ᵗ √(1 − v²), a sum of Δτ √(1 − v_k²) over the intervals.
     pub fn proper_time(&self, r: DVec3, t: f64) -> f64 {
-        let speeds: Vec<f64> = self.speeds(r).map(|s| s.2).collect();
-        piecewise_proper_time(&self.times, &speeds, t)
+        piecewise_proper_time(&self.times, |k| self.interval_speed(r, k), t)
     }
 
     /// The origin time at which the point at rest offset `r` reads proper time `tau`
     /// (the inverse of [`RotationKeys::proper_time`]).
     pub fn rest_time(&self, r: DVec3, tau: f64) -> f64 {
-        let speeds: Vec<f64> = self.speeds(r).map(|s| s.2).collect();
-        piecewise_rest_time(&self.times, &speeds, tau)
+        piecewise_rest_time(&self.times, |k| self.interval_speed(r, k), tau)
     }
 
     /// The largest turning rate |ω| of any interval.
@@ -250,15 +251,16 @@ fn slow(v: f64) -> f64 {
     ((1.0 - v) * (1.0 + v)).sqrt()
 }
 
-/// F(t) of a point at rest outside the keys `times` and moving at `speeds[k]` between key k and
+/// F(t) of a point at rest outside the keys `times` and moving at `speed(k)` between key k and
 /// k + 1: t up to the first key, then the first key's time plus the proper time since.
-fn clock_from_first(times: &[f64], speeds: &[f64], t: f64) -> f64 {
+fn clock_from_first(times: &[f64], speed: impl Fn(usize) -> f64, t: f64) -> f64 {
     let first = times[0];
     if t <= first {
         return t;
     }
     let mut tau = first;
-    for (k, &v) in speeds.iter().enumerate() {
+    for k in 0..times.len() - 1 {
+        let v = speed(k);
         let (from, to) = (times[k], times[k + 1]);
         if t <= to {
             return tau + (t - from) * slow(v);
@@ -268,22 +270,23 @@ fn clock_from_first(times: &[f64], speeds: &[f64], t: f64) -> f64 {
     tau + (t - times[times.len() - 1])
 }
 
-/// The proper time at origin time `t` of a point moving at `speeds[k]` between key k and k + 1
+/// The proper time at origin time `t` of a point moving at `speed(k)` between key k and k + 1
 /// of `times` and at rest outside them, its clock reading 0 at time 0: ∫₀ᵗ √(1 − v²).
-pub(super) fn piecewise_proper_time(times: &[f64], speeds: &[f64], t: f64) -> f64 {
-    clock_from_first(times, speeds, t) - clock_from_first(times, speeds, 0.0)
+pub(super) fn piecewise_proper_time(times: &[f64], speed: impl Fn(usize) -> f64, t: f64) -> f64 {
+    clock_from_first(times, &speed, t) - clock_from_first(times, &speed, 0.0)
 }
 
 /// The origin time at which that point reads proper time `tau` (the inverse of
 /// [`piecewise_proper_time`]).
-pub(super) fn piecewise_rest_time(times: &[f64], speeds: &[f64], tau: f64) -> f64 {
-    let target = tau + clock_from_first(times, speeds, 0.0);
+pub(super) fn piecewise_rest_time(times: &[f64], speed: impl Fn(usize) -> f64, tau: f64) -> f64 {
+    let target = tau + clock_from_first(times, &speed, 0.0);
     let first = times[0];
     if target <= first {
         return target;
     }
     let mut at = first;
-    for (k, &v) in speeds.iter().enumerate() {
+    for k in 0..times.len() - 1 {
+        let v = speed(k);
         let (from, to) = (times[k], times[k + 1]);
         let span = (to - from) * slow(v);
         if target <= at + span {
@@ -625,7 +628,9 @@ impl<'a> BodyPoint<'a> {
     pub fn proper_time(&self, t: f64) -> f64 {
         match self.morph {
             None => self.turn.proper_time(self.r, t),
-            Some((w, d)) => piecewise_proper_time(w.times(), &w.speeds(d), t),
+            Some((w, d)) => {
+                piecewise_proper_time(w.times(), |k| w.interval_velocity(d, k).length(), t)
+            }
         }
     }
 
@@ -633,7 +638,9 @@ impl<'a> BodyPoint<'a> {
     pub fn rest_time(&self, tau: f64) -> f64 {
         match self.morph {
             None => self.turn.rest_time(self.r, tau),
-            Some((w, d)) => piecewise_rest_time(w.times(), &w.speeds(d), tau),
+            Some((w, d)) => {
+                piecewise_rest_time(w.times(), |k| w.interval_velocity(d, k).length(), tau)
+            }
         }
     }
 
