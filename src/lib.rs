@@ -73,6 +73,7 @@ pub mod frame;
 pub mod kinematics;
 pub mod lightcone;
 pub mod mesh;
+pub mod occlusion;
 pub mod raster;
 pub mod scene;
 pub mod shading;

@@ -633,7 +633,7 @@ fn an_export_with_constant_colours_keeps_only_the_f32_copies_of_d_clock_and_ligh
     let text = std::fs::read_to_string(example("plate2_two_ships.toml"))
         .unwrap()
         .replace("doppler = true", "doppler = false")
-        .replace("searchlight = true", "searchlight = false")
+        .replace("searchlight = true", "searchlight = false\nshadows = false")
         .replace("[[light]]", "[accuracy]\nsubdivide = false\n\n[[light]]")
         .replace(
             "\"meshes/ship.obj\"",

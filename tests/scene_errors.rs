@@ -396,7 +396,9 @@ fn scene_built_in_code_equals_the_same_scene_read_from_toml() {
     built.observer.look = DVec3::new(0.0, 0.0, -2.0);
     built.observer.up = DVec3::new(0.0, 1.0, 1.0);
     built.lighting = Lighting::new(vec![LightSpec {
-        direction: DVec3::new(0.0, 2.0, 0.0),
+        kind: scene::LightKind::Distant {
+            direction: DVec3::new(0.0, 2.0, 0.0),
+        },
         ..LightSpec::DEFAULT
     }]);
     assert_eq!(built.clone().checked().unwrap(), read);

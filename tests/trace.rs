@@ -303,11 +303,14 @@ fn the_tracer_refuses_what_it_cannot_model() {
 
 #[test]
 fn colour_at_a_vertex_is_the_colour_plan_of_that_vertex() {
-    // The tracer shades points with the same model as the mesh pipeline's vertices.
+    // The tracer shades points with the same model as the mesh pipeline's vertices (lights as
+    // bases of the plan: no shadows).
     let loaded =
         relexport_exporters::export::load_scene(&repo().join("examples/plate6_board.toml"))
             .unwrap();
-    let plan = &loaded.plan;
+    let mut scene = loaded.plan.scene.clone();
+    scene.effects.shadows = false;
+    let plan = &relexport::Plan::try_new(scene, loaded.plan.meshes()).unwrap();
     for (i, obj) in plan.objects.iter().enumerate() {
         let points = plan.point_colour_plan(i);
         let normals = plan.rest_normals(i);
@@ -434,6 +437,8 @@ fn agreement_at(
     let mut desc = loaded.plan.scene.clone();
     desc.accuracy.tolerance = relexport::scene::ToleranceSpec::Pixels(tol_px);
     desc.accuracy.doppler_tolerance = doppler;
+    // Shadow edges fall between vertices; they are compared in `shadows_agree_with_the_tracer`.
+    desc.effects.shadows = false;
     let plan = relexport::Plan::try_new(desc, loaded.plan.meshes()).unwrap();
     trace_and_preview(&plan, k, size)
 }

@@ -3,15 +3,46 @@
 //! the colours of vertices subdivision added, as their corners' rest-frame data seen with the
 //! new vertex's own D (colour is linear in the rest-frame data at a fixed D).
 
+use super::lighting::{emission_event, LightField};
 use super::spin::spin_colour;
-use super::{reuse, ObjectFrame, ObjectPlan, PARALLEL_CHUNK};
+use super::{reuse, ObjectFrame, ObjectPlan, Observation, PARALLEL_CHUNK};
 use crate::subdivision::NewVertex;
 use glam::DVec3;
 use rayon::prelude::*;
 
+/// Where a vertex was emitted, for the lights that reach it there: the observation, the frame's
+/// lights, and the vertex's observer-frame position and light time (internal units).
+#[derive(Clone, Copy)]
+pub(super) struct Seen<'a> {
+    pub(super) observation: &'a Observation,
+    pub(super) lights: Option<&'a LightField>,
+    pub(super) position: DVec3,
+    pub(super) light: f64,
+}
+
+impl Seen<'_> {
+    /// The lights and the world emission event, when the object is lit point by point.
+    pub(super) fn lit(&self) -> Option<(&LightField, crate::kinematics::Event)> {
+        self.lights.map(|l| {
+            (
+                l,
+                emission_event(self.observation, self.position, self.light),
+            )
+        })
+    }
+}
+
 /// The colours of the original vertices of `obj`, whose D and clock `out` holds: shared from the
-/// plan when they cannot change between frames.
-pub(super) fn colour_originals(obj: &ObjectPlan, out: &mut ObjectFrame) {
+/// plan when they cannot change between frames. `lights` are the frame's, seen from
+/// `observation` (`c` converts the stored light times to internal units).
+pub(super) fn colour_originals(
+    obj: &ObjectPlan,
+    observation: &Observation,
+    lights: Option<&LightField>,
+    c: f64,
+    out: &mut ObjectFrame,
+) {
+    let lights = lights.filter(|_| obj.lit.is_some());
     let n = obj.rest.len();
     match &obj.constant {
         Some(rgb) => {
@@ -20,17 +51,33 @@ pub(super) fn colour_originals(obj: &ObjectPlan, out: &mut ObjectFrame) {
         None => {
             let doppler: &[f64] = &out.doppler;
             let clock: &[f64] = &out.clock;
+            let (positions, light_time): (&[DVec3], &[f64]) = (&out.positions, &out.light_time);
             let rgb = reuse(&mut out.rgb_hdr, n);
             let shade = |start: usize, rgb: &mut [DVec3]| {
                 for (j, out) in rgb.iter_mut().enumerate() {
                     let v = start + j;
+                    let seen = Seen {
+                        observation,
+                        lights,
+                        position: positions[v],
+                        light: light_time.get(v).map_or(0.0, |l| l * c),
+                    };
                     if let Some(spin) = &obj.spinning {
                         let surface = (spin.normals[v], spin.albedo(v));
                         let point = (Some(v), obj.rest[v]);
-                        *out = spin_colour(obj, spin, surface, point, clock[v], doppler[v]);
+                        *out = spin_colour(obj, spin, surface, point, (clock[v], doppler[v]), seen);
                         continue;
                     }
-                    let mut c = obj.colour.observed(v, doppler[v]);
+                    let mut c = match (&obj.lit, seen.lit()) {
+                        (Some(lit), Some((field, e))) => lit.colour(
+                            obj,
+                            field,
+                            (obj.rest[v], lit.normals[v], lit.albedo(v)),
+                            e,
+                            doppler[v],
+                        ),
+                        _ => obj.colour.observed(v, doppler[v]),
+                    };
                     if !obj.patterns.is_empty() {
                         c += obj.pattern_colour(obj.rest[v], clock[v], doppler[v]);
                     }
@@ -49,10 +96,17 @@ pub(super) fn colour_originals(obj: &ObjectPlan, out: &mut ObjectFrame) {
 }
 
 /// The colour of vertex `v` that subdivision added at rest point `r`, whose clock read `clock` at
-/// emission, seen with its own Doppler factor `d`: its corners' colours seen with `d`, mixed with
-/// its weights, plus its clock patterns.
+/// emission, seen with its own Doppler factor `d` where `seen` says: its corners' colours seen
+/// with `d`, mixed with its weights, plus its clock patterns (lit point by point: the corners'
+/// normals and albedos interpolated, lit at its own emission event).
 #[inline]
-pub(super) fn added_colour(obj: &ObjectPlan, v: &NewVertex, r: DVec3, clock: f64, d: f64) -> DVec3 {
+pub(super) fn added_colour(
+    obj: &ObjectPlan,
+    v: &NewVertex,
+    r: DVec3,
+    (clock, d): (f64, f64),
+    seen: Seen<'_>,
+) -> DVec3 {
     if let Some(spin) = &obj.spinning {
         // The corners' normals and albedos interpolated, then seen as the body had turned.
         let (mut normal, mut albedo) = (DVec3::ZERO, DVec3::ZERO);
@@ -62,13 +116,25 @@ pub(super) fn added_colour(obj: &ObjectPlan, v: &NewVertex, r: DVec3, clock: f64
             albedo += spin.albedo(c) * v.weights[k];
         }
         let normal = normal.try_normalize().unwrap_or(DVec3::Y);
-        return spin_colour(obj, spin, (normal, albedo), (None, r), clock, d);
+        return spin_colour(obj, spin, (normal, albedo), (None, r), (clock, d), seen);
     }
-    let mut seen = obj
-        .colour
-        .observed_mix(v.corners.map(|c| c as usize), v.weights, d);
+    let mut colour = match (&obj.lit, seen.lit()) {
+        (Some(lit), Some((field, e))) => {
+            let (mut normal, mut albedo) = (DVec3::ZERO, DVec3::ZERO);
+            for k in 0..3 {
+                let c = v.corners[k] as usize;
+                normal += lit.normals[c] * v.weights[k];
+                albedo += lit.albedo(c) * v.weights[k];
+            }
+            let normal = normal.try_normalize().unwrap_or(DVec3::Y);
+            lit.colour(obj, field, (r, normal, albedo), e, d)
+        }
+        _ => obj
+            .colour
+            .observed_mix(v.corners.map(|c| c as usize), v.weights, d),
+    };
     if !obj.patterns.is_empty() {
-        seen += obj.pattern_colour(r, clock, d);
+        colour += obj.pattern_colour(r, clock, d);
     }
-    seen
+    colour
 }

@@ -38,6 +38,7 @@
 mod colour;
 mod general;
 mod kernel;
+mod lighting;
 mod object;
 mod observer;
 mod output;
@@ -48,6 +49,7 @@ mod spin;
 #[cfg(test)]
 mod tests;
 
+pub use lighting::{LightField, SHADOW_OFFSET};
 pub use object::{ObjectPlan, ObjectStages};
 pub use observer::{Observation, ObserverPlan};
 pub use output::{

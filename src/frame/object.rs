@@ -1,6 +1,7 @@
 //! One object, prepared once: rest-frame offsets (scale, then rotation), the contraction axis,
 //! the colour plan, clock patterns, the texture plan and which per-frame stages run.
 
+use super::lighting::{lit_per_point, LitPlan};
 use super::spin::{MorphPlan, SpinPlan};
 use super::{ObjectFrame, ObserverPlan, Plan, SharedColors, PARALLEL_CHUNK};
 use crate::kinematics::{Beta, MorphWeights, Motion, SpinningBody};
@@ -60,6 +61,9 @@ pub struct ObjectPlan {
     pub(super) texture: Option<TexturePlan>,
     /// A spinning object's rotation, normals and colour model per point.
     pub(super) spinning: Option<SpinPlan>,
+    /// Lit point by point (point lamps, shadows, a changing rest frame): its colour model and
+    /// what its points bring.
+    pub(super) lit: Option<LitPlan>,
 }
 
 /// A textured object's texture, its coordinates and normals, and its colour model for surface
@@ -197,12 +201,22 @@ pub(super) fn surface_input<'a>(
 impl Plan {
     /// A colour plan of object `i` for arbitrary surface points
     /// ([`ColourPlan::observed_at`]): the same model as the object's own plan, with every basis
-    /// spectrum kept whichever way its vertices face.
+    /// spectrum kept whichever way its vertices face; for an object lit point by point, its
+    /// plan for [`ColourPlan::observed_lit`] ([`ColourPlan::lit_points`]).
     pub fn point_colour_plan(&self, i: usize) -> ColourPlan {
         let spec = &self.scene.objects[i];
         let mut surface = surface_input(spec, &self.meshes[i], &[]);
         if surface.vertex_albedo.is_some() {
             surface.vertex_albedo = Some(&[]);
+        }
+        if self.objects[i].lit.is_some() {
+            return ColourPlan::lit_points(
+                &surface,
+                &self.scene.lighting,
+                &self.scene.colour,
+                &self.scene.effects,
+                &mut TableCache::default(),
+            );
         }
         ColourPlan::new(
             &surface,
@@ -245,6 +259,7 @@ pub(super) fn rest_normals(spec: &ObjectSpec, mesh: &Mesh) -> Vec<DVec3> {
 }
 
 pub(super) fn plan_object(
+    index: usize,
     spec: &ObjectSpec,
     mesh: &Mesh,
     scene: &SceneDescription,
@@ -274,19 +289,27 @@ pub(super) fn plan_object(
     let normals = rest_normals(spec, mesh);
     let surface = surface_input(spec, mesh, &normals);
     let colour = ColourPlan::new(&surface, &scene.lighting, &scene.colour, effects, cache);
+    let lit = lit_per_point(scene, index).then(|| LitPlan {
+        index,
+        point: ColourPlan::lit_points(&surface, &scene.lighting, &scene.colour, effects, cache),
+        normals: Arc::new(normals.clone()),
+        albedo: match surface.vertex_albedo {
+            Some(per_vertex) => Ok(Arc::new(per_vertex.to_vec())),
+            None => Err(surface.albedo.unwrap_or(crate::shading::DEFAULT_ALBEDO)),
+        },
+    });
     let texture = match (&mesh.texture, &mesh.uvs) {
         (Some(albedo), Some(uvs)) => {
-            let point = ColourPlan::new(
-                &SurfaceInput {
-                    normals: &[],
-                    vertex_albedo: Some(&[]),
-                    ..surface
-                },
-                &scene.lighting,
-                &scene.colour,
-                effects,
-                cache,
-            );
+            let points = SurfaceInput {
+                normals: &[],
+                vertex_albedo: Some(&[]),
+                ..surface
+            };
+            let point = if lit.is_some() {
+                ColourPlan::lit_points(&points, &scene.lighting, &scene.colour, effects, cache)
+            } else {
+                ColourPlan::new(&points, &scene.lighting, &scene.colour, effects, cache)
+            };
             let emission = mesh.emission_texture.as_ref().map(|glow| {
                 let plan = ColourPlan::texel_emission(
                     &scene.lighting,
@@ -306,7 +329,11 @@ pub(super) fn plan_object(
                 point,
                 constant: None,
             };
-            if plan.point.is_constant() && spec.turn(scene.c).is_none() && mesh.morph.is_none() {
+            if plan.point.is_constant()
+                && spec.turn(scene.c).is_none()
+                && mesh.morph.is_none()
+                && lit.is_none()
+            {
                 // D does not matter: bake once, at D = 1.
                 let ones = vec![1.0; normals.len()];
                 plan.constant = Some(Arc::new(plan.bake(
@@ -314,6 +341,7 @@ pub(super) fn plan_object(
                     &plan.uvs,
                     &plan.normals,
                     &ones,
+                    None,
                 )));
             }
             Some(plan)
@@ -376,9 +404,11 @@ pub(super) fn plan_object(
         ),
         morph,
     });
-    // A turning body's shading changes between frames whatever its Doppler colour does.
-    let constant = (colour.is_constant() && patterns.is_empty() && spinning.is_none())
-        .then(|| colour.shared_rest_colors());
+    // A turning body's shading changes between frames whatever its Doppler colour does, and so
+    // does the light a point brings.
+    let constant =
+        (colour.is_constant() && patterns.is_empty() && spinning.is_none() && lit.is_none())
+            .then(|| colour.shared_rest_colors());
     let observer_inertial = match &observer.world_line {
         Motion::Inertial(o) => Some(o.beta),
         _ => None,
@@ -387,7 +417,8 @@ pub(super) fn plan_object(
         && !observer.galilean
         && spec.motion.is_inertial()
         && spec.patterns.is_empty()
-        && !animated;
+        && !animated
+        && lit.is_none();
     let accuracy = &scene.accuracy;
     // Subdivision maps rest points, which carry no shape animation of their own.
     let subdivided = accuracy.subdivide
@@ -423,6 +454,7 @@ pub(super) fn plan_object(
         patterns,
         texture,
         spinning,
+        lit,
     }
 }
 
@@ -475,13 +507,14 @@ fn morph_plan(spec: &ObjectSpec, mesh: &Mesh, morph: &MorphTargets, c: f64) -> M
 
 impl TexturePlan {
     /// The observed texture of a mesh of `triangles` over `uvs` with per-vertex `normals` and
-    /// Doppler factors `doppler`.
+    /// Doppler factors `doppler`, lit point by point through `lit` if the object is.
     pub(super) fn bake(
         &self,
         triangles: &[[u32; 3]],
         uvs: &[DVec2],
         normals: &[DVec3],
         doppler: &[f64],
+        lit: Option<crate::shading::TexelLight<'_>>,
     ) -> Texture {
         crate::shading::bake(
             &crate::shading::BakeInput {
@@ -492,6 +525,7 @@ impl TexturePlan {
                 normals,
                 doppler,
                 triangles,
+                lit,
             },
             &self.point,
         )

@@ -1,6 +1,7 @@
 //! The plan: a scene and its meshes validated against each other ([`Plan::try_new`]), prepared
 //! once per object, and the per-frame entry points that compute the original vertices.
 
+use super::lighting::{bodies_of, LightField};
 use super::object::{plan_object, rest_normals};
 use super::solve::compute_object;
 use super::spin::turned_normals;
@@ -319,6 +320,8 @@ pub struct Plan {
     pub(super) fixed_coarsening: f64,
     /// What validation changed in each mesh.
     pub(super) reports: Vec<MeshReport>,
+    /// The lights of objects lit point by point, and the bodies that shade them.
+    pub(super) lights: Option<Arc<LightField>>,
 }
 
 impl Plan {
@@ -490,6 +493,7 @@ impl Plan {
             doppler: false,
             searchlight: false,
             illumination_aberration: false,
+            shadows: false,
         };
         Plan::build(scene, self.meshes(), true)
     }
@@ -505,7 +509,8 @@ impl Plan {
             .objects
             .iter()
             .zip(&meshes)
-            .map(|(spec, mesh)| plan_object(spec, mesh, &scene, &observer, &mut cache))
+            .enumerate()
+            .map(|(i, (spec, mesh))| plan_object(i, spec, mesh, &scene, &observer, &mut cache))
             .collect();
         let reference = scene.time.observer_time(0);
         for obj in &mut objects {
@@ -514,7 +519,7 @@ impl Plan {
                 let times = &mut StageTimes::default();
                 compute_object(
                     obj,
-                    &observer.at(reference * scene.c),
+                    (&observer.at(reference * scene.c), None),
                     &scene.effects,
                     scene.c,
                     FrameOutputs::DEFAULT,
@@ -524,6 +529,16 @@ impl Plan {
                 obj.cached = Some((reference, f));
             }
         }
+        let lights = objects.iter().any(|o| o.lit.is_some()).then(|| {
+            let casts = meshes.iter().map(|m| m.morph.is_none()).collect();
+            Arc::new(LightField::new(
+                &scene,
+                &objects,
+                |i| rest_normals(&scene.objects[i], &meshes[i]),
+                casts,
+                galilean,
+            ))
+        });
         let mut plan = Plan {
             scene,
             observer,
@@ -531,6 +546,7 @@ impl Plan {
             reports: vec![MeshReport::default(); meshes.len()],
             meshes,
             fixed_coarsening: 1.0,
+            lights,
         };
         if plan.scene.accuracy.topology == Topology::Fixed {
             plan.fix_topology();
@@ -586,6 +602,20 @@ impl Plan {
         }
     }
 
+    /// The bodies of the scene for ray queries ([`crate::occlusion`]), each body's surface its
+    /// rest-frame mesh or the exact shape `exact(i)` names (shape, scale, rotation).
+    pub fn bodies(
+        &self,
+        exact: impl Fn(usize) -> Option<(crate::mesh::Builtin, DVec3, glam::DMat3)>,
+    ) -> crate::occlusion::Bodies {
+        bodies_of(&self.scene, &self.objects, |i| self.rest_normals(i), exact)
+    }
+
+    /// The lights of the objects lit point by point ([`LightField`]), if any object is.
+    pub fn light_field(&self) -> Option<&LightField> {
+        self.lights.as_deref()
+    }
+
     /// The rest-frame meshes the plan was made from, one per object.
     pub fn meshes(&self) -> Vec<Mesh> {
         self.meshes.clone()
@@ -634,6 +664,7 @@ impl Plan {
         self.originals_into(k, frame, outputs, &mut times);
         frame.subdivision = self.refine(frame.observer_time, frame, &mut times);
         let started = Instant::now();
+        let observation = self.observation(frame.observer_time);
         for (obj, out) in self.objects.iter().zip(&mut frame.objects) {
             let Some(t) = &obj.texture else {
                 out.uvs = None;
@@ -648,7 +679,12 @@ impl Plan {
                         out.uvs.as_deref().expect("a textured object's coordinates"),
                         out.rest_normals.as_deref().expect("its normals"),
                     );
-                    Arc::new(t.bake(out.triangles(obj), uvs, normals, &out.doppler))
+                    let lit = self.texel_light(obj, out, &observation);
+                    let light = lit.as_ref().map(|(n, f)| crate::shading::TexelLight {
+                        lights: *n,
+                        incidences: f.as_ref(),
+                    });
+                    Arc::new(t.bake(out.triangles(obj), uvs, normals, &out.doppler, light))
                 }
             });
         }
@@ -695,7 +731,7 @@ impl Plan {
                 None => {
                     unconverged += compute_object(
                         obj,
-                        &observation,
+                        (&observation, self.lights.as_deref()),
                         &self.scene.effects,
                         self.scene.c,
                         outputs,

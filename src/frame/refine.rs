@@ -1,7 +1,7 @@
 //! Refinement glue: the apparent mapping subdivision sees, the frame's decisions under one
 //! shared budget, and the solve and colour of the vertices subdivision adds.
 
-use super::colour::added_colour;
+use super::colour::{added_colour, Seen};
 use super::general::apparent_general;
 use super::kernel::{
     apparent_vertex, emission, seen_doppler, seen_position, InertialKernel, Relativity,
@@ -233,6 +233,7 @@ impl Plan {
             let added = refined.vertices.len();
             let ctx = FrameContext::new(obj, self.observation(tau));
             let c = self.scene.c;
+            let lights = self.lights.as_deref().filter(|_| obj.lit.is_some());
             let n = obj.rest.len();
             let (positions, doppler, light_time) = (
                 Arc::make_mut(&mut out.positions),
@@ -255,7 +256,13 @@ impl Plan {
                 (*x, *dop, *clock, *light) = (p, d, tc / c, l / c);
                 // Colour is linear in each vertex's rest-frame data at a given D: interpolate the
                 // corners' colours seen with this vertex's own D.
-                *colour = added_colour(obj, v, r, tc / c, d);
+                let seen = Seen {
+                    observation: &ctx.observation,
+                    lights,
+                    position: p,
+                    light: l,
+                };
+                *colour = added_colour(obj, v, r, (tc / c, d), seen);
                 usize::from(!ok)
             };
             let observation = &ctx.observation;
@@ -295,13 +302,20 @@ impl Plan {
                         );
                     });
                 let (doppler, clock) = (&doppler[n..], &out.clock[n..]);
+                let (positions, light_time) = (&positions[n..], &light_time[n..]);
                 rgb[n..]
                     .par_iter_mut()
                     .zip(&refined.vertices)
                     .enumerate()
                     .with_min_len(CHUNK)
                     .for_each(|(i, (colour, v))| {
-                        *colour = added_colour(obj, v, rest[i], clock[i], doppler[i]);
+                        let seen = Seen {
+                            observation,
+                            lights,
+                            position: positions[i],
+                            light: light_time[i] * c,
+                        };
+                        *colour = added_colour(obj, v, rest[i], (clock[i], doppler[i]), seen);
                     });
             } else {
                 unconverged += refined

@@ -4,6 +4,7 @@
 use super::colour::colour_originals;
 use super::general::apparent_general;
 use super::kernel::{apparent_vertex, f32_chunks, F32Out, InertialKernel, Relativity};
+use super::lighting::LightField;
 use super::spin::apparent_spinning;
 use super::{
     reuse, FrameOutputs, ObjectFrame, ObjectPlan, Observation, PositionBounds, StageTimes,
@@ -18,7 +19,7 @@ use std::time::Instant;
 /// light-cone solves did not converge.
 pub(super) fn compute_object(
     obj: &ObjectPlan,
-    observer: &Observation,
+    (observer, lights): (&Observation, Option<&LightField>),
     effects: &Effects,
     c: f64,
     outputs: FrameOutputs,
@@ -141,7 +142,7 @@ pub(super) fn compute_object(
     out.original_bounds = bounds;
     let solved = Instant::now();
     times.solve += solved - started;
-    colour_originals(obj, out);
+    colour_originals(obj, observer, lights, c, out);
     times.colour += solved.elapsed();
     failed
 }

@@ -16,6 +16,7 @@
 //! the rim speed goes to 0; the tracer follows the same model). The emission a point sends is
 //! shifted by its own D.
 
+use super::colour::Seen;
 use super::kernel::seen_doppler;
 use super::{ObjectPlan, Observation};
 use crate::kinematics::{Beta, BodyPoint, Event, MorphWeights, SpinningBody};
@@ -130,11 +131,14 @@ pub(super) fn spin_colour(
     spin: &SpinPlan,
     (normal, albedo): (DVec3, DVec3),
     (v, r): (Option<usize>, DVec3),
-    clock: f64,
-    d: f64,
+    (clock, d): (f64, f64),
+    at: Seen<'_>,
 ) -> DVec3 {
     let turned = emission_normal(spin, v, r, normal, clock);
-    let mut seen = spin.point.observed_at(turned, albedo, d);
+    let mut seen = match (&obj.lit, at.lit()) {
+        (Some(lit), Some((field, e))) => lit.colour(obj, field, (r, turned, albedo), e, d),
+        _ => spin.point.observed_at(turned, albedo, d),
+    };
     if obj.has_patterns() {
         seen += obj.pattern_colour(r, clock, d);
     }

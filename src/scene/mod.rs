@@ -36,11 +36,13 @@
 //! assert_eq!(e.message, "observer.fov_deg must be in (0, 180) degrees, got 180");
 //! ```
 
+mod lights;
 mod reader;
 mod rules;
 mod spec;
 mod turns;
 
+pub use lights::{Lamp, LightKind, LightSpec, LightSpectrum, Lighting};
 pub use reader::parse;
 pub use rules::{quoted, MAX_LENGTH, MIN_FOV_DEG, MIN_TOLERANCE_ARCMIN, MIN_TOLERANCE_PX};
 pub use spec::*;

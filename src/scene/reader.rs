@@ -4,6 +4,7 @@
 //! through its rule in [`super::rules`] (the same rules the programmatic constructors apply), and
 //! a broken rule becomes a [`SceneError`] with the [`FileLoc`] of the value at fault.
 
+use super::lights::{parse_lighting, RawAmbient, RawLight};
 use super::rules::{self, Checked};
 use super::turns::{parse_pattern, parse_spin, RawPattern, RawSpin};
 use super::*;
@@ -33,33 +34,6 @@ struct RawScene {
     accuracy: Option<RawAccuracy>,
     #[serde(rename = "object", default)]
     objects: Vec<Spanned<RawObject>>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawBlackbody {
-    blackbody_k: f64,
-}
-
-#[derive(Deserialize)]
-#[serde(untagged)]
-enum RawSpectrum {
-    Named(String),
-    Blackbody(RawBlackbody),
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawLight {
-    direction: V3,
-    spectrum: Option<Spanned<RawSpectrum>>,
-    intensity: Option<F>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawAmbient {
-    intensity: F,
 }
 
 #[derive(Deserialize)]
@@ -142,7 +116,7 @@ struct RawObject {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawMotion {
+pub(super) struct RawMotion {
     kind: Spanned<String>,
     acceleration: Option<V3>,
     start_velocity: Option<V3>,
@@ -261,7 +235,7 @@ pub fn parse(text: &str, file: &str) -> Result<SceneDescription, SceneError> {
         return Err(SceneError::no_objects(file));
     }
 
-    let lighting = parse_lighting(&ctx, &raw.lights, raw.ambient.as_ref())?;
+    let lighting = parse_lighting(&ctx, &raw.lights, raw.ambient.as_ref(), &objects, c)?;
     let colour = parse_colour(&ctx, raw.colour.as_ref())?;
     let accuracy = parse_accuracy(&ctx, raw.accuracy.as_ref())?;
 
@@ -330,65 +304,6 @@ fn parse_accuracy(ctx: &Ctx<'_>, raw: Option<&RawAccuracy>) -> Result<AccuracySp
         };
     }
     Ok(a)
-}
-
-fn parse_lighting(
-    ctx: &Ctx<'_>,
-    raw: &[Spanned<RawLight>],
-    ambient: Option<&RawAmbient>,
-) -> Result<Lighting, SceneError> {
-    let mut lights = Vec::with_capacity(raw.len());
-    for (i, l) in raw.iter().enumerate() {
-        let l = l.get_ref();
-        let what = LightSpec::label(i);
-        let direction = ctx.at(
-            l.direction.span().start,
-            rules::light_direction(DVec3::from_array(*l.direction.get_ref()), &what),
-        )?;
-        let spectrum = match &l.spectrum {
-            None => LightSpec::DEFAULT.spectrum,
-            Some(sp) => match sp.get_ref() {
-                RawSpectrum::Named(n) if n == "rayleigh-jeans" => LightSpectrum::RayleighJeans,
-                RawSpectrum::Named(n) if n == "flat" => LightSpectrum::Flat,
-                RawSpectrum::Named(n) => {
-                    return ctx.err(
-                        SceneErrorKind::OutOfRange,
-                        sp.span().start,
-                        format!(
-                            "{what}: unknown spectrum \"{n}\" (use \"rayleigh-jeans\", \"flat\" or \
-                             {{ blackbody_k = 5800 }})"
-                        ),
-                    )
-                }
-                RawSpectrum::Blackbody(b) => LightSpectrum::Blackbody {
-                    temperature_k: ctx.at(
-                        sp.span().start,
-                        rules::temperature(b.blackbody_k, &format!("{what}: blackbody_k")),
-                    )?,
-                },
-            },
-        };
-        let intensity = match &l.intensity {
-            Some(v) => ctx.at(
-                v.span().start,
-                rules::intensity(*v.get_ref(), &format!("{what}: intensity"), true),
-            )?,
-            None => LightSpec::DEFAULT.intensity,
-        };
-        lights.push(LightSpec {
-            direction,
-            spectrum,
-            intensity,
-        });
-    }
-    let ambient = match ambient {
-        Some(a) => ctx.at(
-            a.intensity.span().start,
-            rules::intensity(*a.intensity.get_ref(), "ambient.intensity", true),
-        )?,
-        None => Lighting::default_ambient(&lights),
-    };
-    Ok(Lighting { lights, ambient })
 }
 
 fn parse_colour(ctx: &Ctx<'_>, raw: Option<&RawColour>) -> Result<ColourSpec, SceneError> {
@@ -702,13 +617,13 @@ pub(super) fn raw_emission(e: &RawEmission, what: &str) -> Checked<EmissionSpec>
 /// `[object.motion]`: the motion, and the reference point's position and velocity at world
 /// time 0. `c` converts scene time to internal units.
 /// What an object or the observer gives besides its motion.
-struct Given<'a> {
-    motion: Option<&'a Spanned<RawMotion>>,
-    position: bool,
-    velocity: bool,
+pub(super) struct Given<'a> {
+    pub(super) motion: Option<&'a Spanned<RawMotion>>,
+    pub(super) position: bool,
+    pub(super) velocity: bool,
 }
 
-fn parse_motion(
+pub(super) fn parse_motion(
     ctx: &Ctx<'_>,
     o: Given<'_>,
     owner: &str,

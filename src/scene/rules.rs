@@ -480,6 +480,21 @@ pub(crate) fn spin_fits(motion: &crate::kinematics::Motion, owner: &str) -> Chec
     }
 }
 
+/// The object a lamp rides (`attached_to`): it must exist and must not turn (a lamp on a
+/// turning body would turn with it, which relexport does not follow yet).
+pub(crate) fn lamp_carrier(object: Option<&super::ObjectSpec>, what: &str) -> Checked<()> {
+    let Some(o) = object else {
+        return out_of_range(format!("{what}: attached_to names no object of the scene"));
+    };
+    if o.spin.is_some() || !o.rotation_keys.is_empty() {
+        return out_of_range(format!(
+            "{what}: a lamp attached to a turning body ({}) is not supported",
+            quoted(&o.name)
+        ));
+    }
+    Ok(())
+}
+
 /// Orientation keys: finite, strictly increasing times within the time limits, non-zero axes,
 /// finite angles; not together with `spin`.
 pub(crate) fn rotation_keys(

@@ -3,7 +3,7 @@
 //! scene built in code — the same rules, with the same messages, as the TOML reader.
 
 use super::rules;
-use super::{FileLoc, SceneError};
+use super::{FileLoc, Lamp, LightKind, LightSpec, Lighting, SceneError};
 use crate::kinematics::{Beta, Inertial, Motion};
 use crate::mesh::Builtin;
 use glam::{DMat3, DVec3};
@@ -25,6 +25,10 @@ pub struct Effects {
     pub searchlight: bool,
     /// Aberration of the illumination in each object's rest frame.
     pub illumination_aberration: bool,
+    /// Shadows: a surface point is lit by a light only where the light's null ray to it meets no
+    /// body (each tested in its own rest frame at the time the light passes it). Off: every
+    /// light reaches every surface that faces it.
+    pub shadows: bool,
 }
 
 impl Effects {
@@ -35,6 +39,7 @@ impl Effects {
         doppler: true,
         searchlight: true,
         illumination_aberration: true,
+        shadows: true,
     };
 }
 
@@ -238,32 +243,6 @@ impl PatternSpec {
     }
 }
 
-/// The spectrum of a light, as given in the world frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum LightSpectrum {
-    /// Power ∝ λ⁻⁴: its colour survives every Doppler shift (Betts' choice).
-    RayleighJeans,
-    /// Equal power per wavelength over the visible range 360–830 nm (CIE illuminant E).
-    Flat,
-    /// Planck's law at this temperature.
-    Blackbody {
-        /// Temperature in kelvin.
-        temperature_k: f64,
-    },
-}
-
-/// An infinitely distant light.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LightSpec {
-    /// Unit vector towards the light, world frame.
-    pub direction: DVec3,
-    /// Spectrum in the world frame.
-    pub spectrum: LightSpectrum,
-    /// Irradiance scale: a white Lambertian surface facing a light of intensity 1 at rest has
-    /// luminance Y = 1. Default value: 1.
-    pub intensity: f64,
-}
-
 /// How colours are computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ColourModel {
@@ -308,17 +287,6 @@ pub struct EmissionSpec {
     /// temperature shares one absolute scale, so a 3000 K emitter seen with D = 2 equals a
     /// 6000 K emitter of the same radiance at rest. Default value: 1.
     pub radiance: f64,
-}
-
-/// The scene's lights and ambient term.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Lighting {
-    /// Distant lights.
-    pub lights: Vec<LightSpec>,
-    /// Ambient (D65 daylight, isotropic in each object's rest frame) intensity. Default value: 1
-    /// when the scene has no `[[light]]` and no `[ambient]`, so that objects show their albedo;
-    /// otherwise 0 unless `[ambient] intensity` says.
-    pub ambient: f64,
 }
 
 /// How the subdivision tolerance is measured.
@@ -703,69 +671,6 @@ impl EmissionSpec {
     pub const DEFAULT_RADIANCE: f64 = 1.0;
 }
 
-impl LightSpec {
-    /// A Rayleigh–Jeans light of intensity 1 straight above (+Y).
-    pub const DEFAULT: LightSpec = LightSpec {
-        direction: DVec3::Y,
-        spectrum: LightSpectrum::RayleighJeans,
-        intensity: 1.0,
-    };
-
-    /// How messages name light `i` (0-based).
-    pub(crate) fn label(i: usize) -> String {
-        format!("light {}", i + 1)
-    }
-}
-
-impl Lighting {
-    /// No lights, ambient 1: every object shows its albedo.
-    pub const DEFAULT: Lighting = Lighting {
-        lights: Vec::new(),
-        ambient: 1.0,
-    };
-
-    /// The ambient intensity of a scene that gives none: 1 without lights, 0 with.
-    pub fn default_ambient(lights: &[LightSpec]) -> f64 {
-        if lights.is_empty() {
-            1.0
-        } else {
-            0.0
-        }
-    }
-
-    /// Lights with the default ambient term for them ([`Lighting::default_ambient`]).
-    pub fn new(lights: Vec<LightSpec>) -> Lighting {
-        let ambient = Lighting::default_ambient(&lights);
-        Lighting { lights, ambient }
-    }
-
-    /// Applies the rules (non-zero light directions, temperatures in 1..=1e6 K, intensities and
-    /// ambient not negative) and normalises the directions.
-    ///
-    /// # Errors
-    /// The first rule broken.
-    pub fn checked(self) -> Result<Lighting, SceneError> {
-        let mut lights = Vec::with_capacity(self.lights.len());
-        for (i, l) in self.lights.into_iter().enumerate() {
-            let what = LightSpec::label(i);
-            let direction = rules::light_direction(l.direction, &what)?;
-            if let LightSpectrum::Blackbody { temperature_k } = l.spectrum {
-                rules::temperature(temperature_k, &format!("{what}: blackbody_k"))?;
-            }
-            rules::intensity(l.intensity, &format!("{what}: intensity"), true)?;
-            lights.push(LightSpec { direction, ..l });
-        }
-        let ambient = rules::intensity(self.ambient, "ambient.intensity", true)?;
-        Ok(Lighting { lights, ambient })
-    }
-}
-
-impl Default for Lighting {
-    fn default() -> Self {
-        Lighting::DEFAULT
-    }
-}
-
 impl ColourSpec {
     /// Applies the rules: positive `exposure` and `shift_compress`.
     ///
@@ -839,11 +744,17 @@ impl SceneDescription {
         if objects.is_empty() {
             return Err(SceneError::no_objects(&self.name));
         }
+        let lighting = self.lighting.checked()?;
+        for (i, l) in lighting.lights.iter().enumerate() {
+            if let LightKind::Point(Lamp::Attached { object, .. }) = l.kind {
+                rules::lamp_carrier(objects.get(object), &LightSpec::label(i))?;
+            }
+        }
         Ok(SceneDescription {
             c,
             time,
             observer,
-            lighting: self.lighting.checked()?,
+            lighting,
             colour: self.colour.checked()?,
             accuracy: self.accuracy.checked()?,
             objects,

@@ -25,7 +25,7 @@
 //! else zero. Rows are baked in parallel, each independent of the others: the result does not
 //! depend on the thread count.
 
-use super::ColourPlan;
+use super::{ColourPlan, Incidence};
 use crate::mesh::Texture;
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
@@ -55,6 +55,30 @@ pub struct BakeInput<'a> {
     pub doppler: &'a [f64],
     /// Triangles as vertex indices.
     pub triangles: &'a [[u32; 3]],
+    /// For a plan lit point by point ([`ColourPlan::lit_points`]): how each texel's lights
+    /// reach it.
+    pub lit: Option<TexelLight<'a>>,
+}
+
+/// How the lights reach a texel of a surface lit point by point.
+#[derive(Clone, Copy)]
+pub struct TexelLight<'a> {
+    /// How many lights the scene has.
+    pub lights: usize,
+    /// For the texel at barycentric weights `b` of triangle `t`, with rest-frame unit normal
+    /// `n`: one [`Incidence`] per light into the buffer.
+    pub incidences: &'a TexelLights<'a>,
+}
+
+/// How a texel's lights are found ([`TexelLight::incidences`]).
+pub type TexelLights<'a> = dyn Fn(&[u32; 3], [f64; 3], DVec3, &mut [Incidence]) + Sync + 'a;
+
+impl std::fmt::Debug for TexelLight<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TexelLight")
+            .field("lights", &self.lights)
+            .finish_non_exhaustive()
+    }
 }
 
 /// The observed texture of a textured mesh: per texel, unclamped linear sRGB radiance, the same
@@ -103,6 +127,7 @@ pub fn bake(input: &BakeInput<'_>, plan: &ColourPlan) -> Texture {
         .enumerate()
         .for_each(|(y, (row, done))| {
             let cy = y as f64;
+            let mut incidences = vec![Incidence::DARK; input.lit.map_or(0, |l| l.lights)];
             for &i in &bins[start[y]..start[y + 1]] {
                 let t = input.triangles[i as usize];
                 let p = t.map(|v| texel_space(input.uvs[v as usize]));
@@ -137,7 +162,13 @@ pub fn bake(input: &BakeInput<'_>, plan: &ColourPlan) -> Texture {
                         .unwrap_or(DVec3::Y);
                     let albedo = tex.texel(x as u32, y as u32) * input.factor;
                     let d = ln.exp();
-                    let mut seen = plan.observed_at(normal, albedo, d);
+                    let mut seen = match input.lit {
+                        Some(light) => {
+                            (light.incidences)(&t, b, normal, &mut incidences);
+                            plan.observed_lit(normal, albedo, d, &incidences)
+                        }
+                        None => plan.observed_at(normal, albedo, d),
+                    };
                     if let Some((glow, glow_plan)) = input.emission {
                         let uv = DVec2::new((x as f64 + 0.5) / w as f64, (cy + 0.5) / h as f64);
                         seen += glow_plan.observed_at(normal, glow.sample(uv), d);

@@ -31,16 +31,21 @@
 //! per-frequency law L_ν,obs(ν) = D³ L_ν(ν/D) applies.
 
 mod bake;
+mod bands;
+mod lamps;
 
-pub use bake::{bake, BakeInput, DILATION};
+pub use bake::{bake, BakeInput, TexelLight, TexelLights, DILATION};
+pub use bands::{albedo_bands, band_value, bands_reflectance, BAND_FREQUENCIES_THZ};
+use bands::{bands, light_bands, BandTerms};
+use lamps::LampModel;
+pub use lamps::{Incidence, LAMP_PER_OCTAVE, SEEN_PER_OCTAVE};
 
 use crate::kinematics::{Beta, Boost, Event};
 use crate::scene::{
     ColourModel, ColourSpec, Effects, EmissionSpec, LightSpec, LightSpectrum, Lighting,
 };
 use crate::spectrum::{
-    d65, planck, smits_basis, smits_weights, xyz_to_linear_srgb, DopplerTable, Spectrum,
-    LIGHT_SPEED,
+    d65, smits_basis, smits_weights, xyz_to_linear_srgb, DopplerTable, Spectrum,
 };
 use glam::DVec3;
 use rayon::prelude::*;
@@ -48,43 +53,6 @@ use std::sync::{Arc, OnceLock};
 
 /// The default albedo of an object whose scene entry and mesh give none.
 pub const DEFAULT_ALBEDO: DVec3 = DVec3::new(0.8, 0.8, 0.8);
-
-/// Frequencies of Betts' five bands (infrared, red, green, blue, ultraviolet), THz: equally
-/// spaced ≈ 130 THz apart around the eye's red, green and blue (697, 545, 434 nm), with one band
-/// each side so that shifted light can move in from outside the visible range.
-pub const BAND_FREQUENCIES_THZ: [f64; 5] = [300.0, 430.0, 550.0, 690.0, 830.0];
-
-/// Wavelength (nm) of a frequency (THz).
-fn wavelength_nm(frequency_thz: f64) -> f64 {
-    LIGHT_SPEED / (frequency_thz * 1e12) * 1e9
-}
-
-/// Betts' interpolation: the value of a five-band spectrum at `frequency_thz`, linear between
-/// neighbouring bands, zero outside the infrared–ultraviolet range.
-pub fn band_value(bands: &[f64; 5], frequency_thz: f64) -> f64 {
-    let f = BAND_FREQUENCIES_THZ;
-    if !(frequency_thz >= f[0] && frequency_thz <= f[4]) {
-        return 0.0;
-    }
-    let i = (0..4).find(|&i| frequency_thz <= f[i + 1]).unwrap_or(3);
-    let t = (frequency_thz - f[i]) / (f[i + 1] - f[i]);
-    bands[i] * (1.0 - t) + bands[i + 1] * t
-}
-
-/// A five-band reflectance as a spectrum: Betts' interpolation in frequency, held constant
-/// beyond the outer bands.
-pub fn bands_reflectance(bands: &[f64; 5]) -> Spectrum {
-    let f = BAND_FREQUENCIES_THZ;
-    Spectrum::from_fn(|l| {
-        let nu = LIGHT_SPEED / (l * 1e-9) / 1e12;
-        band_value(bands, nu.clamp(f[0], f[4]))
-    })
-}
-
-/// An RGB albedo as Betts' bands: infrared as red, ultraviolet as blue.
-pub fn albedo_bands(rgb: DVec3) -> [f64; 5] {
-    [rgb.x, rgb.x, rgb.y, rgb.z, rgb.z]
-}
 
 /// CIE illuminant E: equal energy per wavelength over the visible range 360–830 nm, none outside.
 /// Unlike a power law spanning the whole grid, a shift moves part of it out of view, so its colour
@@ -133,6 +101,7 @@ pub fn emission_spectrum(e: EmissionSpec) -> Spectrum {
 /// Per-channel factors that make a white surface at rest, facing every light, neutral: the
 /// luminance of its linear sRGB divided by each channel.
 pub fn white_balance(lighting: &Lighting) -> DVec3 {
+    // Every light counts, a point lamp as it lights a surface at rest at distance 1.
     let mut white = ambient_spectrum().scaled(lighting.ambient);
     for l in &lighting.lights {
         white = Spectrum::mix(&[white, light_spectrum(l.spectrum)], &[1.0, l.intensity]);
@@ -237,32 +206,6 @@ impl Terms {
     }
 }
 
-/// Betts' five bands at a surface point.
-#[derive(Debug, Clone)]
-struct BandTerms {
-    emission: [f64; 5],
-    /// Uniform reflectance bands, or `None` for per-point albedo.
-    reflect: Option<[f64; 5]>,
-    ambient: f64,
-    /// Per light: rest-frame direction, intensity, rest-frame irradiance bands.
-    lights: Vec<(DVec3, f64, [f64; 5])>,
-}
-
-impl BandTerms {
-    fn emitted(&self, normal: DVec3, albedo: DVec3) -> [f64; 5] {
-        let reflect = self.reflect.unwrap_or_else(|| albedo_bands(albedo));
-        let mut e = self.emission;
-        for (i, value) in e.iter_mut().enumerate() {
-            let mut irradiance = self.ambient;
-            for (dir, intensity, lb) in &self.lights {
-                irradiance += intensity * lambert(normal, *dir) * lb[i];
-            }
-            *value += reflect[i] * irradiance;
-        }
-        e
-    }
-}
-
 #[derive(Debug, Clone)]
 enum Model {
     /// Σ_b weights[v·k + b] · table_b(D_c), the k basis tables interleaved sample by sample
@@ -296,6 +239,9 @@ pub struct ColourPlan {
     /// Colour at D = 1 (linear sRGB × exposure), per vertex (shared with frames when colours
     /// cannot change).
     rest: Arc<Vec<DVec3>>,
+    /// Lights whose incidence each point brings ([`ColourPlan::lit_points`]); `None` when the
+    /// lights are bases of the plan.
+    lamps: Option<Arc<LampModel>>,
 }
 
 /// Shared Doppler tables, keyed by the exact bits of their spectrum.
@@ -328,18 +274,24 @@ struct Lit {
     lights: Vec<(DVec3, Spectrum, LightSpec, f64)>,
 }
 
+/// The distant lights of `lighting` (point lamps are never bases of a plan).
+fn distant(lighting: &Lighting) -> impl Iterator<Item = (DVec3, &LightSpec)> {
+    lighting
+        .lights
+        .iter()
+        .filter_map(|l| l.direction().map(|d| (d, l)))
+}
+
 fn lit(lighting: &Lighting, beta: Beta, effects: &Effects) -> Lit {
     Lit {
-        lights: lighting
-            .lights
-            .iter()
-            .map(|l| {
+        lights: distant(lighting)
+            .map(|(direction, l)| {
                 let s = light_spectrum(l.spectrum);
                 if effects.illumination_aberration && !beta.is_zero() {
-                    let r = rest_frame_light(l.direction, beta);
-                    (r.direction, s.beam_shifted(r.doppler), *l, r.doppler)
+                    let r = rest_frame_light(direction, beta);
+                    (r.direction, s.beam_shifted(r.doppler), l.clone(), r.doppler)
                 } else {
-                    (l.direction, s, *l, 1.0)
+                    (direction, s, l.clone(), 1.0)
                 }
             })
             .collect(),
@@ -442,6 +394,87 @@ impl ColourPlan {
         );
         plan.constant = !varies;
         plan
+    }
+
+    /// The plan of an object whose surface points are each lit their own way: every light (a
+    /// point lamp, a distant light on a body whose rest frame changes, any light when shadows
+    /// are on) reaches a point as the [`Incidence`] its caller computed at the point's emission
+    /// event ([`ColourPlan::observed_lit`]). Ambient light and emission are as in
+    /// [`ColourPlan::new`]; white balance and exposure are those of the whole `lighting`.
+    pub fn lit_points(
+        surface: &SurfaceInput<'_>,
+        lighting: &Lighting,
+        colour: &ColourSpec,
+        effects: &Effects,
+        cache: &mut TableCache,
+    ) -> ColourPlan {
+        let unlit = Lighting {
+            lights: Vec::new(),
+            ambient: lighting.ambient,
+        };
+        let points = SurfaceInput {
+            normals: &[],
+            vertex_albedo: surface.vertex_albedo.map(|_| &[][..]),
+            ..*surface
+        };
+        let mut plan = ColourPlan::exposed(&points, &unlit, lighting, colour, effects, cache);
+        let model = match &plan.model {
+            Model::Spectral { at_rest, .. } => {
+                let (reflectances, reflectance) = reflectance_bases(surface);
+                LampModel::spectral(
+                    &reflectances,
+                    reflectance,
+                    &lighting.lights,
+                    *at_rest,
+                    plan.exposure,
+                )
+            }
+            Model::Bands { terms, .. } => LampModel::bands(terms, &lighting.lights),
+        };
+        plan.lamps = Some(Arc::new(model));
+        plan
+    }
+
+    /// Whether the plan's points bring their own [`Incidence`]s ([`ColourPlan::lit_points`]).
+    pub fn is_lit_per_point(&self) -> bool {
+        self.lamps.is_some()
+    }
+
+    /// The observed colour of a surface point lit as `incidences` say (one per light of the
+    /// scene, in its order), with rest-frame unit `normal` and `albedo`, seen with Doppler factor
+    /// `d`: [`ColourPlan::observed_at`] with each light's direction, shift and strength the
+    /// point's own. For a plan made by [`ColourPlan::lit_points`].
+    pub fn observed_lit(
+        &self,
+        normal: DVec3,
+        albedo: DVec3,
+        d: f64,
+        incidences: &[Incidence],
+    ) -> DVec3 {
+        let lamps = self
+            .lamps
+            .as_ref()
+            .expect("a plan made by ColourPlan::lit_points");
+        let at = |dc: f64| match &self.model {
+            Model::Spectral { k, terms, .. } => {
+                let mut w = [0.0; 64];
+                terms.weights(normal, albedo, &mut w[..*k]);
+                self.spectral_shifted(&w[..*k], dc)
+                    + lamps.spectral_at(normal, albedo, dc, incidences)
+            }
+            Model::Bands { terms, .. } => {
+                let mut e = terms.emitted(normal, albedo);
+                let lit = lamps.bands_at(normal, albedo, incidences);
+                for (e, l) in e.iter_mut().zip(lit) {
+                    *e += l;
+                }
+                self.bands_shifted(&e, dc)
+            }
+        };
+        if self.constant {
+            return at(1.0);
+        }
+        self.apply_law(|| at(1.0), d, at)
     }
 
     /// True when colours cannot change between frames (no Doppler colour, no searchlight).
@@ -571,6 +604,10 @@ impl ColourPlan {
     /// tracer's hit points). A plan built for points has every light's basis, whichever way
     /// the mesh's vertices face.
     pub fn observed_at(&self, normal: DVec3, albedo: DVec3, d: f64) -> DVec3 {
+        assert!(
+            self.lamps.is_none(),
+            "a plan lit point by point is read with observed_lit"
+        );
         let at = |dc: f64| match &self.model {
             Model::Spectral { k, terms, .. } => {
                 let mut w = [0.0; 64];
@@ -641,6 +678,25 @@ fn vertex_points<'a>(
 /// Vertices per parallel task in the per-vertex passes.
 const PARALLEL_CHUNK: usize = 4096;
 
+/// Reflectance bases: one uniform reflectance, or Smits' seven for per-vertex albedo.
+fn reflectance_bases(surface: &SurfaceInput<'_>) -> (Vec<Spectrum>, Reflectance) {
+    match (surface.bands, surface.albedo, surface.vertex_albedo) {
+        (Some(b), _, _) => (vec![bands_reflectance(&b)], Reflectance::Uniform),
+        (None, Some(a), _) => (
+            vec![crate::spectrum::uplift_reflectance(a)],
+            Reflectance::Uniform,
+        ),
+        (None, None, Some(_)) => (
+            (0..7).map(|j| smits_basis(j).clone()).collect(),
+            Reflectance::Smits,
+        ),
+        (None, None, None) => (
+            vec![crate::spectrum::uplift_reflectance(DEFAULT_ALBEDO)],
+            Reflectance::Uniform,
+        ),
+    }
+}
+
 fn spectral(
     surface: &SurfaceInput<'_>,
     lighting: &Lighting,
@@ -650,23 +706,7 @@ fn spectral(
     exposure: DVec3,
     at_rest: bool,
 ) -> ColourPlan {
-    // Reflectance bases: one uniform reflectance, or Smits' seven for per-vertex albedo.
-    let (reflectances, reflectance): (Vec<Spectrum>, Reflectance) =
-        match (surface.bands, surface.albedo, surface.vertex_albedo) {
-            (Some(b), _, _) => (vec![bands_reflectance(&b)], Reflectance::Uniform),
-            (None, Some(a), _) => (
-                vec![crate::spectrum::uplift_reflectance(a)],
-                Reflectance::Uniform,
-            ),
-            (None, None, Some(_)) => (
-                (0..7).map(|j| smits_basis(j).clone()).collect(),
-                Reflectance::Smits,
-            ),
-            (None, None, None) => (
-                vec![crate::spectrum::uplift_reflectance(DEFAULT_ALBEDO)],
-                Reflectance::Uniform,
-            ),
-        };
+    let (reflectances, reflectance) = reflectance_bases(surface);
     let mut candidates: Vec<(Spectrum, (usize, Source))> = Vec::new();
     for (j, rho) in reflectances.iter().enumerate() {
         for (dir, s, spec, _) in &lit.lights {
@@ -757,67 +797,7 @@ fn spectral(
         compress: 1.0,
         exposure: DVec3::ONE,
         rest: Arc::default(),
-    }
-}
-
-/// A light's per-frequency irradiance at the five bands in the rest frame, normalised so the
-/// green band is 1 at rest: E'_ν(ν) = D_l E_ν(ν/D_l), E_ν ∝ E_λ λ².
-fn light_bands(spec: &LightSpec, doppler: f64) -> [f64; 5] {
-    let per_frequency = |l_nm: f64| -> f64 {
-        let s = match spec.spectrum {
-            LightSpectrum::RayleighJeans => (l_nm / 1000.0).powi(-4),
-            LightSpectrum::Flat => {
-                if (360.0..=830.0).contains(&l_nm) {
-                    1.0
-                } else {
-                    0.0
-                }
-            }
-            LightSpectrum::Blackbody { temperature_k } => planck(l_nm, temperature_k),
-        };
-        s * l_nm * l_nm
-    };
-    let green = per_frequency(wavelength_nm(BAND_FREQUENCIES_THZ[2]));
-    BAND_FREQUENCIES_THZ.map(|f| doppler * per_frequency(wavelength_nm(f) * doppler) / green)
-}
-
-fn bands(surface: &SurfaceInput<'_>, lighting: &Lighting, lit: &Lit, _n: usize) -> ColourPlan {
-    let emission: [f64; 5] = match surface.emission {
-        Some(e) => {
-            let unit = planck(wavelength_nm(BAND_FREQUENCIES_THZ[2]), 6504.0)
-                * wavelength_nm(BAND_FREQUENCIES_THZ[2]).powi(2);
-            BAND_FREQUENCIES_THZ.map(|f| {
-                let l = wavelength_nm(f);
-                e.radiance * planck(l, e.temperature_k) * l * l / unit
-            })
-        }
-        None => [0.0; 5],
-    };
-    let terms = BandTerms {
-        emission,
-        reflect: match (surface.bands, surface.albedo, surface.vertex_albedo) {
-            (Some(b), _, _) => Some(b),
-            (None, Some(a), _) => Some(albedo_bands(a)),
-            (None, None, Some(_)) => None,
-            (None, None, None) => Some(albedo_bands(DEFAULT_ALBEDO)),
-        },
-        ambient: lighting.ambient,
-        lights: lit
-            .lights
-            .iter()
-            .map(|(dir, _, spec, d)| (*dir, spec.intensity, light_bands(spec, *d)))
-            .collect(),
-    };
-    let emitted = vertex_points(surface)
-        .map(|(normal, albedo)| terms.emitted(normal, albedo))
-        .collect();
-    ColourPlan {
-        model: Model::Bands { emitted, terms },
-        constant: false,
-        law: Law::Shift { power: 3 },
-        compress: 1.0,
-        exposure: DVec3::ONE,
-        rest: Arc::default(),
+        lamps: None,
     }
 }
 

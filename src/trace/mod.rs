@@ -33,17 +33,16 @@
 //! `contraction = false` / `light_delay = false` teaching switches (a tracer of the real light
 //! cone has no such switches; [`Tracer::new`] refuses such scenes).
 
-pub mod bvh;
-
 use crate::camera::Camera;
-use crate::kinematics::{aberrate_backward, Beta, BodyPoint, Boost, Event, SpinningBody};
+use crate::kinematics::{aberrate_backward, Beta, Event};
 use crate::mesh::Builtin;
+use crate::occlusion::{Bodies, RayHit};
 use crate::raster::Image;
 use crate::scene::MeshSource;
 use crate::shading::ColourPlan;
+use crate::shading::Incidence;
 use crate::Plan;
-use bvh::Bvh;
-use glam::{DMat3, DVec2, DVec3};
+use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 
 /// How objects' surfaces are intersected.
@@ -180,34 +179,9 @@ impl TraceImage {
     }
 }
 
+/// How one body looks: what the tracer needs besides its geometry.
 #[derive(Debug, Clone)]
-enum Surface {
-    Mesh(Bvh),
-    /// A builtin in its own coordinates ([-1, 1]³), with the scale-then-rotate map into the rest
-    /// frame.
-    Exact {
-        shape: Builtin,
-        scale: DVec3,
-        rotation: DMat3,
-    },
-}
-
-#[derive(Debug, Clone)]
-struct TraceObject {
-    beta: Beta,
-    boost: Boost,
-    origin: DVec3,
-    /// Accelerated or keyframed: the world line to march along (inertial objects: `None`).
-    motion: Option<crate::kinematics::Motion>,
-    /// Spinning: the origin's world line and the rotation, to march along (else `None`).
-    spin: Option<SpinningBody>,
-    /// Whether offsets are contracted (the `contraction` effect).
-    contracted: bool,
-    /// Radius of a sphere about the origin holding the rest-frame mesh.
-    radius: f64,
-    surface: Surface,
-    triangles: Vec<[u32; 3]>,
-    normals: Vec<DVec3>,
+struct Look {
     albedo: Option<Vec<DVec3>>,
     /// A textured object's albedo texture, texture coordinates and texel factor.
     texture: Option<(std::sync::Arc<crate::mesh::Texture>, Vec<DVec2>, DVec3)>,
@@ -223,7 +197,8 @@ pub struct Tracer<'a> {
     camera: Camera,
     samples: u32,
     shading: Shading,
-    objects: Vec<TraceObject>,
+    bodies: Bodies,
+    looks: Vec<Look>,
 }
 
 impl<'a> Tracer<'a> {
@@ -255,65 +230,34 @@ impl<'a> Tracer<'a> {
         if let Some([w, h]) = options.size {
             camera = camera.with_size(w, h);
         }
-        let objects = plan
+        let bodies = plan.bodies(|i| {
+            let spec = &plan.scene.objects[i];
+            // A texture is looked up through the mesh's own coordinates.
+            match (&spec.mesh, options.geometry) {
+                _ if plan.objects[i].texture().is_some() => None,
+                (MeshSource::Builtin { shape, .. }, Geometry::Analytic)
+                    if matches!(shape, Builtin::Sphere | Builtin::Cube) =>
+                {
+                    Some((*shape, spec.scale, spec.rotation()))
+                }
+                _ => None,
+            }
+        });
+        let looks = plan
             .objects
             .iter()
             .enumerate()
-            .map(|(i, obj)| {
-                let spec = &plan.scene.objects[i];
-                // A texture is looked up through the mesh's own coordinates.
-                let exact = match (&spec.mesh, options.geometry) {
-                    _ if obj.texture().is_some() => None,
-                    (
-                        MeshSource::Builtin {
-                            shape: shape @ (Builtin::Sphere | Builtin::Cube),
-                            ..
-                        },
-                        Geometry::Analytic,
-                    ) => Some(*shape),
-                    _ => None,
-                };
-                let surface = match exact {
-                    Some(shape) => Surface::Exact {
-                        shape,
-                        scale: spec.scale,
-                        rotation: spec.rotation(),
-                    },
-                    None => Surface::Mesh(Bvh::new(obj.rest_positions(), obj.triangles())),
-                };
-                TraceObject {
-                    beta: obj.beta,
-                    boost: Boost::new(obj.beta),
-                    origin: obj.origin(),
-                    motion: (!obj.motion().is_inertial()).then(|| obj.motion().clone()),
-                    spin: spec.turn(plan.scene.c).map(|turn| SpinningBody {
-                        origin: obj.origin(),
-                        beta: obj.beta,
-                        spin: turn,
-                        acceleration: spec.motion.carrier(),
-                    }),
-                    contracted: effects.contraction,
-                    radius: obj
-                        .rest_positions()
-                        .iter()
-                        .map(|r| r.length())
-                        .fold(0.0, f64::max)
-                        * (1.0 + 1e-6)
-                        + 1e-12,
-                    surface,
-                    triangles: obj.triangles().to_vec(),
-                    normals: plan.rest_normals(i),
-                    albedo: plan
-                        .colours_per_vertex(i)
-                        .then(|| plan.mesh(i).colors.clone().unwrap_or_default()),
-                    texture: obj
-                        .texture()
-                        .map(|(t, uvs, factor)| (t.clone(), uvs.to_vec(), factor)),
-                    emission: obj
-                        .emission_texture()
-                        .map(|(t, plan)| (t.clone(), plan.clone())),
-                    colour: plan.point_colour_plan(i),
-                }
+            .map(|(i, obj)| Look {
+                albedo: plan
+                    .colours_per_vertex(i)
+                    .then(|| plan.mesh(i).colors.clone().unwrap_or_default()),
+                texture: obj
+                    .texture()
+                    .map(|(t, uvs, factor)| (t.clone(), uvs.to_vec(), factor)),
+                emission: obj
+                    .emission_texture()
+                    .map(|(t, plan)| (t.clone(), plan.clone())),
+                colour: plan.point_colour_plan(i),
             })
             .collect();
         Ok(Tracer {
@@ -321,7 +265,8 @@ impl<'a> Tracer<'a> {
             camera,
             samples: options.samples,
             shading: options.shading,
-            objects,
+            bodies,
+            looks,
         })
     }
 
@@ -355,102 +300,51 @@ impl<'a> Tracer<'a> {
         let e_o = observation.event;
         // Into the world frame (which moves with −β_o relative to the observer).
         let (n_w, energy_w) = aberrate_backward(n, observation.beta.reversed());
-        let mut best: Option<(f64, usize, f64, f64, SurfaceHit, DMat3)> = None;
-        for (i, obj) in self.objects.iter().enumerate() {
-            let limit = best.as_ref().map_or(f64::INFINITY, |b| b.0);
-            // The ray's world event at observer-frame distance λ.
-            let event = |lambda: f64| {
-                Event::new(e_o.t - energy_w * lambda, e_o.x + n_w * (energy_w * lambda))
-            };
-            let seen = |velocity: DVec3| {
-                let b = Beta::new(velocity).ok()?;
-                Some(energy_w * aberrate_backward(n_w, b).1)
-            };
-            let marched = if let Some(body) = &obj.spin {
-                // The body point the ray passes at each event, in the turning body's own axes
-                // (the event in the origin's rest or comoving frame, turned back).
-                let q = |lambda: f64| {
-                    let rest = body.comoving(event(lambda))?;
-                    Some(body.spin.body_offset(rest.x, rest.t))
-                };
-                let at_hit = |lambda: f64, h: &SurfaceHit| {
-                    let rest = body.comoving(event(lambda))?;
-                    let point = BodyPoint::rigid(&body.spin, h.point);
-                    let state = body.state_at_rest_time(&point, rest.t);
-                    Some((
-                        seen(state.velocity)?,
-                        state.clock,
-                        body.spin.rotation(rest.t),
-                    ))
-                };
-                if let Some((_, alpha)) = body.acceleration {
-                    // Comoving time runs at most 1/(1 − α r) as fast as world time near the body:
-                    // chords that turn it by at most 1/256 rad there.
-                    let slowest = (1.0 - alpha * obj.radius).max(1e-3);
-                    let max_chord = slowest / (256.0 * body.spin.max_rate() * energy_w).max(1e-300);
-                    obj.march(q, at_hit, (0.0, f64::INFINITY), max_chord, limit)
-                } else {
-                    // In the origin's rest frame the ray is straight and the body stays inside
-                    // its bounding sphere whatever its turn: march only where the ray is inside.
-                    let (u, factor) = aberrate_backward(n_w, obj.beta);
-                    let a = energy_w * factor;
-                    let start = body.to_rest(e_o);
-                    let Some((s0, s1)) = sphere_span(start.x, u, obj.radius) else {
-                        continue;
-                    };
-                    // Chords short enough that the turn bends none of them by more than ~10⁻⁶
-                    // of the radius (a turn of 1/256 rad per chord), so no grazing crossing is
-                    // missed.
-                    let max_chord = 1.0 / (256.0 * body.spin.max_rate() * a).max(1e-300);
-                    obj.march(q, at_hit, (s0 / a, s1 / a), max_chord, limit)
-                }
-            } else if let Some(motion) = &obj.motion {
-                let q = |lambda: f64| {
-                    let e = event(lambda);
-                    motion.rest_offset(e.x, e.t, obj.contracted)
-                };
-                let at_hit = |lambda: f64, h: &SurfaceHit| {
-                    let state = motion.point(h.point, event(lambda).t, obj.contracted);
-                    Some((seen(state.velocity)?, state.clock, DMat3::IDENTITY))
-                };
-                obj.march(q, at_hit, (0.0, f64::INFINITY), f64::INFINITY, limit)
-            } else {
-                let (u, factor) = aberrate_backward(n_w, obj.beta);
-                let a = energy_w * factor;
-                let start = obj.boost.apply(Event::new(e_o.t, e_o.x - obj.origin));
-                if let Some(hit) = obj.intersect(start.x, u, limit * a) {
-                    let lambda = hit.s / a;
-                    if best.as_ref().is_none_or(|b| lambda < b.0) {
-                        best = Some((lambda, i, a, start.t - hit.s, hit, DMat3::IDENTITY));
-                    }
-                }
-                continue;
-            };
-            if let Some((lambda, a, clock, hit, turn)) = marched {
-                best = Some((lambda, i, a, clock, hit, turn));
-            }
-        }
-        let (light_time, object, a, clock, hit, turn) = best?;
-        // A turning body's normals as it had turned at the emission.
-        let hit = SurfaceHit {
-            normal: turn * hit.normal,
-            ..hit
-        };
+        let RayHit {
+            lambda: light_time,
+            body: object,
+            energy: a,
+            clock,
+            surface: hit,
+            turn,
+        } = self
+            .bodies
+            .nearest(e_o, n_w, energy_w, (0.0, f64::INFINITY))?;
         let (rest_point, normal) = (hit.point, hit.normal);
-        let obj = &self.objects[object];
+        let obj = &self.looks[object];
+        let normals = &self.bodies.bodies[object].normals;
         let doppler = 1.0 / a;
         let albedo_of = |v: u32| {
             obj.albedo
                 .as_ref()
                 .map_or(crate::shading::DEFAULT_ALBEDO, |c| c[v as usize])
         };
+        // The hit's emission event, and how its lights reach it there (its own shadow rays
+        // against this tracer's surfaces).
+        let e = Event::new(
+            e_o.t - energy_w * light_time,
+            e_o.x + n_w * (energy_w * light_time),
+        );
+        let shade = |normal: DVec3, albedo: DVec3| match self.plan.light_field() {
+            Some(field) if obj.colour.is_lit_per_point() => {
+                let plan_object = &self.plan.objects[object];
+                let velocity = plan_object
+                    .motion()
+                    .point(rest_point, e.t, self.plan.scene.effects.contraction)
+                    .velocity;
+                let beta = Beta::new(velocity).unwrap_or(Beta::ZERO);
+                let mut inc = vec![Incidence::DARK; field.len()];
+                let occluders = field.shadows_on().then_some(&self.bodies);
+                field.incidences_against(occluders, e, beta, normal, Some(object), &mut inc);
+                obj.colour.observed_lit(normal, albedo, doppler, &inc)
+            }
+            _ => obj.colour.observed_at(normal, albedo, doppler),
+        };
         let color = match (self.shading, hit.corners) {
             (Shading::Vertex, Some((t, w))) => (0..3)
                 .map(|k| {
                     let v = t[k];
-                    obj.colour
-                        .observed_at(turn * obj.normals[v as usize], albedo_of(v), doppler)
-                        * w[k]
+                    shade(turn * normals[v as usize], albedo_of(v)) * w[k]
                 })
                 .sum(),
             _ => {
@@ -474,7 +368,7 @@ impl<'a> Tracer<'a> {
                     }
                     _ => DVec3::ZERO,
                 };
-                obj.colour.observed_at(normal, albedo, doppler) + glow
+                shade(normal, albedo) + glow
             }
         };
         // Clock hands: lit by the hit point's own clock reading at emission.
@@ -560,223 +454,6 @@ impl<'a> Tracer<'a> {
     }
 }
 
-/// A rest-frame hit: distance, point, shading normal, and on a mesh the triangle's corners with
-/// their barycentric weights.
-#[derive(Debug, Clone, Copy)]
-struct SurfaceHit {
-    s: f64,
-    point: DVec3,
-    normal: DVec3,
-    corners: Option<([u32; 3], [f64; 3])>,
-}
-
-/// Where the ray `o + s u` (unit `u`, s ≥ 0) is inside the sphere of `radius` about the origin:
-/// (s_in, s_out), or `None` if it never is.
-fn sphere_span(o: DVec3, u: DVec3, radius: f64) -> Option<(f64, f64)> {
-    let b = o.dot(u);
-    let c = o.length_squared() - radius * radius;
-    let disc = b * b - c;
-    if disc < 0.0 {
-        return None;
-    }
-    let root = disc.sqrt();
-    let s1 = -b + root;
-    (s1 >= 0.0).then(|| ((-b - root).max(0.0), s1))
-}
-
-/// Steps of one march along a backward ray before it gives up.
-const MARCH_STEPS: usize = 20_000;
-
-impl TraceObject {
-    /// The first hit of the backward ray (world direction `n_w`, world photon energy
-    /// `energy_w`) with an object on a general world line, before observer-frame distance
-    /// `limit`: (λ, a = rest-frame photon energy, clock at emission, hit).
-    ///
-    /// The ray's events E_o + λ(−e_w, e_w n̂_w) are mapped by `q` to the rest offsets q(λ) of
-    /// the body points they pass ([`crate::kinematics::Motion::rest_offset`], or the turning
-    /// body's [`crate::kinematics::Spin::body_offset`]); the body is seen where the curve q(λ)
-    /// first crosses its rest-frame surface, and `at_hit` gives the photon's rest-frame energy
-    /// a, the clock and the body's turn there. The march sphere-traces towards the
-    /// body's bounding sphere, crosses it in chords of a sixteenth of its radius tested against
-    /// the surface (and at most `max_chord` of λ long), and bisects a hit chord down to 10⁻¹⁰ of
-    /// the radius.
-    fn march(
-        &self,
-        q: impl Fn(f64) -> Option<DVec3>,
-        at_hit: impl Fn(f64, &SurfaceHit) -> Option<(f64, f64, DMat3)>,
-        (from, to): (f64, f64),
-        max_chord: f64,
-        limit: f64,
-    ) -> Option<(f64, f64, f64, SurfaceHit, DMat3)> {
-        let r = self.radius;
-        let chord_hit = |a: DVec3, b: DVec3| {
-            let len = (b - a).length();
-            if len == 0.0 {
-                return None;
-            }
-            self.intersect(a, (b - a) / len, len)
-                .map(|h| (h, h.s / len))
-        };
-        let mut lambda = from;
-        let mut here = q(from);
-        for _ in 0..MARCH_STEPS {
-            if lambda >= limit || lambda > to {
-                return None;
-            }
-            let Some(qa) = here else {
-                lambda += r;
-                here = q(lambda);
-                continue;
-            };
-            // Speed of q along λ, from a short difference.
-            let delta = 1e-6 * r.max(1e-9 * lambda);
-            let speed = q(lambda + delta)
-                .map_or(1.0, |b| (b - qa).length() / delta)
-                .max(1e-12);
-            // Sphere tracing only while the gap is large: half of it cannot cross the bounding
-            // sphere, whatever lies inside; close to it (where a surface may lie within the
-            // last step, as a fine mesh of a sphere does) the chords take over.
-            let outside = qa.length() - r;
-            if outside > r * 1e-4 {
-                lambda += 0.5 * outside / speed;
-                here = q(lambda);
-                continue;
-            }
-            let step = (r / 16.0 / speed).min(max_chord);
-            let next = lambda + step;
-            let Some(qb) = q(next) else {
-                lambda = next;
-                here = None;
-                continue;
-            };
-            if let Some(first) = chord_hit(qa, qb) {
-                // Narrow the chord to the crossing.
-                let (mut l0, mut l1, mut a, mut b, mut hit) = (lambda, next, qa, qb, first);
-                for _ in 0..60 {
-                    if (b - a).length() <= 1e-10 * r {
-                        break;
-                    }
-                    let lm = 0.5 * (l0 + l1);
-                    let Some(m) = q(lm) else { break };
-                    if let Some(h) = chord_hit(a, m) {
-                        (l1, b, hit) = (lm, m, h);
-                    } else if let Some(h) = chord_hit(m, b) {
-                        (l0, a, hit) = (lm, m, h);
-                    } else {
-                        break;
-                    }
-                }
-                let (h, f) = hit;
-                let lambda_hit = l0 + (l1 - l0) * f;
-                if lambda_hit >= limit {
-                    return None;
-                }
-                let (a, clock, turn) = at_hit(lambda_hit, &h)?;
-                return Some((lambda_hit, a, clock, h, turn));
-            }
-            lambda = next;
-            here = Some(qb);
-        }
-        None
-    }
-
-    /// Nearest rest-frame hit of the ray `o + s u` with s in (0, `limit`).
-    fn intersect(&self, o: DVec3, u: DVec3, limit: f64) -> Option<SurfaceHit> {
-        match &self.surface {
-            Surface::Mesh(bvh) => {
-                let hit = bvh.nearest(o, u, limit)?;
-                let t = self.triangles[hit.triangle];
-                let [b1, b2] = hit.uv;
-                let w = [1.0 - b1 - b2, b1, b2];
-                let normal = (0..3)
-                    .map(|k| self.normals[t[k] as usize] * w[k])
-                    .sum::<DVec3>()
-                    .try_normalize()
-                    .unwrap_or(DVec3::Y);
-                Some(SurfaceHit {
-                    s: hit.distance,
-                    point: o + u * hit.distance,
-                    normal,
-                    corners: Some((t, w)),
-                })
-            }
-            Surface::Exact {
-                shape,
-                scale,
-                rotation,
-            } => {
-                // Local coordinates: undo rotation, then scale. Distances stay those of the
-                // rest frame because the local direction is not renormalised.
-                let inv = rotation.transpose();
-                let lo = (inv * o) / *scale;
-                let lu = (inv * u) / *scale;
-                let (s, local_normal) = match shape {
-                    Builtin::Sphere => unit_sphere(lo, lu)?,
-                    _ => unit_cube(lo, lu)?,
-                };
-                if s >= limit {
-                    return None;
-                }
-                let normal = (*rotation * (local_normal / *scale))
-                    .try_normalize()
-                    .unwrap_or(DVec3::Y);
-                Some(SurfaceHit {
-                    s,
-                    point: o + u * s,
-                    normal,
-                    corners: None,
-                })
-            }
-        }
-    }
-}
-
-/// Nearest positive hit of o + s d with the unit sphere, and the outward normal there.
-fn unit_sphere(o: DVec3, d: DVec3) -> Option<(f64, DVec3)> {
-    let a = d.length_squared();
-    let b = o.dot(d);
-    let c = o.length_squared() - 1.0;
-    let disc = b * b - a * c;
-    if disc < 0.0 {
-        return None;
-    }
-    let q = -(b + b.signum() * disc.sqrt());
-    let (s0, s1) = if q == 0.0 {
-        (0.0, 0.0)
-    } else {
-        let (x, y) = (q / a, c / q);
-        (x.min(y), x.max(y))
-    };
-    let s = if s0 > 0.0 { s0 } else { s1 };
-    (s > 0.0).then(|| (s, o + d * s))
-}
-
-/// Nearest positive hit of o + s d with the cube [-1, 1]³ (slabs), and the face normal there.
-fn unit_cube(o: DVec3, d: DVec3) -> Option<(f64, DVec3)> {
-    let inv = d.recip();
-    let a = (DVec3::splat(-1.0) - o) * inv;
-    let b = (DVec3::ONE - o) * inv;
-    let near = a.min(b);
-    let far = a.max(b);
-    let t0 = near.max_element();
-    let t1 = far.min_element();
-    if t0 > t1 || t1 <= 0.0 {
-        return None;
-    }
-    // From outside the entry face, from inside the exit face.
-    let (s, v) = if t0 > 0.0 { (t0, near) } else { (t1, far) };
-    let axis = if v.x == s {
-        0
-    } else if v.y == s {
-        1
-    } else {
-        2
-    };
-    let mut n = DVec3::ZERO;
-    n[axis] = (o[axis] + d[axis] * s).signum();
-    Some((s, n))
-}
-
 /// How a rasterized frame of the mesh pipeline differs from the traced one (same frame, camera
 /// and size).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -848,26 +525,5 @@ pub fn agreement(traced: &TraceImage, raster: &Image) -> Agreement {
         compared_pixels: errors.len(),
         luminance_error_mean: errors.iter().sum::<f64>() / errors.len().max(1) as f64,
         luminance_error_p99: p99,
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn exact_shapes_hit_where_they_should() {
-        // Unit sphere from z = 5 straight in: distance 4, normal +z; from inside: distance 1.
-        let (s, n) = unit_sphere(DVec3::new(0.0, 0.0, 5.0), DVec3::new(0.0, 0.0, -1.0)).unwrap();
-        assert!((s - 4.0).abs() < 1e-12 && (n - DVec3::Z).length() < 1e-12);
-        let (s, _) = unit_sphere(DVec3::ZERO, DVec3::X).unwrap();
-        assert!((s - 1.0).abs() < 1e-12);
-        assert!(unit_sphere(DVec3::new(0.0, 2.0, 5.0), DVec3::new(0.0, 0.0, -1.0)).is_none());
-        // Cube: the +x face from outside, the far face from inside.
-        let (s, n) = unit_cube(DVec3::new(3.0, 0.2, 0.1), DVec3::new(-1.0, 0.0, 0.0)).unwrap();
-        assert!((s - 2.0).abs() < 1e-12 && n == DVec3::X);
-        let (s, n) = unit_cube(DVec3::ZERO, DVec3::new(0.0, -1.0, 0.0)).unwrap();
-        assert!((s - 1.0).abs() < 1e-12 && n == DVec3::new(0.0, -1.0, 0.0));
-        assert!(unit_cube(DVec3::new(3.0, 2.0, 0.0), DVec3::new(-1.0, 0.0, 0.0)).is_none());
     }
 }
