@@ -10,6 +10,7 @@ mod common;
 mod contract;
 mod fuzz;
 mod hostile;
+mod lamps;
 mod observer;
 mod physics;
 mod pov;

@@ -243,7 +243,11 @@ impl LightField {
         if let Some(bodies) = occluders {
             let margin = own.map_or(0.0, |i| SHADOW_OFFSET * bodies.bodies[i].radius);
             let (direction, reach) = ray;
-            let to = reach - margin.max(reach * 1e-12);
+            let to = if reach.is_finite() {
+                reach - margin.max(reach * 1e-12)
+            } else {
+                f64::INFINITY
+            };
             if bodies.blocked(e, direction, (margin, to), |i| !self.casts[i]) {
                 return Incidence::DARK;
             }
