@@ -3,6 +3,10 @@
 //!
 //! ## Illumination (once per object while its velocity is constant)
 //!
+//! This section is the model of distant lights on inertial bodies without shadows; point lamps,
+//! shadows and bodies whose rest frame changes are lit point by point ([`lamps`], the same
+//! colour model with each point's own incidence of every light).
+//!
 //! Lights are infinitely distant and given in the world frame. In the rest frame of an object
 //! moving with β, a light in direction l̂ (towards the light) is seen in the aberrated direction
 //! l̂' — the photon 4-momentum (1, −l̂) boosted into the rest frame — so that
@@ -32,7 +36,7 @@
 
 mod bake;
 mod bands;
-mod lamps;
+pub mod lamps;
 
 pub use bake::{bake, BakeInput, TexelLight, TexelLights, DILATION};
 pub use bands::{albedo_bands, band_value, bands_reflectance, BAND_FREQUENCIES_THZ};

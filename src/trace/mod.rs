@@ -8,7 +8,7 @@
 //! ([`crate::kinematics::aberrate_backward`], first into the world frame, then into the rest
 //! frame), which also gives the photon's rest-frame energy a = γ_o(1 − β_o·n̂) · γ(1 + β·n̂_w)
 //! relative to its observed energy 1. There the ray is the straight line x′₀ + s û, emitted at
-//! rest-frame time t′₀ − s, and meets the rest-frame mesh (through a BVH, [`bvh`]) or the exact
+//! rest-frame time t′₀ − s, and meets the rest-frame mesh (through a BVH, [`crate::occlusion::bvh`]; the ray queries are [`crate::occlusion`]'s) or the exact
 //! builtin sphere or cube at rest distance s, i.e. at λ = s/a. The object seen is the one with
 //! the smallest λ — the most recent emission on the past light cone. Its colour is the object's
 //! colour model ([`crate::shading::ColourPlan::observed_at`]) at the hit point — rest-frame
@@ -28,8 +28,10 @@
 //! the origin's rest frame and turned back by the body's angle then
 //! ([`crate::kinematics::Spin::body_offset`]); a hit's D comes from that point's full velocity
 //! at emission, its clock from its own proper time, and its normal is turned as the body was
-//! then. Not modelled yet:
-//! shadows and inter-reflection (the mesh pipeline has none either), and the
+//! then. An object lit point by point (point lamps, shadows, a changing rest frame) is lit at
+//! each sample's own emission event through the plan's [`crate::frame::LightField`], its shadow
+//! rays tested against this tracer's surfaces (exact builtins with [`Geometry::Analytic`]). Not
+//! modelled: inter-reflection (the mesh pipeline has none either), and the
 //! `contraction = false` / `light_delay = false` teaching switches (a tracer of the real light
 //! cone has no such switches; [`Tracer::new`] refuses such scenes).
 
