@@ -12,6 +12,8 @@ use relexport::shading::{rest_frame_light, Incidence};
 fn floor_scene(lights: &str, more: &str) -> String {
     format!(
         r#"
+[effects]
+shadows = true
 [observer]
 position = [0.0, 30.0, 30.0]
 look = [0.0, -1.0, -1.0]
@@ -152,12 +154,13 @@ fn moving_the_lamp_or_the_plate_gives_the_same_light_in_the_plates_frame() {
     let beta = DVec3::new(0.5, 0.2, -0.3);
     let lamp = |v: DVec3| {
         format!(
-            "[effects]\nshadows = false\n[[light]]\nkind = \"point\"\nposition = [0.0, 0.0, 0.0]\nvelocity = [{}, {}, {}]",
+            "[[light]]\nkind = \"point\"\nposition = [0.0, 0.0, 0.0]\nvelocity = [{}, {}, {}]",
             v.x, v.y, v.z
         )
     };
-    let a = plan(&floor_scene(&lamp(DVec3::ZERO), ""));
-    let b = plan(&floor_scene(&lamp(-beta), ""));
+    let unshaded = |text: String| plan(&text.replace("shadows = true", "shadows = false"));
+    let a = unshaded(floor_scene(&lamp(DVec3::ZERO), ""));
+    let b = unshaded(floor_scene(&lamp(-beta), ""));
     let boost = Boost::new(Beta::new(beta).unwrap());
     let mut discriminating = false;
     for e in [

@@ -9,7 +9,7 @@ use crate::mesh::Builtin;
 use glam::{DMat3, DVec3};
 use serde::Deserialize;
 
-/// Which physical effects the scene calls for. Each defaults to `true`.
+/// Which physical effects the scene calls for. Each defaults to `true` but `shadows`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Effects {
@@ -27,7 +27,7 @@ pub struct Effects {
     pub illumination_aberration: bool,
     /// Shadows: a surface point is lit by a light only where the light's null ray to it meets no
     /// body (each tested in its own rest frame at the time the light passes it). Off: every
-    /// light reaches every surface that faces it.
+    /// light reaches every surface that faces it. Default value: false.
     pub shadows: bool,
 }
 
@@ -44,8 +44,12 @@ impl Effects {
 }
 
 impl Default for Effects {
+    /// Every effect on but shadows, which a scene turns on with `shadows = true`.
     fn default() -> Self {
-        Effects::ALL
+        Effects {
+            shadows: false,
+            ..Effects::ALL
+        }
     }
 }
 
