@@ -43,13 +43,18 @@ impl Effects {
     };
 }
 
+impl Effects {
+    /// What a scene calls for when it says nothing: every effect on but shadows, which a scene
+    /// turns on with `shadows = true`.
+    pub const DEFAULT_SCENE: Effects = Effects {
+        shadows: false,
+        ..Effects::ALL
+    };
+}
+
 impl Default for Effects {
-    /// Every effect on but shadows, which a scene turns on with `shadows = true`.
     fn default() -> Self {
-        Effects {
-            shadows: false,
-            ..Effects::ALL
-        }
+        Effects::DEFAULT_SCENE
     }
 }
 
@@ -721,7 +726,7 @@ impl SceneDescription {
             c: SceneDescription::DEFAULT_C,
             time: TimeSpec::DEFAULT,
             observer: ObserverSpec::DEFAULT,
-            effects: Effects::ALL,
+            effects: Effects::DEFAULT_SCENE,
             lighting: Lighting::DEFAULT,
             colour: ColourSpec::DEFAULT,
             accuracy: AccuracySpec::DEFAULT,

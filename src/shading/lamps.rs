@@ -73,9 +73,9 @@ impl Incidence {
 }
 
 /// Samples per octave of D_l in the lamp tables.
-pub const LAMP_PER_OCTAVE: usize = 64;
+pub const LAMP_PER_OCTAVE: usize = 128;
 /// Samples per octave of the observer's D_c in the lamp tables.
-pub const SEEN_PER_OCTAVE: usize = 128;
+pub const SEEN_PER_OCTAVE: usize = 512;
 /// The tables cover 2^FIRST_OCTAVE ≤ D < 2^(FIRST_OCTAVE + OCTAVES).
 const FIRST_OCTAVE: i32 = -4;
 const OCTAVES: usize = 8;
