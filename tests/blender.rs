@@ -578,6 +578,13 @@ fn glb_rows(path: &Path, sorted: bool) -> std::collections::BTreeMap<String, Vec
 /// `_RELATIVITY` and `_RGB_HDR` value agrees to 1e-5 relative (of values above 1, else absolute);
 /// vertices compared in their order, or sorted when the two files may order them differently.
 fn assert_frames_close(a: &Path, b: &Path, sorted: bool, what: &str) {
+    assert_frames_close_but(a, b, (sorted, 0), what);
+}
+
+/// [`assert_frames_close`], but up to `flips` vertices per thousand of an object may differ in
+/// colour alone: in a scene with shadows a vertex on a shadow's edge is lit or not as the
+/// single-precision values Blender keeps put it (its position and relativity still agree).
+fn assert_frames_close_but(a: &Path, b: &Path, (sorted, flips): (bool, usize), what: &str) {
     let (a, b) = (glb_rows(a, sorted), glb_rows(b, sorted));
     assert_eq!(
         a.keys().collect::<Vec<_>>(),
@@ -587,8 +594,15 @@ fn assert_frames_close(a: &Path, b: &Path, sorted: bool, what: &str) {
     for (object, rows) in &a {
         let other = &b[object];
         assert_eq!(rows.len(), other.len(), "{what}, {object}: vertices");
+        let mut flipped = 0;
         for (x, y) in rows.iter().zip(other) {
-            for i in 0..9 {
+            let colour_differs = (6..9).any(|i| (x[i] - y[i]).abs() > 1e-4 * (1.0 + y[i].abs()));
+            let mut compared = 9;
+            if colour_differs && flipped < rows.len() * flips / 1000 {
+                flipped += 1;
+                compared = 6;
+            }
+            for i in 0..compared {
                 // Colours (the last three) are steep functions of D, up to d ln c / d ln D ≈ 100
                 // where a shifted spectrum leaves the visible range; a turning body's D moves with
                 // its points' single-precision positions (their velocity is ω × r), by ~10⁻⁷.
@@ -936,6 +950,20 @@ fn every_bundled_example_round_trips_through_blender() {
     )
     .unwrap();
     examples.push(tilted);
+    // And a lamp on its own world line (the headlight example rides its ship), with shadows.
+    let lamp = dir.join("lamp.toml");
+    std::fs::write(
+        &lamp,
+        "name = \"lamp\"\n[time]\nstart = 1.0\nend = 3.0\nframes = 3\n[effects]\nshadows = true\n\
+         [accuracy]\nsubdivide = false\n\
+         [[light]]\nkind = \"point\"\nposition = [-6.0, 3.0, -8.0]\nvelocity = [0.6, 0.0, 0.0]\n\
+         spectrum = { blackbody_k = 3500 }\nintensity = 20.0\n\
+         [[object]]\nname = \"ball\"\nmesh = \"builtin:sphere\"\nsegments = 16\nposition = [0.0, 0.0, -9.0]\n\
+         [[object]]\nname = \"ground\"\nmesh = \"builtin:plane\"\nsegments = 24\nscale = 8.0\n\
+         position = [0.0, -1.2, -9.0]\n",
+    )
+    .unwrap();
+    examples.push(lamp);
     for (i, example) in examples.iter().enumerate() {
         let name = example.file_stem().unwrap().to_string_lossy().into_owned();
         let seed = [0, 1, 12345][i % 3];
@@ -972,12 +1000,18 @@ fn every_bundled_example_round_trips_through_blender() {
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = std::fs::read_to_string(example).unwrap();
+        let flips = if text.contains("shadows = true") {
+            2
+        } else {
+            0
+        };
         for k in 0..3 {
             let file = format!("frame_{k:05}.glb");
-            assert_frames_close(
+            assert_frames_close_but(
                 &out.join(&file),
                 &reference.join(&file),
-                false,
+                (false, flips),
                 &format!("{name}, frame {k}"),
             );
         }

@@ -33,7 +33,7 @@ albedo = [1.0, 1.0, 1.0]
 }
 
 /// The incidences of every light at world event `e` on a surface moving with `beta`, normal `n`,
-/// of body `own`.
+/// of body `own` (at rest at the origin, so that `e.x` is the point's rest offset).
 fn incidences(
     plan: &relexport::Plan,
     e: Event,
@@ -43,6 +43,12 @@ fn incidences(
 ) -> Vec<Incidence> {
     let field = plan.light_field().expect("objects lit point by point");
     let mut out = vec![Incidence::DARK; field.len()];
+    // The floor rests at the origin: a floor point's rest offset is its world position.
+    let own = relexport::frame::Own {
+        index: own,
+        rest: e.x,
+        turn: glam::DMat3::IDENTITY,
+    };
     field.incidences(e, Beta::new(beta).unwrap(), n, Some(own), &mut out);
     out
 }

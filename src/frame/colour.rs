@@ -73,7 +73,7 @@ pub(super) fn colour_originals(
                             obj,
                             field,
                             (obj.rest[v], lit.normals[v], lit.albedo(v)),
-                            e,
+                            (e, glam::DMat3::IDENTITY),
                             doppler[v],
                         ),
                         _ => obj.colour.observed(v, doppler[v]),
@@ -127,7 +127,13 @@ pub(super) fn added_colour(
                 albedo += lit.albedo(c) * v.weights[k];
             }
             let normal = normal.try_normalize().unwrap_or(DVec3::Y);
-            lit.colour(obj, field, (r, normal, albedo), e, d)
+            lit.colour(
+                obj,
+                field,
+                (r, normal, albedo),
+                (e, glam::DMat3::IDENTITY),
+                d,
+            )
         }
         _ => obj
             .colour

@@ -17,12 +17,16 @@
 //!   back to L.
 //!
 //! A shadow ray starts a millionth of its own body's radius off the surface (so the faces at
-//! the vertex do not shadow it) and, for a lamp, stops as far short of the lamp. With
+//! the vertex do not shadow it) and, for a lamp, stops as far short of the lamp. Across its own
+//! body the light's path is taken straight in the body's instantaneous rest frame at the
+//! emission, in the body's axes as it had turned then (exact for inertial bodies that do not
+//! turn; for the others the path across the body bends and turns by O(α r²) and O(ω r²), far
+//! below the mesh's own facets; marching a ray that starts on the surface is what this avoids). With
 //! `illumination_aberration = false` the world-frame direction, distance and spectrum are used;
 //! in the rest view every lamp is where it is at the observation's world time, unshifted.
 
 use super::{ObjectFrame, ObjectPlan, Observation, Plan};
-use crate::kinematics::{Beta, Boost, Event, Motion};
+use crate::kinematics::{aberrate_backward, Beta, Boost, Event, Motion};
 use crate::lightcone::retarded_time;
 use crate::occlusion::{Bodies, Body, BodyInput};
 use crate::scene::{Lamp, LightKind, SceneDescription};
@@ -32,6 +36,18 @@ use std::sync::Arc;
 
 /// Where a shadow ray starts and stops short, as a fraction of its body's radius.
 pub const SHADOW_OFFSET: f64 = 1e-6;
+
+/// The surface point a light reaches, as its own body sees it: for the body's shadow on itself.
+#[derive(Debug, Clone, Copy)]
+pub struct Own {
+    /// Index of the body.
+    pub index: usize,
+    /// The point in the body's own (mesh) axes.
+    pub rest: DVec3,
+    /// The body's turn at the emission (body axes → its origin's rest frame; identity for a
+    /// body that does not turn).
+    pub turn: glam::DMat3,
+}
 
 /// A light as the frame stage follows it.
 #[derive(Debug, Clone)]
@@ -126,7 +142,7 @@ impl LightField {
         e: Event,
         beta: Beta,
         normal: DVec3,
-        own: Option<usize>,
+        own: Option<Own>,
         out: &mut [Incidence],
     ) {
         self.incidences_against(self.shadows.as_ref(), e, beta, normal, own, out);
@@ -145,7 +161,7 @@ impl LightField {
         e: Event,
         beta: Beta,
         normal: DVec3,
-        own: Option<usize>,
+        own: Option<Own>,
         out: &mut [Incidence],
     ) {
         assert_eq!(out.len(), self.lights.len(), "one incidence per light");
@@ -161,7 +177,7 @@ impl LightField {
         e: Event,
         beta: Beta,
         normal: DVec3,
-        own: Option<usize>,
+        own: Option<Own>,
     ) -> Incidence {
         // The light as the surface sees it, and the world ray back to it (direction, reach).
         let (lit, ray) = match light {
@@ -241,15 +257,27 @@ impl LightField {
             return Incidence::DARK;
         }
         if let Some(bodies) = occluders {
-            let margin = own.map_or(0.0, |i| SHADOW_OFFSET * bodies.bodies[i].radius);
+            let margin = own.map_or(0.0, |o| SHADOW_OFFSET * bodies.bodies[o.index].radius);
             let (direction, reach) = ray;
             let to = if reach.is_finite() {
                 reach - margin.max(reach * 1e-12)
             } else {
                 f64::INFINITY
             };
-            if bodies.blocked(e, direction, (margin, to), |i| !self.casts[i]) {
+            let others = |i: usize| !self.casts[i] || own.is_some_and(|o| o.index == i);
+            if bodies.blocked(e, direction, (margin, to), others) {
                 return Incidence::DARK;
+            }
+            if let Some(o) = own.filter(|o| self.casts[o.index]) {
+                // The body itself, in its own axes at the emission, the light's path across it
+                // straight (its instantaneous rest frame there).
+                let (u, a) = aberrate_backward(direction, beta);
+                let u = o.turn.transpose() * u;
+                let body = &bodies.bodies[o.index];
+                let start = o.rest + u * (margin * a);
+                if body.intersect(start, u, (to - margin) * a).is_some() {
+                    return Incidence::DARK;
+                }
             }
         }
         lit
@@ -258,7 +286,7 @@ impl LightField {
 
 /// The world event at which a vertex seen at observer-frame `position` with light travel time
 /// `light` (internal units) was emitted.
-pub(super) fn emission_event(observation: &Observation, position: DVec3, light: f64) -> Event {
+pub fn emission_event(observation: &Observation, position: DVec3, light: f64) -> Event {
     let relative = observation
         .boost
         .inverse()
@@ -312,13 +340,18 @@ impl LitPlan {
         obj: &ObjectPlan,
         field: &LightField,
         (r, normal, albedo): (DVec3, DVec3, DVec3),
-        e: Event,
+        (e, turn): (Event, glam::DMat3),
         d: f64,
     ) -> DVec3 {
         let velocity = obj.motion.point(r, e.t, obj.contracted).velocity;
         let beta = Beta::new(velocity).unwrap_or(Beta::ZERO);
+        let own = Own {
+            index: self.index,
+            rest: r,
+            turn,
+        };
         with_incidences(field.len(), |inc| {
-            field.incidences(e, beta, normal, Some(self.index), inc);
+            field.incidences(e, beta, normal, Some(own), inc);
             self.point.observed_lit(normal, albedo, d, inc)
         })
     }
@@ -397,7 +430,12 @@ impl Plan {
                 .unwrap_or(DVec3::ZERO);
             let velocity = obj.motion.point(r, time, obj.contracted).velocity;
             let beta = Beta::new(velocity).unwrap_or(Beta::ZERO);
-            field.incidences(Event::new(time, x), beta, normal, Some(index), inc);
+            let own = Own {
+                index,
+                rest: r,
+                turn: glam::DMat3::IDENTITY,
+            };
+            field.incidences(Event::new(time, x), beta, normal, Some(own), inc);
         };
         Some((field.len(), Box::new(light)))
     }

@@ -134,9 +134,9 @@ pub(super) fn spin_colour(
     (clock, d): (f64, f64),
     at: Seen<'_>,
 ) -> DVec3 {
-    let turned = emission_normal(spin, v, r, normal, clock);
+    let (turned, turn) = emission_normal(spin, v, r, normal, clock);
     let mut seen = match (&obj.lit, at.lit()) {
-        (Some(lit), Some((field, e))) => lit.colour(obj, field, (r, turned, albedo), e, d),
+        (Some(lit), Some((field, e))) => lit.colour(obj, field, (r, turned, albedo), (e, turn), d),
         _ => spin.point.observed_at(turned, albedo, d),
     };
     if obj.has_patterns() {
@@ -147,14 +147,14 @@ pub(super) fn spin_colour(
 
 /// The normal `normal` of body point `v` at rest offset `r` when it emitted, from its own clock
 /// reading `clock` (scene time) then ([`BodyPoint::rest_time`]; in the rest view every clock
-/// shows the world time): bent by the shape animation, turned with the body.
+/// shows the world time): bent by the shape animation, turned with the body; and that turn.
 fn emission_normal(
     spin: &SpinPlan,
     v: Option<usize>,
     r: DVec3,
     normal: DVec3,
     clock: f64,
-) -> DVec3 {
+) -> (DVec3, glam::DMat3) {
     let point = spin.point(v, r);
     let t_rest = if spin.galilean {
         clock * spin.c
@@ -167,7 +167,8 @@ fn emission_normal(
             .unwrap_or(normal),
         _ => normal,
     };
-    spin.body.spin.rotation(t_rest) * bent
+    let turn = spin.body.spin.rotation(t_rest);
+    (turn * bent, turn)
 }
 
 /// The rest-frame unit `normals` of the vertices at rest offsets `rest`, turned and bent as the
@@ -182,6 +183,6 @@ pub(super) fn turned_normals(
         .zip(normals)
         .zip(clock)
         .enumerate()
-        .map(|(v, ((r, n), c))| emission_normal(spin, Some(v), *r, *n, *c))
+        .map(|(v, ((r, n), c))| emission_normal(spin, Some(v), *r, *n, *c).0)
         .collect()
 }

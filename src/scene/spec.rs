@@ -27,7 +27,8 @@ pub struct Effects {
     pub illumination_aberration: bool,
     /// Shadows: a surface point is lit by a light only where the light's null ray to it meets no
     /// body (each tested in its own rest frame at the time the light passes it). Off: every
-    /// light reaches every surface that faces it. Default value: false.
+    /// light reaches every surface that faces it (the frames of a lit scene without shadows,
+    /// byte for byte). Default value: false.
     pub shadows: bool,
 }
 
@@ -45,7 +46,8 @@ impl Effects {
 
 impl Effects {
     /// What a scene calls for when it says nothing: every effect on but shadows, which a scene
-    /// turns on with `shadows = true`.
+    /// turns on with `shadows = true` (until shadow edges are refined, lit scenes keep the frames
+    /// they had).
     pub const DEFAULT_SCENE: Effects = Effects {
         shadows: false,
         ..Effects::ALL

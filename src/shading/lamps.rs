@@ -48,7 +48,7 @@ use super::{albedo_bands, lambert, light_bands, light_spectrum, BandTerms, Refle
 use crate::scene::LightSpec;
 use crate::spectrum::{shifted_xyz, smits_weights, xyz_to_linear_srgb, Spectrum};
 use glam::DVec3;
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 /// How one light reaches one surface point, in the point's rest frame at its emission event.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -101,40 +101,56 @@ fn sample_d(i: usize, per_octave: usize) -> f64 {
     2f64.powi(FIRST_OCTAVE + octave as i32) * (1.0 + j as f64 / per_octave as f64)
 }
 
+/// Samples of D_c computed together on first use.
+const CHUNK: usize = 64;
+
 /// One reflectance basis under one light, over (D_l, D_c): exposed linear sRGB of
-/// ρ(λ) D_l³ S(λ D_l) shifted by D_c, without any power of D_c. Rows (one D_l each) are
-/// computed on first use.
+/// ρ(λ) D_l³ S(λ D_l) shifted by D_c, without any power of D_c. Computed on first use in chunks of
+/// [`CHUNK`] samples of D_c per row of D_l, so that a surface seen with D_c = 1 only (at rest
+/// relative to the observer) costs one chunk per row it reads.
 #[derive(Debug)]
-struct LampTable {
+pub(super) struct LampTable {
     reflectance: Spectrum,
     light: Spectrum,
     /// Only D_c = 1 is ever looked up (no Doppler colour).
     at_rest: bool,
     exposure: DVec3,
-    rows: Vec<OnceLock<Box<[DVec3]>>>,
+    /// Per row of D_l, per chunk of D_c.
+    chunks: Vec<OnceLock<Box<[DVec3]>>>,
 }
 
+/// Samples of D_c per row.
+const SEEN_SAMPLES: usize = OCTAVES * SEEN_PER_OCTAVE + 1;
+/// Chunks per row.
+const ROW_CHUNKS: usize = SEEN_SAMPLES.div_ceil(CHUNK);
+
 impl LampTable {
-    fn new(reflectance: Spectrum, light: Spectrum, at_rest: bool, exposure: DVec3) -> LampTable {
+    pub(super) fn new(
+        reflectance: Spectrum,
+        light: Spectrum,
+        at_rest: bool,
+        exposure: DVec3,
+    ) -> LampTable {
         LampTable {
             reflectance,
             light,
             at_rest,
             exposure,
-            rows: (0..OCTAVES * LAMP_PER_OCTAVE + 1)
+            chunks: (0..(OCTAVES * LAMP_PER_OCTAVE + 1) * ROW_CHUNKS)
                 .map(|_| OnceLock::new())
                 .collect(),
         }
     }
 
-    fn row(&self, b: usize) -> &[DVec3] {
-        self.rows[b].get_or_init(|| {
+    /// Sample `i` of D_c in row `b` of D_l.
+    fn sample(&self, b: usize, i: usize) -> DVec3 {
+        let chunk = self.chunks[b * ROW_CHUNKS + i / CHUNK].get_or_init(|| {
             let basis = self
                 .reflectance
                 .times(&self.light.beam_shifted(sample_d(b, LAMP_PER_OCTAVE)));
-            let samples = OCTAVES * SEEN_PER_OCTAVE + 1;
             let rest = locate(1.0, SEEN_PER_OCTAVE).map(|(i, _)| i);
-            (0..samples)
+            let first = (i / CHUNK) * CHUNK;
+            (first..(first + CHUNK).min(SEEN_SAMPLES))
                 .map(|i| {
                     if self.at_rest && rest != Some(i) {
                         DVec3::ZERO
@@ -144,7 +160,8 @@ impl LampTable {
                     }
                 })
                 .collect()
-        })
+        });
+        chunk[i % CHUNK]
     }
 
     /// The table at (D_l, D_c), bilinear; zero off the grid.
@@ -154,19 +171,33 @@ impl LampTable {
         else {
             return DVec3::ZERO;
         };
-        let read = |row: &[DVec3]| {
+        let read = |b: usize| {
             if ti == 0.0 {
-                row[i]
+                self.sample(b, i)
             } else {
-                row[i] * (1.0 - ti) + row[i + 1] * ti
+                self.sample(b, i) * (1.0 - ti) + self.sample(b, i + 1) * ti
             }
         };
-        let lo = read(self.row(b));
+        let lo = read(b);
         if tb == 0.0 {
             lo
         } else {
-            lo * (1.0 - tb) + read(self.row(b + 1)) * tb
+            lo * (1.0 - tb) + read(b + 1) * tb
         }
+    }
+
+    /// Whether this table is the one `(reflectance, light, at_rest, exposure)` describe.
+    pub(super) fn is(
+        &self,
+        reflectance: &Spectrum,
+        light: &Spectrum,
+        at_rest: bool,
+        exposure: DVec3,
+    ) -> bool {
+        self.at_rest == at_rest
+            && self.exposure == exposure
+            && self.reflectance == *reflectance
+            && self.light == *light
     }
 }
 
@@ -176,8 +207,9 @@ pub(super) struct LampModel {
     reflectance: Reflectance,
     /// Per light: its intensity and spectrum.
     lights: Vec<LightSpec>,
-    /// Spectral model: per reflectance basis j and light k, `tables[j * lights + k]`.
-    tables: Vec<LampTable>,
+    /// Spectral model: per reflectance basis j and light k, `tables[j * lights + k]` (shared
+    /// between objects through the [`super::TableCache`]).
+    tables: Vec<Arc<LampTable>>,
     /// Bands model: the uniform reflectance bands, or `None` for per-point albedo.
     band_reflect: Option<Option<[f64; 5]>>,
 }
@@ -188,18 +220,14 @@ impl LampModel {
         reflectances: &[Spectrum],
         reflectance: Reflectance,
         lights: &[LightSpec],
-        at_rest: bool,
-        exposure: DVec3,
+        (at_rest, exposure): (bool, DVec3),
+        cache: &mut super::TableCache,
     ) -> LampModel {
         let mut tables = Vec::with_capacity(reflectances.len() * lights.len());
         for rho in reflectances {
             for l in lights {
-                tables.push(LampTable::new(
-                    rho.clone(),
-                    light_spectrum(l.spectrum),
-                    at_rest,
-                    exposure,
-                ));
+                let light = light_spectrum(l.spectrum);
+                tables.push(cache.lamp_table(rho, &light, at_rest, exposure));
             }
         }
         LampModel {

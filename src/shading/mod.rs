@@ -252,9 +252,36 @@ pub struct ColourPlan {
 #[derive(Debug, Default)]
 pub struct TableCache {
     tables: std::collections::HashMap<u64, Vec<(Spectrum, Arc<DopplerTable>)>>,
+    /// Lamp tables (reflectance × light over D_l and D_c), compared whole.
+    lamps: Vec<Arc<lamps::LampTable>>,
 }
 
 impl TableCache {
+    /// The lamp table of `reflectance` under `light`, shared with every plan that needs it.
+    fn lamp_table(
+        &mut self,
+        reflectance: &Spectrum,
+        light: &Spectrum,
+        at_rest: bool,
+        exposure: DVec3,
+    ) -> Arc<lamps::LampTable> {
+        if let Some(t) = self
+            .lamps
+            .iter()
+            .find(|t| t.is(reflectance, light, at_rest, exposure))
+        {
+            return t.clone();
+        }
+        let t = Arc::new(lamps::LampTable::new(
+            reflectance.clone(),
+            light.clone(),
+            at_rest,
+            exposure,
+        ));
+        self.lamps.push(t.clone());
+        t
+    }
+
     fn get(&mut self, s: Spectrum) -> Arc<DopplerTable> {
         use std::hash::{Hash, Hasher};
         let mut h = std::collections::hash_map::DefaultHasher::new();
@@ -429,8 +456,8 @@ impl ColourPlan {
                     &reflectances,
                     reflectance,
                     &lighting.lights,
-                    *at_rest,
-                    plan.exposure,
+                    (*at_rest, plan.exposure),
+                    cache,
                 )
             }
             Model::Bands { terms, .. } => LampModel::bands(terms, &lighting.lights),

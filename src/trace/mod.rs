@@ -337,7 +337,12 @@ impl<'a> Tracer<'a> {
                 let beta = Beta::new(velocity).unwrap_or(Beta::ZERO);
                 let mut inc = vec![Incidence::DARK; field.len()];
                 let occluders = field.shadows_on().then_some(&self.bodies);
-                field.incidences_against(occluders, e, beta, normal, Some(object), &mut inc);
+                let own = crate::frame::Own {
+                    index: object,
+                    rest: rest_point,
+                    turn,
+                };
+                field.incidences_against(occluders, e, beta, normal, Some(own), &mut inc);
                 obj.colour.observed_lit(normal, albedo, doppler, &inc)
             }
             _ => obj.colour.observed_at(normal, albedo, doppler),

@@ -252,7 +252,7 @@ if bpy is not None:
             s = context.scene.relativity
             col = self.layout.column()
             for name in ("c", "time_scale", "time_offset", "contraction", "light_delay", "doppler", "searchlight",
-                         "illumination_aberration", "subdivide", "tolerance_unit", "tolerance_px",
+                         "illumination_aberration", "shadows", "subdivide", "tolerance_unit", "tolerance_px",
                          "tolerance_arcmin", "max_depth", "max_triangles", "doppler_tolerance",
                          "topology", "colour_model", "exposure", "shift_compress", "white_balance",
                          "use_ambient", "ambient"):

@@ -23,6 +23,10 @@ accuracy, colour, ambient, the ``relexport`` binary). Everything else comes from
 * **Motion** ``ANIMATION``: the object's (or camera's) world location at each of its location
   keyframes becomes ``motion = { kind = "keyframes" }``; relexport refuses a path that reaches c
   and names the time (scene time = frame / fps × time scale).
+* **Point lamps** become ``[[light]] kind = "point"``: parented to an exported mesh, they ride it
+  (``attached_to``, ``offset`` from its origin at the first frame); else their own velocity,
+  acceleration or location keyframes are their world line, as an object's. Power P becomes
+  ``intensity = P / 4π`` (the irradiance at distance 1, as a sun's Strength is its irradiance).
 * **Sun lamps** become ``[[light]]``: the direction towards the sun (its +Z axis), its strength
   as the intensity, the lamp's ``spectrum`` (blackbody at ``blackbody_k``, Rayleigh–Jeans or
   flat).
@@ -52,6 +56,10 @@ import math
 import os
 import shutil
 import subprocess
+
+#: The effects of ``[effects]`` with relexport's defaults, in the order the scene file lists them.
+EFFECTS = {"contraction": True, "light_delay": True, "doppler": True, "searchlight": True,
+           "illumination_aberration": True, "shadows": False}
 
 AXES_NOTE = "relexport (x, y, z) = Blender (x, z, -y)"
 
@@ -255,6 +263,18 @@ def _motion_lines(obj, scene, owner):
         raise AuthorError(f"{owner}: motion from its animation needs at least two location keyframes")
     listed = ", ".join("[" + ", ".join(_fmt(x) for x in (t, *p)) + "]" for t, p in keys)
     return [f"motion = {{ kind = \"keyframes\", keys = [{listed}] }}"]
+
+
+def _lamp_lines(lamp, objects, scene):
+    """Where a point lamp is: riding the exported mesh it is parented to (``attached_to`` and
+    its ``offset`` from the parent's origin, in relexport's axes, as at the first frame), else on
+    its own world line (as an object's)."""
+    parent = lamp.parent
+    exported = {o.name for o in objects if o.type == "MESH" and _get(_settings(o), "include", True)}
+    if parent is not None and parent.name in exported:
+        offset = lamp.matrix_world.translation - parent.matrix_world.translation
+        return [f"attached_to = {_quote(parent.name)}", f"offset = {_vec(to_relexport(offset))}"]
+    return _motion_lines(lamp, scene, f"lamp {lamp.name!r}")
 
 
 def _turn_lines(camera, scene):
@@ -494,8 +514,8 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
         f"resolution = [{width}, {height}]",
         "[effects]",
     ]
-    for effect in ("contraction", "light_delay", "doppler", "searchlight", "illumination_aberration"):
-        lines.append(f"{effect} = {'true' if _get(s, effect, True) else 'false'}")
+    for effect, default in EFFECTS.items():
+        lines.append(f"{effect} = {'true' if _get(s, effect, default) else 'false'}")
     lines.append("[accuracy]")
     if _get(s, "subdivide", True):
         if _get(s, "tolerance_unit", "PIXELS") == "PIXELS":
@@ -531,20 +551,21 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
         if not _get(os_, "include", True):
             continue
         if o.type == "LIGHT":
-            if o.data.type != "SUN":
+            if o.data.type not in ("SUN", "POINT"):
                 continue
-            towards = to_relexport(o.matrix_world.to_3x3() @ _vector((0.0, 0.0, 1.0)))
             spectrum = _get(os_, "spectrum", "BLACKBODY")
             if spectrum == "BLACKBODY":
                 spectrum = f"{{ blackbody_k = {_fmt(_get(os_, 'blackbody_k', 5800.0))} }}"
             else:
                 spectrum = _quote(spectrum.lower().replace("_", "-"))
-            lines += [
-                "[[light]]",
-                f"direction = {_vec(towards)}",
-                f"spectrum = {spectrum}",
-                f"intensity = {_fmt(o.data.energy)}",
-            ]
+            if o.data.type == "SUN":
+                towards = to_relexport(o.matrix_world.to_3x3() @ _vector((0.0, 0.0, 1.0)))
+                lines += ["[[light]]", f"direction = {_vec(towards)}"]
+                intensity = o.data.energy
+            else:
+                lines += ["[[light]]", 'kind = "point"', *_lamp_lines(o, objects, scene)]
+                intensity = o.data.energy / (4.0 * math.pi)
+            lines += [f"spectrum = {spectrum}", f"intensity = {_fmt(intensity)}"]
             continue
         file = f"{o.name}.obj"
         bands = _get(os_, "colour", "MATERIAL") == "BANDS"
@@ -950,6 +971,8 @@ def register_properties():
         doppler: BoolProperty(name="Doppler colour", default=True)
         searchlight: BoolProperty(name="Searchlight", default=True)
         illumination_aberration: BoolProperty(name="Illumination aberration", default=True)
+        shadows: BoolProperty(name="Shadows", default=False,
+                              description="Bodies block the light they stand in (with light delay)")
         subdivide: BoolProperty(name="Subdivide", default=True)
         tolerance_unit: EnumProperty(name="Tolerance in", default="PIXELS", items=[
             ("PIXELS", "Pixels", "tolerance_px: on the observer's image"),

@@ -5,7 +5,8 @@ files read, before scale and rotation), placed at ``position`` with its ``rotati
 ``scale`` as the object's transform, its ``albedo`` as a Principled BSDF base colour and the rest
 (velocity, accelerated motion, emission, clock hands) in its ``relativity`` settings. The observer
 becomes the active camera (position, ``look``/``up``, vertical field of view, resolution, velocity
-or accelerated motion), every ``[[light]]`` a sun lamp, and ``[time]``, ``[effects]``,
+or accelerated motion), every distant ``[[light]]`` a sun lamp and every point lamp a point
+light (power 4π × intensity; parented to the object it rides at its offset), and ``[time]``, ``[effects]``,
 ``[accuracy]``, ``[colour]``, ``[ambient]`` and ``c`` the scene's settings. Authoring the result
 (:func:`.author.author`) writes the same scene again, up to Blender's single-precision storage.
 
@@ -23,7 +24,7 @@ import os
 import subprocess
 import tomllib
 
-from .author import AuthorError, find_binary, register_properties
+from .author import EFFECTS, AuthorError, find_binary, register_properties
 
 # relexport's defaults where a scene file leaves a value out (crates' scene::spec).
 DEFAULT_FPS = 24.0
@@ -245,8 +246,8 @@ def build(toml_path, binary=None, mesh_dir=None, scene=None):
     s.time_offset = start
     s.time_scale = (end - start) / (frames - 1) * fps if frames > 1 and end != start else 1.0
 
-    for key in ("contraction", "light_delay", "doppler", "searchlight", "illumination_aberration"):
-        setattr(s, key, bool(data.get("effects", {}).get(key, True)))
+    for key, default in EFFECTS.items():
+        setattr(s, key, bool(data.get("effects", {}).get(key, default)))
     acc = data.get("accuracy", {})
     s.subdivide = bool(acc.get("subdivide", True))
     if "tolerance_arcmin" in acc:
@@ -285,13 +286,22 @@ def build(toml_path, binary=None, mesh_dir=None, scene=None):
     scene.render.resolution_x, scene.render.resolution_y = width, height
     scene.render.resolution_percentage = 100
 
+    riders = []
     for i, light in enumerate(data.get("light", [])):
-        lamp_data = bpy.data.lights.new(f"light {i}", "SUN")
-        lamp_data.energy = light.get("intensity", DEFAULT_LIGHT_INTENSITY)
+        point = light.get("kind", "distant") == "point"
+        lamp_data = bpy.data.lights.new(f"light {i}", "POINT" if point else "SUN")
+        intensity = light.get("intensity", DEFAULT_LIGHT_INTENSITY)
+        lamp_data.energy = intensity * 4.0 * math.pi if point else intensity
         lamp = bpy.data.objects.new(f"light {i:03}", lamp_data)
         scene.collection.objects.link(lamp)
-        towards = Vector(to_blender(light["direction"])).normalized()
-        lamp.matrix_world = Vector((0.0, 0.0, 1.0)).rotation_difference(towards).to_matrix().to_4x4()
+        if not point:
+            towards = Vector(to_blender(light["direction"])).normalized()
+            lamp.matrix_world = Vector((0.0, 0.0, 1.0)).rotation_difference(towards).to_matrix().to_4x4()
+        elif "attached_to" in light:
+            riders.append((lamp, light["attached_to"], light.get("offset", (0.0, 0.0, 0.0))))
+        else:
+            lamp.matrix_world = Matrix.Translation(Vector(to_blender(light.get("position", (0, 0, 0)))))
+            _set_motion(lamp.relativity, light, f"light {i + 1}")
         spectrum = light.get("spectrum", DEFAULT_LIGHT_SPECTRUM)
         if isinstance(spectrum, dict):
             lamp.relativity.spectrum = "BLACKBODY"
@@ -365,4 +375,10 @@ def build(toml_path, binary=None, mesh_dir=None, scene=None):
             hand.axis = to_blender(p.get("axis", DEFAULT_PATTERN_AXIS))
             hand.emission_k = p["emission"]["blackbody_k"]
             hand.radiance = p["emission"].get("radiance", 1.0)
+    # Headlights ride their objects: parented, at their offset from the object's origin.
+    for lamp, name, offset in riders:
+        carrier = bpy.data.objects[name]
+        lamp.parent = carrier
+        lamp.matrix_world = Matrix.Translation(carrier.matrix_world.translation
+                                               + Vector(to_blender(offset)))
     return scene
