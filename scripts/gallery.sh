@@ -43,6 +43,8 @@ PY
 "$bin" preview examples/accelerating_wheel.toml --frame 40 --side-by-side --size 480x270 -o "$out/accelerating_wheel.png" --quiet
 "$bin" preview examples/tumbling_cube.toml    --frame 60  --side-by-side --size 480x270 -o "$out/tumbling_cube.png" --quiet
 "$bin" preview examples/pulsing_star.toml     --frame 16  --side-by-side --size 480x270 -o "$out/pulsing_star.png" --quiet
+"$bin" preview examples/headlight_columns.toml --frame 45 --size 480x270 -o "$out/headlight_columns_preview.png" --quiet
+"$bin" trace examples/headlight_columns.toml  --frame 45 --size 480x270 -o "$out/headlight_columns_trace.png" --quiet
 "$bin" preview examples/plate4_city.toml      --frames 0..160 --gif "$out/plate4_city.gif" --size 320x180 --quiet
 "$bin" preview examples/braking_observer.toml --frames 0..59 --gif "$out/braking_observer.gif" --size 320x180 --quiet
 
@@ -51,7 +53,7 @@ PY
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 for spec in plate4_city:80 plate2_two_ships:220 plate6_board:60 terrell_cube:40 penrose_sphere:30 lamp_row:80 \
-    rolling_wheel:6 spinning_planet:45 pulsing_star:16 wheel_street:4; do
+    rolling_wheel:6 spinning_planet:45 pulsing_star:16 wheel_street:4 headlight_columns:45; do
   name=${spec%%:*}; k=${spec##*:}
   "$bin" export "examples/$name.toml" -o "$tmp/$name" --frames "$k" --quiet
   PYTHONPATH=exporters/blender "$RELEXPORT_BLENDER_PYTHON" -m relexport_blender render "$tmp/$name" \

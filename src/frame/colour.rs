@@ -20,18 +20,15 @@ pub(super) struct Seen<'a> {
     pub(super) light: f64,
 }
 
-impl Seen<'_> {
-    /// The lights and the world emission event, when the object is lit point by point.
-    pub(super) fn lit(&self) -> Option<(&LightField, crate::kinematics::Event)> {
-        self.lights.map(|l| {
-            (
-                l,
-                emission_event(self.observation, self.position, self.light),
-            )
-        })
-    }
+/// The lights and emission event of a vertex lit point by point, if it is.
+pub(super) fn lit_at<'a>(
+    seen: &Option<Seen<'a>>,
+) -> Option<(&'a LightField, crate::kinematics::Event)> {
+    seen.as_ref().and_then(|s| {
+        s.lights
+            .map(|l| (l, emission_event(s.observation, s.position, s.light)))
+    })
 }
-
 /// The colours of the original vertices of `obj`, whose D and clock `out` holds: shared from the
 /// plan when they cannot change between frames. `lights` are the frame's, seen from
 /// `observation` (`c` converts the stored light times to internal units).
@@ -56,19 +53,19 @@ pub(super) fn colour_originals(
             let shade = |start: usize, rgb: &mut [DVec3]| {
                 for (j, out) in rgb.iter_mut().enumerate() {
                     let v = start + j;
-                    let seen = Seen {
+                    let seen = lights.map(|lights| Seen {
                         observation,
-                        lights,
+                        lights: Some(lights),
                         position: positions[v],
-                        light: light_time.get(v).map_or(0.0, |l| l * c),
-                    };
+                        light: light_time[v] * c,
+                    });
                     if let Some(spin) = &obj.spinning {
                         let surface = (spin.normals[v], spin.albedo(v));
                         let point = (Some(v), obj.rest[v]);
                         *out = spin_colour(obj, spin, surface, point, (clock[v], doppler[v]), seen);
                         continue;
                     }
-                    let mut c = match (&obj.lit, seen.lit()) {
+                    let mut c = match (&obj.lit, lit_at(&seen)) {
                         (Some(lit), Some((field, e))) => lit.colour(
                             obj,
                             field,
@@ -105,7 +102,7 @@ pub(super) fn added_colour(
     v: &NewVertex,
     r: DVec3,
     (clock, d): (f64, f64),
-    seen: Seen<'_>,
+    seen: Option<Seen<'_>>,
 ) -> DVec3 {
     if let Some(spin) = &obj.spinning {
         // The corners' normals and albedos interpolated, then seen as the body had turned.
@@ -118,7 +115,7 @@ pub(super) fn added_colour(
         let normal = normal.try_normalize().unwrap_or(DVec3::Y);
         return spin_colour(obj, spin, (normal, albedo), (None, r), (clock, d), seen);
     }
-    let mut colour = match (&obj.lit, seen.lit()) {
+    let mut colour = match (&obj.lit, lit_at(&seen)) {
         (Some(lit), Some((field, e))) => {
             let (mut normal, mut albedo) = (DVec3::ZERO, DVec3::ZERO);
             for k in 0..3 {

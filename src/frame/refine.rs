@@ -256,12 +256,12 @@ impl Plan {
                 (*x, *dop, *clock, *light) = (p, d, tc / c, l / c);
                 // Colour is linear in each vertex's rest-frame data at a given D: interpolate the
                 // corners' colours seen with this vertex's own D.
-                let seen = Seen {
+                let seen = lights.map(|lights| Seen {
                     observation: &ctx.observation,
-                    lights,
+                    lights: Some(lights),
                     position: p,
                     light: l,
-                };
+                });
                 *colour = added_colour(obj, v, r, (tc / c, d), seen);
                 usize::from(!ok)
             };
@@ -309,12 +309,12 @@ impl Plan {
                     .enumerate()
                     .with_min_len(CHUNK)
                     .for_each(|(i, (colour, v))| {
-                        let seen = Seen {
+                        let seen = lights.map(|lights| Seen {
                             observation,
-                            lights,
+                            lights: Some(lights),
                             position: positions[i],
                             light: light_time[i] * c,
-                        };
+                        });
                         *colour = added_colour(obj, v, rest[i], (clock[i], doppler[i]), seen);
                     });
             } else {

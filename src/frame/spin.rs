@@ -16,7 +16,7 @@
 //! the rim speed goes to 0; the tracer follows the same model). The emission a point sends is
 //! shifted by its own D.
 
-use super::colour::Seen;
+use super::colour::{lit_at, Seen};
 use super::kernel::seen_doppler;
 use super::{ObjectPlan, Observation};
 use crate::kinematics::{Beta, BodyPoint, Event, MorphWeights, SpinningBody};
@@ -132,10 +132,10 @@ pub(super) fn spin_colour(
     (normal, albedo): (DVec3, DVec3),
     (v, r): (Option<usize>, DVec3),
     (clock, d): (f64, f64),
-    at: Seen<'_>,
+    at: Option<Seen<'_>>,
 ) -> DVec3 {
     let (turned, turn) = emission_normal(spin, v, r, normal, clock);
-    let mut seen = match (&obj.lit, at.lit()) {
+    let mut seen = match (&obj.lit, lit_at(&at)) {
         (Some(lit), Some((field, e))) => lit.colour(obj, field, (r, turned, albedo), (e, turn), d),
         _ => spin.point.observed_at(turned, albedo, d),
     };
