@@ -27,7 +27,7 @@
 
 use super::{ObjectFrame, ObjectPlan, Observation, Plan};
 use crate::kinematics::{aberrate_backward, Beta, Boost, Event, Motion};
-use crate::lightcone::retarded_time;
+use crate::lightcone::{retarded_offset, retarded_time};
 use crate::occlusion::{Bodies, Body, BodyInput};
 use crate::scene::{Lamp, LightKind, SceneDescription};
 use crate::shading::{rest_frame_light, ColourPlan, Incidence, TexelLights};
@@ -217,11 +217,19 @@ impl LightField {
                     };
                     (lit, (d / r, r))
                 } else {
-                    let t = retarded_time(e, |t| {
-                        let p = lamp(t);
-                        (p.position, p.velocity)
-                    })
-                    .t;
+                    let t = match line {
+                        // Betts' closed form for a lamp at constant velocity.
+                        Motion::Inertial(w) => {
+                            e.t + retarded_offset(lamp(e.t).position - e.x, w.beta)
+                        }
+                        _ => {
+                            retarded_time(e, |t| {
+                                let p = lamp(t);
+                                (p.position, p.velocity)
+                            })
+                            .t
+                        }
+                    };
                     let at = lamp(t);
                     // k = E − L: future-pointing and null.
                     let k = Event::new(e.t - t, e.x - at.position);

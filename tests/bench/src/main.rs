@@ -1,5 +1,5 @@
 //! `relexport-bench`: what every stage and knob of relexport costs, measured on this machine —
-//! in-process sections (kernel, colour, effects, accuracy, raster, scale, motion, texture) and
+//! in-process sections (kernel, colour, effects, accuracy, raster, scale, motion, texture, lights) and
 //! whole-process sections (`relexport export` against writing the same bytes and a numpy peer;
 //! `relexport preview` against pyvista, with coverage checks), with CSV files and PNG charts.
 //!
@@ -19,11 +19,11 @@ use std::process::ExitCode;
 #[command(name = "relexport-bench", version)]
 struct Cli {
     /// Sections to run, comma-separated: kernel, colour, effects, accuracy, raster, scale,
-    /// motion, texture (per-texel against per-vertex colour), process (whole export commands),
+    /// motion, texture (per-texel against per-vertex colour), lights (lamps and shadows per vertex-frame), process (whole export commands),
     /// preview (time-to-image against pyvista).
     #[arg(
         long,
-        default_value = "kernel,colour,effects,accuracy,raster,scale,motion,texture,process,preview",
+        default_value = "kernel,colour,effects,accuracy,raster,scale,motion,texture,lights,process,preview",
         value_delimiter = ','
     )]
     sections: Vec<String>,

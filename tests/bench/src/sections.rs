@@ -1076,6 +1076,75 @@ fn plan_meshes_of(base: &Plan, meshes: Vec<relexport::mesh::Mesh>) -> anyhow::Re
     Ok(Plan::try_new(base.scene.clone(), meshes)?)
 }
 
+/// The cost of lamps and shadows per vertex and frame: a sphere and a floor lit by one distant
+/// light or one point lamp, shadows off and on, against the same scene lit through the plan's
+/// bases (a distant light, shadows off: nothing lit point by point).
+fn lights(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
+    let segments = sphere_segments(o.vertices / 4);
+    let scene = |light: &str, shadows: bool| {
+        format!(
+            "[time]\nend = 10.0\nframes = 11\n[effects]\nshadows = {shadows}\n{light}\n\
+             [ambient]\nintensity = 0.1\n[accuracy]\nsubdivide = false\n\
+             [[object]]\nname = \"ball\"\nmesh = \"builtin:sphere\"\nsegments = {segments}\nscale = 2.0\n\
+             position = [-8.0, 0.0, -20.0]\nvelocity = [0.8, 0.0, 0.0]\nalbedo = [0.7, 0.4, 0.2]\n\
+             [[object]]\nname = \"floor\"\nmesh = \"builtin:plane\"\nsegments = {}\nscale = 20.0\n\
+             position = [0.0, -3.0, -20.0]\nalbedo = [0.6, 0.6, 0.6]\n",
+            segments
+        )
+    };
+    let distant = "[[light]]\ndirection = [0.3, 1.0, 0.5]\nspectrum = { blackbody_k = 5800 }";
+    let point =
+        "[[light]]\nkind = \"point\"\nposition = [-20.0, 4.0, -18.0]\nvelocity = [0.6, 0.0, 0.0]\n\
+                 spectrum = { blackbody_k = 3500 }\nintensity = 200.0";
+    let k = 5;
+    let _ = writeln!(
+        report,
+        "\n## Lamps and shadows: a sphere at 0.8c over a floor, frame {k}\n\n\
+         Per vertex and frame: the median frame time over the vertices of both objects. The first \
+         row is lit through the plan's bases (a distant light on inertial bodies without shadows); \
+         every other row lights each vertex at its own emission event (light-cone solve of the \
+         lamp, boost, and with shadows one ray query per light and body). Shadow edges are not \
+         refined yet (no accuracy–cost curve to show).\n"
+    );
+    let _ = writeln!(
+        report,
+        "| light | shadows | vertices | median frame | per vertex-frame | vs. first row |"
+    );
+    let _ = writeln!(report, "|---|---|---|---|---|---|");
+    let mut first = None;
+    let mut rows = Vec::new();
+    for (name, light, shadows) in [
+        ("distant", distant, false),
+        ("distant", distant, true),
+        ("point lamp at 0.6c", point, false),
+        ("point lamp at 0.6c", point, true),
+    ] {
+        let plan = plan_from(&scene(light, shadows))?;
+        let n: usize = plan.objects.iter().map(|o| o.vertex_count()).sum();
+        let mut f = plan.frame(k);
+        let t = median_secs(o.repeats, || {
+            plan.frame_into(k, &mut f);
+            std::hint::black_box(&f);
+        });
+        let base = *first.get_or_insert(t);
+        let _ = writeln!(
+            report,
+            "| {name} | {} | {n} | {:.2} ms | {:.0} ns | {:.2}× |",
+            if shadows { "on" } else { "off" },
+            t * 1e3,
+            t / n as f64 * 1e9,
+            t / base
+        );
+        rows.push(format!("{name},{shadows},{n},{t:.6}"));
+    }
+    write_csv(
+        &o.out,
+        "lights.csv",
+        "light,shadows,vertices,frame_s",
+        &rows,
+    )
+}
+
 pub fn run(o: &BenchOptions) -> anyhow::Result<String> {
     std::fs::create_dir_all(&o.out)
         .with_context(|| format!("cannot create {}", o.out.display()))?;
@@ -1113,10 +1182,11 @@ pub fn run(o: &BenchOptions) -> anyhow::Result<String> {
             "scale" => scale(o, &mut report)?,
             "motion" => motion(o, &mut report)?,
             "texture" => texture(o, &mut report)?,
+            "lights" => lights(o, &mut report)?,
             "process" => crate::process::process(o, &mut report)?,
             "preview" => crate::process::preview(o, &mut report)?,
             other => anyhow::bail!(
-                "unknown bench section \"{other}\" (kernel, colour, effects, accuracy, raster, scale, motion, texture, process, preview)"
+                "unknown bench section \"{other}\" (kernel, colour, effects, accuracy, raster, scale, motion, texture, lights, process, preview)"
             ),
         }
     }
