@@ -1,7 +1,8 @@
 //! Point lamps and shadows against closed forms computed here: a lamp's retarded position, its
 //! Doppler factor and inverse-square-and-D_l² law, the blackbody at D·T, Lorentz invariance of
 //! the light in the surface's frame, a pole's shadow cast by a lamp at 0.5c (Huira's case), an
-//! occluder crossing a beam at 0.9c, and a braking body lit in its instantaneous rest frame.
+//! occluder crossing a beam at 0.9c, a braking body lit in its instantaneous rest frame, and the
+//! preview's shadow against the tracer's.
 
 use crate::common::*;
 use glam::DVec3;
@@ -426,4 +427,90 @@ fn bad_lamps_are_refused_with_the_light_named() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("attached to a turning body"), "{e}");
+}
+
+#[test]
+fn the_previews_shadow_covers_the_tracers() {
+    // A box crossing the sunlight at 0.6c over a floor: the shadow the preview draws (per vertex)
+    // and the one the tracer draws (per sample, exact) cover the same floor pixels.
+    let text = r#"
+[time]
+start = 30.0
+end = 30.0
+[observer]
+position = [0.0, 12.0, 9.0]
+look = [0.0, -12.0, -9.0]
+up = [0.0, 1.0, 0.0]
+fov_deg = 50.0
+resolution = [320, 180]
+[effects]
+shadows = true
+[accuracy]
+subdivide = false
+[[light]]
+direction = [0.25, 1.0, 0.3]
+spectrum = { blackbody_k = 5800 }
+[ambient]
+intensity = 0.1
+[[object]]
+name = "floor"
+mesh = "builtin:plane"
+segments = 128
+scale = 8.0
+albedo = [0.8, 0.8, 0.8]
+[[object]]
+name = "box"
+mesh = "builtin:cube"
+segments = 2
+scale = 0.9
+position = [-9.0, 2.5, 0.0]
+velocity = [0.6, 0.0, 0.0]
+albedo = [0.8, 0.3, 0.2]
+"#;
+    let plan = plan(text);
+    let size = [320, 180];
+    let tracer = relexport::trace::Tracer::new(
+        &plan,
+        &relexport::trace::TraceOptions {
+            samples: 1,
+            size: Some(size),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let traced = tracer.trace(0, &|| {});
+    let raster = relexport_exporters::preview::render(
+        &plan,
+        None,
+        0,
+        &relexport_exporters::preview::PreviewOptions {
+            size: Some(size),
+            ..Default::default()
+        },
+    );
+    let luminance = |c: [f32; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+    // Floor pixels of both images (the preview's coverage names the mesh: 1 + its index).
+    let floor: Vec<usize> = (0..raster.color.len())
+        .filter(|&i| raster.coverage[i] == 1 && traced.coverage[i] == 1.0)
+        .collect();
+    let mut lit: Vec<f32> = floor.iter().map(|&i| luminance(traced.color[i])).collect();
+    lit.sort_by(f32::total_cmp);
+    let threshold = 0.5 * lit[lit.len() * 3 / 4];
+    let (mut both, mut either, mut traced_dark) = (0, 0, 0);
+    for &i in &floor {
+        let a = luminance(traced.color[i]) < threshold;
+        let b = luminance(raster.color[i]) < threshold;
+        both += usize::from(a && b);
+        either += usize::from(a || b);
+        traced_dark += usize::from(a);
+    }
+    let iou = both as f64 / either.max(1) as f64;
+    assert!(
+        traced_dark > 300,
+        "the tracer sees a shadow: {traced_dark} pixels"
+    );
+    assert!(
+        iou > 0.9,
+        "shadow IoU {iou:.3} ({both} of {either}, {traced_dark} traced)"
+    );
 }
