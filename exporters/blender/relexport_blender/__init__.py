@@ -212,7 +212,9 @@ if bpy is not None:
                 col.prop(s, "spectrum")
                 if s.spectrum == "BLACKBODY":
                     col.prop(s, "blackbody_k")
-                return
+                # A point lamp moves as an object does, unless it rides its parent.
+                if context.object.data.type != "POINT" or context.object.parent is not None:
+                    return
             if context.object.type == "MESH":
                 col.prop(s, "include")
             col.prop(s, "motion")

@@ -2,7 +2,7 @@
 → the frames imported back.
 
 What relexport needs that Blender has no field for lives in two property groups (registered by
-:func:`register_properties`): ``object.relativity`` on meshes, sun lamps and the camera
+:func:`register_properties`): ``object.relativity`` on meshes, sun and point lamps and the camera
 (velocity, motion, emission, light spectrum) and ``scene.relativity`` (c, time scale, effects,
 accuracy, colour, ambient, the ``relexport`` binary). Everything else comes from Blender itself:
 
@@ -924,7 +924,7 @@ def register_properties():
 
     class RelexportObjectSettings(bpy.types.PropertyGroup):
         include: BoolProperty(name="Include", default=True,
-                              description="Export this object (mesh) or lamp (sun) to relexport")
+                              description="Export this object (mesh) or lamp (sun, point) to relexport")
         velocity: FloatVectorProperty(name="Velocity", size=3, default=(0.0, 0.0, 0.0),
                                       description="World-axes velocity, fraction of c",
                                       update=below_c("velocity"))
@@ -947,7 +947,7 @@ def register_properties():
             ("RAYLEIGH_JEANS", "Rayleigh-Jeans", "relexport's default light"),
             ("FLAT", "Flat", "Equal energy per wavelength")])
         blackbody_k: FloatProperty(name="Temperature (K)", default=5800.0, min=1.0,
-                                   description="A sun lamp's blackbody temperature")
+                                   description="A lamp's blackbody temperature")
         patterns: bpy.props.CollectionProperty(type=RelexportPattern, name="Clock hands")
         spin: BoolProperty(name="Spin", default=False,
                            description="The body turns rigidly about an axis through its origin (spin)")
