@@ -44,6 +44,7 @@ PY
 "$bin" preview examples/tumbling_cube.toml    --frame 60  --side-by-side --size 480x270 -o "$out/tumbling_cube.png" --quiet
 "$bin" preview examples/pulsing_star.toml     --frame 16  --side-by-side --size 480x270 -o "$out/pulsing_star.png" --quiet
 "$bin" preview examples/headlight_columns.toml --frame 45 --size 480x270 -o "$out/headlight_columns_preview.png" --quiet
+"$bin" preview examples/city_sunlight.toml    --frame 40  --side-by-side --size 480x270 -o "$out/city_sunlight.png" --quiet
 "$bin" trace examples/headlight_columns.toml  --frame 45 --size 480x270 -o "$out/headlight_columns_trace.png" --quiet
 "$bin" preview examples/plate4_city.toml      --frames 0..160 --gif "$out/plate4_city.gif" --size 320x180 --quiet
 "$bin" preview examples/braking_observer.toml --frames 0..59 --gif "$out/braking_observer.gif" --size 320x180 --quiet
