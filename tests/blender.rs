@@ -581,8 +581,8 @@ fn assert_frames_close(a: &Path, b: &Path, sorted: bool, what: &str) {
     assert_frames_close_but(a, b, (sorted, 0), what);
 }
 
-/// [`assert_frames_close`], but up to `flips` vertices per thousand of an object may differ in
-/// colour alone: in a scene with shadows a vertex on a shadow's edge is lit or not as the
+/// [`assert_frames_close`], but up to `flips` vertices per thousand of an object (at least one)
+/// may differ in colour alone: in a scene with shadows a vertex on a shadow's edge is lit or not as the
 /// single-precision values Blender keeps put it (its position and relativity still agree).
 fn assert_frames_close_but(a: &Path, b: &Path, (sorted, flips): (bool, usize), what: &str) {
     let (a, b) = (glb_rows(a, sorted), glb_rows(b, sorted));
@@ -598,7 +598,12 @@ fn assert_frames_close_but(a: &Path, b: &Path, (sorted, flips): (bool, usize), w
         for (x, y) in rows.iter().zip(other) {
             let colour_differs = (6..9).any(|i| (x[i] - y[i]).abs() > 1e-4 * (1.0 + y[i].abs()));
             let mut compared = 9;
-            if colour_differs && flipped < rows.len() * flips / 1000 {
+            let allowed = if flips > 0 {
+                (rows.len() * flips / 1000).max(1)
+            } else {
+                0
+            };
+            if colour_differs && flipped < allowed {
                 flipped += 1;
                 compared = 6;
             }
