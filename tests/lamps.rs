@@ -2,7 +2,7 @@
 //! Doppler factor and inverse-square-and-D_l² law, the blackbody at D·T, Lorentz invariance of
 //! the light in the surface's frame, a pole's shadow cast by a lamp at 0.5c (Huira's case), an
 //! occluder crossing a beam at 0.9c, a braking body lit in its instantaneous rest frame, and the
-//! preview's shadow against the tracer's.
+//! preview's shadow against the tracer's, its edge refined to the tolerance.
 
 use crate::common::*;
 use glam::DVec3;
@@ -429,11 +429,10 @@ fn bad_lamps_are_refused_with_the_light_named() {
     assert!(e.contains("attached to a turning body"), "{e}");
 }
 
-#[test]
-fn the_previews_shadow_covers_the_tracers() {
-    // A box crossing the sunlight at 0.6c over a floor: the shadow the preview draws (per vertex)
-    // and the one the tracer draws (per sample, exact) cover the same floor pixels.
-    let text = r#"
+/// The box crossing the sunlight at 0.6c over a floor of `segments`² squares, with `accuracy`.
+fn crossing_box(segments: u32, accuracy: &str) -> String {
+    format!(
+        r#"
 [time]
 start = 30.0
 end = 30.0
@@ -446,16 +445,16 @@ resolution = [320, 180]
 [effects]
 shadows = true
 [accuracy]
-subdivide = false
+{accuracy}
 [[light]]
 direction = [0.25, 1.0, 0.3]
-spectrum = { blackbody_k = 5800 }
+spectrum = {{ blackbody_k = 5800 }}
 [ambient]
 intensity = 0.1
 [[object]]
 name = "floor"
 mesh = "builtin:plane"
-segments = 128
+segments = {segments}
 scale = 8.0
 albedo = [0.8, 0.8, 0.8]
 [[object]]
@@ -466,7 +465,21 @@ scale = 0.9
 position = [-9.0, 2.5, 0.0]
 velocity = [0.6, 0.0, 0.0]
 albedo = [0.8, 0.3, 0.2]
-"#;
+"#
+    )
+}
+
+/// How the preview's shadow on the floor agrees with the tracer's (per sample, exact): the
+/// intersection over union of the dark floor pixels, how many the tracer has dark, and how many
+/// pixels the two classify differently farther than 2 pixels from an edge of the tracer's
+/// shadow.
+struct ShadowAgreement {
+    iou: f64,
+    traced_dark: usize,
+    far_from_edge: usize,
+}
+
+fn shadow_agreement(text: &str) -> ShadowAgreement {
     let plan = plan(text);
     let size = [320, 180];
     let tracer = relexport::trace::Tracer::new(
@@ -490,27 +503,75 @@ albedo = [0.8, 0.3, 0.2]
     );
     let luminance = |c: [f32; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
     // Floor pixels of both images (the preview's coverage names the mesh: 1 + its index).
-    let floor: Vec<usize> = (0..raster.color.len())
-        .filter(|&i| raster.coverage[i] == 1 && traced.coverage[i] == 1.0)
-        .collect();
+    let on_floor = |i: usize| raster.coverage[i] == 1 && traced.coverage[i] == 1.0;
+    let floor: Vec<usize> = (0..raster.color.len()).filter(|&i| on_floor(i)).collect();
     let mut lit: Vec<f32> = floor.iter().map(|&i| luminance(traced.color[i])).collect();
     lit.sort_by(f32::total_cmp);
     let threshold = 0.5 * lit[lit.len() * 3 / 4];
-    let (mut both, mut either, mut traced_dark) = (0, 0, 0);
+    let dark = |c: [f32; 3]| luminance(c) < threshold;
+    let (w, h) = (size[0] as i64, size[1] as i64);
+    // A tracer pixel near its shadow's edge: some floor pixel within 2 pixels is classified
+    // the other way.
+    let near_edge = |i: usize| {
+        let (x, y) = ((i as i64) % w, (i as i64) / w);
+        let here = dark(traced.color[i]);
+        (-2..=2).any(|dy| {
+            (-2..=2).any(|dx| {
+                let (u, v) = (x + dx, y + dy);
+                (0..w).contains(&u) && (0..h).contains(&v) && {
+                    let j = (v * w + u) as usize;
+                    on_floor(j) && dark(traced.color[j]) != here
+                }
+            })
+        })
+    };
+    let (mut both, mut either, mut traced_dark, mut far_from_edge) = (0, 0, 0, 0);
     for &i in &floor {
-        let a = luminance(traced.color[i]) < threshold;
-        let b = luminance(raster.color[i]) < threshold;
+        let a = dark(traced.color[i]);
+        let b = dark(raster.color[i]);
         both += usize::from(a && b);
         either += usize::from(a || b);
         traced_dark += usize::from(a);
+        far_from_edge += usize::from(a != b && !near_edge(i));
     }
-    let iou = both as f64 / either.max(1) as f64;
+    ShadowAgreement {
+        iou: both as f64 / either.max(1) as f64,
+        traced_dark,
+        far_from_edge,
+    }
+}
+
+#[test]
+fn the_previews_shadow_covers_the_tracers() {
+    // A box crossing the sunlight at 0.6c over a fine floor, unrefined: the shadow the preview
+    // draws (per vertex) and the one the tracer draws cover the same floor pixels.
+    let a = shadow_agreement(&crossing_box(128, "subdivide = false"));
     assert!(
-        traced_dark > 300,
-        "the tracer sees a shadow: {traced_dark} pixels"
+        a.traced_dark > 300,
+        "the tracer sees a shadow: {}",
+        a.traced_dark
     );
+    assert!(a.iou > 0.9, "shadow IoU {:.3}", a.iou);
+}
+
+#[test]
+fn shadow_edges_are_refined_to_the_tolerance() {
+    // The same box over a floor of 12 × 12 squares, each about 30 pixels across: unrefined, the
+    // shadow's edge runs across whole triangles; refined at 0.5 px, the preview classifies every
+    // floor pixel as the tracer does except within 2 pixels of the tracer's shadow edge.
+    let coarse = shadow_agreement(&crossing_box(12, "subdivide = false"));
+    let refined = shadow_agreement(&crossing_box(12, "tolerance_px = 0.5"));
+    assert!(refined.traced_dark > 300, "the tracer sees a shadow");
+    // Measured: 0.738 with 58 pixels off the edge unrefined; 0.992 and none refined.
     assert!(
-        iou > 0.9,
-        "shadow IoU {iou:.3} ({both} of {either}, {traced_dark} traced)"
+        coarse.iou < 0.8 && coarse.far_from_edge > 20,
+        "the coarse floor draws the shadow badly: IoU {:.3}, {} pixels off",
+        coarse.iou,
+        coarse.far_from_edge
+    );
+    assert!(refined.iou > 0.97, "refined shadow IoU {:.3}", refined.iou);
+    assert_eq!(
+        refined.far_from_edge, 0,
+        "pixels classified otherwise than by the tracer, farther than 2 px from its edge"
     );
 }

@@ -3,7 +3,7 @@
 //! the colours of vertices subdivision added, as their corners' rest-frame data seen with the
 //! new vertex's own D (colour is linear in the rest-frame data at a fixed D).
 
-use super::lighting::{emission_event, LightField};
+use super::lighting::{emission_event, LightField, ShadowMask};
 use super::spin::spin_colour;
 use super::{reuse, ObjectFrame, ObjectPlan, Observation, PARALLEL_CHUNK};
 use crate::subdivision::NewVertex;
@@ -31,7 +31,8 @@ pub(super) fn lit_at<'a>(
 }
 /// The colours of the original vertices of `obj`, whose D and clock `out` holds: shared from the
 /// plan when they cannot change between frames. `lights` are the frame's, seen from
-/// `observation` (`c` converts the stored light times to internal units).
+/// `observation` (`c` converts the stored light times to internal units). With shadows on, the
+/// shadow mask of each vertex of an object lit point by point goes to `out.shadow_masks`.
 pub(super) fn colour_originals(
     obj: &ObjectPlan,
     observation: &Observation,
@@ -41,6 +42,9 @@ pub(super) fn colour_originals(
 ) {
     let lights = lights.filter(|_| obj.lit.is_some());
     let n = obj.rest.len();
+    let record = lights.is_some_and(|l| l.shadows_on()) && obj.constant.is_none();
+    out.shadow_masks.clear();
+    out.shadow_masks.resize(if record { n } else { 0 }, 0);
     match &obj.constant {
         Some(rgb) => {
             out.rgb_hdr = rgb.clone();
@@ -50,7 +54,8 @@ pub(super) fn colour_originals(
             let clock: &[f64] = &out.clock;
             let (positions, light_time): (&[DVec3], &[f64]) = (&out.positions, &out.light_time);
             let rgb = reuse(&mut out.rgb_hdr, n);
-            let shade = |start: usize, rgb: &mut [DVec3]| {
+            // `masks` is empty or as long as `rgb`.
+            let shade = |start: usize, rgb: &mut [DVec3], masks: &mut [ShadowMask]| {
                 for (j, out) in rgb.iter_mut().enumerate() {
                     let v = start + j;
                     let seen = lights.map(|lights| Seen {
@@ -59,34 +64,47 @@ pub(super) fn colour_originals(
                         position: positions[v],
                         light: light_time[v] * c,
                     });
-                    if let Some(spin) = &obj.spinning {
+                    let (colour, mask) = if let Some(spin) = &obj.spinning {
                         let surface = (spin.normals[v], spin.albedo(v));
                         let point = (Some(v), obj.rest[v]);
-                        *out = spin_colour(obj, spin, surface, point, (clock[v], doppler[v]), seen);
-                        continue;
-                    }
-                    let mut c = match (&obj.lit, lit_at(&seen)) {
-                        (Some(lit), Some((field, e))) => lit.colour(
-                            obj,
-                            field,
-                            (obj.rest[v], lit.normals[v], lit.albedo(v)),
-                            (e, glam::DMat3::IDENTITY),
-                            doppler[v],
-                        ),
-                        _ => obj.colour.observed(v, doppler[v]),
+                        spin_colour(obj, spin, surface, point, (clock[v], doppler[v]), seen)
+                    } else {
+                        let lit = match (&obj.lit, lit_at(&seen)) {
+                            (Some(lit), Some((field, e))) => lit.colour(
+                                obj,
+                                field,
+                                (obj.rest[v], lit.normals[v], lit.albedo(v)),
+                                (e, glam::DMat3::IDENTITY),
+                                doppler[v],
+                            ),
+                            _ => (obj.colour.observed(v, doppler[v]), 0),
+                        };
+                        match obj.patterns.is_empty() {
+                            true => lit,
+                            false => {
+                                let pattern = obj.pattern_colour(obj.rest[v], clock[v], doppler[v]);
+                                (lit.0 + pattern, lit.1)
+                            }
+                        }
                     };
-                    if !obj.patterns.is_empty() {
-                        c += obj.pattern_colour(obj.rest[v], clock[v], doppler[v]);
+                    *out = colour;
+                    if let Some(m) = masks.get_mut(j) {
+                        *m = mask;
                     }
-                    *out = c;
                 }
             };
+            let masks = &mut out.shadow_masks;
             if n <= PARALLEL_CHUNK {
-                shade(0, rgb);
+                shade(0, rgb, masks);
+            } else if record {
+                rgb.par_chunks_mut(PARALLEL_CHUNK)
+                    .zip(masks.par_chunks_mut(PARALLEL_CHUNK))
+                    .enumerate()
+                    .for_each(|(k, (r, m))| shade(k * PARALLEL_CHUNK, r, m));
             } else {
                 rgb.par_chunks_mut(PARALLEL_CHUNK)
                     .enumerate()
-                    .for_each(|(k, r)| shade(k * PARALLEL_CHUNK, r));
+                    .for_each(|(k, r)| shade(k * PARALLEL_CHUNK, r, &mut []));
             }
         }
     }
@@ -95,7 +113,7 @@ pub(super) fn colour_originals(
 /// The colour of vertex `v` that subdivision added at rest point `r`, whose clock read `clock` at
 /// emission, seen with its own Doppler factor `d` where `seen` says: its corners' colours seen
 /// with `d`, mixed with its weights, plus its clock patterns (lit point by point: the corners'
-/// normals and albedos interpolated, lit at its own emission event).
+/// normals and albedos interpolated, lit at its own emission event); and its shadow mask.
 #[inline]
 pub(super) fn added_colour(
     obj: &ObjectPlan,
@@ -103,27 +121,24 @@ pub(super) fn added_colour(
     r: DVec3,
     (clock, d): (f64, f64),
     seen: Option<Seen<'_>>,
-) -> DVec3 {
-    if let Some(spin) = &obj.spinning {
-        // The corners' normals and albedos interpolated, then seen as the body had turned.
-        let (mut normal, mut albedo) = (DVec3::ZERO, DVec3::ZERO);
+) -> (DVec3, ShadowMask) {
+    let mix = |normals: &[DVec3], albedo: &dyn Fn(usize) -> DVec3| {
+        let (mut normal, mut mixed) = (DVec3::ZERO, DVec3::ZERO);
         for k in 0..3 {
             let c = v.corners[k] as usize;
-            normal += spin.normals[c] * v.weights[k];
-            albedo += spin.albedo(c) * v.weights[k];
+            normal += normals[c] * v.weights[k];
+            mixed += albedo(c) * v.weights[k];
         }
-        let normal = normal.try_normalize().unwrap_or(DVec3::Y);
-        return spin_colour(obj, spin, (normal, albedo), (None, r), (clock, d), seen);
+        (normal.try_normalize().unwrap_or(DVec3::Y), mixed)
+    };
+    if let Some(spin) = &obj.spinning {
+        // The corners' normals and albedos interpolated, then seen as the body had turned.
+        let surface = mix(&spin.normals, &|c| spin.albedo(c));
+        return spin_colour(obj, spin, surface, (None, r), (clock, d), seen);
     }
-    let mut colour = match (&obj.lit, lit_at(&seen)) {
+    let (mut colour, mask) = match (&obj.lit, lit_at(&seen)) {
         (Some(lit), Some((field, e))) => {
-            let (mut normal, mut albedo) = (DVec3::ZERO, DVec3::ZERO);
-            for k in 0..3 {
-                let c = v.corners[k] as usize;
-                normal += lit.normals[c] * v.weights[k];
-                albedo += lit.albedo(c) * v.weights[k];
-            }
-            let normal = normal.try_normalize().unwrap_or(DVec3::Y);
+            let (normal, albedo) = mix(&lit.normals, &|c| lit.albedo(c));
             lit.colour(
                 obj,
                 field,
@@ -132,12 +147,14 @@ pub(super) fn added_colour(
                 d,
             )
         }
-        _ => obj
-            .colour
-            .observed_mix(v.corners.map(|c| c as usize), v.weights, d),
+        _ => (
+            obj.colour
+                .observed_mix(v.corners.map(|c| c as usize), v.weights, d),
+            0,
+        ),
     };
     if !obj.patterns.is_empty() {
         colour += obj.pattern_colour(r, clock, d);
     }
-    colour
+    (colour, mask)
 }

@@ -37,6 +37,12 @@ use std::sync::Arc;
 /// Where a shadow ray starts and stops short, as a fraction of its body's radius.
 pub const SHADOW_OFFSET: f64 = 1e-6;
 
+/// Which lights a body blocks before they reach a surface point that faces them: bit l for
+/// light l (lights from the 64th on share bit 63). Light that reaches a point is a smooth
+/// function of the point except where this changes, so subdivision refines the edges across
+/// which it does ([`crate::subdivision::Mapping::shadow_mask`]).
+pub type ShadowMask = u64;
+
 /// The surface point a light reaches, as its own body sees it: for the body's shadow on itself.
 #[derive(Debug, Clone, Copy)]
 pub struct Own {
@@ -136,7 +142,7 @@ impl LightField {
 
     /// How each light reaches a surface point of body `own` (`None`: a point of no body) that
     /// emitted at world event `e` moving with velocity `beta`, with rest-frame unit `normal`:
-    /// one [`Incidence`] per light into `out`.
+    /// one [`Incidence`] per light into `out`. Returns the point's [`ShadowMask`].
     pub fn incidences(
         &self,
         e: Event,
@@ -144,8 +150,8 @@ impl LightField {
         normal: DVec3,
         own: Option<Own>,
         out: &mut [Incidence],
-    ) {
-        self.incidences_against(self.shadows.as_ref(), e, beta, normal, own, out);
+    ) -> ShadowMask {
+        self.incidences_against(self.shadows.as_ref(), e, beta, normal, own, out)
     }
 
     /// Whether the field casts shadows.
@@ -163,13 +169,21 @@ impl LightField {
         normal: DVec3,
         own: Option<Own>,
         out: &mut [Incidence],
-    ) {
+    ) -> ShadowMask {
         assert_eq!(out.len(), self.lights.len(), "one incidence per light");
-        for (light, inc) in self.lights.iter().zip(out.iter_mut()) {
-            *inc = self.incidence(occluders, light, e, beta, normal, own);
+        let mut mask = 0;
+        for (l, (light, inc)) in self.lights.iter().zip(out.iter_mut()).enumerate() {
+            let blocked;
+            (*inc, blocked) = self.incidence(occluders, light, e, beta, normal, own);
+            if blocked {
+                mask |= 1 << l.min(63);
+            }
         }
+        mask
     }
 
+    /// The light's incidence, and whether a body blocked it (only tested where it faces the
+    /// point).
     fn incidence(
         &self,
         occluders: Option<&Bodies>,
@@ -178,7 +192,7 @@ impl LightField {
         beta: Beta,
         normal: DVec3,
         own: Option<Own>,
-    ) -> Incidence {
+    ) -> (Incidence, bool) {
         // The light as the surface sees it, and the world ray back to it (direction, reach).
         let (lit, ray) = match light {
             FieldLight::Distant(l) => {
@@ -208,7 +222,7 @@ impl LightField {
                     let d = lamp(e.t).position - e.x;
                     let r = d.length();
                     if r == 0.0 {
-                        return Incidence::DARK;
+                        return (Incidence::DARK, false);
                     }
                     let lit = Incidence {
                         direction: d / r,
@@ -235,14 +249,14 @@ impl LightField {
                     let k = Event::new(e.t - t, e.x - at.position);
                     let reach = k.x.length();
                     if reach == 0.0 {
-                        return Incidence::DARK;
+                        return (Incidence::DARK, false);
                     }
                     let towards = -k.x / reach;
                     let lit = if self.aberration {
                         let rest = Boost::new(beta).apply(k);
                         let lamp_frame = match at.beta() {
                             Some(b) => Boost::new(b).apply(k).t,
-                            None => return Incidence::DARK,
+                            None => return (Incidence::DARK, false),
                         };
                         let doppler = rest.t / lamp_frame;
                         Incidence {
@@ -262,7 +276,7 @@ impl LightField {
             }
         };
         if !(lit.scale.is_finite() && lit.doppler.is_finite()) || normal.dot(lit.direction) <= 0.0 {
-            return Incidence::DARK;
+            return (Incidence::DARK, false);
         }
         if let Some(bodies) = occluders {
             let margin = own.map_or(0.0, |o| SHADOW_OFFSET * bodies.bodies[o.index].radius);
@@ -274,7 +288,7 @@ impl LightField {
             };
             let others = |i: usize| !self.casts[i] || own.is_some_and(|o| o.index == i);
             if bodies.blocked(e, direction, (margin, to), others) {
-                return Incidence::DARK;
+                return (Incidence::DARK, true);
             }
             if let Some(o) = own.filter(|o| self.casts[o.index]) {
                 // The body itself, in its own axes at the emission, the light's path across it
@@ -284,11 +298,11 @@ impl LightField {
                 let body = &bodies.bodies[o.index];
                 let start = o.rest + u * (margin * a);
                 if body.intersect(start, u, (to - margin) * a).is_some() {
-                    return Incidence::DARK;
+                    return (Incidence::DARK, true);
                 }
             }
         }
-        lit
+        (lit, false)
     }
 }
 
@@ -342,7 +356,7 @@ impl LitPlan {
 
     /// The colour of the point at rest offset `r` of `obj` with rest-frame unit `normal` (turned
     /// as the body was, for a turning body) and `albedo`, emitted at world event `e`, seen with
-    /// Doppler factor `d`.
+    /// Doppler factor `d`; and its shadow mask.
     pub(super) fn colour(
         &self,
         obj: &ObjectPlan,
@@ -350,7 +364,7 @@ impl LitPlan {
         (r, normal, albedo): (DVec3, DVec3, DVec3),
         (e, turn): (Event, glam::DMat3),
         d: f64,
-    ) -> DVec3 {
+    ) -> (DVec3, ShadowMask) {
         let velocity = obj.motion.point(r, e.t, obj.contracted).velocity;
         let beta = Beta::new(velocity).unwrap_or(Beta::ZERO);
         let own = Own {
@@ -359,8 +373,8 @@ impl LitPlan {
             turn,
         };
         with_incidences(field.len(), |inc| {
-            field.incidences(e, beta, normal, Some(own), inc);
-            self.point.observed_lit(normal, albedo, d, inc)
+            let mask = field.incidences(e, beta, normal, Some(own), inc);
+            (self.point.observed_lit(normal, albedo, d, inc), mask)
         })
     }
 }

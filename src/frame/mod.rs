@@ -49,7 +49,7 @@ mod spin;
 #[cfg(test)]
 mod tests;
 
-pub use lighting::{emission_event, LightField, Own, SHADOW_OFFSET};
+pub use lighting::{emission_event, LightField, Own, ShadowMask, SHADOW_OFFSET};
 pub use object::{ObjectPlan, ObjectStages};
 pub use observer::{Observation, ObserverPlan};
 pub use output::{

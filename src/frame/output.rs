@@ -46,6 +46,10 @@ pub struct ObjectFrame {
     /// the object's vertices went through the lane kernel, else empty. See
     /// [`ObjectFrame::written_f32`].
     pub f32_vertices: F32Vertices,
+    /// Per original vertex of an object lit point by point with shadows on, which lights a
+    /// body blocked there ([`super::ShadowMask`]); empty otherwise. Subdivision refines the
+    /// edges across which it changes.
+    pub shadow_masks: Vec<super::ShadowMask>,
 }
 
 /// What a glTF writer stores of an object's original vertices, rounded from the f64 values of

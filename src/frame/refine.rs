@@ -6,6 +6,7 @@ use super::general::apparent_general;
 use super::kernel::{
     apparent_vertex, emission, seen_doppler, seen_position, InertialKernel, Relativity,
 };
+use super::lighting::{LightField, ShadowMask};
 use super::spin::apparent_spinning;
 use super::{
     Frame, ObjectFrame, ObjectPlan, Observation, Plan, StageTimes, SubdivisionReport,
@@ -99,7 +100,31 @@ impl Plan {
                 let speed = obj.beta.vector().length();
                 (1.0 - speed) * (1.0 + speed)
             },
+            shadows: None,
         }
+    }
+
+    /// [`Plan::apparent_mapping`] with the shadow masks of the frame `out` of `obj`, when it has
+    /// them (lit point by point, shadows on, not textured: a texture's bake lights each texel).
+    pub(super) fn shadowed_mapping<'a>(
+        &'a self,
+        obj: &'a ObjectPlan,
+        out: &'a [ShadowMask],
+        tau: f64,
+    ) -> ApparentMapping<'a> {
+        let mut map = self.apparent_mapping(obj, tau);
+        if let (false, Some(field), true) = (
+            out.is_empty(),
+            self.lights.as_deref(),
+            obj.texture.is_none(),
+        ) {
+            map.shadows = Some(Shadows {
+                masks: out,
+                field,
+                c: self.scene.c,
+            });
+        }
+        map
     }
 
     /// Where every moving object needs points in the frame at `tau`, with the tolerance scaled
@@ -132,7 +157,7 @@ impl Plan {
                 if let Some(fixed) = &obj.fixed {
                     return Some(Some(fixed.clone()));
                 }
-                let map = self.apparent_mapping(obj, tau);
+                let map = self.shadowed_mapping(obj, &f.shadow_masks, tau);
                 // Colours that cannot change need no Doppler criterion.
                 let doppler = (!obj.colour.is_constant()).then(|| &f.doppler[..obj.rest.len()]);
                 decide_shared(
@@ -221,7 +246,7 @@ impl Plan {
                 out.triangles = None;
                 return (0, 0);
             }
-            let map = self.apparent_mapping(obj, tau);
+            let map = self.shadowed_mapping(obj, &out.shadow_masks, tau);
             let check = InteriorCheck {
                 map: &map,
                 tolerance,
@@ -262,7 +287,7 @@ impl Plan {
                     position: p,
                     light: l,
                 });
-                *colour = added_colour(obj, v, r, (tc / c, d), seen);
+                *colour = added_colour(obj, v, r, (tc / c, d), seen).0;
                 usize::from(!ok)
             };
             let observation = &ctx.observation;
@@ -315,7 +340,7 @@ impl Plan {
                             position: positions[i],
                             light: light_time[i] * c,
                         });
-                        *colour = added_colour(obj, v, rest[i], (clock[i], doppler[i]), seen);
+                        *colour = added_colour(obj, v, rest[i], (clock[i], doppler[i]), seen).0;
                     });
             } else {
                 unconverged += refined
@@ -454,6 +479,16 @@ pub(super) struct ApparentMapping<'a> {
     pub(super) delay_coefficient: f64,
     /// 1/γ² = (1 − |β|)(1 + |β|) of the object.
     pub(super) inv_gamma_sq: f64,
+    /// The shadow masks of the frame's vertices and how to find them elsewhere.
+    pub(super) shadows: Option<Shadows<'a>>,
+}
+
+/// What [`ApparentMapping`] needs for the shadows on its surface: the original vertices' masks,
+/// the frame's lights, the speed of light in scene units.
+pub(super) struct Shadows<'a> {
+    pub(super) masks: &'a [ShadowMask],
+    pub(super) field: &'a LightField,
+    pub(super) c: f64,
 }
 
 impl crate::subdivision::Mapping for ApparentMapping<'_> {
@@ -485,6 +520,28 @@ impl crate::subdivision::Mapping for ApparentMapping<'_> {
             return Some(0.0);
         }
         Some(self.delay_coefficient / self.inv_gamma_sq)
+    }
+
+    fn shadow_mask(&self, v: usize) -> Option<u64> {
+        self.shadows.as_ref().map(|s| s.masks[v])
+    }
+
+    /// The mask an added vertex there gets: the same solve and lighting.
+    fn shadow_mask_at(&self, corners: [u32; 3], weights: [f64; 3]) -> u64 {
+        let Some(s) = &self.shadows else { return 0 };
+        let obj = self.obj;
+        let v = NewVertex { corners, weights };
+        let r: DVec3 = (0..3)
+            .map(|k| obj.rest[corners[k] as usize] * weights[k])
+            .sum();
+        let ((p, d, tc, l), _) = self.ctx.apparent_status(obj, r, self.light_delay);
+        let seen = Seen {
+            observation: &self.ctx.observation,
+            lights: Some(s.field),
+            position: p,
+            light: l,
+        };
+        added_colour(obj, &v, r, (tc / s.c, d), Some(seen)).1
     }
 
     fn bending_reach(&self, rest: DVec3) -> f64 {

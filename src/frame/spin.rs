@@ -18,6 +18,7 @@
 
 use super::colour::{lit_at, Seen};
 use super::kernel::seen_doppler;
+use super::lighting::ShadowMask;
 use super::{ObjectPlan, Observation};
 use crate::kinematics::{Beta, BodyPoint, Event, MorphWeights, SpinningBody};
 use crate::lightcone::{carried_retarded_time, helix_retarded_time, SolveStatus};
@@ -125,7 +126,7 @@ pub(super) fn apparent_spinning(
 /// The colour of body point `v` (`None` for a point subdivision added) at rest offset `r` of a
 /// spinning object, with rest-frame unit normal `normal` and `albedo`, whose own clock read
 /// `clock` (scene time) at emission, seen with Doppler factor `d`: the colour model with the
-/// normal turned as the body was at emission, and its clock patterns.
+/// normal turned as the body was at emission, and its clock patterns; and its shadow mask.
 pub(super) fn spin_colour(
     obj: &ObjectPlan,
     spin: &SpinPlan,
@@ -133,16 +134,16 @@ pub(super) fn spin_colour(
     (v, r): (Option<usize>, DVec3),
     (clock, d): (f64, f64),
     at: Option<Seen<'_>>,
-) -> DVec3 {
+) -> (DVec3, ShadowMask) {
     let (turned, turn) = emission_normal(spin, v, r, normal, clock);
-    let mut seen = match (&obj.lit, lit_at(&at)) {
+    let (mut seen, mask) = match (&obj.lit, lit_at(&at)) {
         (Some(lit), Some((field, e))) => lit.colour(obj, field, (r, turned, albedo), (e, turn), d),
-        _ => spin.point.observed_at(turned, albedo, d),
+        _ => (spin.point.observed_at(turned, albedo, d), 0),
     };
     if obj.has_patterns() {
         seen += obj.pattern_colour(r, clock, d);
     }
-    seen
+    (seen, mask)
 }
 
 /// The normal `normal` of body point `v` at rest offset `r` when it emitted, from its own clock

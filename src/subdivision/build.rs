@@ -194,6 +194,11 @@ pub(super) fn refine_face<M: Mapping>(
         vertices.push(*b);
     }
     let r = t.map(|i| mesh.positions[i as usize]);
+    // A face whose corners disagree about shadows has its shadow's edge checked inside too.
+    let shadowed = check.and_then(|c| {
+        let m = t.map(|v| c.map.shadow_mask(v as usize));
+        (m[0] != m[1] || m[1] != m[2]).then_some(t)
+    });
     let mut rounds = check.map_or(0, |c| c.rounds);
     let mut checked = InteriorChecked::default();
     let triangles = loop {
@@ -202,7 +207,7 @@ pub(super) fn refine_face<M: Mapping>(
             break (1..boundary - 1).map(|k| [0, k, k + 1]).collect();
         };
         let added = match (check, rounds) {
-            (Some(c), 1..) => interior_midpoints(&r, &points, &tris, c, &mut checked),
+            (Some(c), 1..) => interior_midpoints(&r, shadowed, &points, &tris, c, &mut checked),
             _ => Vec::new(),
         };
         if added.is_empty() {
@@ -228,6 +233,8 @@ pub(super) fn refine_face<M: Mapping>(
 #[derive(Default)]
 pub(super) struct InteriorChecked {
     pub(super) seen: Vec<DVec3>,
+    /// The points' shadow masks, in a face whose corners disagree.
+    pub(super) masks: Vec<u64>,
     pub(super) reach: Vec<f64>,
     pub(super) view: Vec<DVec3>,
     pub(super) within: FxHashSet<(usize, usize)>,
@@ -237,9 +244,12 @@ pub(super) struct InteriorChecked {
 /// Midpoints (barycentric) of the interior edges of a face's triangulation whose image deviates
 /// from their chord by more than the tolerance, in the order the triangles reach them. Where
 /// the mapping bounds its bending, an edge whose bound lies well inside the tolerance is within
-/// it without being mapped, as in [`decide_shared`].
+/// it without being mapped, as in [`decide_shared`]. In a face whose corners (original vertices
+/// `shadowed`) disagree about shadows, an edge whose ends disagree is split while its image is
+/// longer than the tolerance.
 pub(super) fn interior_midpoints<M: Mapping, P>(
     r: &[DVec3; 3],
+    shadowed: Option<[u32; 3]>,
     points: &[(P, [f64; 3])],
     tris: &[[usize; 3]],
     check: &InteriorCheck<'_, M>,
@@ -252,6 +262,14 @@ pub(super) fn interior_midpoints<M: Mapping, P>(
         let rest = at(r, *b);
         let x = check.map.map(rest);
         known.seen.push(x);
+        if let Some(face) = shadowed {
+            // A corner keeps its own vertex's mask.
+            let mask = match (0..3).find(|&k| b[k] == 1.0) {
+                Some(k) => check.map.shadow_mask(face[k] as usize).unwrap_or(0),
+                None => check.map.shadow_mask_at(face, *b),
+            };
+            known.masks.push(mask);
+        }
         if bending.is_some() {
             known.reach.push(check.map.bending_reach(rest));
             known.view.push(bounder.view(x));
@@ -277,7 +295,10 @@ pub(super) fn interior_midpoints<M: Mapping, P>(
             if (0..3).any(|c| bi[c] == 0.0 && bj[c] == 0.0) {
                 continue;
             }
-            if let Some(c) = bending {
+            let shadow_edge = shadowed.is_some()
+                && known.masks[i] != known.masks[j]
+                && tol.point_error(known.seen[i], known.seen[j]) > 1.0;
+            if let (Some(c), false) = (bending, shadow_edge) {
                 // The bound of decide_shared: chord error ≤ K|b − a|²/8 with ρ ≥ (ρ_a + ρ_b −
                 // |b − a|)/2 along the edge.
                 let l2 = at(r, bi).distance_squared(at(r, bj));
@@ -295,7 +316,9 @@ pub(super) fn interior_midpoints<M: Mapping, P>(
             }
             let m = [0, 1, 2].map(|c| 0.5 * (bi[c] + bj[c]));
             let xm = check.map.map(at(r, m));
-            if xm.is_finite() && tol.edge_error(known.seen[i], known.seen[j], xm) > 1.0 {
+            if xm.is_finite()
+                && (shadow_edge || tol.edge_error(known.seen[i], known.seen[j], xm) > 1.0)
+            {
                 out.push(m);
             } else {
                 known.within.insert((i, j));

@@ -150,12 +150,16 @@ pub fn decide_shared<M: Mapping + Sync>(
     let tol = &options.tolerance.prepared();
     let rest = mesh.positions;
     let d_of = |i: usize| doppler.map_or(1.0, |d| d[i]);
+    // Shadow masks: 0 everywhere without shadows, so that no edge's ends disagree.
+    let shadows = !rest.is_empty() && map.shadow_mask(0).is_some();
+    let m_of = |i: usize| map.shadow_mask(i).unwrap_or(0);
+    let one_light = !shadows || (1..rest.len()).all(|i| m_of(i) == m_of(0));
     // Where the mapping bounds its bending and only geometry decides, edges and faces whose
     // bound lies well inside the tolerance need no mapped point: per vertex once, the bending
     // reach ρ and the apparent position in view coordinates.
     let bending = map.bending_scale().filter(|_| work.delta.is_none());
     let bounder = Bounder::new(&options.tolerance);
-    if let Some(c) = bending {
+    if let (Some(c), true) = (bending, one_light) {
         if whole_mesh_within(mesh, seen, map, c, &bounder) {
             return Ok(Decisions::default());
         }
@@ -172,7 +176,8 @@ pub fn decide_shared<M: Mapping + Sync>(
     let edges = decide_rows(mesh.edges.len(), &work, |e, ts| {
         let [a, b] = mesh.edges.ends(e).map(|v| v as usize);
         let (ra, rb) = (rest[a], rest[b]);
-        if let Some(c) = bending {
+        let masks = (m_of(a), m_of(b));
+        if let (Some(c), true) = (bending, masks.0 == masks.1) {
             // ρ ≥ (ρ_a + ρ_b − |b − a|)/2 along the edge; chord error at the midpoint of a C²
             // curve: |f(m) − (f(a) + f(b))/2| ≤ K|b − a|²/8.
             let l2 = ra.distance_squared(rb);
@@ -184,10 +189,12 @@ pub fn decide_shared<M: Mapping + Sync>(
                 return Ok(());
             }
         }
+        let ends = [a, b].map(|v| v as u32);
         bisect(
             (ra, rb),
             (seen[a], seen[b]),
             (d_of(a), d_of(b)),
+            (ends, masks),
             (0.0, 1.0),
             0,
             map,
@@ -200,7 +207,8 @@ pub fn decide_shared<M: Mapping + Sync>(
         let t = mesh.triangles[f];
         let r = t.map(|i| rest[i as usize]);
         let x = t.map(|i| seen[i as usize]);
-        if let Some(c) = bending {
+        let masks = t.map(|i| m_of(i as usize));
+        if let (Some(c), true) = (bending, masks[0] == masks[1] && masks[1] == masks[2]) {
             // Every point of the face lies within its longest edge of each corner, so
             // ρ ≥ min ρᵢ − (longest edge); interpolation error at the centroid
             // ≤ ½ K Σ ⅓|rᵢ − c|² = ½ K Σ|edge|²/9.
@@ -224,7 +232,7 @@ pub fn decide_shared<M: Mapping + Sync>(
         }
         let dc = t.map(|i| d_of(i as usize));
         let corners = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-        split_face(&r, corners, x, dc, 0, map, tol, &work, pts)?;
+        split_face(&r, corners, x, dc, (t, masks), 0, map, tol, &work, pts)?;
         pts.sort_by(|a, b| {
             a.iter()
                 .zip(b.iter())
@@ -363,11 +371,15 @@ impl Work<'_> {
     }
 }
 
+/// Bisects the part (t0, t1) of the edge from rest point `ra` (original vertex `ends[0]`) to
+/// `rb` (`ends[1]`), whose ends are seen at `xa`, `xb` with Doppler factors `da`, `db` and
+/// shadow masks `ma`, `mb`, pushing the split parameters in order.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn bisect(
     (ra, rb): (DVec3, DVec3),
     (xa, xb): (DVec3, DVec3),
     (da, db): (f64, f64),
+    (ends, (ma, mb)): ([u32; 2], (u64, u64)),
     (t0, t1): (f64, f64),
     depth: u32,
     map: &impl Mapping,
@@ -380,17 +392,27 @@ pub(super) fn bisect(
     }
     let tm = 0.5 * (t0 + t1);
     let (xm, dm) = map.map_doppler(ra.lerp(rb, tm));
+    let shadow_edge = ma != mb && tol.point_error(xa, xb) > 1.0;
     if !xm.is_finite()
-        || (tol.edge_error(xa, xb, xm) <= 1.0 && !doppler_spread(work.delta, &[da, db, dm]))
+        || (!shadow_edge
+            && tol.edge_error(xa, xb, xm) <= 1.0
+            && !doppler_spread(work.delta, &[da, db, dm]))
     {
         return Ok(());
     }
     work.take(1)?;
+    let mm = if ma == mb {
+        ma
+    } else {
+        let [a, b] = ends;
+        map.shadow_mask_at([a, b, b], [1.0 - tm, tm, 0.0])
+    };
     let r = (ra, rb);
     bisect(
         r,
         (xa, xm),
         (da, dm),
+        (ends, (ma, mm)),
         (t0, tm),
         depth + 1,
         map,
@@ -403,6 +425,7 @@ pub(super) fn bisect(
         r,
         (xm, xb),
         (dm, db),
+        (ends, (mm, mb)),
         (tm, t1),
         depth + 1,
         map,
@@ -416,12 +439,16 @@ pub(super) fn at(r: &[DVec3; 3], b: [f64; 3]) -> DVec3 {
     r[0] * b[0] + r[1] * b[1] + r[2] * b[2]
 }
 
+/// 4-splits the part of the face with rest corners `r` (original vertices `face`) at
+/// barycentric `corners`, seen at `x` with Doppler factors `d` and shadow masks `m`, pushing the
+/// interior points it adds.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn split_face(
     r: &[DVec3; 3],
     corners: [[f64; 3]; 3],
     x: [DVec3; 3],
     d: [f64; 3],
+    (face, masks): ([u32; 3], [u64; 3]),
     depth: u32,
     map: &impl Mapping,
     tol: &PreparedTolerance,
@@ -434,8 +461,11 @@ pub(super) fn split_face(
     let centroid = [0, 1, 2].map(|k| (corners[0][k] + corners[1][k] + corners[2][k]) / 3.0);
     let (truth, dm) = map.map_doppler(at(r, centroid));
     let rendered = (x[0] + x[1] + x[2]) / 3.0;
+    let disagree = masks[0] != masks[1] || masks[1] != masks[2];
+    let shadow_face = disagree && (0..3).any(|k| tol.point_error(x[k], x[(k + 1) % 3]) > 1.0);
     if !truth.is_finite()
-        || (tol.point_error(rendered, truth) <= 1.0
+        || (!shadow_face
+            && tol.point_error(rendered, truth) <= 1.0
             && !doppler_spread(work.delta, &[d[0], d[1], d[2], dm]))
     {
         return Ok(());
@@ -449,6 +479,10 @@ pub(super) fn split_face(
     if xm.iter().any(|p| !p.is_finite()) {
         return Ok(());
     }
+    let mmid = match disagree {
+        true => m.map(|b| map.shadow_mask_at(face, b)),
+        false => [masks[0]; 3],
+    };
     for b in m {
         if b.iter().all(|&c| c > 0.0) {
             out.push(b);
@@ -459,21 +493,24 @@ pub(super) fn split_face(
             [corners[0], m[0], m[2]],
             [x[0], xm[0], xm[2]],
             [d[0], dmid[0], dmid[2]],
+            [masks[0], mmid[0], mmid[2]],
         ),
         (
             [m[0], corners[1], m[1]],
             [xm[0], x[1], xm[1]],
             [dmid[0], d[1], dmid[1]],
+            [mmid[0], masks[1], mmid[1]],
         ),
         (
             [m[2], m[1], corners[2]],
             [xm[2], xm[1], x[2]],
             [dmid[2], dmid[1], d[2]],
+            [mmid[2], mmid[1], masks[2]],
         ),
-        ([m[0], m[1], m[2]], [xm[0], xm[1], xm[2]], dmid),
+        ([m[0], m[1], m[2]], [xm[0], xm[1], xm[2]], dmid, mmid),
     ];
-    for (c, xs, ds) in kids {
-        split_face(r, c, xs, ds, depth + 1, map, tol, work, out)?;
+    for (c, xs, ds, ms) in kids {
+        split_face(r, c, xs, ds, (face, ms), depth + 1, map, tol, work, out)?;
     }
     Ok(())
 }

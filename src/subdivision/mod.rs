@@ -29,6 +29,20 @@
 //! corners spreads by more than δ: across every output edge D changes by at most a factor e^δ,
 //! and the colour, a smooth function of ln D, is interpolated between close values.
 //!
+//! ## Light: the edges of shadows
+//!
+//! Where the mapping knows which lights a body blocks at each point ([`Mapping::shadow_mask`]),
+//! the light on the surface jumps across a shadow's edge, and interpolating colours between a
+//! lit and a shadowed vertex would smear the edge over the whole triangle. An edge whose ends
+//! disagree is bisected while its image is longer than the tolerance, each half whose ends
+//! still disagree in turn; a face whose corners disagree is 4-split while the image of its
+//! longest side is longer than the tolerance, each child whose corners disagree in turn; and
+//! the interior check of [`build`] splits, in such faces, every edge its triangulation creates
+//! between points that disagree while its image is longer than the tolerance. The edge of a
+//! shadow is then located within the tolerance wherever it crosses an edge or a face whose
+//! vertices it separates (a shadow that passes between vertices without separating any, one
+//! narrower than the mesh's triangles, is not seen at all: the vertices sample the light).
+//!
 //! ## Crack-free by construction
 //!
 //! Split decisions are made per edge, keyed by the rest positions of its two endpoints and taken
@@ -113,6 +127,23 @@ pub trait Mapping {
     fn bending_reach(&self, rest: DVec3) -> f64 {
         let _ = rest;
         f64::INFINITY
+    }
+
+    /// Which lights a body blocks at original vertex `v` (a bit per light, as
+    /// [`crate::frame::ShadowMask`]), or `None` when the surface has no shadows. Light that
+    /// reaches the surface is smooth except where this changes, and colours are interpolated
+    /// between vertices, so [`decide`] refines the edges and faces across which it changes.
+    /// Default: `None`.
+    fn shadow_mask(&self, v: usize) -> Option<u64> {
+        let _ = v;
+        None
+    }
+
+    /// The shadow mask of the surface point mixing original vertices `corners` with `weights`
+    /// (sum 1); called only where [`Mapping::shadow_mask`] gives masks. Default: 0.
+    fn shadow_mask_at(&self, corners: [u32; 3], weights: [f64; 3]) -> u64 {
+        let _ = (corners, weights);
+        0
     }
 }
 
