@@ -3,7 +3,7 @@
 //! the colours of vertices subdivision added, as their corners' rest-frame data seen with the
 //! new vertex's own D (colour is linear in the rest-frame data at a fixed D).
 
-use super::lighting::{emission_event, LightField, ShadowMask};
+use super::lighting::{emission_event, LightField, ShadowMask, Wanted};
 use super::spin::spin_colour;
 use super::{reuse, ObjectFrame, ObjectPlan, Observation, PARALLEL_CHUNK};
 use crate::subdivision::NewVertex;
@@ -67,7 +67,8 @@ pub(super) fn colour_originals(
                     let (colour, mask) = if let Some(spin) = &obj.spinning {
                         let surface = (spin.normals[v], spin.albedo(v));
                         let point = (Some(v), obj.rest[v]);
-                        spin_colour(obj, spin, surface, point, (clock[v], doppler[v]), seen)
+                        let at = (seen, Wanted::Colour);
+                        spin_colour(obj, spin, surface, point, (clock[v], doppler[v]), at)
                     } else {
                         let lit = match (&obj.lit, lit_at(&seen)) {
                             (Some(lit), Some((field, e))) => lit.colour(
@@ -75,7 +76,7 @@ pub(super) fn colour_originals(
                                 field,
                                 (obj.rest[v], lit.normals[v], lit.albedo(v)),
                                 (e, glam::DMat3::IDENTITY),
-                                doppler[v],
+                                (doppler[v], Wanted::Colour),
                             ),
                             _ => (obj.colour.observed(v, doppler[v]), 0),
                         };
@@ -113,14 +114,15 @@ pub(super) fn colour_originals(
 /// The colour of vertex `v` that subdivision added at rest point `r`, whose clock read `clock` at
 /// emission, seen with its own Doppler factor `d` where `seen` says: its corners' colours seen
 /// with `d`, mixed with its weights, plus its clock patterns (lit point by point: the corners'
-/// normals and albedos interpolated, lit at its own emission event); and its shadow mask.
+/// normals and albedos interpolated, lit at its own emission event); and its shadow mask (with
+/// [`Wanted::Mask`], of a point lit point by point, the mask alone).
 #[inline]
 pub(super) fn added_colour(
     obj: &ObjectPlan,
     v: &NewVertex,
     r: DVec3,
     (clock, d): (f64, f64),
-    seen: Option<Seen<'_>>,
+    (seen, wanted): (Option<Seen<'_>>, Wanted),
 ) -> (DVec3, ShadowMask) {
     let mix = |normals: &[DVec3], albedo: &dyn Fn(usize) -> DVec3| {
         let (mut normal, mut mixed) = (DVec3::ZERO, DVec3::ZERO);
@@ -134,7 +136,7 @@ pub(super) fn added_colour(
     if let Some(spin) = &obj.spinning {
         // The corners' normals and albedos interpolated, then seen as the body had turned.
         let surface = mix(&spin.normals, &|c| spin.albedo(c));
-        return spin_colour(obj, spin, surface, (None, r), (clock, d), seen);
+        return spin_colour(obj, spin, surface, (None, r), (clock, d), (seen, wanted));
     }
     let (mut colour, mask) = match (&obj.lit, lit_at(&seen)) {
         (Some(lit), Some((field, e))) => {
@@ -144,7 +146,7 @@ pub(super) fn added_colour(
                 field,
                 (r, normal, albedo),
                 (e, glam::DMat3::IDENTITY),
-                d,
+                (d, wanted),
             )
         }
         _ => (
@@ -153,7 +155,7 @@ pub(super) fn added_colour(
             0,
         ),
     };
-    if !obj.patterns.is_empty() {
+    if !obj.patterns.is_empty() && wanted == Wanted::Colour {
         colour += obj.pattern_colour(r, clock, d);
     }
     (colour, mask)

@@ -319,6 +319,14 @@ pub fn emission_event(observation: &Observation, position: DVec3, light: f64) ->
     )
 }
 
+/// What the lighting of a point is asked for: its colour (and shadow mask), or its shadow mask
+/// alone (subdivision probing a shadow's edge).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Wanted {
+    Colour,
+    Mask,
+}
+
 /// An object lit point by point: its colour model for surface points and what the points bring.
 #[derive(Debug, Clone)]
 pub(super) struct LitPlan {
@@ -356,14 +364,15 @@ impl LitPlan {
 
     /// The colour of the point at rest offset `r` of `obj` with rest-frame unit `normal` (turned
     /// as the body was, for a turning body) and `albedo`, emitted at world event `e`, seen with
-    /// Doppler factor `d`; and its shadow mask.
+    /// Doppler factor `d`; and its shadow mask (with [`Wanted::Mask`], the mask alone and a
+    /// black colour).
     pub(super) fn colour(
         &self,
         obj: &ObjectPlan,
         field: &LightField,
         (r, normal, albedo): (DVec3, DVec3, DVec3),
         (e, turn): (Event, glam::DMat3),
-        d: f64,
+        (d, wanted): (f64, Wanted),
     ) -> (DVec3, ShadowMask) {
         let velocity = obj.motion.point(r, e.t, obj.contracted).velocity;
         let beta = Beta::new(velocity).unwrap_or(Beta::ZERO);
@@ -374,7 +383,10 @@ impl LitPlan {
         };
         with_incidences(field.len(), |inc| {
             let mask = field.incidences(e, beta, normal, Some(own), inc);
-            (self.point.observed_lit(normal, albedo, d, inc), mask)
+            match wanted {
+                Wanted::Colour => (self.point.observed_lit(normal, albedo, d, inc), mask),
+                Wanted::Mask => (DVec3::ZERO, mask),
+            }
         })
     }
 }

@@ -6,7 +6,7 @@ use super::general::apparent_general;
 use super::kernel::{
     apparent_vertex, emission, seen_doppler, seen_position, InertialKernel, Relativity,
 };
-use super::lighting::{LightField, ShadowMask};
+use super::lighting::{LightField, ShadowMask, Wanted};
 use super::spin::apparent_spinning;
 use super::{
     Frame, ObjectFrame, ObjectPlan, Observation, Plan, StageTimes, SubdivisionReport,
@@ -287,7 +287,7 @@ impl Plan {
                     position: p,
                     light: l,
                 });
-                *colour = added_colour(obj, v, r, (tc / c, d), seen).0;
+                *colour = added_colour(obj, v, r, (tc / c, d), (seen, Wanted::Colour)).0;
                 usize::from(!ok)
             };
             let observation = &ctx.observation;
@@ -340,7 +340,8 @@ impl Plan {
                             position: positions[i],
                             light: light_time[i] * c,
                         });
-                        *colour = added_colour(obj, v, rest[i], (clock[i], doppler[i]), seen).0;
+                        let at = (seen, Wanted::Colour);
+                        *colour = added_colour(obj, v, rest[i], (clock[i], doppler[i]), at).0;
                     });
             } else {
                 unconverged += refined
@@ -541,7 +542,7 @@ impl crate::subdivision::Mapping for ApparentMapping<'_> {
             position: p,
             light: l,
         };
-        added_colour(obj, &v, r, (tc / s.c, d), Some(seen)).1
+        added_colour(obj, &v, r, (tc / s.c, d), (Some(seen), Wanted::Mask)).1
     }
 
     fn bending_reach(&self, rest: DVec3) -> f64 {

@@ -18,7 +18,7 @@
 
 use super::colour::{lit_at, Seen};
 use super::kernel::seen_doppler;
-use super::lighting::ShadowMask;
+use super::lighting::{ShadowMask, Wanted};
 use super::{ObjectPlan, Observation};
 use crate::kinematics::{Beta, BodyPoint, Event, MorphWeights, SpinningBody};
 use crate::lightcone::{carried_retarded_time, helix_retarded_time, SolveStatus};
@@ -133,14 +133,16 @@ pub(super) fn spin_colour(
     (normal, albedo): (DVec3, DVec3),
     (v, r): (Option<usize>, DVec3),
     (clock, d): (f64, f64),
-    at: Option<Seen<'_>>,
+    (at, wanted): (Option<Seen<'_>>, Wanted),
 ) -> (DVec3, ShadowMask) {
     let (turned, turn) = emission_normal(spin, v, r, normal, clock);
     let (mut seen, mask) = match (&obj.lit, lit_at(&at)) {
-        (Some(lit), Some((field, e))) => lit.colour(obj, field, (r, turned, albedo), (e, turn), d),
+        (Some(lit), Some((field, e))) => {
+            lit.colour(obj, field, (r, turned, albedo), (e, turn), (d, wanted))
+        }
         _ => (spin.point.observed_at(turned, albedo, d), 0),
     };
-    if obj.has_patterns() {
+    if obj.has_patterns() && wanted == Wanted::Colour {
         seen += obj.pattern_colour(r, clock, d);
     }
     (seen, mask)

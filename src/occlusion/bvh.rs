@@ -178,6 +178,40 @@ impl Bvh {
         best
     }
 
+    /// Whether the ray `origin + s·direction` hits a triangle with s in (0, `s_max`): the
+    /// traversal of [`Bvh::nearest`], stopping at the first hit found.
+    pub fn any(&self, origin: DVec3, direction: DVec3, s_max: f64) -> bool {
+        if self.nodes.is_empty() {
+            return false;
+        }
+        let inv = direction.recip();
+        let mut stack = [0u32; 64];
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let node = self.nodes[stack[top] as usize];
+            if node.bounds.enter(origin, inv, s_max).is_none() {
+                continue;
+            }
+            if node.count > 0 {
+                let first = node.first as usize;
+                let triangles = &self.order[first..first + node.count as usize];
+                if triangles.iter().any(|&t| {
+                    self.triangle_hit(t as usize, origin, direction, s_max)
+                        .is_some()
+                }) {
+                    return true;
+                }
+            } else {
+                assert!(top + 2 <= stack.len(), "BVH deeper than its stack");
+                stack[top] = node.right;
+                stack[top + 1] = node.first;
+                top += 2;
+            }
+        }
+        false
+    }
+
     /// Möller–Trumbore; the hit distance in (0, `limit`).
     fn triangle_hit(&self, t: usize, o: DVec3, d: DVec3, limit: f64) -> Option<(f64, [f64; 2])> {
         let [a, b, c] = self.triangles[t].map(|i| self.positions[i as usize]);

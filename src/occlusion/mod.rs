@@ -273,7 +273,7 @@ impl Bodies {
         self.bodies
             .iter()
             .enumerate()
-            .any(|(i, body)| !skip(i) && body.hit(e, n_w, 1.0, from, to).is_some_and(|h| h.0 < to))
+            .any(|(i, body)| !skip(i) && body.blocks(e, n_w, (from, to)))
     }
 }
 
@@ -399,6 +399,34 @@ impl Body {
             here = Some(qb);
         }
         None
+    }
+
+    /// Whether the backward null ray E + λ(−1, n̂) meets the body with λ in (`from`, `to`): on an
+    /// inertial body that does not turn, the rest-frame ray tested for any hit ([`Bvh::any`]);
+    /// else its first hit.
+    ///
+    /// An inertial body is first culled in the world frame: at world time t its points lie
+    /// within its rest radius R of its origin's place X₀ + βt (contraction only shortens
+    /// offsets), and the ray's point at λ is p + λw from there, p = x_E − X₀ − βt_E,
+    /// w = n̂ + β; where the nearest point of that segment is farther than R, no point of the
+    /// body is ever on the ray.
+    fn blocks(&self, e: Event, n_w: DVec3, (from, to): (f64, f64)) -> bool {
+        let (Surface::Mesh(bvh), None, None) = (&self.surface, &self.spin, &self.motion) else {
+            return self.hit(e, n_w, 1.0, from, to).is_some_and(|h| h.0 < to);
+        };
+        let beta = self.beta.vector();
+        let (p, w) = (e.x - self.origin - beta * e.t, n_w + beta);
+        let nearest = (-p.dot(w) / w.length_squared()).clamp(from, to.min(f64::MAX));
+        // A margin far above the rounding of either side.
+        if (p + w * nearest).length_squared() > (self.radius * (1.0 + 1e-9)).powi(2) {
+            return false;
+        }
+        // As in `hit`: the ray in the body's rest frame, λ scaled by the photon's energy there.
+        let (u, a) = aberrate_backward(n_w, self.beta);
+        let start = self.boost.apply(Event::new(e.t, e.x - self.origin));
+        let o = start.x + u * (from * a);
+        let limit = (to - from) * a;
+        sphere_span(o, u, self.radius).is_some_and(|(s0, _)| s0 < limit) && bvh.any(o, u, limit)
     }
 
     /// Nearest rest-frame hit of the ray `o + s u` with s in (0, `limit`).

@@ -297,7 +297,7 @@ pub(super) fn interior_midpoints<M: Mapping, P>(
             }
             let shadow_edge = shadowed.is_some()
                 && known.masks[i] != known.masks[j]
-                && tol.point_error(known.seen[i], known.seen[j]) > 1.0;
+                && tol.point_error(known.seen[i], known.seen[j]) > 2.0;
             if let (Some(c), false) = (bending, shadow_edge) {
                 // The bound of decide_shared: chord error ≤ K|b − a|²/8 with ρ ≥ (ρ_a + ρ_b −
                 // |b − a|)/2 along the edge.

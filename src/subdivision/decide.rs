@@ -207,8 +207,7 @@ pub fn decide_shared<M: Mapping + Sync>(
         let t = mesh.triangles[f];
         let r = t.map(|i| rest[i as usize]);
         let x = t.map(|i| seen[i as usize]);
-        let masks = t.map(|i| m_of(i as usize));
-        if let (Some(c), true) = (bending, masks[0] == masks[1] && masks[1] == masks[2]) {
+        if let Some(c) = bending {
             // Every point of the face lies within its longest edge of each corner, so
             // ρ ≥ min ρᵢ − (longest edge); interpolation error at the centroid
             // ≤ ½ K Σ ⅓|rᵢ − c|² = ½ K Σ|edge|²/9.
@@ -232,7 +231,7 @@ pub fn decide_shared<M: Mapping + Sync>(
         }
         let dc = t.map(|i| d_of(i as usize));
         let corners = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-        split_face(&r, corners, x, dc, (t, masks), 0, map, tol, &work, pts)?;
+        split_face(&r, corners, x, dc, 0, map, tol, &work, pts)?;
         pts.sort_by(|a, b| {
             a.iter()
                 .zip(b.iter())
@@ -392,7 +391,9 @@ pub(super) fn bisect(
     }
     let tm = 0.5 * (t0 + t1);
     let (xm, dm) = map.map_doppler(ra.lerp(rb, tm));
-    let shadow_edge = ma != mb && tol.point_error(xa, xb) > 1.0;
+    // The rendered edge of the shadow, where the light interpolated between a lit and a dark
+    // end is half way, lies within half the segment of the true one.
+    let shadow_edge = ma != mb && tol.point_error(xa, xb) > 2.0;
     if !xm.is_finite()
         || (!shadow_edge
             && tol.edge_error(xa, xb, xm) <= 1.0
@@ -439,16 +440,16 @@ pub(super) fn at(r: &[DVec3; 3], b: [f64; 3]) -> DVec3 {
     r[0] * b[0] + r[1] * b[1] + r[2] * b[2]
 }
 
-/// 4-splits the part of the face with rest corners `r` (original vertices `face`) at
-/// barycentric `corners`, seen at `x` with Doppler factors `d` and shadow masks `m`, pushing the
-/// interior points it adds.
+/// 4-splits the part of the face with rest corners `r` at barycentric `corners`, seen at `x`
+/// with Doppler factors `d`, pushing the interior points it adds. (A shadow's edge inside a face
+/// is refined by [`super::build`]'s interior check, between the points its two crossed edges
+/// gained.)
 #[allow(clippy::too_many_arguments)]
 pub(super) fn split_face(
     r: &[DVec3; 3],
     corners: [[f64; 3]; 3],
     x: [DVec3; 3],
     d: [f64; 3],
-    (face, masks): ([u32; 3], [u64; 3]),
     depth: u32,
     map: &impl Mapping,
     tol: &PreparedTolerance,
@@ -461,11 +462,8 @@ pub(super) fn split_face(
     let centroid = [0, 1, 2].map(|k| (corners[0][k] + corners[1][k] + corners[2][k]) / 3.0);
     let (truth, dm) = map.map_doppler(at(r, centroid));
     let rendered = (x[0] + x[1] + x[2]) / 3.0;
-    let disagree = masks[0] != masks[1] || masks[1] != masks[2];
-    let shadow_face = disagree && (0..3).any(|k| tol.point_error(x[k], x[(k + 1) % 3]) > 1.0);
     if !truth.is_finite()
-        || (!shadow_face
-            && tol.point_error(rendered, truth) <= 1.0
+        || (tol.point_error(rendered, truth) <= 1.0
             && !doppler_spread(work.delta, &[d[0], d[1], d[2], dm]))
     {
         return Ok(());
@@ -479,10 +477,6 @@ pub(super) fn split_face(
     if xm.iter().any(|p| !p.is_finite()) {
         return Ok(());
     }
-    let mmid = match disagree {
-        true => m.map(|b| map.shadow_mask_at(face, b)),
-        false => [masks[0]; 3],
-    };
     for b in m {
         if b.iter().all(|&c| c > 0.0) {
             out.push(b);
@@ -493,24 +487,21 @@ pub(super) fn split_face(
             [corners[0], m[0], m[2]],
             [x[0], xm[0], xm[2]],
             [d[0], dmid[0], dmid[2]],
-            [masks[0], mmid[0], mmid[2]],
         ),
         (
             [m[0], corners[1], m[1]],
             [xm[0], x[1], xm[1]],
             [dmid[0], d[1], dmid[1]],
-            [mmid[0], masks[1], mmid[1]],
         ),
         (
             [m[2], m[1], corners[2]],
             [xm[2], xm[1], x[2]],
             [dmid[2], dmid[1], d[2]],
-            [mmid[2], mmid[1], masks[2]],
         ),
-        ([m[0], m[1], m[2]], [xm[0], xm[1], xm[2]], dmid, mmid),
+        ([m[0], m[1], m[2]], [xm[0], xm[1], xm[2]], dmid),
     ];
-    for (c, xs, ds, ms) in kids {
-        split_face(r, c, xs, ds, (face, ms), depth + 1, map, tol, work, out)?;
+    for (c, xs, ds) in kids {
+        split_face(r, c, xs, ds, depth + 1, map, tol, work, out)?;
     }
     Ok(())
 }

@@ -34,14 +34,14 @@
 //! Where the mapping knows which lights a body blocks at each point ([`Mapping::shadow_mask`]),
 //! the light on the surface jumps across a shadow's edge, and interpolating colours between a
 //! lit and a shadowed vertex would smear the edge over the whole triangle. An edge whose ends
-//! disagree is bisected while its image is longer than the tolerance, each half whose ends
-//! still disagree in turn; a face whose corners disagree is 4-split while the image of its
-//! longest side is longer than the tolerance, each child whose corners disagree in turn; and
-//! the interior check of [`build`] splits, in such faces, every edge its triangulation creates
-//! between points that disagree while its image is longer than the tolerance. The edge of a
-//! shadow is then located within the tolerance wherever it crosses an edge or a face whose
-//! vertices it separates (a shadow that passes between vertices without separating any, one
-//! narrower than the mesh's triangles, is not seen at all: the vertices sample the light).
+//! disagree is bisected while its image is longer than twice the tolerance, each half whose
+//! ends still disagree in turn (the rendered edge, where the light interpolated between a lit
+//! and a dark end is half way, then lies within half a segment — the tolerance — of the true
+//! one); inside a face whose corners disagree, the interior check of [`build`] splits the same
+//! way every edge its triangulation creates between points that disagree. The edge of a shadow
+//! is so located within the tolerance wherever it separates the vertices of the mesh; a shadow
+//! that passes between vertices without separating any (one narrower than the mesh's
+//! triangles) is not seen at all: the vertices sample the light.
 //!
 //! ## Crack-free by construction
 //!
