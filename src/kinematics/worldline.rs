@@ -217,6 +217,36 @@ impl Motion {
         }
     }
 
+    /// Where the motion is that of a rigid body at constant velocity before some world time t₀:
+    /// (t₀, the reference point's world line then), every point of the body then moving with
+    /// it (contracted along it, with the contraction effect). Accelerated from rest: at rest
+    /// before world time 0; keyframed: before the first key, on its first tangent; `None` for
+    /// inertial motion and for acceleration from a start velocity (before world time 0 each
+    /// point then moves on its own tangent).
+    pub fn inertial_before(&self) -> Option<(f64, Inertial)> {
+        match self {
+            Motion::Inertial(_) => None,
+            Motion::Accelerated(h) => (h.s0 == 0.0).then_some((
+                0.0,
+                Inertial {
+                    origin: h.origin,
+                    beta: Beta::ZERO,
+                },
+            )),
+            Motion::Keyframes(k) => {
+                let (t0, v) = (k.times[0], k.tangents[0]);
+                let beta = Beta::new(v).ok()?;
+                Some((
+                    t0,
+                    Inertial {
+                        origin: k.points[0] - v * t0,
+                        beta,
+                    },
+                ))
+            }
+        }
+    }
+
     /// The inverse of [`Motion::point`]: the rest offset of the material point that is at world
     /// position `x` at world time `t`, or `None` where no point of a Born-rigid body can be
     /// (behind its Rindler horizon).

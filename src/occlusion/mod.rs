@@ -171,15 +171,9 @@ impl Body {
                     body.spin.rotation(rest.t),
                 ))
             };
-            if let Some((_, alpha)) = body.acceleration {
-                // Comoving time runs at most 1/(1 − α r) as fast as world time near the body:
-                // chords that turn it by at most 1/256 rad there.
-                let slowest = (1.0 - alpha * self.radius).max(1e-3);
-                let max_chord = slowest / (256.0 * body.spin.max_rate() * energy_w).max(1e-300);
-                self.march(q, at_hit, (from, f64::INFINITY), max_chord, limit)
-            } else {
-                // In the origin's rest frame the ray is straight and the body stays inside
-                // its bounding sphere whatever its turn: march only where the ray is inside.
+            // In the origin's rest frame the ray is straight and the body stays inside its
+            // bounding sphere whatever its turn: march only where the ray is inside.
+            let in_rest_frame = |from: f64| {
                 let (u, factor) = aberrate_backward(n_w, self.beta);
                 let a = energy_w * factor;
                 let start = body.to_rest(e);
@@ -189,6 +183,24 @@ impl Body {
                 // missed.
                 let max_chord = 1.0 / (256.0 * body.spin.max_rate() * a).max(1e-300);
                 self.march(q, at_hit, ((s0 / a).max(from), s1 / a), max_chord, limit)
+            };
+            if let Some((_, alpha)) = body.acceleration {
+                // Comoving time runs at most 1/(1 − α r) as fast as world time near the body:
+                // chords that turn it by at most 1/256 rad there.
+                let slowest = (1.0 - alpha * self.radius).max(1e-3);
+                let max_chord = slowest / (256.0 * body.spin.max_rate() * energy_w).max(1e-300);
+                // A body accelerating from rest waits at rest before world time 0: from where
+                // the ray reaches it on, the rest frame is inertial.
+                let start = e.t / energy_w;
+                if self.beta.is_zero() && start < limit {
+                    let before = (start > from)
+                        .then(|| self.march(q, at_hit, (from, start), max_chord, start))
+                        .flatten();
+                    return before.or_else(|| in_rest_frame(from.max(start)));
+                }
+                self.march(q, at_hit, (from, f64::INFINITY), max_chord, limit)
+            } else {
+                in_rest_frame(from)
             }
         } else if let Some(motion) = &self.motion {
             let q = |lambda: f64| {
@@ -410,8 +422,34 @@ impl Body {
     /// offsets), and the ray's point at λ is p + λw from there, p = x_E − X₀ − βt_E,
     /// w = n̂ + β; where the nearest point of that segment is farther than R, no point of the
     /// body is ever on the ray.
+    ///
+    /// A body on an accelerated or keyframed world line that is inertial before some world
+    /// time t₀ ([`Motion::inertial_before`]) is marched only until the ray reaches t₀, and
+    /// the rest of the ray is tested as against an inertial body (a distant light's ray runs
+    /// back for ever).
     fn blocks(&self, e: Event, n_w: DVec3, (from, to): (f64, f64)) -> bool {
         let (Surface::Mesh(bvh), None, None) = (&self.surface, &self.spin, &self.motion) else {
+            if let (Some((t0, line)), None) = (
+                self.motion.as_ref().and_then(Motion::inertial_before),
+                &self.spin,
+            ) {
+                let start = e.t - t0;
+                // (Without contraction only a body at rest has the inertial body's shape.)
+                if start < to && (self.contracted || line.beta.is_zero()) {
+                    let before = start > from
+                        && self
+                            .hit(e, n_w, 1.0, from, start)
+                            .is_some_and(|h| h.0 < start);
+                    // The rest of the ray in the rest frame of the inertial world line.
+                    let from = from.max(start);
+                    let (u, a) = aberrate_backward(n_w, line.beta);
+                    let rest = Boost::new(line.beta).apply(Event::new(e.t, e.x - line.origin));
+                    return before
+                        || self
+                            .intersect(rest.x + u * (from * a), u, (to - from) * a)
+                            .is_some();
+                }
+            }
             return self.hit(e, n_w, 1.0, from, to).is_some_and(|h| h.0 < to);
         };
         let beta = self.beta.vector();

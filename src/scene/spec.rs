@@ -9,7 +9,7 @@ use crate::mesh::Builtin;
 use glam::{DMat3, DVec3};
 use serde::Deserialize;
 
-/// Which physical effects the scene calls for. Each defaults to `true` but `shadows`.
+/// Which physical effects the scene calls for. Each defaults to `true`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Effects {
@@ -28,7 +28,7 @@ pub struct Effects {
     /// Shadows: a surface point is lit by a light only where the light's null ray to it meets no
     /// body (each tested in its own rest frame at the time the light passes it). Off: every
     /// light reaches every surface that faces it (the frames of a lit scene without shadows,
-    /// byte for byte). Default value: false.
+    /// byte for byte). Default value: true (a scene without lights has nothing to shade).
     pub shadows: bool,
 }
 
@@ -44,19 +44,9 @@ impl Effects {
     };
 }
 
-impl Effects {
-    /// What a scene calls for when it says nothing: every effect on but shadows, which a scene
-    /// turns on with `shadows = true` (until shadow edges are refined, lit scenes keep the frames
-    /// they had).
-    pub const DEFAULT_SCENE: Effects = Effects {
-        shadows: false,
-        ..Effects::ALL
-    };
-}
-
 impl Default for Effects {
     fn default() -> Self {
-        Effects::DEFAULT_SCENE
+        Effects::ALL
     }
 }
 
@@ -728,7 +718,7 @@ impl SceneDescription {
             c: SceneDescription::DEFAULT_C,
             time: TimeSpec::DEFAULT,
             observer: ObserverSpec::DEFAULT,
-            effects: Effects::DEFAULT_SCENE,
+            effects: Effects::ALL,
             lighting: Lighting::DEFAULT,
             colour: ColourSpec::DEFAULT,
             accuracy: AccuracySpec::DEFAULT,

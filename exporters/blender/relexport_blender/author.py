@@ -59,7 +59,7 @@ import subprocess
 
 #: The effects of ``[effects]`` with relexport's defaults, in the order the scene file lists them.
 EFFECTS = {"contraction": True, "light_delay": True, "doppler": True, "searchlight": True,
-           "illumination_aberration": True, "shadows": False}
+           "illumination_aberration": True, "shadows": True}
 
 AXES_NOTE = "relexport (x, y, z) = Blender (x, z, -y)"
 
@@ -971,7 +971,7 @@ def register_properties():
         doppler: BoolProperty(name="Doppler colour", default=True)
         searchlight: BoolProperty(name="Searchlight", default=True)
         illumination_aberration: BoolProperty(name="Illumination aberration", default=True)
-        shadows: BoolProperty(name="Shadows", default=False,
+        shadows: BoolProperty(name="Shadows", default=True,
                               description="Bodies block the light they stand in (with light delay)")
         subdivide: BoolProperty(name="Subdivide", default=True)
         tolerance_unit: EnumProperty(name="Tolerance in", default="PIXELS", items=[
