@@ -630,10 +630,12 @@ fn an_export_with_constant_colours_keeps_only_the_f32_copies_of_d_clock_and_ligh
     // f32 only, and write the same bytes.
     let dir = scratch("f32_only");
     let ship = example("meshes/ship.obj");
-    let text = std::fs::read_to_string(example("plate2_two_ships.toml"))
-        .unwrap()
+    let text = std::fs::read_to_string(example("plate2_two_ships.toml")).unwrap();
+    // Betts' plates have no shadows (which would light each vertex on its own).
+    assert!(text.contains("shadows = false"));
+    let text = text
         .replace("doppler = true", "doppler = false")
-        .replace("searchlight = true", "searchlight = false\nshadows = false")
+        .replace("searchlight = true", "searchlight = false")
         .replace("[[light]]", "[accuracy]\nsubdivide = false\n\n[[light]]")
         .replace(
             "\"meshes/ship.obj\"",

@@ -368,14 +368,18 @@ fn spins_that_cannot_be_are_refused_at_load_naming_the_object() {
 
 #[test]
 fn the_mesh_pipeline_agrees_with_the_tracer_on_the_rolling_wheel() {
-    // examples/rolling_wheel.toml as it comes by, its spokes bent by light delay.
+    // examples/rolling_wheel.toml as it comes by, its spokes bent by light delay, with its
+    // shadows: 99 % of the pixels within 0.5 %; the mean (1.35 % measured) is the few pixels of
+    // the thin spokes' shadows that fall between the road's vertices (the mesh samples light
+    // at vertices; without shadows the mean is below 1 %).
     let loaded =
         relexport_exporters::export::load_scene(&repo().join("examples/rolling_wheel.toml"))
             .unwrap();
     let a = crate::trace::trace_and_preview(&loaded.plan, 6, [480, 270]);
     assert!(a.object_pixels > 50_000, "{a:?}");
     assert!(a.coverage_mismatch < 0.004, "{a:?}");
-    assert!(a.luminance_error_mean < 0.01, "{a:?}");
+    assert!(a.luminance_error_p99 < 0.005, "{a:?}");
+    assert!(a.luminance_error_mean < 0.02, "{a:?}");
 }
 
 #[test]

@@ -6,6 +6,7 @@
 use super::lighting::{emission_event, LightField, ShadowMask, Wanted};
 use super::spin::spin_colour;
 use super::{reuse, ObjectFrame, ObjectPlan, Observation, PARALLEL_CHUNK};
+use crate::occlusion::terminator_offset;
 use crate::subdivision::NewVertex;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -75,7 +76,7 @@ pub(super) fn colour_originals(
                                 obj,
                                 field,
                                 (obj.rest[v], lit.normals[v], lit.albedo(v)),
-                                (e, glam::DMat3::IDENTITY),
+                                (e, glam::DMat3::IDENTITY, obj.rest[v]),
                                 (doppler[v], Wanted::Colour),
                             ),
                             _ => (obj.colour.observed(v, doppler[v]), 0),
@@ -141,11 +142,12 @@ pub(super) fn added_colour(
     let (mut colour, mask) = match (&obj.lit, lit_at(&seen)) {
         (Some(lit), Some((field, e))) => {
             let (normal, albedo) = mix(&lit.normals, &|c| lit.albedo(c));
+            let from = terminator_offset(&obj.rest, &lit.normals, v.corners, v.weights);
             lit.colour(
                 obj,
                 field,
                 (r, normal, albedo),
-                (e, glam::DMat3::IDENTITY),
+                (e, glam::DMat3::IDENTITY, from),
                 (d, wanted),
             )
         }

@@ -363,7 +363,9 @@ impl LitPlan {
     }
 
     /// The colour of the point at rest offset `r` of `obj` with rest-frame unit `normal` (turned
-    /// as the body was, for a turning body) and `albedo`, emitted at world event `e`, seen with
+    /// as the body was, for a turning body) and `albedo`, emitted at world event `e`, its own
+    /// body's shadow ray leaving from rest point `own_from` (r, or on a facet its
+    /// [`crate::occlusion::terminator_offset`]), seen with
     /// Doppler factor `d`; and its shadow mask (with [`Wanted::Mask`], the mask alone and a
     /// black colour).
     pub(super) fn colour(
@@ -371,14 +373,14 @@ impl LitPlan {
         obj: &ObjectPlan,
         field: &LightField,
         (r, normal, albedo): (DVec3, DVec3, DVec3),
-        (e, turn): (Event, glam::DMat3),
+        (e, turn, own_from): (Event, glam::DMat3, DVec3),
         (d, wanted): (f64, Wanted),
     ) -> (DVec3, ShadowMask) {
         let velocity = obj.motion.point(r, e.t, obj.contracted).velocity;
         let beta = Beta::new(velocity).unwrap_or(Beta::ZERO);
         let own = Own {
             index: self.index,
-            rest: r,
+            rest: own_from,
             turn,
         };
         with_incidences(field.len(), |inc| {
@@ -450,6 +452,17 @@ impl Plan {
             .zip(out.light_time.iter())
             .map(|(p, l)| emission_event(observation, *p, l * c))
             .collect();
+        // Each vertex's rest point and normal, for the texels' own shadow rays
+        // ([`crate::occlusion::terminator_offset`]).
+        let rests: Vec<DVec3> = events
+            .iter()
+            .map(|e| {
+                obj.motion
+                    .rest_offset(e.x, e.t, obj.contracted)
+                    .unwrap_or(DVec3::ZERO)
+            })
+            .collect();
+        let normals = out.rest_normals.clone().unwrap_or_default();
         let index = lit.index;
         let light = move |t: &[u32; 3], b: [f64; 3], normal: DVec3, inc: &mut [Incidence]| {
             let (mut time, mut x) = (0.0, DVec3::ZERO);
@@ -464,9 +477,14 @@ impl Plan {
                 .unwrap_or(DVec3::ZERO);
             let velocity = obj.motion.point(r, time, obj.contracted).velocity;
             let beta = Beta::new(velocity).unwrap_or(Beta::ZERO);
+            let rest = if normals.len() == rests.len() {
+                crate::occlusion::terminator_offset(&rests, &normals, *t, b)
+            } else {
+                r
+            };
             let own = Own {
                 index,
-                rest: r,
+                rest,
                 turn: glam::DMat3::IDENTITY,
             };
             field.incidences(Event::new(time, x), beta, normal, Some(own), inc);

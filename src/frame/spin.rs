@@ -138,7 +138,7 @@ pub(super) fn spin_colour(
     let (turned, turn) = emission_normal(spin, v, r, normal, clock);
     let (mut seen, mask) = match (&obj.lit, lit_at(&at)) {
         (Some(lit), Some((field, e))) => {
-            lit.colour(obj, field, (r, turned, albedo), (e, turn), (d, wanted))
+            lit.colour(obj, field, (r, turned, albedo), (e, turn, r), (d, wanted))
         }
         _ => (spin.point.observed_at(turned, albedo, d), 0),
     };

@@ -303,6 +303,31 @@ pub struct SurfaceHit {
     pub corners: Option<([u32; 3], [f64; 3])>,
 }
 
+/// Where a shadow ray leaves a point of a flat triangle of a smooth surface, so that its own
+/// neighbouring facets do not shadow it near the terminator: Hanika's offset (J. Hanika,
+/// "Hacking the Shadow Terminator", *Ray Tracing Gems II*, ch. 4, 2021). The point
+/// p = Σ wᵢ pᵢ is raised onto each corner's tangent plane where it lies below it,
+/// qᵢ = p − min(0, (p − pᵢ)·nᵢ) nᵢ, and the result is Σ wᵢ qᵢ: on convex parts a point on the
+/// curved surface the vertex normals describe; on flat and concave parts p itself. `positions`
+/// and unit `normals` are the mesh's, `corners` and `weights` the point's.
+pub fn terminator_offset(
+    positions: &[DVec3],
+    normals: &[DVec3],
+    corners: [u32; 3],
+    weights: [f64; 3],
+) -> DVec3 {
+    let p: DVec3 = (0..3)
+        .map(|k| positions[corners[k] as usize] * weights[k])
+        .sum();
+    (0..3)
+        .map(|k| {
+            let (c, n) = (corners[k] as usize, normals[corners[k] as usize]);
+            let below = (p - positions[c]).dot(n).min(0.0);
+            (p - n * below) * weights[k]
+        })
+        .sum()
+}
+
 /// Where the ray `o + s u` (unit `u`, s ≥ 0) is inside the sphere of `radius` about the origin:
 /// (s_in, s_out), or `None` if it never is.
 pub fn sphere_span(o: DVec3, u: DVec3, radius: f64) -> Option<(f64, f64)> {

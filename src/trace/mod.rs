@@ -337,9 +337,19 @@ impl<'a> Tracer<'a> {
                 let beta = Beta::new(velocity).unwrap_or(Beta::ZERO);
                 let mut inc = vec![Incidence::DARK; field.len()];
                 let occluders = field.shadows_on().then_some(&self.bodies);
+                // A hit on a facet sends its own body's shadow ray from Hanika's offset point.
+                let rest = match hit.corners {
+                    Some((t, w)) => crate::occlusion::terminator_offset(
+                        plan_object.rest_positions(),
+                        normals,
+                        t,
+                        w,
+                    ),
+                    None => rest_point,
+                };
                 let own = crate::frame::Own {
                     index: object,
-                    rest: rest_point,
+                    rest,
                     turn,
                 };
                 field.incidences_against(occluders, e, beta, normal, Some(own), &mut inc);

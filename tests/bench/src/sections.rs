@@ -1103,8 +1103,7 @@ fn lights(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
          Per vertex and frame: the median frame time over the vertices of both objects. The first \
          row is lit through the plan's bases (a distant light on inertial bodies without shadows); \
          every other row lights each vertex at its own emission event (light-cone solve of the \
-         lamp, boost, and with shadows one ray query per light and body). Shadow edges are not \
-         refined yet (no accuracy–cost curve to show).\n"
+         lamp, boost, and with shadows one ray query per light and body), unrefined.\n"
     );
     let _ = writeln!(
         report,
@@ -1141,6 +1140,122 @@ fn lights(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         &o.out,
         "lights.csv",
         "light,shadows,vertices,frame_s",
+        &rows,
+    )?;
+    shadow_edges(o, report)
+}
+
+/// The accuracy–cost of shadow-edge refinement: a box crossing sunlight at 0.6c over a floor of
+/// 12 × 12 squares (about 30 pixels each), refined at several tolerances, its preview's dark
+/// floor pixels against the reference tracer's.
+fn shadow_edges(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
+    let scene = |accuracy: &str, shadows: bool| {
+        format!(
+            "[time]\nstart = 30.0\nend = 30.0\n[observer]\nposition = [0.0, 12.0, 9.0]\n\
+             look = [0.0, -12.0, -9.0]\nup = [0.0, 1.0, 0.0]\nfov_deg = 50.0\n\
+             resolution = [640, 360]\n[effects]\nshadows = {shadows}\n[accuracy]\n{accuracy}\n\
+             [[light]]\ndirection = [0.25, 1.0, 0.3]\nspectrum = {{ blackbody_k = 5800 }}\n\
+             [ambient]\nintensity = 0.1\n\
+             [[object]]\nname = \"floor\"\nmesh = \"builtin:plane\"\nsegments = 12\nscale = 8.0\n\
+             albedo = [0.8, 0.8, 0.8]\n\
+             [[object]]\nname = \"box\"\nmesh = \"builtin:cube\"\nsegments = 2\nscale = 0.9\n\
+             position = [-9.0, 2.5, 0.0]\nvelocity = [0.6, 0.0, 0.0]\nalbedo = [0.8, 0.3, 0.2]\n"
+        )
+    };
+    let size = [640, 360];
+    let traced = {
+        let plan = plan_from(&scene("subdivide = false", true))?;
+        let options = relexport::trace::TraceOptions {
+            samples: 1,
+            size: Some(size),
+            ..Default::default()
+        };
+        relexport::trace::Tracer::new(&plan, &options)?.trace(0, &|| {})
+    };
+    let luminance = |c: [f32; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+    let _ = writeln!(
+        report,
+        "\n## Shadow edges: accuracy against cost\n\n\
+         A box crossing sunlight at 0.6c over a floor of 12 × 12 squares (about 60 pixels each at \
+         {} × {}): the preview's dark floor pixels against the reference tracer's (one sample per \
+         pixel, exact shadow rays), as intersection over union (IoU), and the median time of the \
+         frame. Shadow edges are refined where neighbouring vertices disagree about which lights \
+         a body blocks, down to the tolerance; the last row is the same frame without shadows.\n",
+        size[0], size[1]
+    );
+    let _ = writeln!(
+        report,
+        "| tolerance | shadows | triangles | median frame | vs. unrefined | shadow IoU |"
+    );
+    let _ = writeln!(report, "|---|---|---|---|---|---|");
+    let mut rows = Vec::new();
+    let mut first = None;
+    for (name, accuracy, shadows) in [
+        ("unrefined", "subdivide = false", true),
+        ("4 px", "tolerance_px = 4.0", true),
+        ("2 px", "tolerance_px = 2.0", true),
+        ("1 px", "tolerance_px = 1.0", true),
+        ("0.5 px", "tolerance_px = 0.5", true),
+        ("0.25 px", "tolerance_px = 0.25", true),
+        ("0.5 px", "tolerance_px = 0.5", false),
+    ] {
+        let plan = plan_from(&scene(accuracy, shadows))?;
+        let mut f = plan.frame(0);
+        let t = median_secs(o.repeats, || {
+            plan.frame_into(0, &mut f);
+            std::hint::black_box(&f);
+        });
+        let triangles: usize = plan
+            .objects
+            .iter()
+            .zip(&f.objects)
+            .map(|(obj, of)| of.triangles(obj).len())
+            .sum();
+        let base = *first.get_or_insert(t);
+        let iou = if shadows {
+            let raster = relexport_exporters::preview::render(
+                &plan,
+                None,
+                0,
+                &relexport_exporters::preview::PreviewOptions {
+                    size: Some(size),
+                    ..Default::default()
+                },
+            );
+            let floor: Vec<usize> = (0..raster.color.len())
+                .filter(|&i| raster.coverage[i] == 1 && traced.coverage[i] == 1.0)
+                .collect();
+            let mut lit: Vec<f32> = floor.iter().map(|&i| luminance(traced.color[i])).collect();
+            lit.sort_by(f32::total_cmp);
+            let threshold = 0.5 * lit[lit.len() * 3 / 4];
+            let (mut both, mut either) = (0usize, 0usize);
+            for &i in &floor {
+                let a = luminance(traced.color[i]) < threshold;
+                let b = luminance(raster.color[i]) < threshold;
+                both += usize::from(a && b);
+                either += usize::from(a || b);
+            }
+            anyhow::ensure!(
+                both > 1000,
+                "the tracer's and the preview's shadows must both be there ({both} pixels)"
+            );
+            format!("{:.3}", both as f64 / either as f64)
+        } else {
+            "—".into()
+        };
+        let _ = writeln!(
+            report,
+            "| {name} | {} | {triangles} | {:.2} ms | {:.2}× | {iou} |",
+            if shadows { "on" } else { "off" },
+            t * 1e3,
+            t / base
+        );
+        rows.push(format!("{name},{shadows},{triangles},{t:.6},{iou}"));
+    }
+    write_csv(
+        &o.out,
+        "shadow_edges.csv",
+        "tolerance,shadows,triangles,frame_s,iou",
         &rows,
     )
 }
