@@ -575,3 +575,61 @@ fn shadow_edges_are_refined_to_the_tolerance() {
         "pixels classified otherwise than by the tracer, farther than 2 px from its edge"
     );
 }
+
+/// The box crossing the sunlight (shadows refined at 0.5 px) written to a scratch folder as a
+/// scene file of 320 × 180, and the preview's picture of its frame 0.
+pub(crate) fn crossing_box_scene(what: &str) -> (std::path::PathBuf, relexport::raster::Image) {
+    let dir = scratch(what);
+    let scene = dir.join("crossing_box.toml");
+    std::fs::write(&scene, crossing_box(12, "tolerance_px = 0.5")).unwrap();
+    let plan = relexport_exporters::export::load_scene(&scene)
+        .unwrap()
+        .plan;
+    let preview = relexport_exporters::preview::render(
+        &plan,
+        None,
+        0,
+        &relexport_exporters::preview::PreviewOptions {
+            size: Some([320, 180]),
+            ..Default::default()
+        },
+    );
+    (scene, preview)
+}
+
+/// How a renderer's picture (`rendered`, 320 × 180 sRGB) shows the preview's shadow on the
+/// floor: the intersection over union of the dark floor pixels of both (dark: below half the
+/// 75th percentile of each picture's own floor luminance), and how many the preview has dark.
+pub(crate) fn shadow_iou(
+    preview: &relexport::raster::Image,
+    rendered: &image::RgbImage,
+) -> (f64, usize) {
+    let srgb = preview.to_srgb8(1.0);
+    let lum =
+        |c: &[u8]| 0.2126 * f64::from(c[0]) + 0.7152 * f64::from(c[1]) + 0.0722 * f64::from(c[2]);
+    // The floor (mesh 0) where the preview draws it and the renderer drew something.
+    let floor: Vec<usize> = (0..320 * 180)
+        .filter(|&i| {
+            preview.coverage[i] == 1 && rendered.as_raw()[3 * i..3 * i + 3].iter().any(|&c| c > 0)
+        })
+        .collect();
+    let dark = |pixels: &[u8]| {
+        let mut l: Vec<f64> = floor
+            .iter()
+            .map(|&i| lum(&pixels[3 * i..3 * i + 3]))
+            .collect();
+        l.sort_by(f64::total_cmp);
+        let threshold = 0.5 * l[l.len() * 3 / 4];
+        floor
+            .iter()
+            .map(|&i| lum(&pixels[3 * i..3 * i + 3]) < threshold)
+            .collect::<Vec<bool>>()
+    };
+    let (a, b) = (dark(&srgb), dark(rendered.as_raw()));
+    let both = a.iter().zip(&b).filter(|(x, y)| **x && **y).count();
+    let either = a.iter().zip(&b).filter(|(x, y)| **x || **y).count();
+    (
+        both as f64 / either.max(1) as f64,
+        a.iter().filter(|x| **x).count(),
+    )
+}

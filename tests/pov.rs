@@ -84,6 +84,47 @@ fn povray_renders_the_same_silhouette_and_colour_as_the_preview() {
 }
 
 #[test]
+fn povray_shows_the_shadows_the_preview_draws() {
+    // The box crossing the sunlight at 0.6c: POV-Ray draws the frame's vertex colours, so the
+    // shadow refined into the mesh is where the preview has it.
+    let (scene, preview) = crate::lamps::crossing_box_scene("pov-shadow");
+    let out = scene.parent().unwrap().join("pov");
+    let o = relexport()
+        .args(["export", "--format", "pov", "--quiet", "--frames", "0"])
+        .arg(&scene)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = povray()
+        .current_dir(&out)
+        .args([
+            "-D",
+            "+W320",
+            "+H180",
+            "-A",
+            "+Orender.png",
+            "frame_00000.pov",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        r.status.success(),
+        "povray failed: {}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let rendered = image::open(out.join("render.png")).unwrap().to_rgb8();
+    let (iou, dark) = crate::lamps::shadow_iou(&preview, &rendered);
+    assert!(dark > 300, "the preview draws a shadow: {dark} pixels");
+    // Measured: IoU 1.000 of 817 dark floor pixels.
+    assert!(
+        iou > 0.9,
+        "POV-Ray's shadow against the preview's: IoU {iou:.3}"
+    );
+}
+
+#[test]
 fn the_sequence_ini_renders_every_frame() {
     let out = scratch("pov-seq");
     let scene = repo().join("examples/terrell_cube.toml");
