@@ -15,6 +15,49 @@ fn povray() -> std::process::Command {
     std::process::Command::new("povray")
 }
 
+/// `relexport export --format pov` of frame `k` of `scene` into `out`, rendered by POV-Ray at
+/// `w` × `h` (no antialiasing) and read back.
+fn export_and_render(
+    scene: &std::path::Path,
+    k: u32,
+    out: &std::path::Path,
+    (w, h): (u32, u32),
+) -> image::RgbImage {
+    let o = relexport()
+        .args([
+            "export",
+            "--format",
+            "pov",
+            "--quiet",
+            "--frames",
+            &k.to_string(),
+        ])
+        .arg(scene)
+        .arg("-o")
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = povray()
+        .current_dir(out)
+        .args([
+            "-D",
+            &format!("+W{w}"),
+            &format!("+H{h}"),
+            "-A",
+            "+Orender.png",
+        ])
+        .arg(format!("frame_{k:05}.pov"))
+        .output()
+        .unwrap();
+    assert!(
+        r.status.success(),
+        "povray failed: {}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    image::open(out.join("render.png")).unwrap().to_rgb8()
+}
+
 #[test]
 fn povray_renders_the_same_silhouette_and_colour_as_the_preview() {
     for (name, k) in [
@@ -26,33 +69,7 @@ fn povray_renders_the_same_silhouette_and_colour_as_the_preview() {
     ] {
         let scene = repo().join("examples").join(name);
         let out = scratch("pov");
-        let o = relexport()
-            .args([
-                "export",
-                "--format",
-                "pov",
-                "--quiet",
-                "--frames",
-                &k.to_string(),
-            ])
-            .arg(&scene)
-            .arg("-o")
-            .arg(&out)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let pov = format!("frame_{k:05}.pov");
-        let r = povray()
-            .current_dir(&out)
-            .args(["-D", "+W160", "+H90", "-A", "+Orender.png", &pov])
-            .output()
-            .unwrap();
-        assert!(
-            r.status.success(),
-            "povray failed: {}",
-            String::from_utf8_lossy(&r.stderr)
-        );
-        let rendered = image::open(out.join("render.png")).unwrap().to_rgb8();
+        let rendered = export_and_render(&scene, k, &out, (160, 90));
         let preview = small_preview(&scene, k);
         let srgb = preview.to_srgb8(1.0);
         let (mut both, mut either, mut worst) = (0usize, 0usize, 0i32);
@@ -89,32 +106,7 @@ fn povray_shows_the_shadows_the_preview_draws() {
     // shadow refined into the mesh is where the preview has it.
     let (scene, preview) = crate::lamps::crossing_box_scene("pov-shadow");
     let out = scene.parent().unwrap().join("pov");
-    let o = relexport()
-        .args(["export", "--format", "pov", "--quiet", "--frames", "0"])
-        .arg(&scene)
-        .arg("-o")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let r = povray()
-        .current_dir(&out)
-        .args([
-            "-D",
-            "+W320",
-            "+H180",
-            "-A",
-            "+Orender.png",
-            "frame_00000.pov",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        r.status.success(),
-        "povray failed: {}",
-        String::from_utf8_lossy(&r.stderr)
-    );
-    let rendered = image::open(out.join("render.png")).unwrap().to_rgb8();
+    let rendered = export_and_render(&scene, 0, &out, (320, 180));
     let (iou, dark) = crate::lamps::shadow_iou(&preview, &rendered);
     assert!(dark > 300, "the preview draws a shadow: {dark} pixels");
     // Measured: IoU 1.000 of 817 dark floor pixels.

@@ -17,10 +17,18 @@ fn script() -> PathBuf {
 }
 
 fn export_frames(name: &str, frames: &str) -> PathBuf {
-    let out = scratch("pyvista");
+    export_scene(
+        &repo().join("examples").join(name),
+        frames,
+        scratch("pyvista"),
+    )
+}
+
+/// `relexport export` of `frames` of `scene` into `out`.
+fn export_scene(scene: &std::path::Path, frames: &str, out: PathBuf) -> PathBuf {
     let o = relexport()
         .args(["export", "--quiet", "--frames", frames])
-        .arg(repo().join("examples").join(name))
+        .arg(scene)
         .arg("-o")
         .arg(&out)
         .output()
@@ -81,15 +89,7 @@ fn pyvista_silhouette_agrees_with_the_preview() {
 fn pyvista_shows_the_shadows_the_preview_draws() {
     // The box crossing the sunlight at 0.6c, its shadow refined into the mesh's colours.
     let (scene, preview) = crate::lamps::crossing_box_scene("pyvista-shadow");
-    let out = scene.parent().unwrap().join("frames");
-    let o = relexport()
-        .args(["export", "--quiet", "--frames", "0"])
-        .arg(&scene)
-        .arg("-o")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = export_scene(&scene, "0", scene.parent().unwrap().join("frames"));
     let rendered = render_frame(&out, 0, "320x180");
     let (iou, dark) = crate::lamps::shadow_iou(&preview, &rendered);
     assert!(dark > 300, "the preview draws a shadow: {dark} pixels");
