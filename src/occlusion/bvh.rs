@@ -143,46 +143,55 @@ impl Bvh {
 
     /// The nearest hit of the ray `origin + s·direction`, s in (0, `s_max`).
     pub fn nearest(&self, origin: DVec3, direction: DVec3, s_max: f64) -> Option<MeshHit> {
-        if self.nodes.is_empty() {
-            return None;
-        }
-        let inv = direction.recip();
+        let limit = std::cell::Cell::new(s_max);
         let mut best: Option<MeshHit> = None;
-        let mut limit = s_max;
-        let mut stack = [0u32; 64];
-        let mut top = 1;
-        while top > 0 {
-            top -= 1;
-            let node = self.nodes[stack[top] as usize];
-            if node.bounds.enter(origin, inv, limit).is_none() {
-                continue;
-            }
-            if node.count > 0 {
-                for &t in &self.order[node.first as usize..(node.first + node.count) as usize] {
-                    if let Some((s, uv)) = self.triangle_hit(t as usize, origin, direction, limit) {
-                        limit = s;
-                        best = Some(MeshHit {
-                            distance: s,
-                            triangle: t as usize,
-                            uv,
-                        });
-                    }
+        self.walk(origin, direction, &limit, |triangles| {
+            for &t in triangles {
+                if let Some((s, uv)) = self.triangle_hit(t as usize, origin, direction, limit.get())
+                {
+                    limit.set(s);
+                    best = Some(MeshHit {
+                        distance: s,
+                        triangle: t as usize,
+                        uv,
+                    });
                 }
-            } else {
-                assert!(top + 2 <= stack.len(), "BVH deeper than its stack");
-                stack[top] = node.right;
-                stack[top + 1] = node.first;
-                top += 2;
             }
-        }
+            false
+        });
         best
     }
 
     /// Whether the ray `origin + s·direction` hits a triangle with s in (0, `s_max`): the
     /// traversal of [`Bvh::nearest`], stopping at the first hit found.
     pub fn any(&self, origin: DVec3, direction: DVec3, s_max: f64) -> bool {
+        let mut hit = false;
+        self.walk(
+            origin,
+            direction,
+            &std::cell::Cell::new(s_max),
+            |triangles| {
+                hit = triangles.iter().any(|&t| {
+                    self.triangle_hit(t as usize, origin, direction, s_max)
+                        .is_some()
+                });
+                hit
+            },
+        );
+        hit
+    }
+
+    /// Visits, nearest child first, the leaves whose boxes the ray enters before `limit` (read
+    /// at each node), passing `leaf` their triangles; stops when `leaf` returns true.
+    fn walk(
+        &self,
+        origin: DVec3,
+        direction: DVec3,
+        limit: &std::cell::Cell<f64>,
+        mut leaf: impl FnMut(&[u32]) -> bool,
+    ) {
         if self.nodes.is_empty() {
-            return false;
+            return;
         }
         let inv = direction.recip();
         let mut stack = [0u32; 64];
@@ -190,17 +199,13 @@ impl Bvh {
         while top > 0 {
             top -= 1;
             let node = self.nodes[stack[top] as usize];
-            if node.bounds.enter(origin, inv, s_max).is_none() {
+            if node.bounds.enter(origin, inv, limit.get()).is_none() {
                 continue;
             }
             if node.count > 0 {
                 let first = node.first as usize;
-                let triangles = &self.order[first..first + node.count as usize];
-                if triangles.iter().any(|&t| {
-                    self.triangle_hit(t as usize, origin, direction, s_max)
-                        .is_some()
-                }) {
-                    return true;
+                if leaf(&self.order[first..first + node.count as usize]) {
+                    return;
                 }
             } else {
                 assert!(top + 2 <= stack.len(), "BVH deeper than its stack");
@@ -209,7 +214,6 @@ impl Bvh {
                 top += 2;
             }
         }
-        false
     }
 
     /// Möller–Trumbore; the hit distance in (0, `limit`).
