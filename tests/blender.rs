@@ -1156,6 +1156,37 @@ fn cycles_renders_turning_and_shape_animated_bodies_as_the_preview_draws_them() 
 }
 
 #[test]
+fn cycles_shows_the_shadows_the_preview_draws() {
+    // The box crossing the sunlight at 0.6c, its shadow refined into the frame's colours:
+    // Cycles draws it where the preview does.
+    let (scene, preview) = crate::lamps::crossing_box_scene("cycles-shadow");
+    let out = scene.parent().unwrap().join("frames");
+    let o = relexport()
+        .args(["export", "--quiet", "--frames", "0"])
+        .arg(&scene)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let png = out.join("cycles.png");
+    let mut c = bpy(0, &out.join("blender-home"));
+    c.args(["-m", "relexport_blender", "render"])
+        .arg(&out)
+        .args(["--frame", "0", "--size", "320x180", "--samples", "16", "-o"])
+        .arg(&png);
+    run(c, "render");
+    let rendered = image::open(&png).unwrap().to_rgb8();
+    let (iou, dark) = crate::lamps::shadow_iou(&preview, &rendered);
+    assert!(dark > 300, "the preview draws a shadow: {dark} pixels");
+    // Measured: IoU 0.967 of 817 dark floor pixels (Cycles' pixel filter blurs the edge).
+    assert!(
+        iou > 0.85,
+        "Cycles' shadow against the preview's: IoU {iou:.3}"
+    );
+}
+
+#[test]
 fn export_change_export_again_replaces_the_sequence_on_the_frames_it_came_from() {
     // tests/blender/export_again.py on examples/clock_flyby.toml built in Blender: authored from
     // Blender frames 40..43, twice, then with a changed velocity into the same folder.
