@@ -1134,6 +1134,18 @@ print("UNCHANGED", len(bpy.data.objects) == objects)
     );
 }
 
+/// `relexport export` of frame `k` of `scene` into `out`.
+fn export_frame(scene: &Path, k: u32, out: &Path) {
+    let o = relexport()
+        .args(["export", "--quiet", "--frames", &k.to_string()])
+        .arg(scene)
+        .arg("-o")
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 #[test]
 fn cycles_renders_turning_and_shape_animated_bodies_as_the_preview_draws_them() {
     // The spinning planet (each vertex lit with its turned normal, shifted by its own D) and the
@@ -1142,14 +1154,7 @@ fn cycles_renders_turning_and_shape_animated_bodies_as_the_preview_draws_them() 
     for (name, k) in [("spinning_planet", 45u32), ("pulsing_star", 16)] {
         let scene = repo().join("examples").join(format!("{name}.toml"));
         let out = scratch(&format!("cycles-{name}"));
-        let o = relexport()
-            .args(["export", "--quiet", "--frames", &k.to_string()])
-            .arg(&scene)
-            .arg("-o")
-            .arg(&out)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        export_frame(&scene, k, &out);
         let (got, expected) = cycles_and_preview_at_a_flat_spot(&scene, &out, k, &["--keep-hue"]);
         assert_close(got, expected, &format!("{name}, frame {k}"));
     }
@@ -1161,14 +1166,7 @@ fn cycles_shows_the_shadows_the_preview_draws() {
     // Cycles draws it where the preview does.
     let (scene, preview) = crate::lamps::crossing_box_scene("cycles-shadow");
     let out = scene.parent().unwrap().join("frames");
-    let o = relexport()
-        .args(["export", "--quiet", "--frames", "0"])
-        .arg(&scene)
-        .arg("-o")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    export_frame(&scene, 0, &out);
     let png = out.join("cycles.png");
     let mut c = bpy(0, &out.join("blender-home"));
     c.args(["-m", "relexport_blender", "render"])

@@ -501,42 +501,27 @@ fn shadow_agreement(text: &str) -> ShadowAgreement {
             ..Default::default()
         },
     );
-    let luminance = |c: [f32; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
-    // Floor pixels of both images (the preview's coverage names the mesh: 1 + its index).
-    let on_floor = |i: usize| raster.coverage[i] == 1 && traced.coverage[i] == 1.0;
-    let floor: Vec<usize> = (0..raster.color.len()).filter(|&i| on_floor(i)).collect();
-    let mut lit: Vec<f32> = floor.iter().map(|&i| luminance(traced.color[i])).collect();
-    lit.sort_by(f32::total_cmp);
-    let threshold = 0.5 * lit[lit.len() * 3 / 4];
-    let dark = |c: [f32; 3]| luminance(c) < threshold;
+    let overlap = relexport::trace::shadow_overlap(&traced, &raster, 0);
     let (w, h) = (size[0] as i64, size[1] as i64);
     // A tracer pixel near its shadow's edge: some floor pixel within 2 pixels is classified
     // the other way.
-    let near_edge = |i: usize| {
+    let near_edge = |i: usize, here: bool| {
         let (x, y) = ((i as i64) % w, (i as i64) / w);
-        let here = dark(traced.color[i]);
         (-2..=2).any(|dy| {
             (-2..=2).any(|dx| {
                 let (u, v) = (x + dx, y + dy);
-                (0..w).contains(&u) && (0..h).contains(&v) && {
-                    let j = (v * w + u) as usize;
-                    on_floor(j) && dark(traced.color[j]) != here
-                }
+                (0..w).contains(&u)
+                    && (0..h).contains(&v)
+                    && overlap.dark[(v * w + u) as usize].is_some_and(|(t, _)| t != here)
             })
         })
     };
-    let (mut both, mut either, mut traced_dark, mut far_from_edge) = (0, 0, 0, 0);
-    for &i in &floor {
-        let a = dark(traced.color[i]);
-        let b = dark(raster.color[i]);
-        both += usize::from(a && b);
-        either += usize::from(a || b);
-        traced_dark += usize::from(a);
-        far_from_edge += usize::from(a != b && !near_edge(i));
-    }
+    let far_from_edge = (0..overlap.dark.len())
+        .filter(|&i| overlap.dark[i].is_some_and(|(a, b)| a != b && !near_edge(i, a)))
+        .count();
     ShadowAgreement {
-        iou: both as f64 / either.max(1) as f64,
-        traced_dark,
+        iou: overlap.iou,
+        traced_dark: overlap.traced_dark,
         far_from_edge,
     }
 }

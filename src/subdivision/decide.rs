@@ -153,13 +153,13 @@ pub fn decide_shared<M: Mapping + Sync>(
     // Shadow masks: 0 everywhere without shadows, so that no edge's ends disagree.
     let shadows = !rest.is_empty() && map.shadow_mask(0).is_some();
     let m_of = |i: usize| map.shadow_mask(i).unwrap_or(0);
-    let one_light = !shadows || (1..rest.len()).all(|i| m_of(i) == m_of(0));
+    let uniform_masks = !shadows || (1..rest.len()).all(|i| m_of(i) == m_of(0));
     // Where the mapping bounds its bending and only geometry decides, edges and faces whose
     // bound lies well inside the tolerance need no mapped point: per vertex once, the bending
     // reach ρ and the apparent position in view coordinates.
     let bending = map.bending_scale().filter(|_| work.delta.is_none());
     let bounder = Bounder::new(&options.tolerance);
-    if let (Some(c), true) = (bending, one_light) {
+    if let (Some(c), true) = (bending, uniform_masks) {
         if whole_mesh_within(mesh, seen, map, c, &bounder) {
             return Ok(Decisions::default());
         }

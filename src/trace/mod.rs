@@ -491,6 +491,59 @@ pub struct Agreement {
     pub luminance_error_p99: f64,
 }
 
+/// How a rasterized frame and the traced one agree about the shadows on one mesh.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShadowOverlap {
+    /// Intersection over union of the pixels dark in each image, among the pixels the raster
+    /// draws with the mesh and the tracer covers fully. Dark: luminance below half the 75th
+    /// percentile of the traced image's luminance on those pixels.
+    pub iou: f64,
+    /// Those pixels dark in the traced image.
+    pub traced_dark: usize,
+    /// Per pixel (row-major), whether it is on the mesh in both and dark in the traced image and
+    /// in the raster: `None` off the mesh.
+    pub dark: Vec<Option<(bool, bool)>>,
+}
+
+/// Compares the shadows that a rasterized frame and the traced one draw on mesh `mesh` (the
+/// raster's coverage names it as `mesh + 1`).
+///
+/// # Panics
+/// If the two images differ in size (a caller bug).
+pub fn shadow_overlap(traced: &TraceImage, raster: &Image, mesh: u32) -> ShadowOverlap {
+    assert_eq!(
+        (traced.width, traced.height),
+        (raster.width, raster.height),
+        "images of one size"
+    );
+    let lum = |c: [f32; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+    let on = |i: usize| raster.coverage[i] == mesh + 1 && traced.coverage[i] == 1.0;
+    let mut lit: Vec<f32> = (0..raster.coverage.len())
+        .filter(|&i| on(i))
+        .map(|i| lum(traced.color[i]))
+        .collect();
+    lit.sort_by(f32::total_cmp);
+    let threshold = lit.get(lit.len() * 3 / 4).map_or(0.0, |l| 0.5 * l);
+    let dark: Vec<Option<(bool, bool)>> = (0..raster.coverage.len())
+        .map(|i| {
+            on(i).then(|| {
+                (
+                    lum(traced.color[i]) < threshold,
+                    lum(raster.color[i]) < threshold,
+                )
+            })
+        })
+        .collect();
+    let count =
+        |f: fn(bool, bool) -> bool| dark.iter().flatten().filter(|(a, b)| f(*a, *b)).count();
+    let (both, either) = (count(|a, b| a && b), count(|a, b| a || b));
+    ShadowOverlap {
+        iou: both as f64 / either.max(1) as f64,
+        traced_dark: count(|a, _| a),
+        dark,
+    }
+}
+
 /// Compares a rasterized frame with the traced one.
 ///
 /// # Panics

@@ -1172,7 +1172,6 @@ fn shadow_edges(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         };
         relexport::trace::Tracer::new(&plan, &options)?.trace(0, &|| {})
     };
-    let luminance = |c: [f32; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
     let _ = writeln!(
         report,
         "\n## Shadow edges: accuracy against cost\n\n\
@@ -1222,24 +1221,18 @@ fn shadow_edges(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
                     ..Default::default()
                 },
             );
-            let floor: Vec<usize> = (0..raster.color.len())
-                .filter(|&i| raster.coverage[i] == 1 && traced.coverage[i] == 1.0)
-                .collect();
-            let mut lit: Vec<f32> = floor.iter().map(|&i| luminance(traced.color[i])).collect();
-            lit.sort_by(f32::total_cmp);
-            let threshold = 0.5 * lit[lit.len() * 3 / 4];
-            let (mut both, mut either) = (0usize, 0usize);
-            for &i in &floor {
-                let a = luminance(traced.color[i]) < threshold;
-                let b = luminance(raster.color[i]) < threshold;
-                both += usize::from(a && b);
-                either += usize::from(a || b);
-            }
+            let overlap = relexport::trace::shadow_overlap(&traced, &raster, 0);
+            let both = overlap
+                .dark
+                .iter()
+                .flatten()
+                .filter(|(a, b)| *a && *b)
+                .count();
             anyhow::ensure!(
                 both > 1000,
                 "the tracer's and the preview's shadows must both be there ({both} pixels)"
             );
-            format!("{:.3}", both as f64 / either as f64)
+            format!("{:.3}", overlap.iou)
         } else {
             "—".into()
         };
