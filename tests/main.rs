@@ -17,6 +17,7 @@ mod pov;
 mod preview;
 mod pyvista;
 mod scene_errors;
+mod schema;
 mod shards;
 mod slurm;
 mod spin;

@@ -124,7 +124,16 @@ enum Command {
     Check {
         /// The scene file (TOML).
         scene: PathBuf,
+        /// Print the scene's normalized form instead: its tables as JSON with every default
+        /// written out (reading it back, as TOML, gives the same scene).
+        #[arg(long)]
+        json: bool,
     },
+    /// Print the JSON Schema of scene files (draft 2020-12): every key with its description,
+    /// type, range and default, from the reader's own types. Save it beside a scene and start
+    /// the scene with `#:schema ./scene.schema.json` for completion and checks in editors
+    /// (taplo, Even Better TOML).
+    Schema,
     /// Write every object's mesh as OBJ (builtins built, files read; before scale and rotation,
     /// relexport axes): DIR/object_000.obj, object_001.obj, … in scene order, one line per
     /// object printed. The Blender add-on builds a scene file's objects from them.
@@ -538,17 +547,20 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Check { scene } => {
+        Command::Check { scene, json } => {
             let loaded = load_scene(&scene)?;
             warn_all(&loaded);
-            let mut out = std::io::stdout().lock();
-            match std::io::Write::write_all(
-                &mut out,
-                relexport_exporters::export::describe_plan(&loaded).as_bytes(),
-            ) {
-                Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
-                _ => Ok(()),
-            }
+            let text = if json {
+                let source = relexport_exporters::export::read_scene_text(&scene)?;
+                let table = relexport::scene::normalized(&source, &scene.display().to_string())?;
+                serde_json::to_string_pretty(&table)? + "\n"
+            } else {
+                relexport_exporters::export::describe_plan(&loaded)
+            };
+            print_all(&text)
+        }
+        Command::Schema => {
+            print_all(&(serde_json::to_string_pretty(&relexport::scene::schema())? + "\n"))
         }
         Command::Export {
             scene,
@@ -641,5 +653,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
+    }
+}
+
+/// Writes `text` to standard output; a closed pipe (`| head`) is not an error.
+fn print_all(text: &str) -> anyhow::Result<()> {
+    let mut out = std::io::stdout().lock();
+    match std::io::Write::write_all(&mut out, text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
     }
 }

@@ -3,11 +3,12 @@
 
 use super::reader::{parse_motion, Ctx, Given, RawMotion, F, V3};
 use super::rules;
+use super::schema::Spanned;
 use super::{ObjectSpec, SceneError, SceneErrorKind};
 use crate::kinematics::Motion;
 use glam::DVec3;
+use schemars::JsonSchema;
 use serde::Deserialize;
-use toml::Spanned;
 
 /// The spectrum of a light, as given in the world frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -165,36 +166,67 @@ impl Default for Lighting {
 
 // The TOML reader's part.
 
-#[derive(Deserialize)]
+/// A blackbody spectrum.
+#[derive(Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawBlackbody {
+    /// Temperature in the light's rest frame, kelvin.
+    #[schemars(extend("minimum" = *rules::TEMPERATURE_K.start(),
+        "maximum" = *rules::TEMPERATURE_K.end()))]
     pub(super) blackbody_k: f64,
 }
 
-#[derive(Deserialize)]
+/// A light's spectrum: "rayleigh-jeans" (power ∝ λ⁻⁴, its colour survives every shift),
+/// "flat" (equal power per wavelength) or a blackbody.
+#[derive(Deserialize, JsonSchema)]
 #[serde(untagged)]
 pub(super) enum RawSpectrum {
-    Named(String),
+    /// "rayleigh-jeans" or "flat".
+    Named(#[schemars(extend("enum" = ["rayleigh-jeans", "flat"]))] String),
+    /// `{ blackbody_k = T }`.
     Blackbody(RawBlackbody),
 }
 
-#[derive(Deserialize)]
+/// A light: distant (a direction) or a point lamp on a world line of its own or riding an
+/// object.
+#[derive(Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawLight {
+    /// "distant" or "point".
+    #[schemars(extend("default" = "distant", "enum" = ["distant", "point"]))]
     pub(super) kind: Option<Spanned<String>>,
+    /// Towards the light, world frame (a distant light; required there).
     pub(super) direction: Option<V3>,
+    /// Point lamp: world position at world time 0.
+    #[schemars(extend("default" = [0.0, 0.0, 0.0]))]
     pub(super) position: Option<V3>,
+    /// Point lamp: velocity, world frame, fraction of c.
+    #[schemars(extend("default" = [0.0, 0.0, 0.0]))]
     pub(super) velocity: Option<V3>,
+    /// Point lamp: a world line other than constant velocity.
     pub(super) motion: Option<Spanned<RawMotion>>,
+    /// Point lamp: the name of the object it rides (a material point of that body).
     pub(super) attached_to: Option<Spanned<String>>,
+    /// Point lamp riding an object: its offset from the object's origin, the object's rest
+    /// frame.
+    #[schemars(extend("default" = [0.0, 0.0, 0.0]))]
     pub(super) offset: Option<V3>,
+    /// Spectrum in the light's rest frame.
+    #[schemars(extend("default" = "rayleigh-jeans"))]
     pub(super) spectrum: Option<Spanned<RawSpectrum>>,
+    /// Distant: a white surface at rest facing it has luminance Y = intensity; point: the same
+    /// at distance 1 from the lamp at rest (inverse square law).
+    #[schemars(extend("default" = LightSpec::DEFAULT.intensity, "minimum" = 0.0,
+        "maximum" = rules::MAX_INTENSITY))]
     pub(super) intensity: Option<F>,
 }
 
-#[derive(Deserialize)]
+/// Ambient light: D65 daylight, isotropic in each object's rest frame.
+#[derive(Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawAmbient {
+    /// Its intensity (without this table: 1 in a scene without lights, else 0).
+    #[schemars(extend("minimum" = 0.0, "maximum" = rules::MAX_INTENSITY))]
     pub(super) intensity: F,
 }
 

@@ -39,12 +39,14 @@
 mod lights;
 mod reader;
 mod rules;
+mod schema;
 mod spec;
 mod turns;
 
 pub use lights::{Lamp, LightKind, LightSpec, LightSpectrum, Lighting};
 pub use reader::parse;
 pub use rules::{quoted, MAX_LENGTH, MIN_FOV_DEG, MIN_TOLERANCE_ARCMIN, MIN_TOLERANCE_PX};
+pub use schema::{normalized, schema, SCHEMA_ID};
 pub use spec::*;
 
 use std::fmt;

@@ -6,120 +6,249 @@
 
 use super::lights::{parse_lighting, RawAmbient, RawLight};
 use super::rules::{self, Checked};
+use super::schema::Spanned;
 use super::turns::{parse_pattern, parse_spin, RawPattern, RawSpin};
 use super::*;
 use crate::kinematics::{Beta, Motion};
 use crate::mesh::Builtin;
 use glam::DVec3;
+use schemars::JsonSchema;
 use serde::Deserialize;
-use toml::Spanned;
 
-// Raw (as written) structures.
+// Raw (as written) structures: the scene format's one definition. Their doc comments are the
+// descriptions of `relexport schema`, their `schemars` attributes its ranges and defaults (the
+// constants the rules and the model use).
 
 pub(super) type F = Spanned<f64>;
 pub(super) type V3 = Spanned<[f64; 3]>;
 
-#[derive(Deserialize)]
+/// A relexport scene: objects with their motion and colour, the observer, lights, the frame
+/// times and what accuracy to draw them to. Lengths in any unit, `c` in length per time unit,
+/// velocities as fractions of c, positions at world time 0.
+#[derive(Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
-struct RawScene {
+pub(super) struct RawScene {
+    /// The scene's name (the frames' glTF scene name).
+    #[schemars(extend("default" = SceneDescription::DEFAULT_NAME))]
     name: Option<String>,
+    /// The speed of light, scene length per scene time.
+    #[schemars(extend("default" = SceneDescription::DEFAULT_C,
+        "minimum" = *rules::SPEED_OF_LIGHT.start(), "maximum" = *rules::SPEED_OF_LIGHT.end()))]
     c: Option<F>,
+    /// The frame times (the observer's proper time).
     time: Option<RawTime>,
+    /// The observer and its camera.
     observer: Option<RawObserver>,
+    /// Which physical effects to draw; each defaults to true.
     effects: Option<Effects>,
+    /// Distant lights and point lamps.
     #[serde(rename = "light", default)]
     lights: Vec<Spanned<RawLight>>,
+    /// Ambient light (D65 daylight, isotropic in each object's rest frame).
     ambient: Option<RawAmbient>,
+    /// How spectra become the frames' colours.
     colour: Option<RawColour>,
+    /// How finely edges are subdivided so that they follow their curved images.
     accuracy: Option<RawAccuracy>,
+    /// The objects (at least one).
     #[serde(rename = "object", default)]
+    #[schemars(length(min = 1))]
     objects: Vec<Spanned<RawObject>>,
 }
 
-#[derive(Deserialize)]
+/// How spectra become the frames' colours.
+#[derive(Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawColour {
+    /// "spectral": reflectances and lights as spectra, shifted and integrated against the CIE
+    /// observer; "bands": Betts' five reflectance bands (IR, R, G, B, UV).
+    #[schemars(extend("default" = "spectral", "enum" = ["spectral", "bands"]))]
     model: Option<Spanned<String>>,
+    /// Scale of the output colours (linear).
+    #[schemars(extend("default" = ColourSpec::DEFAULT.exposure,
+        "exclusiveMinimum" = 0.0, "maximum" = rules::MAX_INTENSITY))]
     exposure: Option<F>,
+    /// Compresses the Doppler factor's logarithm before colour (1: the true shift).
+    #[schemars(extend("default" = ColourSpec::DEFAULT.shift_compress,
+        "exclusiveMinimum" = 0.0, "maximum" = rules::MAX_SHIFT_COMPRESS))]
     shift_compress: Option<F>,
+    /// "lights": white balance to the scene's lights, as a camera would; "none": to D65.
+    #[schemars(extend("default" = "none", "enum" = ["none", "lights"]))]
     white_balance: Option<Spanned<String>>,
 }
 
-#[derive(Deserialize)]
+/// How finely edges are subdivided so that they follow their curved images.
+#[derive(Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawAccuracy {
+    /// Subdivide long edges (false: the mesh's own vertices only).
+    #[schemars(extend("default" = AccuracySpec::DEFAULT.subdivide))]
     subdivide: Option<bool>,
+    /// Largest distance, in pixels of the observer's image, between a drawn edge and the true
+    /// curved image of the edge. Not together with tolerance_arcmin.
+    #[schemars(extend("default" = 0.5, "minimum" = rules::MIN_TOLERANCE_PX))]
     tolerance_px: Option<F>,
+    /// The tolerance as an angle on the observer's sky, arc minutes (camera-free). Not together
+    /// with tolerance_px.
+    #[schemars(extend("minimum" = rules::MIN_TOLERANCE_ARCMIN))]
     tolerance_arcmin: Option<F>,
+    /// Deepest subdivision of one edge (halvings).
+    #[schemars(extend("default" = AccuracySpec::DEFAULT.max_depth,
+        "minimum" = *rules::MAX_DEPTH.start(), "maximum" = *rules::MAX_DEPTH.end()))]
     max_depth: Option<Spanned<i64>>,
+    /// Most triangles a frame of one object may have (past it, subdivision stops and says so).
+    #[schemars(extend("default" = AccuracySpec::DEFAULT.max_triangles,
+        "minimum" = *rules::MAX_TRIANGLES.start(), "maximum" = *rules::MAX_TRIANGLES.end()))]
     max_triangles: Option<Spanned<i64>>,
+    /// Largest change of ln D (the Doppler factor) along a drawn edge (0: off).
+    #[schemars(extend("default" = AccuracySpec::DEFAULT.doppler_tolerance,
+        "minimum" = *rules::DOPPLER_TOLERANCE.start(),
+        "maximum" = *rules::DOPPLER_TOLERANCE.end()))]
     doppler_tolerance: Option<F>,
+    /// "adaptive": triangles follow each frame's splits; "fixed": one triangulation for the
+    /// whole sequence (the same vertex count every frame).
+    #[schemars(extend("default" = "adaptive", "enum" = ["adaptive", "fixed"]))]
     topology: Option<Spanned<String>>,
 }
 
-#[derive(Deserialize)]
+/// A blackbody emission.
+#[derive(Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawEmission {
+    /// Temperature in the emitter's rest frame, kelvin.
+    #[schemars(extend("minimum" = *rules::TEMPERATURE_K.start(),
+        "maximum" = *rules::TEMPERATURE_K.end()))]
     blackbody_k: f64,
+    /// Radiance scale (1: a surface of that temperature as bright as a white one lit by an
+    /// intensity-1 light).
+    #[schemars(extend("default" = EmissionSpec::DEFAULT_RADIANCE, "minimum" = 0.0,
+        "maximum" = rules::MAX_INTENSITY))]
     radiance: Option<f64>,
 }
 
-#[derive(Deserialize)]
+/// The frame times.
+#[derive(Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawTime {
+    /// Observer proper time of frame 0.
+    #[schemars(extend("default" = TimeSpec::DEFAULT.start))]
     start: Option<F>,
+    /// Observer proper time of the last frame (default: start).
     end: Option<F>,
+    /// Number of frames; frame k is seen at start + k (end − start)/(frames − 1).
+    #[schemars(extend("default" = TimeSpec::DEFAULT.frames, "minimum" = 1,
+        "maximum" = rules::MAX_FRAMES))]
     frames: Option<Spanned<i64>>,
+    /// Playback rate for renderers, frames per second.
+    #[schemars(extend("default" = TimeSpec::DEFAULT.fps, "exclusiveMinimum" = 0.0))]
     fps: Option<F>,
 }
 
-#[derive(Deserialize)]
+/// The observer and its camera.
+#[derive(Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawObserver {
+    /// World position at world time 0 (its clock reads 0 there). Not with keyframed motion.
+    #[schemars(extend("default" = ObserverSpec::DEFAULT.position.to_array()))]
     position: Option<V3>,
+    /// Velocity, world frame, fraction of c (|velocity| < 1). Not with a motion other than
+    /// inertial.
+    #[schemars(extend("default" = [0.0, 0.0, 0.0]))]
     velocity: Option<V3>,
+    /// A world line other than constant velocity: accelerated or keyframed.
     motion: Option<Spanned<RawMotion>>,
+    /// Camera turns: [τ, look x, y, z, up x, y, z] at observer proper times τ (slerped).
     turns: Option<Spanned<Vec<[f64; 7]>>>,
+    /// Viewing direction in the observer's frame.
+    #[schemars(extend("default" = ObserverSpec::DEFAULT.look.to_array()))]
     look: Option<V3>,
+    /// Up direction (made perpendicular to look).
+    #[schemars(extend("default" = ObserverSpec::DEFAULT.up.to_array()))]
     up: Option<V3>,
+    /// Vertical field of view, degrees.
+    #[schemars(extend("default" = ObserverSpec::DEFAULT.fov_deg, "minimum" = rules::MIN_FOV_DEG,
+        "exclusiveMaximum" = 180.0))]
     fov_deg: Option<F>,
+    /// Image width and height, pixels.
+    #[schemars(extend("default" = ObserverSpec::DEFAULT.resolution,
+        "items" = { "type": "integer", "minimum": 1, "maximum": rules::MAX_RESOLUTION }))]
     resolution: Option<Spanned<[i64; 2]>>,
 }
 
-#[derive(Deserialize)]
+/// One scale for every axis, or one per axis.
+#[derive(Deserialize, JsonSchema)]
 #[serde(untagged)]
 enum RawScale {
+    /// The same scale on every axis.
     Uniform(f64),
+    /// A scale per axis.
     PerAxis([f64; 3]),
 }
 
-#[derive(Deserialize)]
+/// An object: a mesh, how it moves and what it looks like.
+#[derive(Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawObject {
+    /// Unique name; the glTF node's name.
     name: Spanned<String>,
+    /// "builtin:sphere", "builtin:cube", "builtin:plane", "builtin:cylinder", or a path to an
+    /// .obj, .gltf or .glb file relative to the scene file.
     mesh: Spanned<String>,
+    /// Resolution of a builtin mesh (default: the builtin's own); only for builtins.
     segments: Option<Spanned<i64>>,
+    /// Rest-frame scale, before the rotation.
+    #[schemars(extend("default" = [1.0, 1.0, 1.0]))]
     scale: Option<Spanned<RawScale>>,
+    /// Rest-frame orientation, XYZ Euler angles in degrees (about X, then Y, then Z).
+    #[schemars(extend("default" = [0.0, 0.0, 0.0]))]
     rotation_deg: Option<V3>,
+    /// World position of the object's origin at world time 0. Not with keyframed motion.
+    #[schemars(extend("default" = [0.0, 0.0, 0.0]))]
     position: Option<V3>,
+    /// Velocity, world frame, fraction of c (|velocity| < 1). Not with a motion other than
+    /// inertial.
+    #[schemars(extend("default" = [0.0, 0.0, 0.0]))]
     velocity: Option<V3>,
+    /// Linear RGB reflectance (default: the mesh file's colours, else grey); multiplies a
+    /// texture.
+    #[schemars(extend("items" = { "type": "number", "minimum": 0.0,
+        "maximum": rules::MAX_ALBEDO }))]
     albedo: Option<V3>,
+    /// Betts' five reflectance bands (IR, R, G, B, UV); not with albedo or a texture.
+    #[schemars(extend("items" = { "type": "number", "minimum": 0.0,
+        "maximum": rules::MAX_ALBEDO }))]
     bands: Option<Spanned<[f64; 5]>>,
+    /// The surface glows as a blackbody.
     emission: Option<Spanned<RawEmission>>,
+    /// An image (PNG, JPEG, EXR) whose texels are the albedo, path relative to the scene file.
     texture: Option<Spanned<String>>,
+    /// An emissive image, path relative to the scene file.
     emission_texture: Option<Spanned<String>>,
+    /// A world line other than constant velocity: accelerated or keyframed.
     motion: Option<Spanned<RawMotion>>,
+    /// Clock hands drawn on the surface, turning in the object's proper time.
     pattern: Option<Vec<Spanned<RawPattern>>>,
+    /// The body spins rigidly about an axis through its origin.
     spin: Option<Spanned<RawSpin>>,
+    /// Orientation keys [τ, axis x, y, z, angle°] at the object's proper times τ (slerped);
+    /// not with spin.
     rotation_keys: Option<Spanned<Vec<[f64; 5]>>>,
 }
 
-#[derive(Deserialize)]
+/// A world line: "inertial" (position and velocity), "accelerated" (Born-rigid, constant proper
+/// acceleration from position at world time 0) or "keyframes" (straight paths between keys).
+#[derive(Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawMotion {
+    /// "inertial", "accelerated" or "keyframes".
+    #[schemars(extend("enum" = ["inertial", "accelerated", "keyframes"]))]
     kind: Spanned<String>,
+    /// Proper acceleration, c per scene time, world axes ("accelerated").
     acceleration: Option<V3>,
+    /// Velocity at world time 0, fraction of c, parallel to the acceleration ("accelerated").
+    #[schemars(extend("default" = [0.0, 0.0, 0.0]))]
     start_velocity: Option<V3>,
+    /// [t, x, y, z] keys at world times t, strictly increasing ("keyframes").
     keys: Option<Spanned<Vec<[f64; 4]>>>,
 }
 
@@ -340,7 +469,7 @@ fn parse_colour(ctx: &Ctx<'_>, raw: Option<&RawColour>) -> Result<ColourSpec, Sc
                 let x = ctx.positive(v, "colour.shift_compress")?;
                 ctx.at(
                     v.span().start,
-                    rules::at_most(x, 1e3, "colour.shift_compress"),
+                    rules::at_most(x, rules::MAX_SHIFT_COMPRESS, "colour.shift_compress"),
                 )
             })?,
         white_balance: match &r.white_balance {

@@ -542,8 +542,17 @@ pub(crate) fn light_direction(d: DVec3, what: &str) -> Checked<DVec3> {
     Ok(d.normalize())
 }
 
+/// Range of `accuracy.doppler_tolerance` (0: off).
+pub(crate) const DOPPLER_TOLERANCE: std::ops::RangeInclusive<f64> = 0.0..=10.0;
+/// Range of `accuracy.max_depth`.
+pub(crate) const MAX_DEPTH: std::ops::RangeInclusive<i64> = 0..=24;
+/// Range of `accuracy.max_triangles`.
+pub(crate) const MAX_TRIANGLES: std::ops::RangeInclusive<i64> = 1..=1_000_000_000;
+/// Largest `colour.shift_compress`.
+pub(crate) const MAX_SHIFT_COMPRESS: f64 = 1e3;
+
 pub(crate) fn doppler_tolerance(v: f64) -> Checked<f64> {
-    if !(v.is_finite() && (0.0..=10.0).contains(&v)) {
+    if !(v.is_finite() && DOPPLER_TOLERANCE.contains(&v)) {
         return out_of_range(format!(
             "accuracy.doppler_tolerance must be in 0..=10 (0: off), got {v}"
         ));
@@ -552,16 +561,22 @@ pub(crate) fn doppler_tolerance(v: f64) -> Checked<f64> {
 }
 
 pub(crate) fn max_depth(v: i64) -> Checked<u32> {
-    if !(0..=24).contains(&v) {
-        return out_of_range(format!("accuracy.max_depth must be in 0..=24, got {v}"));
+    if !MAX_DEPTH.contains(&v) {
+        return out_of_range(format!(
+            "accuracy.max_depth must be in {}..={}, got {v}",
+            MAX_DEPTH.start(),
+            MAX_DEPTH.end()
+        ));
     }
     Ok(v as u32)
 }
 
 pub(crate) fn max_triangles(v: i64) -> Checked<usize> {
-    if !(1..=1_000_000_000).contains(&v) {
+    if !MAX_TRIANGLES.contains(&v) {
         return out_of_range(format!(
-            "accuracy.max_triangles must be in 1..=1000000000, got {v}"
+            "accuracy.max_triangles must be in {}..={}, got {v}",
+            MAX_TRIANGLES.start(),
+            MAX_TRIANGLES.end()
         ));
     }
     Ok(v as usize)

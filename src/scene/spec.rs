@@ -10,7 +10,9 @@ use glam::{DMat3, DVec3};
 use serde::Deserialize;
 
 /// Which physical effects the scene calls for. Each defaults to `true`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize, schemars::JsonSchema,
+)]
 #[serde(deny_unknown_fields, default)]
 pub struct Effects {
     /// Lorentz contraction of moving objects. Off: objects keep their rest shape in the world

@@ -3,28 +3,48 @@
 
 use super::reader::{raw_emission, Ctx, RawEmission, F, V3};
 use super::rules;
+use super::schema::Spanned;
 use super::*;
 use glam::DVec3;
+use schemars::JsonSchema;
 use serde::Deserialize;
-use toml::Spanned;
 
-#[derive(Deserialize)]
+/// A clock hand: a bar on the surface turning about an axis through the object's origin in the
+/// object's proper time, glowing as a blackbody.
+#[derive(Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawPattern {
+    /// "hand" (the only kind).
+    #[schemars(extend("default" = "hand", "enum" = ["hand"]))]
     kind: Option<Spanned<String>>,
+    /// Length of the hand from the axis, scene lengths (rest frame).
+    #[schemars(extend("exclusiveMinimum" = 0.0))]
     length: F,
+    /// Width of the hand, scene lengths (rest frame).
+    #[schemars(extend("exclusiveMinimum" = 0.0))]
     width: F,
+    /// One turn in this much proper time (negative: the other way).
     period: F,
+    /// Angle at proper time 0, degrees.
+    #[schemars(extend("default" = 0.0))]
     phase_deg: Option<F>,
+    /// The axis it turns about, rest frame.
+    #[schemars(extend("default" = PatternSpec::DEFAULT_AXIS.to_array()))]
     axis: Option<V3>,
+    /// How the hand glows (a blackbody).
     emission: Spanned<RawEmission>,
 }
 
-#[derive(Deserialize)]
+/// A rigid spin about an axis through the object's origin, in the object's proper time.
+#[derive(Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawSpin {
+    /// The spin axis, world axes at world time 0.
     axis: V3,
+    /// One turn in this much proper time (negative: the other way).
     period: F,
+    /// Angle at proper time 0, degrees.
+    #[schemars(extend("default" = 0.0))]
     phase_deg: Option<F>,
 }
 
