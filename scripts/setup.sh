@@ -25,6 +25,7 @@ IMAGEIO_FFMPEG_VERSION="0.6.0"
 BPY_VERSION="4.5.15"
 BPY_NUMPY_VERSION="1.26.4"
 RUFF_VERSION="0.17.7"
+JSONSCHEMA_VERSION="4.23.0"
 print_env=0
 bench=0
 for arg in "$@"; do
@@ -100,6 +101,22 @@ if ! "$bvenv/bin/python" -c "import numpy, importlib.metadata as m; assert m.ver
   "$py311" -m venv "$bvenv"
   "$bvenv/bin/pip" install --quiet --disable-pip-version-check "bpy==$BPY_VERSION" "numpy==$BPY_NUMPY_VERSION"
 fi
+# The add-on writes scene files with tomli-w (the TOML writer beside tomllib); the extension zip
+# carries its wheel (the version its manifest names), and the venv has it for running from
+# source; jsonschema checks the scene schema against the bundled examples in the Python tests.
+TOMLI_W_VERSION=$(sed -n 's/.*tomli_w-\([0-9.]*\)-py3-none-any\.whl.*/\1/p' \
+  "$(dirname "$0")/../exporters/blender/relexport_blender/blender_manifest.toml")
+[ -n "$TOMLI_W_VERSION" ] || { echo "setup: the add-on manifest names no tomli_w wheel" >&2; exit 1; }
+if ! "$bvenv/bin/python" -c "import importlib.metadata as m; assert m.version('tomli-w') == '$TOMLI_W_VERSION' and m.version('jsonschema') == '$JSONSCHEMA_VERSION'" 2>/dev/null; then
+  log "adding tomli-w $TOMLI_W_VERSION and jsonschema $JSONSCHEMA_VERSION to $bvenv"
+  "$bvenv/bin/pip" install --quiet --disable-pip-version-check "tomli-w==$TOMLI_W_VERSION" "jsonschema==$JSONSCHEMA_VERSION"
+fi
+wheel="$CACHE/wheels/tomli_w-$TOMLI_W_VERSION-py3-none-any.whl"
+if [ ! -f "$wheel" ]; then
+  log "fetching $(basename "$wheel") for the extension zip"
+  "$bvenv/bin/pip" download --quiet --disable-pip-version-check --no-deps --only-binary=:all: \
+    -d "$CACHE/wheels" "tomli-w==$TOMLI_W_VERSION"
+fi
 
 # ruff, the Python linter (scripts/ruff.toml), in a venv of its own.
 lvenv="$CACHE/venv-lint"
@@ -114,6 +131,7 @@ if [ "$print_env" -eq 1 ]; then
   echo "export RELEXPORT_PYTHON='$CACHE/venv-py/bin/python'"
   echo "export RELEXPORT_BLENDER_PYTHON='$CACHE/venv-bpy/bin/python'"
   echo "export RELEXPORT_RUFF='$CACHE/venv-lint/bin/ruff'"
+  echo "export RELEXPORT_WHEELS='$CACHE/wheels'"
   [ "$bench" -eq 1 ] && echo "export RELEXPORT_BENCH_PYTHON='$CACHE/venv-py/bin/python'"
 fi
 log "ready (cache: $CACHE)"

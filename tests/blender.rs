@@ -834,14 +834,18 @@ fn a_blender_scene_authors_the_frames_of_its_hand_written_scene_file() {
     // The camera's rotation keys become `turns`: at frames 0 and 6 (τ 0 and 0.25), the second
     // look 10° from the first, each up at right angles to its look.
     let text = std::fs::read_to_string(dir.join("out-turning/scene/scene.toml")).unwrap();
-    let line = text
-        .lines()
-        .find(|l| l.starts_with("turns = "))
-        .unwrap_or_else(|| panic!("no turns in\n{text}"));
-    let numbers: Vec<f64> = line["turns = ".len()..]
-        .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-' || c == 'e'))
-        .filter(|s| !s.is_empty())
-        .map(|s| s.parse().unwrap())
+    let authored: toml::Table = toml::from_str(&text).unwrap();
+    let line = format!("{:?}", authored["observer"].get("turns"));
+    let numbers: Vec<f64> = authored["observer"]["turns"]
+        .as_array()
+        .unwrap_or_else(|| panic!("no turns in\n{text}"))
+        .iter()
+        .flat_map(|row| {
+            row.as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_float().unwrap())
+        })
         .collect();
     assert_eq!(numbers.len(), 14, "{line}");
     let v = |i: usize| glam::DVec3::new(numbers[i], numbers[i + 1], numbers[i + 2]);
@@ -939,9 +943,18 @@ assert "FINISHED" in bpy.ops.extensions.package_install_files(
 bpy.ops.wm.open_mainfile(filepath=blend)
 scene = bpy.context.scene
 scene.relativity.binary = binary
-assert "FINISHED" in bpy.ops.export_scene.relexport_author(directory=out + "/ok")
+state = lambda: (sorted(o.name for o in bpy.data.objects), sorted(c.name for c in bpy.data.collections),
+                 bpy.context.scene.frame_start, bpy.context.scene.frame_end, bpy.context.scene.camera.name)
+before_export = state()
+bpy.ops.ed.undo_push(message="before the export")
+# As the File menu runs it: with the undo step its UNDO option asks for.
+assert "FINISHED" in bpy.ops.export_scene.relexport_author("EXEC_DEFAULT", True, directory=out + "/ok")
 frames = sorted(o.name for o in bpy.data.objects if o.name.startswith("frame_"))
 print("FRAMES", len(frames))
+# Undo after the import leaves the file as it was before the export.
+assert state() != before_export
+bpy.ops.ed.undo()
+print("UNDONE", state() == before_export)
 bpy.data.objects["box"].relativity.velocity = (1.2, 0.0, 0.0)
 before = len(bpy.data.objects)
 try:
@@ -960,6 +973,7 @@ print("UNCHANGED", len(bpy.data.objects) == before)
         .arg(dir.join("out"));
     let stdout = run(c, "authoring through the extension's operator");
     assert!(stdout.contains("FRAMES 7"), "{stdout}");
+    assert!(stdout.contains("UNDONE True"), "{stdout}");
     assert!(
         stdout.contains("REFUSED")
             && stdout
@@ -1401,4 +1415,117 @@ fn a_mesh_file_s_own_textures_reach_build_and_come_back_from_author() {
         // And the picture is not empty: the emissive texture shows in it.
         assert!(a.as_raw().iter().any(|&c| c > 40), "frame {k}");
     }
+}
+
+#[test]
+fn the_panels_limits_defaults_and_descriptions_are_the_schemas() {
+    // Every panel field that sets a scene key takes only values relexport accepts and allows the
+    // whole range relexport does (within single precision), starts at relexport's default, and
+    // says what the key means; every other number the panels hold is named as the panel's own.
+    let dir = scratch("panel-limits");
+    let script = r#"
+import bpy
+from relexport_blender import author
+author.register_properties()
+OWN = {"RelexportSceneSettings": {"time_scale", "time_offset"},
+       "RelexportObjectSettings": set(), "RelexportPattern": set()}
+checked, problems = 0, []
+def close(a, b):
+    return abs(a - b) <= 1e-6 * max(1.0, abs(b))
+for group, fields in author.PANEL_FIELDS.items():
+    rna = {cls.__name__: cls for cls in author._registered}[group].bl_rna.properties
+    numeric = {p.identifier for p in rna if p.type in ("FLOAT", "INT")}
+    for extra in sorted(numeric - set(fields) - OWN[group]):
+        problems.append(f"{group}.{extra}: a number the panel holds, neither a scene key nor its own")
+    for field, (label, path) in fields.items():
+        p, node = rna[field], author.schema_property(path)
+        target = author._resolved(node)
+        where = f"{group}.{field} ({path})"
+        if p.name != label:
+            problems.append(f"{where}: label {p.name!r}")
+        text = " ".join(node.get("description", "").split())
+        if not text or not p.description.startswith(text):
+            problems.append(f"{where}: description {p.description!r}")
+        if p.type in ("FLOAT", "INT"):
+            b = target.get("items", target) if target.get("type") == "array" else target
+            lo, hi = p.hard_min, p.hard_max
+            if (group, field) in author.PANEL_ZERO_MEANS_NONE:
+                if lo != 0.0:
+                    problems.append(f"{where}: 0 means none, but min {lo}")
+            elif "minimum" in b and not (lo >= b["minimum"] and close(lo, b["minimum"])):
+                problems.append(f"{where}: min {lo!r}, relexport's {b['minimum']!r}")
+            elif "exclusiveMinimum" in b and not (lo > b["exclusiveMinimum"] and lo < b["exclusiveMinimum"] + 1e-5):
+                problems.append(f"{where}: min {lo!r}, relexport's > {b['exclusiveMinimum']!r}")
+            if "maximum" in b and not (hi <= b["maximum"] and close(hi, b["maximum"])):
+                problems.append(f"{where}: max {hi!r}, relexport's {b['maximum']!r}")
+            if "exclusiveMaximum" in b and not (hi < b["exclusiveMaximum"]):
+                problems.append(f"{where}: max {hi!r}, relexport's < {b['exclusiveMaximum']!r}")
+            default = node.get("default")
+            if default is not None:
+                got = list(p.default_array) if p.is_array else [p.default]
+                want = default if isinstance(default, list) else [default]
+                if (group, field) in author.PANEL_BLENDER_AXES:
+                    want = list(author.to_blender(want))
+                if len(got) != len(want) or not all(close(g, w) for g, w in zip(got, want)):
+                    problems.append(f"{where}: default {got}, relexport's {want}")
+        elif p.type == "BOOLEAN" and isinstance(node.get("default"), bool) and p.default != node["default"]:
+            problems.append(f"{where}: default {p.default}, relexport's {node['default']}")
+        elif p.type == "ENUM":
+            values = author.choices(node)
+            ids = {i.identifier.lower().replace("_", "-") for i in p.enum_items} - {"blackbody"}
+            if ids != set(values):
+                problems.append(f"{where}: choices {sorted(ids)}, relexport's {values}")
+        checked += 1
+print("CHECKED", checked)
+for line in problems:
+    print("PROBLEM", line)
+"#;
+    let mut c = bpy(0, &dir);
+    c.args(["-c", script]);
+    let stdout = run(c, "panel limits");
+    let problems: Vec<&str> = stdout
+        .lines()
+        .filter(|l| l.starts_with("PROBLEM"))
+        .collect();
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+    let checked: usize = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("CHECKED "))
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
+    assert!(checked >= 35, "{stdout}");
+}
+
+#[test]
+fn the_readme_s_panel_table_is_the_one_the_schema_gives() {
+    let out = std::process::Command::new(blender_python())
+        .env("PYTHONPATH", repo().join("exporters/blender"))
+        .args(["-m", "relexport_blender", "panel-table"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = String::from_utf8(out.stdout).unwrap();
+    assert!(table.lines().count() > 30, "{table}");
+    let readme = std::fs::read_to_string(repo().join("README.md")).unwrap();
+    let begin = "<!-- panel table: `python -m relexport_blender panel-table` -->\n";
+    let end = "<!-- end of panel table -->";
+    let start = readme
+        .find(begin)
+        .expect("README lacks the panel table's opening marker")
+        + begin.len();
+    let stop = start
+        + readme[start..]
+            .find(end)
+            .expect("README lacks the panel table's end marker");
+    assert!(
+        readme[start..stop] == table,
+        "the README's panel table differs from `python -m relexport_blender panel-table`: \
+         paste its output between the markers"
+    );
 }

@@ -392,3 +392,20 @@ fn the_command_prints_the_schema_and_the_normalized_form() {
         "{err}"
     );
 }
+
+#[test]
+fn the_blender_add_on_ships_the_schema_relexport_prints() {
+    // The panel's limits, defaults and descriptions come from this file: a Rust rule that moves
+    // changes `relexport schema`, and this test fails until the add-on's copy follows
+    // (`relexport schema > exporters/blender/relexport_blender/scene.schema.json`).
+    let shipped = std::fs::read_to_string(
+        repo().join("exporters/blender/relexport_blender/scene.schema.json"),
+    )
+    .unwrap();
+    let printed = relexport().arg("schema").output().unwrap();
+    assert!(
+        shipped == String::from_utf8_lossy(&printed.stdout),
+        "exporters/blender/relexport_blender/scene.schema.json is not `relexport schema`'s output: \
+         regenerate it"
+    );
+}

@@ -103,3 +103,46 @@ class ExportProgress(unittest.TestCase):
             self.assertEqual(_frames_done(d, os.path.getmtime(os.path.join(d, "frame_00003.glb"))), 2)
             self.assertEqual(_frames_done(d, 0.0), 4)
             self.assertEqual(_frames_done(os.path.join(d, "missing"), 0.0), 0)
+
+
+class SceneSchema(unittest.TestCase):
+    """The scene schema the add-on ships (``relexport schema``; tests/schema.rs keeps the file in
+    step) read by an independent validator: every bundled example is valid, and what relexport
+    refuses for its range or an unknown key is not."""
+
+    def setUp(self):
+        import jsonschema
+        from relexport_blender import author
+
+        self.schema = author.schema()
+        self.validator = jsonschema.Draft202012Validator(self.schema)
+        jsonschema.Draft202012Validator.check_schema(self.schema)
+
+    def examples(self):
+        import tomllib
+
+        folder = os.path.join(os.path.dirname(__file__), "..", "..", "examples")
+        for name in sorted(os.listdir(folder)):
+            if name.endswith(".toml"):
+                with open(os.path.join(folder, name), "rb") as f:
+                    yield name, tomllib.load(f)
+
+    def test_every_bundled_example_is_valid(self):
+        names = []
+        for name, scene in self.examples():
+            errors = [e.message for e in self.validator.iter_errors(scene)]
+            self.assertEqual(errors, [], name)
+            names.append(name)
+        self.assertGreaterEqual(len(names), 20)
+
+    def test_out_of_range_and_unknown_keys_are_invalid(self):
+        name, scene = next(self.examples())
+        for table, key, value in [("accuracy", "max_depth", 25), ("observer", "fov_deg", 180.0),
+                                  ("time", "frames", 0), ("accuracy", "tolerence_px", 0.5),
+                                  ("colour", "model", "rgb")]:
+            bad = json.loads(json.dumps(scene))
+            bad.setdefault(table, {})[key] = value
+            self.assertFalse(self.validator.is_valid(bad), f"{name}: {table}.{key} = {value!r}")
+        bad = json.loads(json.dumps(scene))
+        bad["object"][0]["velocity"] = [0.5, 0.5]
+        self.assertFalse(self.validator.is_valid(bad))

@@ -7,6 +7,7 @@
     python -m relexport_blender author SCENE.blend -o DIR [--relexport PATH] [--save OUT.blend]
                                       [--render OUT] [-- extra relexport export options]
     python -m relexport_blender build SCENE.toml -o OUT.blend [--relexport PATH]
+    python -m relexport_blender panel-table      (the README's table of the panel's fields)
 
 (with ``exporters/blender`` on PYTHONPATH). Errors name the file or value and exit with 1.
 """
@@ -88,6 +89,8 @@ def main(argv=None):
     bld.add_argument("scene", metavar="SCENE.toml", help="the relexport scene file")
     bld.add_argument("-o", "--output", required=True, metavar="OUT.blend", help="the Blender file to write")
     bld.add_argument("--relexport", metavar="PATH", help="the relexport binary (default: on PATH)")
+    sub.add_parser("panel-table", help="print the Markdown table of the Relativity panels' fields "
+                   "(from the scene schema; the README's table)")
     # Everything after "--" goes to relexport export as it is (argparse would take it apart).
     argv = list(sys.argv[1:] if argv is None else argv)
     extra = argv[argv.index("--") + 1:] if "--" in argv else []
@@ -98,6 +101,11 @@ def main(argv=None):
     elif extra:
         p.error(f"options after -- are for author only: {' '.join(extra)}")
 
+    if args.command == "panel-table":
+        from .author import panel_table
+
+        print(panel_table(), end="")
+        return 0
     try:
         import bpy
     except ImportError:

@@ -43,8 +43,12 @@ accuracy, colour, ambient, the ``relexport`` binary). Everything else comes from
   and a LINEAR weights animation keyed at those frames, in the object's proper time as above.
   The reference key's shape is the mesh (modifiers are not applied to a shape-keyed mesh).
 
-Values are checked by relexport itself (``relexport check``) before anything runs or changes in
-Blender, so a refused scene fails with the command line's own message.
+The scene file is one dictionary (:func:`scene_dict`) written by tomli-w, the TOML writer
+beside Python's ``tomllib`` (the extension carries its wheel), after a ``#:schema`` line naming
+the schema copied beside it. The panels' limits, defaults and descriptions come from that schema
+(``relexport schema``, shipped as :data:`SCHEMA_FILE`; :data:`PANEL_FIELDS` maps each field to
+its scene key). Values are checked by relexport itself (``relexport check``) before anything runs
+or changes in Blender, so a refused scene fails with the command line's own message.
 
 **Export, change, export again**: the frames come back into a collection of their own
 (:func:`import_authored`, marked :data:`AUTHORED`) on the Blender frames they were authored
@@ -52,9 +56,11 @@ from; authoring never reads that collection, keeps using the camera that was the
 the next authored import replaces it.
 """
 
+import json
 import math
 import os
 import shutil
+import struct
 import subprocess
 
 #: The effects of ``[effects]`` with relexport's defaults, in the order the scene file lists them.
@@ -62,6 +68,11 @@ EFFECTS = {"contraction": True, "light_delay": True, "doppler": True, "searchlig
            "illumination_aberration": True, "shadows": True}
 
 AXES_NOTE = "relexport (x, y, z) = Blender (x, z, -y)"
+
+#: The scene file's JSON Schema (``relexport schema``), shipped with the add-on: the panel's
+#: limits, defaults and descriptions come from it, and an authored scene names a copy of it.
+SCHEMA_NAME = "scene.schema.json"
+SCHEMA_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), SCHEMA_NAME)
 
 
 AUTHORED = "relexport_authored"
@@ -78,12 +89,19 @@ def to_relexport(v):
     return (float(v[0]), float(v[2]), -float(v[1]))
 
 
+def to_blender(v):
+    """A relexport vector in Blender's axes: (x, y, z) → (x, −z, y), the inverse of
+    :func:`to_relexport`."""
+    return (float(v[0]), -float(v[2]), float(v[1]))
+
+
 def _fmt(x):
     return repr(float(x))
 
 
-def _vec(v):
-    return "[" + ", ".join(_fmt(x) for x in v) + "]"
+def _floats(v):
+    """A vector as a list of Python floats (what the TOML writer writes as an array)."""
+    return [float(x) for x in v]
 
 
 def _quote(s):
@@ -242,30 +260,26 @@ def unused_animation(scene):
     return notes
 
 
-def _motion_lines(obj, scene, owner):
-    """The position/velocity/motion lines of an object or the observer."""
+def _motion(obj, scene, owner):
+    """The position/velocity/motion keys of an object or the observer."""
     s = _settings(obj)
     kind = _get(s, "motion", "INERTIAL")
-    position = to_relexport(obj.matrix_world.translation)
-    velocity = to_relexport(_get(s, "velocity", (0.0, 0.0, 0.0)))
+    position = _floats(to_relexport(obj.matrix_world.translation))
+    velocity = _floats(to_relexport(_get(s, "velocity", (0.0, 0.0, 0.0))))
     if kind == "INERTIAL":
-        return [f"position = {_vec(position)}", f"velocity = {_vec(velocity)}"]
+        return {"position": position, "velocity": velocity}
     if kind == "ACCELERATED":
         acc = to_relexport(_get(s, "acceleration", (0.0, 0.0, 0.0)))
         start = to_relexport(_get(s, "start_velocity", (0.0, 0.0, 0.0)))
-        return [
-            f"position = {_vec(position)}",
-            f"motion = {{ kind = \"accelerated\", acceleration = {_vec(acc)}, "
-            f"start_velocity = {_vec(start)} }}",
-        ]
+        return {"position": position, "motion": {
+            "kind": "accelerated", "acceleration": _floats(acc), "start_velocity": _floats(start)}}
     keys = _location_keys(obj, scene)
     if len(keys) < 2:
         raise AuthorError(f"{owner}: motion from its animation needs at least two location keyframes")
-    listed = ", ".join("[" + ", ".join(_fmt(x) for x in (t, *p)) + "]" for t, p in keys)
-    return [f"motion = {{ kind = \"keyframes\", keys = [{listed}] }}"]
+    return {"motion": {"kind": "keyframes", "keys": [_floats((t, *p)) for t, p in keys]}}
 
 
-def _lamp_lines(lamp, objects, scene):
+def _lamp_place(lamp, objects, scene):
     """Where a point lamp is: riding the exported mesh it is parented to (``attached_to`` and
     its ``offset`` from the parent's origin, in relexport's axes, as at the first frame), else on
     its own world line (as an object's)."""
@@ -273,22 +287,22 @@ def _lamp_lines(lamp, objects, scene):
     exported = {o.name for o in objects if o.type == "MESH" and _get(_settings(o), "include", True)}
     if parent is not None and parent.name in exported:
         offset = lamp.matrix_world.translation - parent.matrix_world.translation
-        return [f"attached_to = {_quote(parent.name)}", f"offset = {_vec(to_relexport(offset))}"]
-    return _motion_lines(lamp, scene, f"lamp {lamp.name!r}")
+        return {"attached_to": parent.name, "offset": _floats(to_relexport(offset))}
+    return _motion(lamp, scene, f"lamp {lamp.name!r}")
 
 
-def _turn_lines(camera, scene):
+def _turns(camera, scene):
     """``turns`` from the camera's rotation keyframes: look (−Z) and up (+Y) at each key, at
-    the observer time of its frame."""
+    the observer time of its frame ({} without any)."""
     anim = camera.animation_data
     if anim is None or anim.action is None:
-        return []
+        return {}
     frames = set()
     for fc in _fcurves_of(anim.action):
         if fc.data_path.startswith("rotation"):
             frames.update(round(k.co[0]) for k in fc.keyframe_points)
     if not frames:
-        return []
+        return {}
     keys = []
     current = scene.frame_current
     for f in sorted(frames):
@@ -296,9 +310,9 @@ def _turn_lines(camera, scene):
         basis = camera.matrix_world.to_3x3()
         look = to_relexport(basis @ _vector((0.0, 0.0, -1.0)))
         up = to_relexport(basis @ _vector((0.0, 1.0, 0.0)))
-        keys.append("[" + ", ".join(_fmt(x) for x in (scene_time(scene, f), *look, *up)) + "]")
+        keys.append(_floats((scene_time(scene, f), *look, *up)))
     scene.frame_set(current)
-    return [f"turns = [{', '.join(keys)}]"]
+    return {"turns": keys}
 
 
 def _keyframe_frames(action, prefix):
@@ -478,9 +492,23 @@ def write_obj(obj, depsgraph, path, uvs=False, basis=None):
 
 
 def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
-    """The relexport scene file of a Blender scene; writes each object's mesh into ``mesh_dir``
-    (named ``<mesh_prefix>/<object>.obj`` in the file). Raises AuthorError for what cannot be
-    expressed (no active camera, too few keyframes)."""
+    """The relexport scene file of a Blender scene (:func:`scene_dict` through a TOML writer,
+    after a ``#:schema`` line naming ``scene.schema.json`` beside it and a comment saying where
+    it came from)."""
+    import bpy
+    import tomli_w
+
+    data = scene_dict(scene, mesh_dir, mesh_prefix)
+    source = os.path.basename(bpy.data.filepath) or "an unsaved file"
+    return (f"#:schema ./{SCHEMA_NAME}\n"
+            f"# Authored in Blender from {source}, scene {scene.name!r}; {AXES_NOTE}.\n"
+            + tomli_w.dumps(data))
+
+
+def scene_dict(scene, mesh_dir, mesh_prefix="meshes"):
+    """The relexport scene of a Blender scene as one dictionary of the scene file's tables;
+    writes each object's mesh into ``mesh_dir`` (named ``<mesh_prefix>/<object>.obj`` in it).
+    Raises AuthorError for what cannot be expressed (no active camera, too few keyframes)."""
     import bpy
     from mathutils import Matrix
 
@@ -495,50 +523,44 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
     basis = camera.matrix_world.to_3x3()
     look = to_relexport(basis @ _vector((0.0, 0.0, -1.0)))
     up = to_relexport(basis @ _vector((0.0, 1.0, 0.0)))
-    lines = [
-        f"# Authored in Blender from {os.path.basename(bpy.data.filepath) or 'an unsaved file'}, "
-        f"scene {scene.name!r}; {AXES_NOTE}.",
-        f"name = {_quote(scene.name)}",
-        f"c = {_fmt(_get(s, 'c', 1.0))}",
-        "[time]",
-        f"start = {_fmt(scene_time(scene, scene.frame_start))}",
-        f"end = {_fmt(scene_time(scene, scene.frame_end))}",
-        f"frames = {scene.frame_end - scene.frame_start + 1}",
-        f"fps = {_fmt(fps)}",
-        "[observer]",
-        *_motion_lines(camera, scene, "observer"),
-        f"look = {_vec(look)}",
-        f"up = {_vec(up)}",
-        *_turn_lines(camera, scene),
-        f"fov_deg = {_fmt(vertical_fov_deg(camera.data, width, height))}",
-        f"resolution = [{width}, {height}]",
-        "[effects]",
-    ]
-    for effect, default in EFFECTS.items():
-        lines.append(f"{effect} = {'true' if _get(s, effect, default) else 'false'}")
-    lines.append("[accuracy]")
+    data = {
+        "name": scene.name,
+        "c": float(_get(s, "c", 1.0)),
+        "time": {
+            "start": float(scene_time(scene, scene.frame_start)),
+            "end": float(scene_time(scene, scene.frame_end)),
+            "frames": scene.frame_end - scene.frame_start + 1,
+            "fps": float(fps),
+        },
+        "observer": {
+            **_motion(camera, scene, "observer"),
+            "look": _floats(look),
+            "up": _floats(up),
+            **_turns(camera, scene),
+            "fov_deg": float(vertical_fov_deg(camera.data, width, height)),
+            "resolution": [width, height],
+        },
+        "effects": {effect: bool(_get(s, effect, default)) for effect, default in EFFECTS.items()},
+    }
     if _get(s, "subdivide", True):
-        if _get(s, "tolerance_unit", "PIXELS") == "PIXELS":
-            lines.append(f"tolerance_px = {_fmt(_get(s, 'tolerance_px', 0.5))}")
-        else:
-            lines.append(f"tolerance_arcmin = {_fmt(_get(s, 'tolerance_arcmin', 1.0))}")
-        lines += [
-            f"max_depth = {_get(s, 'max_depth', 12)}",
-            f"max_triangles = {_get(s, 'max_triangles', 5_000_000)}",
-            f"doppler_tolerance = {_fmt(_get(s, 'doppler_tolerance', 0.05))}",
-            f"topology = {_quote(_get(s, 'topology', 'ADAPTIVE').lower())}",
-        ]
+        unit = "tolerance_px" if _get(s, "tolerance_unit", "PIXELS") == "PIXELS" else "tolerance_arcmin"
+        data["accuracy"] = {
+            unit: float(_get(s, unit, 0.5 if unit == "tolerance_px" else 1.0)),
+            "max_depth": int(_get(s, "max_depth", 12)),
+            "max_triangles": int(_get(s, "max_triangles", 5_000_000)),
+            "doppler_tolerance": float(_get(s, "doppler_tolerance", 0.05)),
+            "topology": _get(s, "topology", "ADAPTIVE").lower(),
+        }
     else:
-        lines.append("subdivide = false")
-    lines += [
-        "[colour]",
-        f"model = {_quote(_get(s, 'colour_model', 'SPECTRAL').lower())}",
-        f"exposure = {_fmt(_get(s, 'exposure', 1.0))}",
-        f"shift_compress = {_fmt(_get(s, 'shift_compress', 1.0))}",
-        f"white_balance = {_quote('lights' if _get(s, 'white_balance', False) else 'none')}",
-    ]
+        data["accuracy"] = {"subdivide": False}
+    data["colour"] = {
+        "model": _get(s, "colour_model", "SPECTRAL").lower(),
+        "exposure": float(_get(s, "exposure", 1.0)),
+        "shift_compress": float(_get(s, "shift_compress", 1.0)),
+        "white_balance": "lights" if _get(s, "white_balance", False) else "none",
+    }
     if _get(s, "use_ambient", False):
-        lines += ["[ambient]", f"intensity = {_fmt(_get(s, 'ambient', 0.0))}"]
+        data["ambient"] = {"intensity": float(_get(s, "ambient", 0.0))}
     depsgraph = bpy.context.evaluated_depsgraph_get()
     os.makedirs(mesh_dir, exist_ok=True)
     objects = sorted(
@@ -546,6 +568,7 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
          if o.visible_get() and o.type in ("MESH", "LIGHT") and not is_imported(o)),
         key=lambda o: o.name,
     )
+    lights, meshes = [], []
     for o in objects:
         os_ = _settings(o)
         if not _get(os_, "include", True):
@@ -555,17 +578,17 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
                 continue
             spectrum = _get(os_, "spectrum", "BLACKBODY")
             if spectrum == "BLACKBODY":
-                spectrum = f"{{ blackbody_k = {_fmt(_get(os_, 'blackbody_k', 5800.0))} }}"
+                spectrum = {"blackbody_k": float(_get(os_, "blackbody_k", 5800.0))}
             else:
-                spectrum = _quote(spectrum.lower().replace("_", "-"))
+                spectrum = spectrum.lower().replace("_", "-")
             if o.data.type == "SUN":
                 towards = to_relexport(o.matrix_world.to_3x3() @ _vector((0.0, 0.0, 1.0)))
-                lines += ["[[light]]", f"direction = {_vec(towards)}"]
+                light = {"direction": _floats(towards)}
                 intensity = o.data.energy
             else:
-                lines += ["[[light]]", 'kind = "point"', *_lamp_lines(o, objects, scene)]
+                light = {"kind": "point", **_lamp_place(o, objects, scene)}
                 intensity = o.data.energy / (4.0 * math.pi)
-            lines += [f"spectrum = {spectrum}", f"intensity = {_fmt(intensity)}"]
+            lights.append({**light, "spectrum": spectrum, "intensity": float(intensity)})
             continue
         file = f"{o.name}.obj"
         bands = _get(os_, "colour", "MATERIAL") == "BANDS"
@@ -585,55 +608,44 @@ def scene_text(scene, mesh_dir, mesh_prefix="meshes"):
         else:
             write_obj(o, depsgraph, os.path.join(mesh_dir, file),
                       uvs=texture is not None or glow is not None, basis=basis)
-        lines += [
-            "[[object]]",
-            f"name = {_quote(o.name)}",
-            f"mesh = {_quote(mesh_prefix + '/' + file)}",
-            *_motion_lines(o, scene, f"object {o.name!r}"),
-        ]
+        obj = {"name": o.name, "mesh": mesh_prefix + "/" + file,
+               **_motion(o, scene, f"object {o.name!r}")}
         if bands:
-            lines.append(f"bands = {_vec(_get(os_, 'bands', (0.5,) * 5))}")
+            obj["bands"] = _floats(_get(os_, "bands", (0.5,) * 5))
         elif texture is not None:
             image, factor = texture
             # The image beside the meshes, named relative to the scene file, so that the
             # authored folder can be moved or shared whole.
-            name = _texture_file(image, mesh_dir, o.name)
-            lines.append(f"texture = {_quote(mesh_prefix + '/' + name)}")
+            obj["texture"] = mesh_prefix + "/" + _texture_file(image, mesh_dir, o.name)
             if factor is not None:
-                lines.append(f"albedo = {_vec(factor)}")
+                obj["albedo"] = _floats(factor)
         else:
             albedo = _albedo(o)
             if albedo is not None:
-                lines.append(f"albedo = {_vec(albedo)}")
+                obj["albedo"] = _floats(albedo)
         if glow is not None:
-            name = _texture_file(glow, mesh_dir, f"{o.name}.emission")
-            lines.append(f"emission_texture = {_quote(mesh_prefix + '/' + name)}")
+            obj["emission_texture"] = (mesh_prefix + "/"
+                                       + _texture_file(glow, mesh_dir, f"{o.name}.emission"))
         if _get(os_, "emission_k", 0.0) > 0.0:
-            lines.append(
-                f"emission = {{ blackbody_k = {_fmt(_get(os_, 'emission_k', 0.0))}, "
-                f"radiance = {_fmt(_get(os_, 'radiance', 1.0))} }}"
-            )
+            obj["emission"] = {"blackbody_k": float(_get(os_, "emission_k", 0.0)),
+                               "radiance": float(_get(os_, "radiance", 1.0))}
         if _get(os_, "spin", False):
-            lines.append(
-                f"spin = {{ axis = {_vec(to_relexport(_get(os_, 'spin_axis', (0.0, 0.0, 1.0))))}, "
-                f"period = {_fmt(_get(os_, 'spin_period', 10.0))}, "
-                f"phase_deg = {_fmt(_get(os_, 'spin_phase_deg', 0.0))} }}"
-            )
+            obj["spin"] = {"axis": _floats(to_relexport(_get(os_, "spin_axis", (0.0, 0.0, 1.0)))),
+                           "period": float(_get(os_, "spin_period", 10.0)),
+                           "phase_deg": float(_get(os_, "spin_phase_deg", 0.0))}
         if keyed:
-            rows = ", ".join("[" + ", ".join(_fmt(x) for x in (t, *axis, angle)) + "]"
-                             for t, axis, angle in keyed)
-            lines.append(f"rotation_keys = [{rows}]")
-        for hand in _get(os_, "patterns", []):
-            lines += [
-                "[[object.pattern]]",
-                f"length = {_fmt(hand.length)}",
-                f"width = {_fmt(hand.width)}",
-                f"period = {_fmt(hand.period)}",
-                f"phase_deg = {_fmt(hand.phase_deg)}",
-                f"axis = {_vec(to_relexport(hand.axis))}",
-                f"emission = {{ blackbody_k = {_fmt(hand.emission_k)}, radiance = {_fmt(hand.radiance)} }}",
-            ]
-    return "\n".join(lines) + "\n"
+            obj["rotation_keys"] = [_floats((t, *axis, angle)) for t, axis, angle in keyed]
+        hands = [{"length": float(h.length), "width": float(h.width), "period": float(h.period),
+                  "phase_deg": float(h.phase_deg), "axis": _floats(to_relexport(h.axis)),
+                  "emission": {"blackbody_k": float(h.emission_k), "radiance": float(h.radiance)}}
+                 for h in _get(os_, "patterns", [])]
+        if hands:
+            obj["pattern"] = hands
+        meshes.append(obj)
+    if lights:
+        data["light"] = lights
+    data["object"] = meshes
+    return data
 
 
 def _vector(v):
@@ -766,6 +778,8 @@ class ExportJob:
         toml = os.path.join(source_dir, "scene.toml")
         with open(toml, "w", encoding="utf-8") as f:
             f.write(text)
+        # The schema beside the scene: editors complete and check the authored file by it.
+        shutil.copyfile(SCHEMA_FILE, os.path.join(source_dir, SCHEMA_NAME))
         check = subprocess.run([binary, "check", toml], capture_output=True, text=True)
         if check.returncode != 0:
             raise AuthorError(_with_frame(scene, _first_error(check.stderr)))
@@ -883,6 +897,202 @@ def superluminal_message(owner, blender_velocity):
             "which is not below the speed of light (velocities are fractions of c and need |β| < 1)")
 
 
+_schema = None
+
+
+def schema():
+    """The scene file's JSON Schema shipped with the add-on (:data:`SCHEMA_FILE`)."""
+    global _schema
+    if _schema is None:
+        with open(SCHEMA_FILE, encoding="utf-8") as f:
+            _schema = json.load(f)
+    return _schema
+
+
+def _resolved(node):
+    """A schema node with its reference followed, an array of tables' item taken and, of
+    alternatives, the table."""
+    root = schema()
+    while True:
+        if "$ref" in node:
+            node = root["$defs"][node["$ref"].rsplit("/", 1)[1]]
+        elif node.get("type") == "array" and "$ref" in node.get("items", {}):
+            node = node["items"]
+        elif "anyOf" in node:
+            node = next(_resolved(a) for a in node["anyOf"] if "properties" in _resolved(a))
+        else:
+            return node
+
+
+def choices(node):
+    """The strings a schema node allows (its enum, or its named alternatives'), or None."""
+    root = schema()
+    while "$ref" in node and "enum" not in node:
+        node = root["$defs"][node["$ref"].rsplit("/", 1)[1]]
+    if "enum" in node:
+        return node["enum"]
+    return next((a["enum"] for a in node.get("anyOf", []) if "enum" in a), None)
+
+
+def schema_property(path):
+    """The schema of a scene key by its dotted path (``accuracy.max_depth``,
+    ``object.spin.period``, ``light.spectrum.blackbody_k``)."""
+    node = schema()
+    for key in path.split("."):
+        node = _resolved(node)["properties"][key]
+    return node
+
+
+#: The step inside an exclusive bound of the schema that a panel field stops at.
+EXCLUSIVE_STEP = 1e-6
+
+#: The panel fields that set a scene key, by property group: field → (its label, the key's dotted
+#: path). Their labels are these; their limits, defaults and descriptions come from the schema
+#: (:func:`from_schema`).
+PANEL_FIELDS = {
+    "RelexportSceneSettings": {
+        "c": ("c", "c"),
+        "contraction": ("Contraction", "effects.contraction"),
+        "light_delay": ("Light delay", "effects.light_delay"),
+        "doppler": ("Doppler colour", "effects.doppler"),
+        "searchlight": ("Searchlight", "effects.searchlight"),
+        "illumination_aberration": ("Illumination aberration", "effects.illumination_aberration"),
+        "shadows": ("Shadows", "effects.shadows"),
+        "subdivide": ("Subdivide", "accuracy.subdivide"),
+        "tolerance_px": ("Tolerance (px)", "accuracy.tolerance_px"),
+        "tolerance_arcmin": ("Tolerance (arcmin)", "accuracy.tolerance_arcmin"),
+        "max_depth": ("Max depth", "accuracy.max_depth"),
+        "max_triangles": ("Max triangles", "accuracy.max_triangles"),
+        "doppler_tolerance": ("Doppler tolerance (ln D)", "accuracy.doppler_tolerance"),
+        "topology": ("Topology", "accuracy.topology"),
+        "colour_model": ("Colour", "colour.model"),
+        "exposure": ("Exposure", "colour.exposure"),
+        "shift_compress": ("Shift compress", "colour.shift_compress"),
+        "white_balance": ("White balance to the lights", "colour.white_balance"),
+        "ambient": ("Ambient intensity", "ambient.intensity"),
+    },
+    "RelexportObjectSettings": {
+        "velocity": ("Velocity", "object.velocity"),
+        "acceleration": ("Proper acceleration", "object.motion.acceleration"),
+        "start_velocity": ("Start velocity", "object.motion.start_velocity"),
+        "bands": ("Bands (IR, R, G, B, UV)", "object.bands"),
+        "emission_k": ("Emission (K)", "object.emission.blackbody_k"),
+        "radiance": ("Radiance", "object.emission.radiance"),
+        "spectrum": ("Sun spectrum", "light.spectrum"),
+        "blackbody_k": ("Temperature (K)", "light.spectrum.blackbody_k"),
+        "spin_axis": ("Spin axis", "object.spin.axis"),
+        "spin_period": ("Spin period", "object.spin.period"),
+        "spin_phase_deg": ("Spin phase (°)", "object.spin.phase_deg"),
+    },
+    "RelexportPattern": {
+        "length": ("Length", "object.pattern.length"),
+        "width": ("Width", "object.pattern.width"),
+        "period": ("Period", "object.pattern.period"),
+        "phase_deg": ("Phase (°)", "object.pattern.phase_deg"),
+        "axis": ("Axis", "object.pattern.axis"),
+        "emission_k": ("Emission (K)", "object.pattern.emission.blackbody_k"),
+        "radiance": ("Radiance", "object.pattern.emission.radiance"),
+    },
+}
+
+#: Panel fields that hold a vector in Blender's world axes (the schema's in relexport's).
+PANEL_BLENDER_AXES = {("RelexportObjectSettings", f) for f in
+                      ("velocity", "acceleration", "start_velocity", "spin_axis")} | {
+                      ("RelexportPattern", "axis")}
+
+
+#: Panel fields whose lower limit is the panel's own: 0 K means "no emission" there.
+PANEL_ZERO_MEANS_NONE = {("RelexportObjectSettings", "emission_k")}
+
+
+def _f32_inward(x, up):
+    """The single-precision number nearest ``x`` on its side of the bound (at least ``x`` when
+    ``up``, else at most): Blender keeps float limits in single precision, and a limit rounded
+    outward would let the panel take a value relexport refuses."""
+    y = struct.unpack("<f", struct.pack("<f", x))[0]
+    if (up and y < x) or (not up and y > x):
+        bits = struct.unpack("<i", struct.pack("<f", y))[0]
+        bits += 1 if (y > 0) == up else -1
+        y = struct.unpack("<f", struct.pack("<i", bits))[0]
+    return y
+
+
+def _bounds(node):
+    """(min, max) a panel field takes from a schema node (of a number or of an array's items)."""
+    node = node.get("items", node) if node.get("type") == "array" else node
+    low = node.get("minimum")
+    if "exclusiveMinimum" in node:
+        low = node["exclusiveMinimum"] + EXCLUSIVE_STEP
+    high = node.get("maximum")
+    if "exclusiveMaximum" in node:
+        high = node["exclusiveMaximum"] - EXCLUSIVE_STEP
+    if node.get("type") == "number":
+        low = None if low is None else _f32_inward(low, up=True)
+        high = None if high is None else _f32_inward(high, up=False)
+    return low, high
+
+
+def from_schema(group, field, note="", **own):
+    """The keyword arguments of a panel field's property from the schema: its description (the
+    key's, then ``note``), its limits and its default (``own`` overrides or adds, e.g. a default
+    the schema leaves to the mesh)."""
+    label, path = PANEL_FIELDS[group][field]
+    node = schema_property(path)
+    text = " ".join(node.get("description", "").split())
+    kwargs = {"name": label, "description": f"{text} {note}".strip()}
+    if node.get("type") in ("number", "integer", "array"):
+        low, high = _bounds(node)
+        if low is not None and (group, field) not in PANEL_ZERO_MEANS_NONE:
+            kwargs["min"] = low
+        if high is not None:
+            kwargs["max"] = high
+    if "default" in node and not isinstance(node["default"], str):
+        default = node["default"]
+        if (group, field) in PANEL_BLENDER_AXES:
+            default = to_blender(default)
+        kwargs["default"] = tuple(default) if isinstance(default, list) else default
+    kwargs.update(own)
+    return kwargs
+
+
+#: How the README's table names each property group's panel.
+PANEL_NAMES = {"RelexportSceneSettings": "scene", "RelexportObjectSettings": "object, lamp, camera",
+               "RelexportPattern": "clock hand"}
+
+
+def _shown(x):
+    if isinstance(x, bool):
+        return "on" if x else "off"
+    if isinstance(x, float) and x.is_integer() and abs(x) < 1e15:
+        return str(int(x)) if abs(x) < 1e6 else f"{x:g}"
+    if isinstance(x, list):
+        return "(" + ", ".join(_shown(v) for v in x) + ")"
+    return f"{x:g}" if isinstance(x, float) else str(x)
+
+
+def panel_table():
+    """The Markdown table of the panel fields that set a scene key: the key, its default, range
+    and description, all from the schema (the README carries it; a test keeps them in step)."""
+    rows = ["| panel | field | scene key | default | range | meaning |", "|---|---|---|---|---|---|"]
+    for group, fields in PANEL_FIELDS.items():
+        for label, path in fields.values():
+            node = schema_property(path)
+            target = _resolved(node)
+            bounds = target.get("items", target) if target.get("type") == "array" else target
+            low = (f"> {_shown(bounds['exclusiveMinimum'])}" if "exclusiveMinimum" in bounds
+                   else f"≥ {_shown(bounds['minimum'])}" if "minimum" in bounds else "")
+            high = (f"< {_shown(bounds['exclusiveMaximum'])}" if "exclusiveMaximum" in bounds
+                    else f"≤ {_shown(bounds['maximum'])}" if "maximum" in bounds else "")
+            values = choices(node)
+            span = ", ".join(v for v in (low, high) if v) or (
+                " / ".join(f"`{v}`" for v in values) if values else "")
+            default = node.get("default")
+            text = " ".join(node.get("description", "").split()).replace("|", "\\|")
+            rows.append(f"| {PANEL_NAMES[group]} | {label} | `{path}` | "
+                        f"{'' if default is None else _shown(default)} | {span} | {text} |")
+    return "\n".join(rows) + "\n"
+
+
 def register_properties():
     """Registers ``object.relativity`` and ``scene.relativity`` (idempotent)."""
     import bpy
@@ -903,6 +1113,15 @@ def register_properties():
                 del self["warning"]
         return check
 
+    def sc(field, note="", **own):
+        return from_schema("RelexportSceneSettings", field, note, **own)
+
+    def obj(field, note="", **own):
+        return from_schema("RelexportObjectSettings", field, note, **own)
+
+    def pattern(field, note="", **own):
+        return from_schema("RelexportPattern", field, note, **own)
+
     motions = [
         ("INERTIAL", "Inertial", "Constant velocity from the object's place"),
         ("ACCELERATED", "Accelerated", "Uniform proper acceleration from world time 0"),
@@ -912,89 +1131,81 @@ def register_properties():
     class RelexportPattern(bpy.types.PropertyGroup):
         """A clock hand of lit cells ([[object.pattern]]), in world axes through the object's origin."""
 
-        length: FloatProperty(name="Length", default=1.0, min=1e-6)
-        width: FloatProperty(name="Width", default=0.2, min=1e-6)
-        period: FloatProperty(name="Period", default=8.0,
-                              description="Proper time per turn (scene time); negative: clockwise")
-        phase_deg: FloatProperty(name="Phase (°)", default=0.0)
-        axis: FloatVectorProperty(name="Axis", size=3, default=(0.0, 0.0, 1.0),
-                                  description="The hand turns about this axis (world axes)")
-        emission_k: FloatProperty(name="Emission (K)", default=6500.0, min=1.0)
-        radiance: FloatProperty(name="Radiance", default=1.0, min=0.0)
+        length: FloatProperty(**pattern("length", default=1.0))
+        width: FloatProperty(**pattern("width", default=0.2))
+        period: FloatProperty(**pattern("period", default=8.0))
+        phase_deg: FloatProperty(**pattern("phase_deg"))
+        axis: FloatVectorProperty(size=3, **pattern("axis", "(Here in Blender's world axes.)"))
+        emission_k: FloatProperty(**pattern("emission_k", default=6500.0))
+        radiance: FloatProperty(**pattern("radiance"))
 
     class RelexportObjectSettings(bpy.types.PropertyGroup):
         include: BoolProperty(name="Include", default=True,
                               description="Export this object (mesh) or lamp (sun, point) to relexport")
-        velocity: FloatVectorProperty(name="Velocity", size=3, default=(0.0, 0.0, 0.0),
-                                      description="World-axes velocity, fraction of c",
-                                      update=below_c("velocity"))
+        velocity: FloatVectorProperty(size=3, update=below_c("velocity"),
+                                      **obj("velocity", "(Here in Blender's world axes.)"))
         motion: EnumProperty(name="Motion", items=motions, default="INERTIAL")
-        acceleration: FloatVectorProperty(name="Proper acceleration", size=3, default=(0.0, 0.0, 0.0),
-                                          description="Fraction of c per scene time unit, world axes")
-        start_velocity: FloatVectorProperty(name="Start velocity", size=3, default=(0.0, 0.0, 0.0),
-                                            description="At world time 0, parallel to the acceleration",
-                                            update=below_c("start_velocity"))
+        acceleration: FloatVectorProperty(size=3, **obj(
+            "acceleration", "(Here in Blender's world axes.)", default=(0.0, 0.0, 0.0)))
+        start_velocity: FloatVectorProperty(size=3,
+                                            update=below_c("start_velocity"), **obj(
+                                                "start_velocity", "(Here in Blender's world axes.)"))
         colour: EnumProperty(name="Colour", default="MATERIAL", items=[
             ("MATERIAL", "Material albedo", "The base colour of the first material's Principled BSDF"),
             ("BANDS", "Betts' bands", "Five band reflectances: infrared, red, green, blue, ultraviolet")])
-        bands: FloatVectorProperty(name="Bands (IR, R, G, B, UV)", size=5, default=(0.5,) * 5, min=0.0,
-                                   description="Betts' five-band reflectance (bands)")
-        emission_k: FloatProperty(name="Emission (K)", default=0.0, min=0.0,
-                                  description="Blackbody emission temperature; 0: none")
-        radiance: FloatProperty(name="Radiance", default=1.0, min=0.0)
-        spectrum: EnumProperty(name="Sun spectrum", default="BLACKBODY", items=[
+        bands: FloatVectorProperty(size=5, **obj("bands", default=(0.5,) * 5))
+        emission_k: FloatProperty(**obj(
+            "emission_k", "0 K: no emission.", default=0.0, min=0.0))
+        radiance: FloatProperty(**obj("radiance"))
+        spectrum: EnumProperty(default="BLACKBODY", **obj("spectrum"), items=[
             ("BLACKBODY", "Blackbody", "Planck's law at the temperature below"),
             ("RAYLEIGH_JEANS", "Rayleigh-Jeans", "relexport's default light"),
             ("FLAT", "Flat", "Equal energy per wavelength")])
-        blackbody_k: FloatProperty(name="Temperature (K)", default=5800.0, min=1.0,
-                                   description="A lamp's blackbody temperature")
+        blackbody_k: FloatProperty(**obj("blackbody_k", default=5800.0))
         patterns: bpy.props.CollectionProperty(type=RelexportPattern, name="Clock hands")
         spin: BoolProperty(name="Spin", default=False,
                            description="The body turns rigidly about an axis through its origin (spin)")
-        spin_axis: FloatVectorProperty(name="Spin axis", size=3, default=(0.0, 0.0, 1.0),
-                                       description="World axes; the right-hand rule gives the sense")
-        spin_period: FloatProperty(name="Spin period", default=10.0,
-                                   description="The origin's proper time per turn (scene time); "
-                                               "negative: the other way")
-        spin_phase_deg: FloatProperty(name="Spin phase (°)", default=0.0)
+        spin_axis: FloatVectorProperty(size=3, **obj(
+            "spin_axis", "(Here in Blender's world axes; the right-hand rule gives the sense.)",
+            default=(0.0, 0.0, 1.0)))
+        spin_period: FloatProperty(**obj("spin_period", default=10.0))
+        spin_phase_deg: FloatProperty(**obj("spin_phase_deg"))
 
     class RelexportSceneSettings(bpy.types.PropertyGroup):
-        c: FloatProperty(name="c", default=1.0, min=1e-9,
-                         description="Speed of light in scene length per scene time")
+        c: FloatProperty(**sc("c"))
         time_scale: FloatProperty(name="Time scale", default=1.0, min=1e-9,
                                   description="Scene time per second of Blender time")
         time_offset: FloatProperty(name="Time at frame 0", default=0.0,
                                    description="Scene time of Blender frame 0 (a scene may start "
                                                "before its frame 0, e.g. at t = -30)")
-        contraction: BoolProperty(name="Contraction", default=True)
-        light_delay: BoolProperty(name="Light delay", default=True)
-        doppler: BoolProperty(name="Doppler colour", default=True)
-        searchlight: BoolProperty(name="Searchlight", default=True)
-        illumination_aberration: BoolProperty(name="Illumination aberration", default=True)
-        shadows: BoolProperty(name="Shadows", default=True,
-                              description="Bodies block the light they stand in (with light delay)")
-        subdivide: BoolProperty(name="Subdivide", default=True)
+        contraction: BoolProperty(**sc("contraction"))
+        light_delay: BoolProperty(**sc("light_delay"))
+        doppler: BoolProperty(**sc("doppler"))
+        searchlight: BoolProperty(**sc("searchlight"))
+        illumination_aberration: BoolProperty(**sc("illumination_aberration"))
+        shadows: BoolProperty(**sc("shadows"))
+        subdivide: BoolProperty(**sc("subdivide"))
         tolerance_unit: EnumProperty(name="Tolerance in", default="PIXELS", items=[
             ("PIXELS", "Pixels", "tolerance_px: on the observer's image"),
             ("ARCMIN", "Arc minutes", "tolerance_arcmin: of the observer's view")])
-        tolerance_px: FloatProperty(name="Tolerance (px)", default=0.5, min=0.001)
-        tolerance_arcmin: FloatProperty(name="Tolerance (arcmin)", default=1.0, min=0.001)
-        max_depth: bpy.props.IntProperty(name="Max depth", default=12, min=0, max=24)
-        max_triangles: bpy.props.IntProperty(name="Max triangles", default=5_000_000, min=1)
-        doppler_tolerance: FloatProperty(name="Doppler tolerance (ln D)", default=0.05, min=0.0)
-        topology: EnumProperty(name="Topology", default="ADAPTIVE", items=[
+        tolerance_px: FloatProperty(**sc("tolerance_px"))
+        tolerance_arcmin: FloatProperty(**sc("tolerance_arcmin", default=1.0))
+        max_depth: bpy.props.IntProperty(**sc("max_depth"))
+        max_triangles: bpy.props.IntProperty(**sc("max_triangles"))
+        doppler_tolerance: FloatProperty(**sc("doppler_tolerance"))
+        topology: EnumProperty(default="ADAPTIVE", **sc("topology"), items=[
             ("ADAPTIVE", "Adaptive", "Each frame refined on its own"),
             ("FIXED", "Fixed", "One refinement for every frame")])
-        colour_model: EnumProperty(name="Colour", items=[
+        colour_model: EnumProperty(items=[
             ("SPECTRAL", "Spectral", "Smits uplift, Planck and CIE tables"),
-            ("BANDS", "Betts' bands", "Five bands, as Betts (1998)")], default="SPECTRAL")
-        exposure: FloatProperty(name="Exposure", default=1.0, min=0.0)
-        shift_compress: FloatProperty(name="Shift compress", default=1.0, min=0.0,
-                                      description="Scales ln D of the colour shift (1: physical)")
-        white_balance: BoolProperty(name="White balance to the lights", default=False)
+            ("BANDS", "Betts' bands", "Five bands, as Betts (1998)")], default="SPECTRAL",
+            **sc("colour_model"))
+        exposure: FloatProperty(**sc("exposure"))
+        shift_compress: FloatProperty(**sc("shift_compress"))
+        white_balance: BoolProperty(default=False, **sc("white_balance"))
         use_ambient: BoolProperty(name="Ambient", default=False,
                                   description="Set the ambient light (else relexport's default)")
-        ambient: FloatProperty(name="Ambient intensity", default=0.0, min=0.0)
+        ambient: FloatProperty(**sc("ambient", default=0.0))
         binary: StringProperty(name="relexport binary", subtype="FILE_PATH", default="",
                                description="Read from older files only: the path now lives in "
                                "the add-on's preferences")

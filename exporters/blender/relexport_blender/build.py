@@ -14,6 +14,9 @@ light (power 4π × intensity; parented to the object it rides at its offset), a
 shape keys with their ``value`` keyframed (linear), each key at the Blender frame whose scene
 time is the key's proper time — the inverse of what ``author`` reads.
 
+The file is read as relexport's normalized form (``relexport check --json``: relexport checks
+it and writes out every default), so this module carries no defaults of its own.
+
 Not expressible in the panel (refused with the key named): keyframed motions, turning cameras
 and meshes with their own normals.
 """
@@ -22,23 +25,11 @@ import json
 import math
 import os
 import subprocess
-import tomllib
 
-from .author import EFFECTS, AuthorError, find_binary, register_properties
+from .author import EFFECTS, AuthorError, find_binary, register_properties, to_blender
 
-# relexport's defaults where a scene file leaves a value out (crates' scene::spec).
-DEFAULT_FPS = 24.0
-DEFAULT_FOV_DEG = 60.0
-DEFAULT_RESOLUTION = (1280, 720)
-DEFAULT_LIGHT_INTENSITY = 1.0
-DEFAULT_LIGHT_SPECTRUM = "rayleigh-jeans"
-DEFAULT_PATTERN_AXIS = (0.0, 1.0, 0.0)
+#: The sensor height of the cameras ``build`` makes (vertical fit), millimetres.
 SENSOR_MM = 24.0
-
-
-def to_blender(v):
-    """A relexport vector in Blender's axes: (x, y, z) → (x, −z, y)."""
-    return (float(v[0]), -float(v[2]), float(v[1]))
 
 
 def _euler_xyz_deg(angles):
@@ -146,17 +137,29 @@ def _material(name, albedo):
 
 
 def _set_motion(settings, spec, where):
-    """An object's or the observer's velocity or accelerated motion into its settings."""
-    motion = spec.get("motion")
-    if motion is None:
+    """An object's or the observer's velocity or accelerated motion (of a normalized scene)
+    into its settings."""
+    motion = spec.get("motion", {"kind": "inertial"})
+    kind = motion["kind"].strip()
+    if kind == "inertial":
         settings.motion = "INERTIAL"
-        settings.velocity = to_blender(spec.get("velocity", (0.0, 0.0, 0.0)))
+        settings.velocity = to_blender(spec["velocity"])
         return
-    if motion.get("kind") != "accelerated":
-        _refuse(where, f"motion of kind {motion.get('kind')!r}")
+    if kind != "accelerated":
+        _refuse(where, f"motion of kind {kind!r}")
     settings.motion = "ACCELERATED"
-    settings.acceleration = to_blender(motion.get("acceleration", (0.0, 0.0, 0.0)))
-    settings.start_velocity = to_blender(motion.get("start_velocity", (0.0, 0.0, 0.0)))
+    settings.acceleration = to_blender(motion["acceleration"])
+    settings.start_velocity = to_blender(motion["start_velocity"])
+
+
+def normalized_scene(toml_path, binary):
+    """The scene file at ``toml_path`` in relexport's normalized form (``relexport check
+    --json``: its tables with every default written out), checked by relexport on the way."""
+    checked = subprocess.run([binary, "check", "--json", toml_path], capture_output=True, text=True)
+    if checked.returncode != 0:
+        raise AuthorError(checked.stderr.strip().splitlines()[-1] if checked.stderr.strip()
+                          else "relexport check failed")
+    return json.loads(checked.stdout)
 
 
 def _frame_of(scene, t):
@@ -220,10 +223,9 @@ def build(toml_path, binary=None, mesh_dir=None, scene=None):
     from mathutils import Matrix, Vector
 
     register_properties()
-    with open(toml_path, "rb") as f:
-        data = tomllib.load(f)
     scene = scene or bpy.context.scene
     binary = binary or find_binary(scene)
+    data = normalized_scene(toml_path, binary)
     mesh_dir = mesh_dir or os.path.splitext(os.path.abspath(toml_path))[0] + ".meshes"
     listed = subprocess.run([binary, "meshes", toml_path, "-o", mesh_dir],
                             capture_output=True, text=True)
@@ -233,64 +235,64 @@ def build(toml_path, binary=None, mesh_dir=None, scene=None):
     files = [line.split("\t", 1)[0] for line in listed.stdout.splitlines() if line.strip()]
 
     s = scene.relativity
-    scene.name = data.get("name", scene.name)
-    s.c = data.get("c", 1.0)
+    scene.name = data["name"]
+    s.c = data["c"]
     # Time: frames 0..frames−1, scene time = frame / fps × time_scale + time_offset.
-    t = data.get("time", {})
-    frames = int(t.get("frames", 1))
-    fps = float(t.get("fps", DEFAULT_FPS))
-    start, end = float(t.get("start", 0.0)), float(t.get("end", 0.0))
+    t = data["time"]
+    frames, fps = int(t["frames"]), float(t["fps"])
+    start, end = float(t["start"]), float(t["end"])
     scene.render.fps = max(1, round(fps))
     scene.render.fps_base = scene.render.fps / fps
     scene.frame_start, scene.frame_end = 0, frames - 1
     s.time_offset = start
     s.time_scale = (end - start) / (frames - 1) * fps if frames > 1 and end != start else 1.0
 
-    for key, default in EFFECTS.items():
-        setattr(s, key, bool(data.get("effects", {}).get(key, default)))
-    acc = data.get("accuracy", {})
-    s.subdivide = bool(acc.get("subdivide", True))
+    for key in EFFECTS:
+        setattr(s, key, bool(data["effects"][key]))
+    acc = data["accuracy"]
+    s.subdivide = bool(acc["subdivide"])
     if "tolerance_arcmin" in acc:
         s.tolerance_unit, s.tolerance_arcmin = "ARCMIN", acc["tolerance_arcmin"]
     else:
-        s.tolerance_unit, s.tolerance_px = "PIXELS", acc.get("tolerance_px", 0.5)
-    s.max_depth = acc.get("max_depth", 12)
-    s.max_triangles = acc.get("max_triangles", 5_000_000)
-    s.doppler_tolerance = acc.get("doppler_tolerance", 0.05)
-    s.topology = acc.get("topology", "adaptive").upper()
-    col = data.get("colour", {})
-    s.colour_model = col.get("model", "spectral").upper()
-    s.exposure = col.get("exposure", 1.0)
-    s.shift_compress = col.get("shift_compress", 1.0)
-    s.white_balance = col.get("white_balance", "none") == "lights"
-    if "ambient" in data:
-        s.use_ambient, s.ambient = True, data["ambient"].get("intensity", 0.0)
+        s.tolerance_unit, s.tolerance_px = "PIXELS", acc["tolerance_px"]
+    s.max_depth = acc["max_depth"]
+    s.max_triangles = acc["max_triangles"]
+    s.doppler_tolerance = acc["doppler_tolerance"]
+    s.topology = acc["topology"].upper()
+    col = data["colour"]
+    s.colour_model = col["model"].upper()
+    s.exposure = col["exposure"]
+    s.shift_compress = col["shift_compress"]
+    s.white_balance = col["white_balance"] == "lights"
+    # The normalized scene states its ambient light; the panel sets it only where it is not
+    # relexport's default (1 without lights, else 0), which then follows the lamps added in Blender.
+    s.ambient = data["ambient"]["intensity"]
+    s.use_ambient = s.ambient != (0.0 if data.get("light") else 1.0)
 
     # The observer: the active camera.
-    o = data.get("observer", {})
+    o = data["observer"]
     if "turns" in o:
         _refuse("observer", "turns")
     cam_data = bpy.data.cameras.new("observer")
     cam_data.sensor_fit = "VERTICAL"
     cam_data.sensor_height = SENSOR_MM
-    cam_data.lens = SENSOR_MM / (2.0 * math.tan(math.radians(o.get("fov_deg", DEFAULT_FOV_DEG)) / 2.0))
+    cam_data.lens = SENSOR_MM / (2.0 * math.tan(math.radians(o["fov_deg"]) / 2.0))
     cam_data.clip_end = 1e6
     camera = bpy.data.objects.new("observer", cam_data)
     scene.collection.objects.link(camera)
-    rotation = _look_up_rotation(o.get("look", (0.0, 0.0, -1.0)), o.get("up", (0.0, 1.0, 0.0)))
-    camera.matrix_world = Matrix.Translation(Vector(to_blender(o.get("position", (0, 0, 0))))) @ \
-        rotation.to_4x4()
+    rotation = _look_up_rotation(o["look"], o["up"])
+    camera.matrix_world = Matrix.Translation(Vector(to_blender(o["position"]))) @ rotation.to_4x4()
     _set_motion(camera.relativity, o, "observer")
     scene.camera = camera
-    width, height = o.get("resolution", DEFAULT_RESOLUTION)
+    width, height = o["resolution"]
     scene.render.resolution_x, scene.render.resolution_y = width, height
     scene.render.resolution_percentage = 100
 
     riders = []
     for i, light in enumerate(data.get("light", [])):
-        point = light.get("kind", "distant") == "point"
+        point = light["kind"].strip() == "point"
         lamp_data = bpy.data.lights.new(f"light {i}", "POINT" if point else "SUN")
-        intensity = light.get("intensity", DEFAULT_LIGHT_INTENSITY)
+        intensity = light["intensity"]
         lamp_data.energy = intensity * 4.0 * math.pi if point else intensity
         lamp = bpy.data.objects.new(f"light {i:03}", lamp_data)
         scene.collection.objects.link(lamp)
@@ -298,11 +300,11 @@ def build(toml_path, binary=None, mesh_dir=None, scene=None):
             towards = Vector(to_blender(light["direction"])).normalized()
             lamp.matrix_world = Vector((0.0, 0.0, 1.0)).rotation_difference(towards).to_matrix().to_4x4()
         elif "attached_to" in light:
-            riders.append((lamp, light["attached_to"], light.get("offset", (0.0, 0.0, 0.0))))
+            riders.append((lamp, light["attached_to"], light["offset"]))
         else:
-            lamp.matrix_world = Matrix.Translation(Vector(to_blender(light.get("position", (0, 0, 0)))))
             _set_motion(lamp.relativity, light, f"light {i + 1}")
-        spectrum = light.get("spectrum", DEFAULT_LIGHT_SPECTRUM)
+            lamp.matrix_world = Matrix.Translation(Vector(to_blender(light["position"])))
+        spectrum = light["spectrum"]
         if isinstance(spectrum, dict):
             lamp.relativity.spectrum = "BLACKBODY"
             lamp.relativity.blackbody_k = spectrum["blackbody_k"]
@@ -328,13 +330,12 @@ def build(toml_path, binary=None, mesh_dir=None, scene=None):
                 c.color = (*value, 1.0)
         obj = bpy.data.objects.new(name, mesh)
         scene.collection.objects.link(obj)
-        scale = spec.get("scale", (1.0, 1.0, 1.0))
+        scale = spec["scale"]
         if isinstance(scale, (int, float)):
             scale = (scale, scale, scale)
-        linear = _to_blender_matrix(_euler_xyz_deg(spec.get("rotation_deg", (0.0, 0.0, 0.0)))
-                                    @ Matrix.Diagonal(Vector(scale)))
-        obj.matrix_world = Matrix.Translation(Vector(to_blender(spec.get("position", (0, 0, 0))))) \
-            @ linear.to_4x4()
+        linear = _to_blender_matrix(_euler_xyz_deg(spec["rotation_deg"]) @ Matrix.Diagonal(Vector(scale)))
+        _set_motion(obj.relativity, spec, f"object {name!r}")
+        obj.matrix_world = Matrix.Translation(Vector(to_blender(spec["position"]))) @ linear.to_4x4()
         # Textures named by the scene, else the mesh file's own (`relexport meshes` writes them
         # beside the OBJ).
         here = os.path.dirname(os.path.abspath(toml_path))
@@ -350,11 +351,10 @@ def build(toml_path, binary=None, mesh_dir=None, scene=None):
         r = obj.relativity
         if "bands" in spec:
             r.colour, r.bands = "BANDS", spec["bands"]
-        _set_motion(r, spec, where)
         emission = spec.get("emission")
         if emission is not None:
             r.emission_k = emission["blackbody_k"]
-            r.radiance = emission.get("radiance", 1.0)
+            r.radiance = emission["radiance"]
         if "rotation_keys" in spec:
             rest = linear.to_4x4().decompose()[1]
             _rotation_keys(obj, scene, spec["rotation_keys"], rest)
@@ -367,14 +367,14 @@ def build(toml_path, binary=None, mesh_dir=None, scene=None):
             r.spin = True
             r.spin_axis = to_blender(spin["axis"])
             r.spin_period = spin["period"]
-            r.spin_phase_deg = spin.get("phase_deg", 0.0)
+            r.spin_phase_deg = spin["phase_deg"]
         for p in spec.get("pattern", []):
             hand = r.patterns.add()
             hand.length, hand.width, hand.period = p["length"], p["width"], p["period"]
-            hand.phase_deg = p.get("phase_deg", 0.0)
-            hand.axis = to_blender(p.get("axis", DEFAULT_PATTERN_AXIS))
+            hand.phase_deg = p["phase_deg"]
+            hand.axis = to_blender(p["axis"])
             hand.emission_k = p["emission"]["blackbody_k"]
-            hand.radiance = p["emission"].get("radiance", 1.0)
+            hand.radiance = p["emission"]["radiance"]
     # Headlights ride their objects: parented, at their offset from the object's origin.
     for lamp, name, offset in riders:
         carrier = bpy.data.objects[name]
