@@ -14,6 +14,8 @@
 #     venv-bpy/                          Python 3.11 venv with Blender as a module (bpy 4.5 LTS, numpy<2),
 #                                        for exporters/blender
 #     venv-lint/                         Python venv with ruff, the linter of every Python file
+#     taplo/                             @taplo/cli, the TOML checker editors use (scene schema tests)
+#     wheels/                            the tomli-w wheel the Blender extension carries
 set -euo pipefail
 
 GLTF_VALIDATOR_VERSION="2.0.0-dev.3.10"
@@ -26,6 +28,7 @@ BPY_VERSION="4.5.15"
 BPY_NUMPY_VERSION="1.26.4"
 RUFF_VERSION="0.17.7"
 JSONSCHEMA_VERSION="4.23.0"
+TAPLO_VERSION="0.7.0"
 print_env=0
 bench=0
 for arg in "$@"; do
@@ -74,6 +77,15 @@ if [ ! -f "$CACHE/node/node_modules/gltf-validator/package.json" ] ||
    ! grep -q "\"version\": \"$GLTF_VALIDATOR_VERSION\"" "$CACHE/node/node_modules/gltf-validator/package.json"; then
   log "installing gltf-validator@$GLTF_VALIDATOR_VERSION into $CACHE/node"
   (cd "$CACHE/node" && npm install --silent --no-audit --no-fund --no-save "gltf-validator@$GLTF_VALIDATOR_VERSION" >/dev/null)
+fi
+
+# taplo, the TOML toolkit editors use for `#:schema` lines: the tests check scene files against
+# relexport's schema with it (a folder of its own: npm --no-save prunes what it did not install).
+if [ ! -f "$CACHE/taplo/node_modules/@taplo/cli/package.json" ] ||
+   ! grep -q "\"version\": \"$TAPLO_VERSION\"" "$CACHE/taplo/node_modules/@taplo/cli/package.json"; then
+  log "installing @taplo/cli@$TAPLO_VERSION into $CACHE/taplo"
+  mkdir -p "$CACHE/taplo"
+  (cd "$CACHE/taplo" && npm install --silent --no-audit --no-fund --no-save "@taplo/cli@$TAPLO_VERSION" >/dev/null)
 fi
 
 # Python with numpy and pyvista: the pyvista renderer (exporters/pyvista) and the bench peers.
@@ -132,6 +144,7 @@ if [ "$print_env" -eq 1 ]; then
   echo "export RELEXPORT_BLENDER_PYTHON='$CACHE/venv-bpy/bin/python'"
   echo "export RELEXPORT_RUFF='$CACHE/venv-lint/bin/ruff'"
   echo "export RELEXPORT_WHEELS='$CACHE/wheels'"
+  echo "export RELEXPORT_TAPLO='$CACHE/taplo/node_modules/.bin/taplo'"
   [ "$bench" -eq 1 ] && echo "export RELEXPORT_BENCH_PYTHON='$CACHE/venv-py/bin/python'"
 fi
 log "ready (cache: $CACHE)"

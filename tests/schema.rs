@@ -6,6 +6,7 @@
 use crate::common::*;
 use relexport::scene::{self, SceneDescription};
 use serde_json::Value;
+use std::path::PathBuf;
 
 fn schema() -> Value {
     serde_json::to_value(scene::schema()).unwrap()
@@ -408,4 +409,50 @@ fn the_blender_add_on_ships_the_schema_relexport_prints() {
         "exporters/blender/relexport_blender/scene.schema.json is not `relexport schema`'s output: \
          regenerate it"
     );
+}
+
+#[test]
+fn taplo_checks_scene_files_against_the_schema() {
+    // What an editor does with a `#:schema` first line (taplo, Even Better TOML): every bundled
+    // example passes, and a wrong key or an out-of-range value is reported at its line.
+    let taplo = installed("RELEXPORT_TAPLO", "taplo/node_modules/.bin/taplo", "taplo");
+    let dir = scratch("taplo");
+    let schema = relexport().arg("schema").output().unwrap();
+    std::fs::write(dir.join("scene.schema.json"), &schema.stdout).unwrap();
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(repo().join("examples")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let text = std::fs::read_to_string(&path).unwrap();
+            let file = dir.join(path.file_name().unwrap());
+            std::fs::write(&file, format!("#:schema ./scene.schema.json\n{text}")).unwrap();
+            files.push(file);
+        }
+    }
+    let check = |files: &[PathBuf]| {
+        std::process::Command::new(&taplo)
+            .arg("check")
+            .args(files)
+            .current_dir(&dir)
+            .output()
+            .unwrap()
+    };
+    let out = check(&files);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bad = dir.join("bad.toml");
+    std::fs::write(
+        &bad,
+        "#:schema ./scene.schema.json\n[accuracy]\nmax_depth = 25\ntolerence_px = 1.0\n\
+         [[object]]\nname = \"a\"\nmesh = \"builtin:cube\"\n",
+    )
+    .unwrap();
+    let out = check(std::slice::from_ref(&bad));
+    let text = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{text}");
+    assert!(text.contains("bad.toml:3") && text.contains("25"), "{text}");
+    assert!(text.contains("tolerence_px"), "{text}");
 }

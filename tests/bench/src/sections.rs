@@ -111,49 +111,31 @@ fn save_bars(
     unit: &str,
     items: &[(String, f64)],
 ) -> anyhow::Result<()> {
-    let mut canvas = crate::plot::Canvas::new(900, 60 + 36 * items.len() as u32);
-    crate::plot::bars(
-        &mut canvas,
-        (20, 15, 860, 40 + 36 * items.len() as i64),
-        title,
-        unit,
-        items,
-    );
     let path = o.out.join(file);
-    canvas
-        .image
-        .save(&path)
+    crate::plot::save_bars(&path, title, unit, items)
         .with_context(|| format!("cannot write {}", path.display()))
 }
 
-/// Saves log–log panels (title, x label, series) side by side into the output folder.
+/// Saves log–log panels side by side into the output folder.
 fn save_panels(
     o: &BenchOptions,
     file: &str,
     title: &str,
-    panels: &[(&str, &str, Vec<crate::plot::Series>)],
+    panels: &[crate::plot::Panel],
 ) -> anyhow::Result<()> {
-    use crate::plot::{legend, log_log_panel, Canvas};
-    let mut canvas = Canvas::new((20 + 415 * panels.len() as u32).max(900), 470);
-    canvas.text(20, 10, title, 3, image::Rgb([0, 0, 0]));
-    for (i, (t, xl, series)) in panels.iter().enumerate() {
-        log_log_panel(
-            &mut canvas,
-            (20 + i as i64 * 415, 45, 400, 370),
-            t,
-            xl,
-            series,
-        );
-    }
-    if let Some((_, _, series)) = panels.first() {
-        let names: Vec<String> = series.iter().map(|s| s.label.to_uppercase()).collect();
-        legend(&mut canvas, 60, 440, &names);
-    }
     let path = o.out.join(file);
-    canvas
-        .image
-        .save(&path)
+    crate::plot::save_panels(&path, title, panels)
         .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// A panel of `series`: title, x axis and y axis (each with its unit).
+fn panel(title: &str, x: &str, y: &str, series: Vec<crate::plot::Series>) -> crate::plot::Panel {
+    crate::plot::Panel {
+        title: title.into(),
+        x: x.into(),
+        y: y.into(),
+        series,
+    }
 }
 
 /// Copy bandwidth of this machine (GB/s, one thread, 256 MiB buffers), the memory limit the
@@ -267,18 +249,18 @@ fn kernel(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     );
     let mut items = vec![
         ("RELEXPORT 1 CORE".to_string(), rate[0]),
-        ("RELEXPORT 2 CORES".to_string(), rate[1]),
+        ("relexport, 2 cores".to_string(), rate[1]),
     ];
     if let Some(peer) = rows.iter().find(|r| r.starts_with("numpy")) {
         if let Some(v) = peer.rsplit(',').next().and_then(|v| v.parse::<f64>().ok()) {
-            items.push(("NUMPY 1 CORE".to_string(), v));
+            items.push(("numpy, 1 core".to_string(), v));
         }
     }
     save_bars(
         o,
-        "kernel.png",
-        "LIGHT-CONE KERNEL: VERTICES PER SECOND",
-        "/S",
+        "kernel.svg",
+        "Light-cone kernel: vertices per second",
+        "vertices per second",
         &items,
     )?;
     write_csv(
@@ -371,7 +353,7 @@ fn colour(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     let mut items = Vec::new();
     for ((name, _, _), (t, ratio)) in cases.iter().zip(results) {
         items.push((
-            name.split(" (").next().unwrap_or(name).to_uppercase(),
+            name.split(" (").next().unwrap_or(name).to_string(),
             n as f64 / t,
         ));
         rows.push(format!("{name},{n},{t:.6},{:.0},{ratio:.3}", n as f64 / t));
@@ -384,9 +366,9 @@ fn colour(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     }
     save_bars(
         o,
-        "colour.png",
-        "COLOUR COST, ONE CORE: VERTICES PER SECOND",
-        "/S",
+        "colour.svg",
+        "Colour cost, one core: vertices per second",
+        "vertices per second",
         &items,
     )?;
     write_csv(
@@ -461,7 +443,7 @@ fn effects(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
             }
         }) / 5.0;
         let rate = tris as f64 / t;
-        items.push((name.to_uppercase(), t * 1e3));
+        items.push((name.to_string(), t * 1e3));
         rows.push(format!("{name},{tris},{t:.6},{rate:.0}"));
         let _ = writeln!(
             report,
@@ -472,9 +454,9 @@ fn effects(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     }
     save_bars(
         o,
-        "effects.png",
-        "EFFECT COST: MILLISECONDS PER FRAME",
-        "MS",
+        "effects.svg",
+        "Effect cost: time per frame",
+        "milliseconds per frame",
         &items,
     )?;
     // An all-static scene costs the same as the same scene with every effect off.
@@ -652,45 +634,35 @@ fn accuracy(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
             tt / tr
         );
     }
-    use crate::plot::{legend, log_log_panel, Canvas, Series};
-    let mut canvas = Canvas::new(1680, 470);
-    canvas.text(
-        20,
-        10,
-        "ACCURACY AND ITS COST: ONE FRAME PER SCENE",
-        3,
-        image::Rgb([0, 0, 0]),
-    );
-    let panels = [
-        ("TRIANGLES", 1usize),
-        ("FRAME TIME MS", 2),
-        ("MEASURED MAX ERROR PX", 3),
-        ("COVERAGE MISMATCH VS TRACER %", 4),
-    ];
-    for (i, (title, col)) in panels.iter().enumerate() {
-        let series: Vec<Series> = curves
+    let panels: Vec<crate::plot::Panel> = [
+        ("triangles", "triangles per frame", 1usize),
+        ("frame time", "milliseconds per frame", 2),
+        ("measured error", "largest error (px)", 3),
+        (
+            "coverage against the tracer",
+            "pixels covered otherwise (%)",
+            4,
+        ),
+    ]
+    .iter()
+    .map(|(title, y, col)| {
+        let series = curves
             .iter()
-            .map(|(name, pts)| Series {
+            .map(|(name, pts)| crate::plot::Series {
                 label: name.clone(),
                 points: pts.iter().map(|p| (p[0], p[*col])).collect(),
             })
             .collect();
-        log_log_panel(
-            &mut canvas,
-            (20 + i as i64 * 415, 45, 400, 370),
-            title,
-            "TOLERANCE PX",
-            &series,
-        );
-    }
-    let names: Vec<String> = curves.iter().map(|c| c.0.to_uppercase()).collect();
-    legend(&mut canvas, 60, 440, &names);
-    let path = o.out.join("accuracy.png");
-    canvas
-        .image
-        .save(&path)
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    let _ = writeln!(report, "\nPlot: accuracy.png.");
+        panel(title, "tolerance (px)", y, series)
+    })
+    .collect();
+    save_panels(
+        o,
+        "accuracy.svg",
+        "Accuracy and its cost: one frame per scene",
+        &panels,
+    )?;
+    let _ = writeln!(report, "\nPlot: accuracy.svg.");
     Ok(())
 }
 
@@ -757,9 +729,14 @@ fn raster(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     ];
     save_panels(
         o,
-        "raster.png",
-        "RASTERIZER AND EXPORT AT 1280X720",
-        &[("MILLISECONDS PER FRAME", "TRIANGLES", series)],
+        "raster.svg",
+        "Rasterizer and export at 1280×720",
+        &[panel(
+            "time per frame",
+            "triangles",
+            "milliseconds per frame",
+            series,
+        )],
     )?;
     let _ = writeln!(
         report,
@@ -860,11 +837,21 @@ fn scale(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     };
     save_panels(
         o,
-        "scale.png",
-        "SCALE: EXPORT OF 2-4 FRAMES, ONE THREAD",
+        "scale.svg",
+        "Scale: export of 2–4 frames, one thread",
         &[
-            ("WALL TIME S", "VERTICES", series("sphere", time_pts)),
-            ("PEAK MEMORY MIB", "VERTICES", series("sphere", mem_pts)),
+            panel(
+                "whole command",
+                "vertices",
+                "wall time (s)",
+                series("sphere", time_pts),
+            ),
+            panel(
+                "peak resident memory",
+                "vertices",
+                "peak memory (MiB)",
+                series("sphere", mem_pts),
+            ),
         ],
     )?;
     let _ = writeln!(
