@@ -52,7 +52,34 @@ pub fn number(v: f64) -> String {
     }
 }
 
-/// The range of positive, finite values, widened by a fifth of a decade each way.
+/// A log axis's label: 1, 2 and 5 times a power of ten; the other ticks unlabelled.
+fn log_label(v: f64) -> String {
+    let mantissa = v / 10f64.powf(v.log10().floor());
+    if [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .any(|m| (mantissa - m).abs() < 1e-6)
+    {
+        number(v)
+    } else {
+        String::new()
+    }
+}
+
+/// A measured value as a bar's label: up to three decimals, or three significant digits in
+/// exponent form for very large or small values.
+pub fn value(v: f64) -> String {
+    if v != 0.0 && !(1e-2..1e4).contains(&v.abs()) {
+        format!("{v:.2e}")
+    } else {
+        format!("{v:.3}")
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string()
+    }
+}
+
+/// The range of positive, finite values, widened by a fifth of a decade each way and down to a
+/// power of ten.
 fn log_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values
         .filter(|v| v.is_finite() && *v > 0.0)
@@ -62,15 +89,19 @@ fn log_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     if hi == 0.0 {
         return (0.1, 10.0);
     }
+    // The lower end at a power of ten: plotters labels a log axis from the first power of ten
+    // in its range (a hair below it, so that rounding keeps it in).
     let pad = 10f64.powf(0.2);
-    if lo == hi {
+    let (lo, hi) = if lo == hi {
         (lo / 10.0, hi * 10.0)
     } else {
         (lo / pad, hi * pad)
-    }
+    };
+    (10f64.powf(lo.log10().floor()) * 0.999, hi)
 }
 
-fn panel(area: &DrawingArea<SVGBackend, Shift>, p: &Panel) -> anyhow::Result<()> {
+/// One panel; each series coloured by its name's place in `labels`.
+fn panel(area: &DrawingArea<SVGBackend, Shift>, p: &Panel, labels: &[&str]) -> anyhow::Result<()> {
     let points = |s: &Series| -> Vec<(f64, f64)> {
         s.points
             .iter()
@@ -90,31 +121,40 @@ fn panel(area: &DrawingArea<SVGBackend, Shift>, p: &Panel) -> anyhow::Result<()>
         .configure_mesh()
         .x_desc(p.x.as_str())
         .y_desc(p.y.as_str())
-        .x_label_formatter(&|v| number(*v))
-        .y_label_formatter(&|v| number(*v))
+        .x_labels(12)
+        .y_labels(12)
+        .x_label_formatter(&|v| log_label(*v))
+        .y_label_formatter(&|v| log_label(*v))
         .label_style(("sans-serif", 13))
         .axis_desc_style(("sans-serif", 14))
-        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .light_line_style(RGBColor(240, 240, 240))
         .draw()?;
-    for (i, s) in p.series.iter().enumerate() {
+    for s in &p.series {
+        let i = labels.iter().position(|l| *l == s.label).unwrap_or(0);
         let colour = COLOURS[i % COLOURS.len()];
         let pts = points(s);
-        chart
-            .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))?
-            .label(s.label.as_str())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-            });
+        chart.draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))?;
         chart.draw_series(pts.into_iter().map(|q| Circle::new(q, 3, colour.filled())))?;
     }
-    if p.series.len() > 1 || p.series.iter().any(|s| !s.label.is_empty()) {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .label_font(("sans-serif", 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
-            .draw()?;
+    Ok(())
+}
+
+/// The series' names under the panels, each beside a stroke of its colour.
+fn legend(area: &DrawingArea<SVGBackend, Shift>, labels: &[&str]) -> anyhow::Result<()> {
+    let mut x = 80;
+    for (i, label) in labels.iter().enumerate() {
+        let colour = COLOURS[i % COLOURS.len()];
+        area.draw(&PathElement::new(
+            vec![(x, 14), (x + 26, 14)],
+            colour.stroke_width(3),
+        ))?;
+        area.draw(&Text::new(
+            label.to_string(),
+            (x + 32, 7),
+            ("sans-serif", 14),
+        ))?;
+        x += 60 + 8 * label.chars().count() as i32;
     }
     Ok(())
 }
@@ -122,12 +162,21 @@ fn panel(area: &DrawingArea<SVGBackend, Shift>, p: &Panel) -> anyhow::Result<()>
 /// Log–log panels side by side under `title`, as an SVG file at `path`.
 pub fn save_panels(path: &Path, title: &str, panels: &[Panel]) -> anyhow::Result<()> {
     let width = (470 * panels.len() as u32).max(720);
-    let root = SVGBackend::new(path, (width, 480)).into_drawing_area();
+    let root = SVGBackend::new(path, (width, 510)).into_drawing_area();
     root.fill(&WHITE)?;
-    let root = root.titled(title, ("sans-serif", 22))?;
-    for (area, p) in root.split_evenly((1, panels.len())).iter().zip(panels) {
-        panel(area, p)?;
+    let titled = root.titled(title, ("sans-serif", 22))?;
+    let (charts, below) = titled.split_vertically(445);
+    // A series name has one colour in every panel, and the legend under them names it once.
+    let mut labels: Vec<&str> = Vec::new();
+    for s in panels.iter().flat_map(|p| &p.series) {
+        if !labels.contains(&s.label.as_str()) {
+            labels.push(&s.label);
+        }
     }
+    for (area, p) in charts.split_evenly((1, panels.len())).iter().zip(panels) {
+        panel(area, p, &labels)?;
+    }
+    legend(&below, &labels)?;
     root.present()?;
     Ok(())
 }
@@ -150,7 +199,7 @@ pub fn save_bars(
         .margin(14)
         .x_label_area_size(44)
         .y_label_area_size(300)
-        .build_cartesian_2d(0.0..max * 1.18, (0..n).into_segmented())?;
+        .build_cartesian_2d(0.0..max * 1.18, (0..n - 1).into_segmented())?;
     let labels: Vec<String> = items.iter().map(|i| i.0.clone()).collect();
     chart
         .configure_mesh()
@@ -184,7 +233,7 @@ pub fn save_bars(
     chart.draw_series(items.iter().enumerate().map(|(i, (_, v))| {
         let k = n - 1 - i as i32;
         Text::new(
-            format!(" {}", number(*v)),
+            format!(" {}", value(*v)),
             (*v, SegmentValue::CenterOf(k)),
             ("sans-serif", 13).into_font().color(&BLACK),
         )
@@ -205,6 +254,11 @@ mod tests {
         assert_eq!(number(1e5), "1e5");
         assert_eq!(number(1e6), "1e6");
         assert_eq!(number(0.0), "0");
+        assert_eq!(log_label(0.5), "0.5");
+        assert_eq!(log_label(20.0), "20");
+        assert_eq!(log_label(0.3), "");
+        assert_eq!(value(1.5345e6), "1.53e6");
+        assert_eq!(value(63.851), "63.851");
     }
 
     #[test]

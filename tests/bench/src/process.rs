@@ -331,12 +331,13 @@ pub fn preview(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     };
     let dir = scratch(o, "preview")?;
     // A sphere of 998,000 triangles coming almost straight at the observer: in view, and
-    // colourful (D > 1).
+    // colourful (D > 1); shadows off (they have their own section), so both renderers draw the
+    // frame the earlier recorded runs drew.
     let scene = dir.join("sphere.toml");
     std::fs::write(
         &scene,
         "name = \"preview sphere\"\n[time]\nframes = 1\n[observer]\nfov_deg = 60.0\nresolution = [1280, 720]\n\
-         [[light]]\ndirection = [0.3, 1.0, 0.5]\nspectrum = { blackbody_k = 5800 }\n[ambient]\nintensity = 0.2\n\
+         [effects]\nshadows = false\n[[light]]\ndirection = [0.3, 1.0, 0.5]\nspectrum = { blackbody_k = 5800 }\n[ambient]\nintensity = 0.2\n\
          [accuracy]\nsubdivide = false\n\
          [[object]]\nname = \"ball\"\nmesh = \"builtin:sphere\"\nsegments = 1000\nscale = 5.0\n\
          position = [0.0, 0.0, -8.0]\nvelocity = [0.0, 0.0, 0.6]\nalbedo = [0.7, 0.4, 0.2]\n",

@@ -74,9 +74,11 @@ fn sphere_segments(vertices: usize) -> u32 {
     ((2.0 * vertices as f64).sqrt().round() as u32).clamp(8, 4096)
 }
 
+/// The sections' sphere, lit by a distant light, shadows off: these sections measure the solve
+/// and the colour (the `lights` section measures shadow rays).
 fn sphere_scene(vertices: usize, effects: &str, colour: &str) -> String {
     format!(
-        "[time]\nend = 10.0\nframes = 11\n[effects]\n{effects}\n{colour}\n[[light]]\ndirection = [0.3, 1.0, 0.5]\n\
+        "[time]\nend = 10.0\nframes = 11\n[effects]\nshadows = false\n{effects}\n{colour}\n[[light]]\ndirection = [0.3, 1.0, 0.5]\n\
          spectrum = {{ blackbody_k = 5800 }}\n[ambient]\nintensity = 0.2\n[accuracy]\nsubdivide = false\n\
          [[object]]\nname = \"ball\"\nmesh = \"builtin:sphere\"\nsegments = {}\nscale = 2.0\n\
          position = [-8.0, 0.0, -20.0]\nvelocity = [0.8, 0.0, 0.0]\nalbedo = [0.7, 0.4, 0.2]\n",
@@ -248,7 +250,7 @@ fn kernel(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
         100.0 * rate[1] * bytes / 1e9 / bandwidth
     );
     let mut items = vec![
-        ("RELEXPORT 1 CORE".to_string(), rate[0]),
+        ("relexport, 1 core".to_string(), rate[0]),
         ("relexport, 2 cores".to_string(), rate[1]),
     ];
     if let Some(peer) = rows.iter().find(|r| r.starts_with("numpy")) {
@@ -411,12 +413,13 @@ fn board_scene(effects: &str, moving: bool) -> String {
 
 fn effects(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     let sets = [
-        ("none", "contraction = false\nlight_delay = false\ndoppler = false\nsearchlight = false\nillumination_aberration = false"),
-        ("contraction only", "light_delay = false\ndoppler = false\nsearchlight = false\nillumination_aberration = false"),
-        ("+ light delay", "doppler = false\nsearchlight = false\nillumination_aberration = false"),
-        ("+ Doppler colour", "searchlight = false\nillumination_aberration = false"),
-        ("+ searchlight", "illumination_aberration = false"),
-        ("all", ""),
+        ("none", "contraction = false\nlight_delay = false\ndoppler = false\nsearchlight = false\nillumination_aberration = false\nshadows = false"),
+        ("contraction only", "light_delay = false\ndoppler = false\nsearchlight = false\nillumination_aberration = false\nshadows = false"),
+        ("+ light delay", "doppler = false\nsearchlight = false\nillumination_aberration = false\nshadows = false"),
+        ("+ Doppler colour", "searchlight = false\nillumination_aberration = false\nshadows = false"),
+        ("+ searchlight", "illumination_aberration = false\nshadows = false"),
+        ("+ illumination aberration", "shadows = false"),
+        ("all (+ shadows)", ""),
         ("all + subdivision 0.5 px", "subdivide"),
     ];
     let threads = rayon::current_num_threads();
@@ -461,7 +464,7 @@ fn effects(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     )?;
     // An all-static scene costs the same as the same scene with every effect off.
     let off = plan_from(&board_scene(sets[0].1, false))?;
-    let on = plan_from(&board_scene("", false))?;
+    let on = plan_from(&board_scene("shadows = false", false))?;
     let frames = |p: &Plan| {
         let mut f = p.frame(0);
         for _ in 0..20 {
@@ -477,8 +480,8 @@ fn effects(o: &BenchOptions, report: &mut String) -> anyhow::Result<()> {
     rows.push(format!("static scene all effects,,{t_on:.6},"));
     let _ = writeln!(
         report,
-        "\nAll-static scene (every object at rest relative to the observer): all effects on {:.3} ms, \
-         all off {:.3} ms — ratio {:.3}.",
+        "\nAll-static scene (every object at rest relative to the observer): all effects on but \
+         shadows (a lit point is recomputed every frame) {:.3} ms, all off {:.3} ms — ratio {:.3}.",
         t_on * 1e3,
         t_off * 1e3,
         t_on / t_off
