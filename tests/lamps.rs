@@ -49,6 +49,7 @@ fn incidences(
         index: own,
         rest: e.x,
         turn: glam::DMat3::IDENTITY,
+        facet: None,
     };
     field.incidences(e, Beta::new(beta).unwrap(), n, Some(own), &mut out);
     out

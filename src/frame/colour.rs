@@ -6,7 +6,7 @@
 use super::lighting::{emission_event, LightField, ShadowMask, Wanted};
 use super::spin::spin_colour;
 use super::{reuse, ObjectFrame, ObjectPlan, Observation, PARALLEL_CHUNK};
-use crate::occlusion::terminator_offset;
+use crate::occlusion::{facet_of, terminator_offset};
 use crate::subdivision::NewVertex;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -76,7 +76,7 @@ pub(super) fn colour_originals(
                                 obj,
                                 field,
                                 (obj.rest[v], lit.normals[v], lit.albedo(v)),
-                                (e, glam::DMat3::IDENTITY, obj.rest[v]),
+                                (e, glam::DMat3::IDENTITY, obj.rest[v], lit.facets[v]),
                                 (doppler[v], Wanted::Colour),
                             ),
                             _ => (obj.colour.observed(v, doppler[v]), 0),
@@ -147,7 +147,12 @@ pub(super) fn added_colour(
                 obj,
                 field,
                 (r, normal, albedo),
-                (e, glam::DMat3::IDENTITY, from),
+                (
+                    e,
+                    glam::DMat3::IDENTITY,
+                    from,
+                    facet_of(&obj.rest, v.corners),
+                ),
                 (d, wanted),
             )
         }

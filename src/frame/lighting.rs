@@ -28,6 +28,7 @@
 use super::{ObjectFrame, ObjectPlan, Observation, Plan};
 use crate::kinematics::{aberrate_backward, Beta, Boost, Event, Motion};
 use crate::lightcone::{retarded_offset, retarded_time};
+use crate::mesh::Builtin;
 use crate::occlusion::{Bodies, Body, BodyInput};
 use crate::scene::{Lamp, LightKind, SceneDescription};
 use crate::shading::{rest_frame_light, ColourPlan, Incidence, TexelLights};
@@ -53,6 +54,9 @@ pub struct Own {
     /// The body's turn at the emission (body axes → its origin's rest frame; identity for a
     /// body that does not turn).
     pub turn: glam::DMat3,
+    /// A facet whose plane the point lies on or above ([`crate::occlusion::facet_of`]): on a
+    /// convex body a shadow ray leaving it outward needs no query ([`Body::leaves`]).
+    pub facet: Option<(DVec3, DVec3)>,
 }
 
 /// A light as the frame stage follows it.
@@ -297,7 +301,9 @@ impl LightField {
                 let u = o.turn.transpose() * u;
                 let body = &bodies.bodies[o.index];
                 let start = o.rest + u * (margin * a);
-                if body.intersect(start, u, (to - margin) * a).is_some() {
+                if !body.leaves(o.facet, start, u)
+                    && body.intersect(start, u, (to - margin) * a).is_some()
+                {
                     return (Incidence::DARK, true);
                 }
             }
@@ -336,6 +342,9 @@ pub(super) struct LitPlan {
     pub(super) point: ColourPlan,
     /// Rest-frame unit normals of the vertices.
     pub(super) normals: Arc<Vec<DVec3>>,
+    /// Per vertex, the facet its own body's shadow ray most likely leaves
+    /// ([`crate::occlusion::vertex_facets`]).
+    pub(super) facets: Arc<Vec<Option<(DVec3, DVec3)>>>,
     /// Per-vertex albedo where the mesh gives its colours, else one albedo for all.
     pub(super) albedo: Result<Arc<Vec<DVec3>>, DVec3>,
 }
@@ -373,7 +382,7 @@ impl LitPlan {
         obj: &ObjectPlan,
         field: &LightField,
         (r, normal, albedo): (DVec3, DVec3, DVec3),
-        (e, turn, own_from): (Event, glam::DMat3, DVec3),
+        (e, turn, own_from, facet): (Event, glam::DMat3, DVec3, Option<(DVec3, DVec3)>),
         (d, wanted): (f64, Wanted),
     ) -> (DVec3, ShadowMask) {
         let velocity = obj.motion.point(r, e.t, obj.contracted).velocity;
@@ -382,6 +391,7 @@ impl LitPlan {
             index: self.index,
             rest: own_from,
             turn,
+            facet,
         };
         with_incidences(field.len(), |inc| {
             let mask = field.incidences(e, beta, normal, Some(own), inc);
@@ -424,6 +434,14 @@ pub(crate) fn bodies_of(
                     triangles: &obj.triangles,
                     normals: normals(i),
                     exact: exact(i),
+                    // Tessellated as the hull of their vertices: convex.
+                    convex: matches!(
+                        spec.mesh,
+                        crate::scene::MeshSource::Builtin {
+                            shape: Builtin::Sphere | Builtin::Cube | Builtin::Cylinder,
+                            ..
+                        }
+                    ),
                 })
             })
             .collect(),
@@ -486,6 +504,7 @@ impl Plan {
                 index,
                 rest,
                 turn: glam::DMat3::IDENTITY,
+                facet: crate::occlusion::facet_of(&rests, *t),
             };
             field.incidences(Event::new(time, x), beta, normal, Some(own), inc);
         };

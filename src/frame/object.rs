@@ -293,6 +293,7 @@ pub(super) fn plan_object(
         index,
         point: ColourPlan::lit_points(&surface, &scene.lighting, &scene.colour, effects, cache),
         normals: Arc::new(normals.clone()),
+        facets: Arc::new(crate::occlusion::vertex_facets(&rest, &triangles, &normals)),
         albedo: match surface.vertex_albedo {
             Some(per_vertex) => Ok(Arc::new(per_vertex.to_vec())),
             None => Err(surface.albedo.unwrap_or(crate::shading::DEFAULT_ALBEDO)),

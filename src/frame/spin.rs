@@ -137,9 +137,13 @@ pub(super) fn spin_colour(
 ) -> (DVec3, ShadowMask) {
     let (turned, turn) = emission_normal(spin, v, r, normal, clock);
     let (mut seen, mask) = match (&obj.lit, lit_at(&at)) {
-        (Some(lit), Some((field, e))) => {
-            lit.colour(obj, field, (r, turned, albedo), (e, turn, r), (d, wanted))
-        }
+        (Some(lit), Some((field, e))) => lit.colour(
+            obj,
+            field,
+            (r, turned, albedo),
+            (e, turn, r, None),
+            (d, wanted),
+        ),
         _ => (spin.point.observed_at(turned, albedo, d), 0),
     };
     if obj.has_patterns() && wanted == Wanted::Colour {

@@ -65,6 +65,9 @@ pub struct BodyInput<'a> {
     pub normals: Vec<DVec3>,
     /// The exact shape a builtin stands for (shape, scale, rotation), or `None` for the mesh.
     pub exact: Option<(Builtin, DVec3, DMat3)>,
+    /// Whether the mesh is known to bound a convex body (a builtin sphere, cube or cylinder,
+    /// convex by construction); otherwise it is tested ([`is_convex`]).
+    pub convex: bool,
 }
 
 /// One body, prepared for ray queries.
@@ -87,6 +90,9 @@ pub struct Body {
     pub triangles: Vec<[u32; 3]>,
     /// Rest-frame unit vertex normals.
     pub normals: Vec<DVec3>,
+    /// Whether the mesh bounds a convex body ([`is_convex`]): a ray that leaves one of its
+    /// facets' planes outward never meets it again.
+    pub convex: bool,
 }
 
 /// The nearest hit of a ray: which body, where and when.
@@ -135,7 +141,19 @@ impl Body {
             surface,
             triangles: input.triangles.to_vec(),
             normals: input.normals,
+            convex: input.exact.is_none()
+                && (input.convex || is_convex(input.positions, input.triangles)),
         }
+    }
+
+    /// Whether the ray `o + s u` (s > 0, body axes) can be seen to miss the body without a
+    /// query: the body is convex and `o` lies above the plane of `facet` (its unit outward
+    /// normal and a point of it, [`facet_of`]) by more than rounding, with `u` leaving it. The
+    /// body then lies wholly on the other side of that plane.
+    pub fn leaves(&self, facet: Option<(DVec3, DVec3)>, o: DVec3, u: DVec3) -> bool {
+        facet.is_some_and(|(n, point)| {
+            self.convex && n.dot(u) > 0.0 && n.dot(o - point) > 1e-9 * self.radius
+        })
     }
 
     /// The first hit of the backward ray E + λ(−e, e n̂) with λ in (`from`, `limit`).
@@ -326,6 +344,124 @@ pub fn terminator_offset(
             (p - n * below) * weights[k]
         })
         .sum()
+}
+
+/// Whether a triangle mesh bounds a convex body: closed (every edge used once in each
+/// direction, so the triangles face one way; corners at the same place are one, as a mesh
+/// split along texture seams or hard edges has them), connected, and convex at every edge (each
+/// triangle's far corner of its neighbour across an edge on or below its plane, within
+/// rounding). A compact connected surface that is locally convex bounds a convex body
+/// (Tietze–Nakajima); at a vertex, the triangles round it must also turn less than a full turn
+/// (their angles there sum to at most 2π). An inward-facing, open, split or dented mesh is not.
+pub fn is_convex(positions: &[DVec3], triangles: &[[u32; 3]]) -> bool {
+    if triangles.is_empty() {
+        return false;
+    }
+    let extent = positions.iter().map(|p| p.length()).fold(0.0, f64::max);
+    // Corners welded by place: each vertex's first vertex at the same point.
+    let mut first: rustc_hash::FxHashMap<[u64; 3], u32> = rustc_hash::FxHashMap::default();
+    let weld: Vec<u32> = positions
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let key = p.to_array().map(|x| (x + 0.0).to_bits());
+            *first.entry(key).or_insert(i as u32)
+        })
+        .collect();
+    let triangles: Vec<[u32; 3]> = triangles
+        .iter()
+        .map(|t| t.map(|v| weld[v as usize]))
+        .filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
+        .collect();
+    if triangles.is_empty() {
+        return false;
+    }
+    // Directed edges (a, b) as a·2³² + b with their triangle, sorted: each once, its reverse
+    // found by binary search.
+    let key = |a: u32, b: u32| (u64::from(a) << 32) | u64::from(b);
+    let mut edges: Vec<(u64, u32)> = triangles
+        .iter()
+        .enumerate()
+        .flat_map(|(i, t)| (0..3).map(move |k| (key(t[k], t[(k + 1) % 3]), i as u32)))
+        .collect();
+    edges.sort_unstable();
+    if edges.windows(2).any(|w| w[0].0 == w[1].0) {
+        return false;
+    }
+    let across = |a: u32, b: u32| -> Option<u32> {
+        edges
+            .binary_search_by_key(&key(b, a), |e| e.0)
+            .ok()
+            .map(|i| edges[i].1)
+    };
+    let mut root: Vec<u32> = (0..triangles.len() as u32).collect();
+    fn find(root: &mut [u32], mut i: u32) -> u32 {
+        while root[i as usize] != i {
+            root[i as usize] = root[root[i as usize] as usize];
+            i = root[i as usize];
+        }
+        i
+    }
+    let mut angles = vec![0.0f64; positions.len()];
+    for (i, t) in triangles.iter().enumerate() {
+        let p = t.map(|v| positions[v as usize]);
+        let n = (p[1] - p[0]).cross(p[2] - p[0]);
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            let Some(j) = across(a, b) else {
+                return false;
+            };
+            let other = triangles[j as usize];
+            let far = other.into_iter().find(|v| *v != a && *v != b).unwrap_or(a);
+            if n.dot(positions[far as usize] - p[0]) > 1e-9 * n.length() * extent {
+                return false;
+            }
+            let (ri, rj) = (find(&mut root, i as u32), find(&mut root, j));
+            root[ri as usize] = rj;
+            let (u, w) = (p[(k + 1) % 3] - p[k], p[(k + 2) % 3] - p[k]);
+            angles[t[k] as usize] += u.angle_between(w);
+        }
+    }
+    let one = find(&mut root, 0);
+    (0..triangles.len() as u32).all(|i| find(&mut root, i) == one)
+        && angles
+            .iter()
+            .all(|a| !a.is_finite() || *a <= std::f64::consts::TAU * (1.0 + 1e-9))
+}
+
+/// The unit outward normal of triangle `t` of `positions` and a point of its plane (its first
+/// corner), for [`Body::leaves`]; `None` for a degenerate triangle.
+pub fn facet_of(positions: &[DVec3], t: [u32; 3]) -> Option<(DVec3, DVec3)> {
+    let p = t.map(|v| positions[v as usize]);
+    (p[1] - p[0])
+        .cross(p[2] - p[0])
+        .try_normalize()
+        .map(|n| (n, p[0]))
+}
+
+/// Per vertex, the facet ([`facet_of`]) of the triangle round it whose normal is nearest the
+/// vertex's unit `normal`: the plane a shadow ray from the vertex is most likely to leave.
+pub fn vertex_facets(
+    positions: &[DVec3],
+    triangles: &[[u32; 3]],
+    normals: &[DVec3],
+) -> Vec<Option<(DVec3, DVec3)>> {
+    let mut best: Vec<Option<(f64, DVec3)>> = vec![None; positions.len()];
+    for t in triangles {
+        let Some((n, _)) = facet_of(positions, *t) else {
+            continue;
+        };
+        for &v in t {
+            let cos = normals.get(v as usize).map_or(0.0, |m| m.dot(n));
+            if best[v as usize].is_none_or(|(c, _)| cos > c) {
+                best[v as usize] = Some((cos, n));
+            }
+        }
+    }
+    best.iter()
+        .zip(positions)
+        .map(|(b, p)| b.map(|(_, n)| (n, *p)))
+        .collect()
 }
 
 /// Where the ray `o + s u` (unit `u`, s ≥ 0) is inside the sphere of `radius` about the origin:
@@ -607,5 +743,109 @@ mod tests {
         let (s, n) = unit_cube(DVec3::ZERO, DVec3::new(0.0, -1.0, 0.0)).unwrap();
         assert!((s - 1.0).abs() < 1e-12 && n == DVec3::new(0.0, -1.0, 0.0));
         assert!(unit_cube(DVec3::new(3.0, 2.0, 0.0), DVec3::new(-1.0, 0.0, 0.0)).is_none());
+    }
+
+    fn builtin(shape: Builtin, segments: u32) -> crate::mesh::Mesh {
+        // With texture coordinates where the builtin has them: split along the seam.
+        if shape.has_uvs() {
+            shape.textured_mesh(segments).unwrap()
+        } else {
+            shape.mesh(segments).unwrap()
+        }
+    }
+
+    #[test]
+    fn convex_meshes_are_told_from_the_others() {
+        for (shape, segments) in [
+            (Builtin::Sphere, 8),
+            (Builtin::Sphere, 64),
+            (Builtin::Cube, 1),
+            (Builtin::Cube, 4),
+            (Builtin::Cylinder, 24),
+        ] {
+            // What the builtins are taken to be without a test (`BodyInput::convex`), with and
+            // without their texture seams.
+            for m in [builtin(shape, segments), shape.mesh(segments).unwrap()] {
+                assert!(
+                    is_convex(&m.positions, &m.triangles),
+                    "{shape:?} {segments}"
+                );
+            }
+        }
+        let cube = builtin(Builtin::Cube, 2);
+        // Facing inwards: the same surface, its triangles the other way round.
+        let inward: Vec<[u32; 3]> = cube.triangles.iter().map(|t| [t[0], t[2], t[1]]).collect();
+        assert!(!is_convex(&cube.positions, &inward));
+        // A dent: the centre of the +x face pushed inwards.
+        let mut dented = cube.positions.clone();
+        let centre = dented
+            .iter()
+            .position(|p| (*p - DVec3::X).length() < 1e-12)
+            .expect("a vertex at the centre of +x");
+        dented.iter_mut().for_each(|p| {
+            if (*p - DVec3::X).length() < 1e-12 {
+                *p = DVec3::new(0.5, 0.0, 0.0);
+            }
+        });
+        assert!(dented[centre].x < 1.0);
+        assert!(!is_convex(&dented, &cube.triangles));
+        // Two cubes side by side in one mesh: each convex, together not.
+        let n = cube.positions.len() as u32;
+        let mut two = cube.positions.clone();
+        two.extend(
+            cube.positions
+                .iter()
+                .map(|p| *p + DVec3::new(3.0, 0.0, 0.0)),
+        );
+        let mut tris = cube.triangles.to_vec();
+        tris.extend(cube.triangles.iter().map(|t| t.map(|v| v + n)));
+        assert!(!is_convex(&two, &tris));
+        // Open: a plane, or the cube with a triangle missing.
+        let plane = builtin(Builtin::Plane, 2);
+        assert!(!is_convex(&plane.positions, &plane.triangles));
+        assert!(!is_convex(&cube.positions, &cube.triangles[1..]));
+    }
+
+    #[test]
+    fn a_ray_leaving_a_facet_of_a_convex_body_misses_it() {
+        // The claim `Body::leaves` rests on, against the BVH: rays from points above a facet of
+        // a tessellated sphere, leaving it, never meet the sphere; rays that do not leave it
+        // are not judged.
+        let m = builtin(Builtin::Sphere, 16);
+        let bvh = Bvh::new(&m.positions, &m.triangles);
+        let mut seed = 7u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut leaving, mut hits_otherwise) = (0, 0);
+        for t in m.triangles.iter() {
+            let Some((n, point)) = facet_of(&m.positions, *t) else {
+                continue;
+            };
+            for _ in 0..8 {
+                let w = [next(), next(), next()];
+                let sum: f64 = w.iter().sum();
+                let p: DVec3 = (0..3)
+                    .map(|k| m.positions[t[k] as usize] * (w[k] / sum))
+                    .sum();
+                let o = p + n * 1e-6;
+                let u = DVec3::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize();
+                let leaves = n.dot(u) > 0.0 && n.dot(o - point) > 1e-9;
+                let hit = bvh.any(o, u, 10.0);
+                if leaves {
+                    leaving += 1;
+                    assert!(!hit, "a ray leaving a facet met the sphere");
+                } else if hit {
+                    hits_otherwise += 1;
+                }
+            }
+        }
+        assert!(
+            leaving > 500 && hits_otherwise > 500,
+            "{leaving} {hits_otherwise}"
+        );
     }
 }

@@ -351,6 +351,9 @@ impl<'a> Tracer<'a> {
                     index: object,
                     rest,
                     turn,
+                    facet: hit.corners.and_then(|(t, _)| {
+                        crate::occlusion::facet_of(plan_object.rest_positions(), t)
+                    }),
                 };
                 field.incidences_against(occluders, e, beta, normal, Some(own), &mut inc);
                 obj.colour.observed_lit(normal, albedo, doppler, &inc)
