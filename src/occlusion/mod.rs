@@ -18,7 +18,10 @@
 //! infinity, for a distant light) to a surface event meets any body on the way
 //! ([`Bodies::blocked`]): each body is then tested in its own rest frame at the time the light
 //! passes it (Hsiung & Dunn, "Visualizing relativistic effects in spacetime", Supercomputing
-//! '89, who shadow the same way).
+//! '89, who shadow the same way). A convex body ([`is_convex`]) lies wholly below the plane of
+//! each of its facets, so a ray from a point on or above a facet's plane that leaves it
+//! outward never meets that body ([`Body::leaves`]): a point's shadow ray across its own convex
+//! body needs no query.
 
 pub mod bvh;
 
