@@ -28,7 +28,6 @@
 use super::{ObjectFrame, ObjectPlan, Observation, Plan};
 use crate::kinematics::{aberrate_backward, Beta, Boost, Event, Motion};
 use crate::lightcone::{retarded_offset, retarded_time};
-use crate::mesh::Builtin;
 use crate::occlusion::{Bodies, Body, BodyInput};
 use crate::scene::{Lamp, LightKind, SceneDescription};
 use crate::shading::{rest_frame_light, ColourPlan, Incidence, TexelLights};
@@ -434,14 +433,9 @@ pub(crate) fn bodies_of(
                     triangles: &obj.triangles,
                     normals: normals(i),
                     exact: exact(i),
-                    // Tessellated as the hull of their vertices: convex.
-                    convex: matches!(
-                        spec.mesh,
-                        crate::scene::MeshSource::Builtin {
-                            shape: Builtin::Sphere | Builtin::Cube | Builtin::Cylinder,
-                            ..
-                        }
-                    ),
+                    // Tessellated as the hull of their vertices, or flat: each lies on or
+                    // below every facet's plane.
+                    convex: matches!(spec.mesh, crate::scene::MeshSource::Builtin { .. }),
                 })
             })
             .collect(),

@@ -18,9 +18,9 @@
 //! infinity, for a distant light) to a surface event meets any body on the way
 //! ([`Bodies::blocked`]): each body is then tested in its own rest frame at the time the light
 //! passes it (Hsiung & Dunn, "Visualizing relativistic effects in spacetime", Supercomputing
-//! '89, who shadow the same way). A convex body ([`is_convex`]) lies wholly below the plane of
-//! each of its facets, so a ray from a point on or above a facet's plane that leaves it
-//! outward never meets that body ([`Body::leaves`]): a point's shadow ray across its own convex
+//! '89, who shadow the same way). A convex body ([`is_convex`]) or a flat one lies wholly on or
+//! below the plane of each of its facets, so a ray from a point on or above a facet's plane that leaves it
+//! outward never meets that body ([`Body::leaves`]): a point's shadow ray across its own such
 //! body needs no query.
 
 pub mod bvh;
@@ -68,8 +68,9 @@ pub struct BodyInput<'a> {
     pub normals: Vec<DVec3>,
     /// The exact shape a builtin stands for (shape, scale, rotation), or `None` for the mesh.
     pub exact: Option<(Builtin, DVec3, DMat3)>,
-    /// Whether the mesh is known to bound a convex body (a builtin sphere, cube or cylinder,
-    /// convex by construction); otherwise it is tested ([`is_convex`]).
+    /// Whether the mesh is known to lie on or below each facet's plane (the builtins: a sphere,
+    /// cube or cylinder is tessellated as the hull of its vertices, a plane is flat); otherwise
+    /// it is tested ([`is_convex`]).
     pub convex: bool,
 }
 
@@ -93,8 +94,9 @@ pub struct Body {
     pub triangles: Vec<[u32; 3]>,
     /// Rest-frame unit vertex normals.
     pub normals: Vec<DVec3>,
-    /// Whether the mesh bounds a convex body ([`is_convex`]): a ray that leaves one of its
-    /// facets' planes outward never meets it again.
+    /// Whether the mesh lies on or below the plane of each of its facets (a convex body,
+    /// [`is_convex`], or a flat sheet): a ray that leaves one of its facets' planes outward
+    /// never meets it again.
     pub convex: bool,
 }
 
@@ -150,9 +152,10 @@ impl Body {
     }
 
     /// Whether the ray `o + s u` (s > 0, body axes) can be seen to miss the body without a
-    /// query: the body is convex and `o` lies above the plane of `facet` (its unit outward
-    /// normal and a point of it, [`facet_of`]) by more than rounding, with `u` leaving it. The
-    /// body then lies wholly on the other side of that plane.
+    /// query: the body lies on or below each facet's plane ([`Body::convex`]) and `o` lies
+    /// above the plane of `facet` (its unit outward normal and a point of it, [`facet_of`]) by
+    /// more than rounding, with `u` leaving it. The body then lies wholly on the other side of
+    /// that plane.
     pub fn leaves(&self, facet: Option<(DVec3, DVec3)>, o: DVec3, u: DVec3) -> bool {
         facet.is_some_and(|(n, point)| {
             self.convex && n.dot(u) > 0.0 && n.dot(o - point) > 1e-9 * self.radius
@@ -807,6 +810,31 @@ mod tests {
         let plane = builtin(Builtin::Plane, 2);
         assert!(!is_convex(&plane.positions, &plane.triangles));
         assert!(!is_convex(&cube.positions, &cube.triangles[1..]));
+    }
+
+    #[test]
+    fn every_builtin_lies_on_or_below_each_of_its_facets_planes() {
+        // What `BodyInput::convex` takes for granted for the builtins, point by point against
+        // every facet (brute force, independent of `is_convex`).
+        for (_, shape) in Builtin::ALL {
+            for segments in [1, 3, 8, 24] {
+                let Ok(m) = shape.mesh(segments) else {
+                    continue;
+                };
+                let extent = m.positions.iter().map(|p| p.length()).fold(0.0, f64::max);
+                for t in m.triangles.iter() {
+                    let Some((n, point)) = facet_of(&m.positions, *t) else {
+                        continue;
+                    };
+                    for p in m.positions.iter() {
+                        assert!(
+                            n.dot(*p - point) <= 1e-12 * extent,
+                            "{shape:?} {segments}: a vertex above a facet's plane"
+                        );
+                    }
+                }
+            }
+        }
     }
 
     #[test]
