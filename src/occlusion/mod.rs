@@ -837,12 +837,39 @@ mod tests {
         }
     }
 
+    /// A body at rest at the origin made of `m`, marked convex as `convex`.
+    fn body(m: &crate::mesh::Mesh, convex: bool) -> Body {
+        let motion = Motion::Inertial(crate::kinematics::Inertial {
+            origin: DVec3::ZERO,
+            beta: Beta::ZERO,
+        });
+        Body::new(BodyInput {
+            beta: Beta::ZERO,
+            origin: DVec3::ZERO,
+            motion: &motion,
+            spin: None,
+            contracted: true,
+            positions: &m.positions,
+            triangles: &m.triangles,
+            normals: vec![DVec3::Y; m.positions.len()],
+            exact: None,
+            convex,
+        })
+    }
+
     #[test]
     fn a_ray_leaving_a_facet_of_a_convex_body_misses_it() {
-        // The claim `Body::leaves` rests on, against the BVH: rays from points above a facet of
-        // a tessellated sphere, leaving it, never meet the sphere; rays that do not leave it
-        // are not judged.
+        // `Body::leaves` against the body's own BVH: rays from points on or just above a
+        // tessellated sphere's facets, in every direction. Whenever it answers "misses" the
+        // BVH finds no hit; it does answer so for many rays, never for one entering the facet's
+        // plane, and never on a body that is not convex.
         let m = builtin(Builtin::Sphere, 16);
+        let sphere = body(&m, false);
+        assert!(sphere.convex, "the tessellated sphere passes is_convex");
+        let not_convex = Body {
+            convex: false,
+            ..body(&m, false)
+        };
         let bvh = Bvh::new(&m.positions, &m.triangles);
         let mut seed = 7u64;
         let mut next = || {
@@ -853,29 +880,33 @@ mod tests {
         };
         let (mut leaving, mut hits_otherwise) = (0, 0);
         for t in m.triangles.iter() {
-            let Some((n, point)) = facet_of(&m.positions, *t) else {
+            let Some(facet) = facet_of(&m.positions, *t) else {
                 continue;
             };
-            for _ in 0..8 {
+            let n = facet.0;
+            for k in 0..8 {
                 let w = [next(), next(), next()];
                 let sum: f64 = w.iter().sum();
                 let p: DVec3 = (0..3)
                     .map(|k| m.positions[t[k] as usize] * (w[k] / sum))
                     .sum();
-                let o = p + n * 1e-6;
+                let o = p + n * (1e-6 * f64::from(k % 2));
                 let u = DVec3::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize();
-                let leaves = n.dot(u) > 0.0 && n.dot(o - point) > 1e-9;
                 let hit = bvh.any(o, u, 10.0);
+                let leaves = sphere.leaves(Some(facet), o, u);
+                assert!(!not_convex.leaves(Some(facet), o, u));
+                assert!(!sphere.leaves(None, o, u));
                 if leaves {
                     leaving += 1;
-                    assert!(!hit, "a ray leaving a facet met the sphere");
+                    assert!(!hit, "a ray said to leave the body met it");
+                    assert!(n.dot(u) > 0.0);
                 } else if hit {
                     hits_otherwise += 1;
                 }
             }
         }
         assert!(
-            leaving > 500 && hits_otherwise > 500,
+            leaving > 300 && hits_otherwise > 500,
             "{leaving} {hits_otherwise}"
         );
     }
